@@ -1,0 +1,3 @@
+#include <petsc.h>
+#include <petscdmplex.h>
+#include <petscviewerhdf5.h>

@@ -1,0 +1,2476 @@
+//! The typed case file of rmt-petsc.
+//!
+//! A case is a YAML file in SI units. This module reads it, applies `--set key.path=value`
+//! overrides, deserialises it into [`Case`] (one struct per section), fills the defaults and
+//! validates ranges and cross-checks. Every error is a [`CaseError`] that names the key path
+//! (`time.dt`, `bodies[1].disc.radius`, ...), the offending value and what is allowed.
+//!
+//! Pipeline of [`parse`] / [`load`]:
+//!
+//! 1. YAML text → `serde_yaml::Value` (syntax errors carry the file name, line and column);
+//! 2. YAML tags used for enums (`!disc {..}`) are rewritten to the map form (`disc: {..}`);
+//! 3. `--set` overrides are applied to the value tree ([`apply_set`]);
+//! 4. the tree is checked for non-string keys and non-finite numbers (rejected everywhere);
+//! 5. defaults that depend on other values (`name`, `output.dir`, `output.interval`,
+//!    `time.dt_min`, `phase_field.width_cells`) are filled in the tree;
+//! 6. the tree is deserialised through `serde_path_to_error` (static defaults come from
+//!    `#[serde(default = ...)]`; unknown keys get a "did you mean" suggestion);
+//! 7. [`Case::validate`] checks ranges and cross-checks.
+//!
+//! Extending: add a section struct with `#[serde(deny_unknown_fields)]` and `///` docs on every
+//! field, add it to [`Case`] (and to [`SECTIONS`] to fix its place in the canonical order), give
+//! it a `validate(&self, key, ...)` method and call that from [`Case::validate`]. Non-finite
+//! numbers and unknown keys are handled generically and need no new code.
+
+use serde::de::{self, Deserializer, MapAccess, Visitor};
+use serde::ser::{SerializeMap, Serializer};
+use serde::{Deserialize, Serialize};
+use serde_yaml::{Mapping, Value};
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+// ------------------------------------------------------------------------------------------------
+// Limits and defaults
+// ------------------------------------------------------------------------------------------------
+
+/// Largest number of cells per direction before refinement.
+pub const MAX_CELLS: u32 = 4096;
+/// Largest number of uniform refinement levels.
+pub const MAX_REFINE: u32 = 6;
+/// Default interface width in cells of the finest mesh.
+pub const DEFAULT_WIDTH_CELLS: f64 = 1.0;
+/// Default `time.dt_min` as a fraction of `time.t_end`.
+pub const DEFAULT_DT_MIN_FRACTION: f64 = 1e-10;
+/// Default `output.interval` as a fraction of `time.t_end`.
+pub const DEFAULT_OUTPUT_FRACTION: f64 = 0.1;
+/// Default relative and absolute tolerance of the step adaptor.
+pub const DEFAULT_TOL: f64 = 1e-4;
+/// Default `time.max_steps`.
+pub const DEFAULT_MAX_STEPS: u64 = 1_000_000;
+
+/// The top-level sections in their canonical order (errors are reported in this order).
+pub const SECTIONS: &[&str] = &[
+    "name",
+    "domain",
+    "mesh",
+    "bodies",
+    "phase_field",
+    "velocity",
+    "time",
+    "output",
+    "petsc",
+];
+
+fn default_true() -> bool {
+    true
+}
+fn default_tol() -> f64 {
+    DEFAULT_TOL
+}
+fn default_max_steps() -> u64 {
+    DEFAULT_MAX_STEPS
+}
+
+// ------------------------------------------------------------------------------------------------
+// Error
+// ------------------------------------------------------------------------------------------------
+
+/// An error in a case file: the key path it concerns and a message saying what is wrong and
+/// what is allowed. `key` is empty for file-level errors (unreadable file, malformed YAML);
+/// the message then names the file (and line/column).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct CaseError {
+    /// Dotted key path, list entries as `[i]` (e.g. `bodies[1].disc.radius`); may be empty.
+    pub key: String,
+    /// What is wrong and what is allowed.
+    pub message: String,
+}
+
+impl CaseError {
+    /// An error about the key `key`.
+    pub fn new(key: impl Into<String>, message: impl Into<String>) -> Self {
+        CaseError {
+            key: key.into(),
+            message: message.into(),
+        }
+    }
+
+    /// A file-level error (no key).
+    pub fn file(message: impl Into<String>) -> Self {
+        CaseError::new("", message)
+    }
+}
+
+impl fmt::Display for CaseError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.key.is_empty() {
+            f.write_str(&self.message)
+        } else {
+            write!(f, "{}: {}", self.key, self.message)
+        }
+    }
+}
+
+impl std::error::Error for CaseError {}
+
+// ------------------------------------------------------------------------------------------------
+// Schema
+// ------------------------------------------------------------------------------------------------
+
+/// A complete, resolved case: every default filled in.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Case {
+    /// Case name, used in output paths and reports. Optional; default: the file stem of the
+    /// case file. Must be non-empty.
+    #[serde(default)]
+    pub name: String,
+    /// The fixed Eulerian box Ω. Required.
+    pub domain: Domain,
+    /// The mesh of the box. Required.
+    pub mesh: Mesh,
+    /// The solid, as a union of shapes in the initial configuration. Required, non-empty.
+    pub bodies: Vec<Body>,
+    /// Phase-field parameters. Optional section; default: `width_cells: 1.0`.
+    #[serde(default)]
+    pub phase_field: PhaseField,
+    /// The prescribed velocity field (transport problem). Required, exactly one kind.
+    pub velocity: Velocity,
+    /// Time integration. Required (`t_end` and `dt` have no default).
+    pub time: Time,
+    /// Output. Optional section; every key has a default.
+    #[serde(default)]
+    pub output: Output,
+    /// PETSc options passed to the solver, in order. Optional; default: none.
+    #[serde(default)]
+    pub petsc: PetscOptions,
+}
+
+/// The fixed box Ω = [lower, upper], meshed once and never moved.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Domain {
+    /// Lower-left corner of the box, in m. Required; finite.
+    pub lower: [f64; 2],
+    /// Upper-right corner of the box, in m. Required; finite and > `lower` componentwise.
+    pub upper: [f64; 2],
+}
+
+/// Element shape of the mesh.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Element {
+    /// Quadrilaterals (Q1).
+    #[default]
+    Quad,
+    /// Triangles (P1). Accepted by the schema, rejected by [`Case::validate`] for now.
+    Tri,
+}
+
+/// The structured mesh of the box.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Mesh {
+    /// Number of cells per direction before refinement (dimensionless). Required; each in
+    /// 1..=4096.
+    pub cells: [u32; 2],
+    /// Element shape: `quad` or `tri`. Default: `quad`. Only `quad` is available for now.
+    #[serde(default)]
+    pub element: Element,
+    /// Number of uniform refinement levels (each halves the cell size). Default: 0; 0..=6.
+    #[serde(default)]
+    pub refine: u32,
+}
+
+/// One shape of the solid's initial configuration (the solid is the union of all bodies).
+/// A body may extend past the domain (a bar clamped by the wall), but not lie entirely outside.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase", deny_unknown_fields)]
+pub enum Body {
+    /// A disc.
+    Disc {
+        /// Centre of the disc, in m. Required; finite.
+        center: [f64; 2],
+        /// Radius of the disc, in m. Required; finite and > 0.
+        radius: f64,
+    },
+    /// An axis-aligned rectangle.
+    Rectangle {
+        /// Lower-left corner, in m. Required; finite.
+        lower: [f64; 2],
+        /// Upper-right corner, in m. Required; finite and > `lower` componentwise.
+        upper: [f64; 2],
+    },
+}
+
+/// Phase-field parameters. Exactly one of `width` and `width_cells` is set after parsing.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PhaseField {
+    /// Initial interface width w, in m. Optional; finite and > 0. Give exactly one of `width`
+    /// and `width_cells`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub width: Option<f64>,
+    /// Initial interface width w, in cells of the finest mesh (w = width_cells × smallest cell
+    /// size). Default: 1.0 when `width` is not given; finite and > 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub width_cells: Option<f64>,
+}
+
+impl Default for PhaseField {
+    fn default() -> Self {
+        PhaseField {
+            width: None,
+            width_cells: Some(DEFAULT_WIDTH_CELLS),
+        }
+    }
+}
+
+/// The prescribed velocity field v(x) that transports φ and ξ.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase", deny_unknown_fields)]
+pub enum Velocity {
+    /// A uniform velocity, in m/s; each component finite.
+    Uniform([f64; 2]),
+    /// A rigid rotation, counter-clockwise for `omega` > 0.
+    Rotation {
+        /// Centre of rotation, in m. Required; finite.
+        center: [f64; 2],
+        /// Angular velocity, in rad/s (counter-clockwise positive). Required; finite.
+        omega: f64,
+    },
+}
+
+/// Time integration (PETSc TS).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Time {
+    /// Final time, in s. Required; finite and > 0.
+    pub t_end: f64,
+    /// Initial (or, when not adaptive, fixed) time step, in s. Required; > 0 and <= `t_end`.
+    pub dt: f64,
+    /// `true`: BDF2 with the basic step adaptor; `false`: fixed step `dt`. Default: true.
+    #[serde(default = "default_true")]
+    pub adaptive: bool,
+    /// Smallest step the adaptor may take, in s. Default: min(1e-10 × `t_end`, `dt`);
+    /// > 0 and <= `dt`. (Resolved while parsing; the serde default 0 is only a placeholder.)
+    #[serde(default)]
+    pub dt_min: f64,
+    /// Largest step the adaptor may take, in s. Optional (null = no limit); >= `dt`.
+    #[serde(default)]
+    pub dt_max: Option<f64>,
+    /// Relative tolerance of the step adaptor (dimensionless). Default: 1e-4; > 0.
+    #[serde(default = "default_tol")]
+    pub rtol: f64,
+    /// Absolute tolerance of the step adaptor (units of the fields). Default: 1e-4; > 0.
+    #[serde(default = "default_tol")]
+    pub atol: f64,
+    /// Largest number of time steps. Default: 1000000; >= 1 (and, with a fixed step, at least
+    /// ceil(`t_end` / `dt`)).
+    #[serde(default = "default_max_steps")]
+    pub max_steps: u64,
+}
+
+/// Output of fields and reports.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Output {
+    /// Output directory (relative paths are relative to the working directory).
+    /// Default: `out/<name>`; non-empty. (Resolved while parsing.)
+    #[serde(default)]
+    pub dir: PathBuf,
+    /// Time between field outputs, in s. Default: `t_end` / 10; finite and > 0. The final
+    /// state is always written. (Resolved while parsing; the serde default 0 is a placeholder.)
+    #[serde(default)]
+    pub interval: f64,
+    /// Whether to write the fields (`fields.h5` / `fields.xmf`). Default: true.
+    #[serde(default = "default_true")]
+    pub fields: bool,
+}
+
+impl Default for Output {
+    /// Placeholders for `dir` and `interval` (resolved while parsing), `fields: true`.
+    fn default() -> Self {
+        Output {
+            dir: PathBuf::new(),
+            interval: 0.0,
+            fields: true,
+        }
+    }
+}
+
+/// PETSc options, in the order given. Keys are normalised to start with `-`; a flag (given as
+/// null or "" in the file) has the value "". In YAML: a map `name: value`, the name with or
+/// without the leading `-`, the value a string, number or boolean, or null/"" for a flag.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct PetscOptions(pub Vec<(String, String)>);
+
+// ------------------------------------------------------------------------------------------------
+// PetscOptions: ordered map with normalised keys
+// ------------------------------------------------------------------------------------------------
+
+/// `ksp_type` → `-ksp_type`; `-ksp_type` stays.
+pub fn normalise_petsc_key(key: &str) -> String {
+    if key.starts_with('-') {
+        key.to_string()
+    } else {
+        format!("-{key}")
+    }
+}
+
+impl PetscOptions {
+    /// The value of option `key` (with or without leading `-`), if set ("" for a flag).
+    pub fn get(&self, key: &str) -> Option<&str> {
+        let key = normalise_petsc_key(key);
+        self.0
+            .iter()
+            .find(|(k, _)| *k == key)
+            .map(|(_, v)| v.as_str())
+    }
+
+    /// Sets option `key` (with or without leading `-`), replacing an earlier value in place.
+    pub fn set(&mut self, key: &str, value: &str) {
+        let key = normalise_petsc_key(key);
+        match self.0.iter_mut().find(|(k, _)| *k == key) {
+            Some(slot) => slot.1 = value.to_string(),
+            None => self.0.push((key, value.to_string())),
+        }
+    }
+
+    /// Whether no option is set.
+    pub fn is_empty(&self) -> bool {
+        self.0.is_empty()
+    }
+
+    /// Command-line style arguments: `["-ksp_type", "preonly", "-snes_monitor", ...]`
+    /// (a flag contributes only its name).
+    pub fn args(&self) -> Vec<String> {
+        let mut out = Vec::with_capacity(2 * self.0.len());
+        for (k, v) in &self.0 {
+            out.push(k.clone());
+            if !v.is_empty() {
+                out.push(v.clone());
+            }
+        }
+        out
+    }
+
+    /// Checks the option names: non-empty, no whitespace, a single leading `-`, no duplicates.
+    pub fn validate(&self, key: &str) -> Result<(), CaseError> {
+        for (i, (k, v)) in self.0.iter().enumerate() {
+            let body = k.strip_prefix('-').unwrap_or(k);
+            if body.is_empty()
+                || body.starts_with('-')
+                || k.chars().any(|c| c.is_whitespace() || c.is_control())
+            {
+                return Err(CaseError::new(
+                    format!("{key}.{k}"),
+                    format!(
+                        "option name {k:?} is not allowed; must be a non-empty PETSc option \
+                         name without whitespace (e.g. `ksp_type` or `-ksp_type`)"
+                    ),
+                ));
+            }
+            if v.chars().any(|c| c.is_control()) {
+                return Err(CaseError::new(
+                    format!("{key}.{k}"),
+                    format!("value {v:?} is not allowed; must not contain control characters"),
+                ));
+            }
+            if self.0[..i].iter().any(|(e, _)| e == k) {
+                return Err(CaseError::new(
+                    format!("{key}.{k}"),
+                    "option is given twice; give each option once",
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Serialize for PetscOptions {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        let mut map = serializer.serialize_map(Some(self.0.len()))?;
+        for (k, v) in &self.0 {
+            if v.is_empty() {
+                map.serialize_entry(k, &Option::<&str>::None)?;
+            } else {
+                map.serialize_entry(k, v)?;
+            }
+        }
+        map.end()
+    }
+}
+
+/// One PETSc option value: string, number or boolean as text, null → "".
+struct PetscValue(String);
+
+impl<'de> Deserialize<'de> for PetscValue {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = PetscValue;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a string, number or boolean, or null/\"\" for a flag")
+            }
+            fn visit_bool<E: de::Error>(self, v: bool) -> Result<PetscValue, E> {
+                Ok(PetscValue(v.to_string()))
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<PetscValue, E> {
+                Ok(PetscValue(v.to_string()))
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<PetscValue, E> {
+                Ok(PetscValue(v.to_string()))
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<PetscValue, E> {
+                if v.is_finite() {
+                    // Debug is the shortest representation that reads back exactly (1e-8, 0.5).
+                    Ok(PetscValue(format!("{v:?}")))
+                } else {
+                    Err(E::custom(format!(
+                        "{} is not allowed; numbers must be finite",
+                        fmt_num(v)
+                    )))
+                }
+            }
+            fn visit_str<E: de::Error>(self, v: &str) -> Result<PetscValue, E> {
+                Ok(PetscValue(v.to_string()))
+            }
+            fn visit_string<E: de::Error>(self, v: String) -> Result<PetscValue, E> {
+                Ok(PetscValue(v))
+            }
+            fn visit_unit<E: de::Error>(self) -> Result<PetscValue, E> {
+                Ok(PetscValue(String::new()))
+            }
+            fn visit_none<E: de::Error>(self) -> Result<PetscValue, E> {
+                Ok(PetscValue(String::new()))
+            }
+        }
+        deserializer.deserialize_any(V)
+    }
+}
+
+impl<'de> Deserialize<'de> for PetscOptions {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = PetscOptions;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a map of PETSc options (name: value)")
+            }
+            fn visit_unit<E: de::Error>(self) -> Result<PetscOptions, E> {
+                Ok(PetscOptions::default())
+            }
+            fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<PetscOptions, A::Error> {
+                let mut out: Vec<(String, String)> = Vec::new();
+                while let Some(key) = map.next_key::<String>()? {
+                    let PetscValue(value) = map.next_value()?;
+                    let key = normalise_petsc_key(&key);
+                    if out.iter().any(|(k, _)| *k == key) {
+                        return Err(de::Error::custom(format!(
+                            "option `{key}` is given twice (with and without the leading '-'); \
+                             give each option once"
+                        )));
+                    }
+                    out.push((key, value));
+                }
+                Ok(PetscOptions(out))
+            }
+        }
+        deserializer.deserialize_map(V)
+    }
+}
+
+// ------------------------------------------------------------------------------------------------
+// Geometry helpers
+// ------------------------------------------------------------------------------------------------
+
+impl Body {
+    /// The body's kind as written in the case file (`disc`, `rectangle`).
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Body::Disc { .. } => "disc",
+            Body::Rectangle { .. } => "rectangle",
+        }
+    }
+
+    /// Signed distance from `x` to the body's boundary, in m (negative inside).
+    pub fn signed_distance(&self, x: [f64; 2]) -> f64 {
+        match *self {
+            Body::Disc { center, radius } => {
+                (x[0] - center[0]).hypot(x[1] - center[1]) - radius
+            }
+            Body::Rectangle { lower, upper } => {
+                let c = [0.5 * (lower[0] + upper[0]), 0.5 * (lower[1] + upper[1])];
+                let h = [0.5 * (upper[0] - lower[0]), 0.5 * (upper[1] - lower[1])];
+                let q = [(x[0] - c[0]).abs() - h[0], (x[1] - c[1]).abs() - h[1]];
+                let outside = q[0].max(0.0).hypot(q[1].max(0.0));
+                let inside = q[0].max(q[1]).min(0.0);
+                outside + inside
+            }
+        }
+    }
+
+    /// Axis-aligned bounding box `(lower, upper)` of the body, in m.
+    pub fn bounding_box(&self) -> ([f64; 2], [f64; 2]) {
+        match *self {
+            Body::Disc { center, radius } => (
+                [center[0] - radius, center[1] - radius],
+                [center[0] + radius, center[1] + radius],
+            ),
+            Body::Rectangle { lower, upper } => (lower, upper),
+        }
+    }
+
+    /// Whether the body's interior overlaps the open box (lower, upper).
+    pub fn overlaps_box(&self, lower: [f64; 2], upper: [f64; 2]) -> bool {
+        match *self {
+            Body::Disc { center, radius } => {
+                let q = [
+                    center[0].clamp(lower[0].min(upper[0]), upper[0].max(lower[0])),
+                    center[1].clamp(lower[1].min(upper[1]), upper[1].max(lower[1])),
+                ];
+                (center[0] - q[0]).hypot(center[1] - q[1]) < radius
+            }
+            Body::Rectangle {
+                lower: bl,
+                upper: bu,
+            } => (0..2).all(|k| bl[k] < upper[k] && bu[k] > lower[k]),
+        }
+    }
+
+    /// Checks the body's size and that it overlaps the domain. `key` is e.g. `bodies[1]`.
+    pub fn validate(&self, key: &str, domain: &Domain) -> Result<(), CaseError> {
+        let key = format!("{key}.{}", self.kind());
+        match *self {
+            Body::Disc { center, radius } => {
+                check_finite_pt(&format!("{key}.center"), center)?;
+                check_positive(&format!("{key}.radius"), radius)?;
+            }
+            Body::Rectangle { lower, upper } => {
+                check_finite_pt(&format!("{key}.lower"), lower)?;
+                check_finite_pt(&format!("{key}.upper"), upper)?;
+                check_above(&format!("{key}.upper"), upper, &format!("{key}.lower"), lower)?;
+            }
+        }
+        if !self.overlaps_box(domain.lower, domain.upper) {
+            let what = match *self {
+                Body::Disc { center, radius } => format!(
+                    "disc with center {} and radius {}",
+                    fmt_pt(center),
+                    fmt_num(radius)
+                ),
+                Body::Rectangle { lower, upper } => format!(
+                    "rectangle from {} to {}",
+                    fmt_pt(lower),
+                    fmt_pt(upper)
+                ),
+            };
+            return Err(CaseError::new(
+                key,
+                format!(
+                    "the {what} lies entirely outside the domain {} .. {}; a body must overlap \
+                     the domain (it may extend past its boundary)",
+                    fmt_pt(domain.lower),
+                    fmt_pt(domain.upper)
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+impl Velocity {
+    /// The velocity at `x`, in m/s.
+    pub fn at(&self, x: [f64; 2]) -> [f64; 2] {
+        match *self {
+            Velocity::Uniform(v) => v,
+            Velocity::Rotation { center, omega } => {
+                [-omega * (x[1] - center[1]), omega * (x[0] - center[0])]
+            }
+        }
+    }
+
+    /// The velocity's kind as written in the case file (`uniform`, `rotation`).
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Velocity::Uniform(_) => "uniform",
+            Velocity::Rotation { .. } => "rotation",
+        }
+    }
+
+    /// Checks that all numbers are finite. `key` is `velocity`.
+    pub fn validate(&self, key: &str) -> Result<(), CaseError> {
+        match *self {
+            Velocity::Uniform(v) => check_finite_pt(&format!("{key}.uniform"), v),
+            Velocity::Rotation { center, omega } => {
+                check_finite_pt(&format!("{key}.rotation.center"), center)?;
+                check_finite(&format!("{key}.rotation.omega"), omega)
+            }
+        }
+    }
+}
+
+// ------------------------------------------------------------------------------------------------
+// Section validation
+// ------------------------------------------------------------------------------------------------
+
+impl Domain {
+    /// Checks `upper > lower` componentwise. `key` is `domain`.
+    pub fn validate(&self, key: &str) -> Result<(), CaseError> {
+        check_finite_pt(&format!("{key}.lower"), self.lower)?;
+        check_finite_pt(&format!("{key}.upper"), self.upper)?;
+        check_above(
+            &format!("{key}.upper"),
+            self.upper,
+            &format!("{key}.lower"),
+            self.lower,
+        )
+    }
+
+    /// Box size `upper - lower`, in m.
+    pub fn size(&self) -> [f64; 2] {
+        [
+            self.upper[0] - self.lower[0],
+            self.upper[1] - self.lower[1],
+        ]
+    }
+}
+
+impl Mesh {
+    /// Checks cell counts, refinement levels and the element. `key` is `mesh`.
+    pub fn validate(&self, key: &str) -> Result<(), CaseError> {
+        for (i, &n) in self.cells.iter().enumerate() {
+            if !(1..=MAX_CELLS).contains(&n) {
+                return Err(CaseError::new(
+                    format!("{key}.cells[{i}]"),
+                    format!("{n} is not allowed; must be in 1..={MAX_CELLS}"),
+                ));
+            }
+        }
+        if self.refine > MAX_REFINE {
+            return Err(CaseError::new(
+                format!("{key}.refine"),
+                format!("{} is not allowed; must be in 0..={MAX_REFINE}", self.refine),
+            ));
+        }
+        if self.element == Element::Tri {
+            return Err(CaseError::new(
+                format!("{key}.element"),
+                "`tri` is not available yet (triangles arrive with interface-driven \
+                 refinement); allowed: quad",
+            ));
+        }
+        Ok(())
+    }
+
+    /// Cells per direction after refinement.
+    pub fn fine_cells(&self) -> [f64; 2] {
+        let f = 2f64.powi(self.refine.min(1000) as i32);
+        [self.cells[0] as f64 * f, self.cells[1] as f64 * f]
+    }
+}
+
+impl PhaseField {
+    /// Checks that exactly one of `width`, `width_cells` is given and positive.
+    pub fn validate(&self, key: &str) -> Result<(), CaseError> {
+        match (self.width, self.width_cells) {
+            (Some(_), Some(_)) => Err(CaseError::new(
+                key,
+                "both `width` and `width_cells` are given; give exactly one (width in m, or \
+                 width_cells in cells of the finest mesh)",
+            )),
+            (None, None) => Err(CaseError::new(
+                key,
+                "neither `width` nor `width_cells` is given; give exactly one",
+            )),
+            (Some(w), None) => check_positive(&format!("{key}.width"), w),
+            (None, Some(c)) => check_positive(&format!("{key}.width_cells"), c),
+        }
+    }
+}
+
+impl Time {
+    /// Checks the ranges and the relations between the step sizes. `key` is `time`.
+    pub fn validate(&self, key: &str) -> Result<(), CaseError> {
+        let k = |name: &str| format!("{key}.{name}");
+        check_positive(&k("t_end"), self.t_end)?;
+        check_positive(&k("dt"), self.dt)?;
+        if self.dt > self.t_end {
+            return Err(CaseError::new(
+                k("dt"),
+                format!(
+                    "{} is not allowed; must be <= {} = {}",
+                    fmt_num(self.dt),
+                    k("t_end"),
+                    fmt_num(self.t_end)
+                ),
+            ));
+        }
+        check_positive(&k("dt_min"), self.dt_min)?;
+        if self.dt_min > self.dt {
+            return Err(CaseError::new(
+                k("dt_min"),
+                format!(
+                    "{} is not allowed; must be <= {} = {}",
+                    fmt_num(self.dt_min),
+                    k("dt"),
+                    fmt_num(self.dt)
+                ),
+            ));
+        }
+        if let Some(dt_max) = self.dt_max {
+            check_finite(&k("dt_max"), dt_max)?;
+            if dt_max < self.dt {
+                return Err(CaseError::new(
+                    k("dt_max"),
+                    format!(
+                        "{} is not allowed; must be >= {} = {} (or null for no limit)",
+                        fmt_num(dt_max),
+                        k("dt"),
+                        fmt_num(self.dt)
+                    ),
+                ));
+            }
+        }
+        check_positive(&k("rtol"), self.rtol)?;
+        check_positive(&k("atol"), self.atol)?;
+        if self.max_steps < 1 {
+            return Err(CaseError::new(
+                k("max_steps"),
+                format!("{} is not allowed; must be >= 1", self.max_steps),
+            ));
+        }
+        if !self.adaptive {
+            let needed = (self.t_end / self.dt * (1.0 - 1e-12)).ceil();
+            if needed > self.max_steps as f64 {
+                return Err(CaseError::new(
+                    k("max_steps"),
+                    format!(
+                        "{} is not allowed; the fixed step {} = {} needs {} steps to reach {} = {}",
+                        self.max_steps,
+                        k("dt"),
+                        fmt_num(self.dt),
+                        fmt_num(needed),
+                        k("t_end"),
+                        fmt_num(self.t_end)
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Output {
+    /// Checks the output interval and directory. `key` is `output`.
+    pub fn validate(&self, key: &str) -> Result<(), CaseError> {
+        if self.dir.as_os_str().is_empty() {
+            return Err(CaseError::new(
+                format!("{key}.dir"),
+                "an empty path is not allowed; must name a directory",
+            ));
+        }
+        check_positive(&format!("{key}.interval"), self.interval)
+    }
+}
+
+impl Case {
+    /// Checks ranges and cross-checks; the error names the key path, the value and what is
+    /// allowed. Returns the first problem found, in the order of the sections.
+    pub fn validate(&self) -> Result<(), CaseError> {
+        if self.name.trim().is_empty() {
+            return Err(CaseError::new(
+                "name",
+                format!("{:?} is not allowed; must be a non-empty name", self.name),
+            ));
+        }
+        self.domain.validate("domain")?;
+        self.mesh.validate("mesh")?;
+        if self.bodies.is_empty() {
+            return Err(CaseError::new(
+                "bodies",
+                "an empty list is not allowed; give at least one body (disc or rectangle)",
+            ));
+        }
+        for (i, body) in self.bodies.iter().enumerate() {
+            body.validate(&format!("bodies[{i}]"), &self.domain)?;
+        }
+        self.phase_field.validate("phase_field")?;
+        self.velocity.validate("velocity")?;
+        self.time.validate("time")?;
+        self.output.validate("output")?;
+        self.petsc.validate("petsc")?;
+        Ok(())
+    }
+
+    /// The fully resolved case as YAML, in the layout of the documented schema (enums in map
+    /// form, e.g. `- disc: {center: [0.3, 0.5], radius: 0.15}` style, lists of numbers inline).
+    pub fn to_yaml(&self) -> String {
+        match serde_yaml::to_value(self) {
+            Ok(v) => {
+                let mut out = String::new();
+                emit_block(&untag(v), 0, &mut out);
+                out
+            }
+            Err(e) => format!("# cannot write the case as YAML: {e}\n"),
+        }
+    }
+
+    /// The fully resolved case as JSON (for summary.json).
+    pub fn to_json(&self) -> serde_json::Value {
+        serde_json::to_value(self).unwrap_or(serde_json::Value::Null)
+    }
+
+    /// Size of the finest cells, in m: domain size / cells / 2^refine.
+    pub fn cell_size(&self) -> [f64; 2] {
+        let size = self.domain.size();
+        let n = self.mesh.fine_cells();
+        [size[0] / n[0], size[1] / n[1]]
+    }
+
+    /// Initial interface width w, in m: `width`, or `width_cells` × the smallest finest cell size.
+    pub fn interface_width(&self) -> f64 {
+        match (self.phase_field.width, self.phase_field.width_cells) {
+            (Some(w), _) => w,
+            (None, c) => {
+                let h = self.cell_size();
+                c.unwrap_or(DEFAULT_WIDTH_CELLS) * h[0].min(h[1])
+            }
+        }
+    }
+
+    /// Signed distance to the solid (union of the bodies), in m, negative inside.
+    pub fn signed_distance(&self, x: [f64; 2]) -> f64 {
+        self.bodies
+            .iter()
+            .map(|b| b.signed_distance(x))
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// Initial phase field φ₀(x) = ½[1 − tanh(d(x) / (√2 w))].
+    pub fn initial_phase(&self, x: [f64; 2]) -> f64 {
+        let d = self.signed_distance(x);
+        0.5 * (1.0 - (d / (std::f64::consts::SQRT_2 * self.interface_width())).tanh())
+    }
+}
+
+// ------------------------------------------------------------------------------------------------
+// Loading
+// ------------------------------------------------------------------------------------------------
+
+/// Reads the case file at `path` (errors name the path), applies the `--set key.path=value`
+/// overrides, parses, fills the defaults (the default name is the file stem) and validates.
+pub fn load(path: &Path, sets: &[String]) -> Result<Case, CaseError> {
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        CaseError::file(format!("cannot read case file `{}`: {e}", path.display()))
+    })?;
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .filter(|s| !s.is_empty())
+        .unwrap_or_else(|| "case".to_string());
+    parse_from(&text, &stem, &path.display().to_string(), sets)
+}
+
+/// Parses case text: applies the `--set` overrides, fills the defaults (`default_name` when the
+/// case has no `name`) and validates. Syntax errors name `default_name` as the source.
+pub fn parse(yaml: &str, default_name: &str, sets: &[String]) -> Result<Case, CaseError> {
+    parse_from(yaml, default_name, &format!("case `{default_name}`"), sets)
+}
+
+fn parse_from(
+    yaml: &str,
+    default_name: &str,
+    origin: &str,
+    sets: &[String],
+) -> Result<Case, CaseError> {
+    let root: Value = serde_yaml::from_str(yaml).map_err(|e| yaml_error(origin, &e))?;
+    let mut root = match untag(root) {
+        Value::Mapping(m) => Value::Mapping(m),
+        Value::Null if !sets.is_empty() => Value::Mapping(Mapping::new()),
+        Value::Null => {
+            return Err(CaseError::file(format!(
+                "{origin}: the case file is empty; expected the sections {}",
+                SECTIONS.join(", ")
+            )))
+        }
+        other => {
+            return Err(CaseError::file(format!(
+                "{origin}: a case file must be a mapping of sections ({}), found {}",
+                SECTIONS.join(", "),
+                kind_of(&other)
+            )))
+        }
+    };
+    for set in sets {
+        apply_set(&mut root, set)?;
+    }
+    let Value::Mapping(mut map) = root else {
+        return Err(CaseError::file(format!(
+            "{origin}: a case file must be a mapping of sections"
+        )));
+    };
+    for section in ["domain", "mesh", "phase_field", "time", "output", "petsc"] {
+        if let Some(v) = map.get_mut(section) {
+            if v.is_null() {
+                *v = Value::Mapping(Mapping::new());
+            }
+        }
+    }
+    check_tree(&Value::Mapping(map.clone()), &mut String::new())?;
+    fill_dependent_defaults(&mut map, default_name);
+    let case = deserialize_case(Value::Mapping(canonical_order(map)))?;
+    case.validate()?;
+    Ok(case)
+}
+
+fn yaml_error(origin: &str, e: &serde_yaml::Error) -> CaseError {
+    let msg = e.to_string();
+    let msg = match msg.rfind(" at line ") {
+        Some(i) if e.location().is_some() => msg.get(..i).unwrap_or(&msg).to_string(),
+        _ => msg.clone(),
+    };
+    // serde_yaml cannot hold integers beyond 64 bits and reports them as a type error.
+    let msg = match (msg.find("invalid type: integer `"), msg.find("` as u128").or(msg.find("` as i128"))) {
+        (Some(a), Some(b)) if a < b => {
+            let key = msg.get(..a).unwrap_or("").trim_end_matches(": ");
+            let num = msg.get(a + "invalid type: integer `".len()..b).unwrap_or("");
+            let what = format!(
+                "integer {num} is out of range; integers must fit in 64 bits (write a float such \
+                 as 1e20 where a real number is meant)"
+            );
+            if key.is_empty() {
+                what
+            } else {
+                format!("{key}: {what}")
+            }
+        }
+        _ => msg,
+    };
+    let what = if msg.contains("duplicate entry with key") {
+        "a key is given twice in the mapping that starts"
+    } else {
+        "malformed YAML"
+    };
+    match e.location() {
+        Some(loc) => CaseError::file(format!(
+            "{origin}: {what} at line {}, column {}: {msg}",
+            loc.line(),
+            loc.column()
+        )),
+        None => CaseError::file(format!("{origin}: malformed YAML: {msg}")),
+    }
+}
+
+/// Rewrites enum tags (`!disc {..}`) to the map form (`disc: {..}`), recursively.
+fn untag(v: Value) -> Value {
+    match v {
+        Value::Tagged(t) => {
+            let tag = t.tag.to_string();
+            let name = tag.trim_start_matches('!').to_string();
+            let mut m = Mapping::new();
+            m.insert(Value::String(name), untag(t.value));
+            Value::Mapping(m)
+        }
+        Value::Sequence(s) => Value::Sequence(s.into_iter().map(untag).collect()),
+        Value::Mapping(m) => Value::Mapping(m.into_iter().map(|(k, v)| (k, untag(v))).collect()),
+        other => other,
+    }
+}
+
+/// A scalar, or a list of scalars, written on one line.
+fn is_inline(v: &Value) -> bool {
+    match v {
+        Value::Sequence(s) => s.iter().all(|x| is_inline(x) && !x.is_sequence()),
+        Value::Mapping(m) => m.is_empty(),
+        Value::Tagged(_) => false,
+        _ => true,
+    }
+}
+
+fn emit_inline(v: &Value, in_flow: bool) -> String {
+    match v {
+        Value::Sequence(s) => {
+            let items: Vec<String> = s.iter().map(|x| emit_inline(x, true)).collect();
+            format!("[{}]", items.join(", "))
+        }
+        Value::Mapping(_) => "{}".to_string(),
+        Value::String(text) => {
+            let plain = serde_yaml::to_string(v).unwrap_or_default();
+            let plain = plain.trim_end_matches('\n');
+            if in_flow || plain.contains('\n') || plain.starts_with('|') || plain.starts_with('>') {
+                serde_json::to_string(text).unwrap_or_else(|_| "''".to_string())
+            } else {
+                plain.to_string()
+            }
+        }
+        other => serde_yaml::to_string(other)
+            .map(|t| t.trim_end_matches('\n').to_string())
+            .unwrap_or_else(|_| "null".to_string()),
+    }
+}
+
+/// Writes `v` in block style at `indent` spaces (mappings and lists of mappings as blocks).
+fn emit_block(v: &Value, indent: usize, out: &mut String) {
+    let pad = " ".repeat(indent);
+    match v {
+        Value::Mapping(m) if !m.is_empty() => {
+            for (k, item) in m {
+                let key = emit_inline(k, false);
+                if is_inline(item) {
+                    out.push_str(&format!("{pad}{key}: {}\n", emit_inline(item, false)));
+                } else {
+                    out.push_str(&format!("{pad}{key}:\n"));
+                    emit_block(item, indent + 2, out);
+                }
+            }
+        }
+        Value::Sequence(s) if !s.is_empty() => {
+            for item in s {
+                if is_inline(item) {
+                    out.push_str(&format!("{pad}- {}\n", emit_inline(item, false)));
+                } else {
+                    let mut inner = String::new();
+                    emit_block(item, indent + 2, &mut inner);
+                    let inner = inner.get(indent + 2..).unwrap_or(&inner);
+                    out.push_str(&format!("{pad}- {inner}"));
+                }
+            }
+        }
+        Value::Tagged(_) => {
+            let text = serde_yaml::to_string(v).unwrap_or_default();
+            for line in text.lines() {
+                out.push_str(&format!("{pad}{line}\n"));
+            }
+        }
+        other => out.push_str(&format!("{pad}{}\n", emit_inline(other, false))),
+    }
+}
+
+fn kind_of(v: &Value) -> &'static str {
+    match v {
+        Value::Null => "null",
+        Value::Bool(_) => "a boolean",
+        Value::Number(_) => "a number",
+        Value::String(_) => "a string",
+        Value::Sequence(_) => "a list",
+        Value::Mapping(_) => "a mapping",
+        Value::Tagged(_) => "a tagged value",
+    }
+}
+
+fn short(v: &Value) -> String {
+    match v {
+        Value::String(s) => format!("{s:?}"),
+        Value::Number(n) => n.to_string(),
+        Value::Bool(b) => b.to_string(),
+        Value::Null => "null".to_string(),
+        other => kind_of(other).to_string(),
+    }
+}
+
+/// Rejects non-string keys and non-finite numbers anywhere in the tree.
+fn check_tree(v: &Value, path: &mut String) -> Result<(), CaseError> {
+    match v {
+        Value::Number(n) => {
+            if let Some(f) = n.as_f64() {
+                if !f.is_finite() {
+                    return Err(CaseError::new(
+                        path.clone(),
+                        format!("{} is not allowed; numbers must be finite", fmt_num(f)),
+                    ));
+                }
+            }
+        }
+        Value::Sequence(s) => {
+            for (i, item) in s.iter().enumerate() {
+                let len = path.len();
+                path.push_str(&format!("[{i}]"));
+                check_tree(item, path)?;
+                path.truncate(len);
+            }
+        }
+        Value::Mapping(m) => {
+            for (k, item) in m {
+                let Value::String(k) = k else {
+                    return Err(CaseError::new(
+                        path.clone(),
+                        format!(
+                            "key {} ({}) is not allowed; keys must be names",
+                            short(k),
+                            kind_of(k)
+                        ),
+                    ));
+                };
+                let len = path.len();
+                if !path.is_empty() {
+                    path.push('.');
+                }
+                path.push_str(k);
+                check_tree(item, path)?;
+                path.truncate(len);
+            }
+        }
+        Value::Tagged(t) => check_tree(&t.value, path)?,
+        _ => {}
+    }
+    Ok(())
+}
+
+fn missing_or_null(m: &Mapping, key: &str) -> bool {
+    m.get(key).is_none_or(Value::is_null)
+}
+
+/// Fills `name`, `output.dir`, `output.interval`, `time.dt_min` and `phase_field.width_cells`
+/// where absent or null. Leaves anything of the wrong type alone (deserialisation reports it).
+fn fill_dependent_defaults(root: &mut Mapping, default_name: &str) {
+    if missing_or_null(root, "name") {
+        root.insert("name".into(), Value::String(default_name.to_string()));
+    }
+    let name = root.get("name").and_then(Value::as_str).map(str::to_string);
+    let time = root.get("time").and_then(Value::as_mapping);
+    let t_end = time.and_then(|t| t.get("t_end")).and_then(Value::as_f64);
+    let dt = time.and_then(|t| t.get("dt")).and_then(Value::as_f64);
+
+    if let Some(Value::Mapping(time)) = root.get_mut("time") {
+        if missing_or_null(time, "dt_min") {
+            if let Some(t_end) = t_end {
+                let mut dt_min = DEFAULT_DT_MIN_FRACTION * t_end;
+                if let Some(dt) = dt {
+                    dt_min = dt_min.min(dt);
+                }
+                time.insert("dt_min".into(), dt_min.into());
+            }
+        }
+    }
+
+    if !root.contains_key("output") {
+        root.insert("output".into(), Value::Mapping(Mapping::new()));
+    }
+    if let Some(Value::Mapping(out)) = root.get_mut("output") {
+        if missing_or_null(out, "dir") {
+            if let Some(name) = &name {
+                out.insert("dir".into(), Value::String(format!("out/{name}")));
+            }
+        }
+        if missing_or_null(out, "interval") {
+            if let Some(t_end) = t_end {
+                out.insert("interval".into(), (DEFAULT_OUTPUT_FRACTION * t_end).into());
+            }
+        }
+    }
+
+    if !root.contains_key("phase_field") {
+        root.insert("phase_field".into(), Value::Mapping(Mapping::new()));
+    }
+    if let Some(Value::Mapping(pf)) = root.get_mut("phase_field") {
+        if missing_or_null(pf, "width") && missing_or_null(pf, "width_cells") {
+            pf.insert("width_cells".into(), DEFAULT_WIDTH_CELLS.into());
+        }
+    }
+}
+
+/// Top-level keys: unknown keys first (a typo explains a missing section), then the sections
+/// in the order of [`SECTIONS`].
+fn canonical_order(root: Mapping) -> Mapping {
+    let mut known = Mapping::new();
+    let mut out = Mapping::new();
+    for (k, v) in root {
+        if k.as_str().is_some_and(|k| SECTIONS.contains(&k)) {
+            known.insert(k, v);
+        } else {
+            out.insert(k, v);
+        }
+    }
+    for s in SECTIONS {
+        if let Some(v) = known.remove(*s) {
+            out.insert(Value::String(s.to_string()), v);
+        }
+    }
+    out
+}
+
+fn deserialize_case(v: Value) -> Result<Case, CaseError> {
+    serde_path_to_error::deserialize::<_, Case>(ValueDe(v)).map_err(|e| {
+        let segments: Vec<&serde_path_to_error::Segment> = e.path().iter().collect();
+        let path = format_path(&segments);
+        let (parent, last) = match segments.split_last() {
+            Some((serde_path_to_error::Segment::Map { key }, parent)) => {
+                (format_path(parent), Some(key.clone()))
+            }
+            _ => (path.clone(), None),
+        };
+        describe(path, parent, last, &e.into_inner().to_string())
+    })
+}
+
+/// `bodies[1].disc.radius` style.
+fn format_path(segments: &[&serde_path_to_error::Segment]) -> String {
+    use serde_path_to_error::Segment;
+    let mut out = String::new();
+    for seg in segments {
+        match seg {
+            Segment::Seq { index } => out.push_str(&format!("[{index}]")),
+            Segment::Map { key } => push_key(&mut out, key),
+            Segment::Enum { variant } => push_key(&mut out, variant),
+            Segment::Unknown => push_key(&mut out, "?"),
+        }
+    }
+    out
+}
+
+fn push_key(out: &mut String, key: &str) {
+    if !out.is_empty() {
+        out.push('.');
+    }
+    out.push_str(key);
+}
+
+// ------------------------------------------------------------------------------------------------
+// A deserializer over serde_yaml::Value that accepts externally tagged enums in map form
+// (`disc: {..}`, `uniform: [..]`) as well as plain strings for unit variants. serde_yaml 0.9
+// itself only accepts YAML tags (`!disc {..}`) for enums.
+// ------------------------------------------------------------------------------------------------
+
+type DeError = de::value::Error;
+
+fn unexpected(v: &Value) -> de::Unexpected<'_> {
+    match v {
+        Value::Null => de::Unexpected::Unit,
+        Value::Bool(b) => de::Unexpected::Bool(*b),
+        Value::Number(n) => {
+            if let Some(u) = n.as_u64() {
+                de::Unexpected::Unsigned(u)
+            } else if let Some(i) = n.as_i64() {
+                de::Unexpected::Signed(i)
+            } else {
+                de::Unexpected::Float(n.as_f64().unwrap_or(f64::NAN))
+            }
+        }
+        Value::String(s) => de::Unexpected::Str(s),
+        Value::Sequence(_) => de::Unexpected::Seq,
+        Value::Mapping(_) => de::Unexpected::Map,
+        Value::Tagged(_) => de::Unexpected::Enum,
+    }
+}
+
+fn tag_name(t: &serde_yaml::value::TaggedValue) -> String {
+    t.tag.to_string().trim_start_matches('!').to_string()
+}
+
+struct ValueDe(Value);
+
+impl<'de> Deserializer<'de> for ValueDe {
+    type Error = DeError;
+
+    fn deserialize_any<V: Visitor<'de>>(self, visitor: V) -> Result<V::Value, DeError> {
+        match self.0 {
+            Value::Null => visitor.visit_unit(),
+            Value::Bool(b) => visitor.visit_bool(b),
+            Value::Number(n) => {
+                if let Some(u) = n.as_u64() {
+                    visitor.visit_u64(u)
+                } else if let Some(i) = n.as_i64() {
+                    visitor.visit_i64(i)
+                } else {
+                    visitor.visit_f64(n.as_f64().unwrap_or(f64::NAN))
+                }
+            }
+            Value::String(s) => visitor.visit_string(s),
+            Value::Sequence(s) => {
+                let len = s.len();
+                let mut seq = SeqDe(s.into_iter());
+                let out = visitor.visit_seq(&mut seq)?;
+                if seq.0.len() == 0 {
+                    Ok(out)
+                } else {
+                    Err(de::Error::invalid_length(len, &"fewer elements in the list"))
+                }
+            }
+            Value::Mapping(m) => visitor.visit_map(MapDe {
+                iter: m.into_iter(),
+                value: None,
+            }),
+            Value::Tagged(t) => {
+                let mut m = Mapping::new();
+                m.insert(Value::String(tag_name(&t)), t.value);
+                ValueDe(Value::Mapping(m)).deserialize_any(visitor)
+            }
+        }
+    }
+
+    fn deserialize_option<V: Visitor<'de>>(self, visitor: V) -> Result<V::Value, DeError> {
+        match self.0 {
+            Value::Null => visitor.visit_none(),
+            other => visitor.visit_some(ValueDe(other)),
+        }
+    }
+
+    fn deserialize_newtype_struct<V: Visitor<'de>>(
+        self,
+        _name: &'static str,
+        visitor: V,
+    ) -> Result<V::Value, DeError> {
+        visitor.visit_newtype_struct(self)
+    }
+
+    fn deserialize_enum<V: Visitor<'de>>(
+        self,
+        _name: &'static str,
+        variants: &'static [&'static str],
+        visitor: V,
+    ) -> Result<V::Value, DeError> {
+        let one_of = || {
+            variants
+                .iter()
+                .map(|v| format!("`{v}`"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        match self.0 {
+            Value::String(s) => visitor.visit_enum(EnumDe {
+                variant: Value::String(s),
+                value: None,
+            }),
+            Value::Tagged(t) => visitor.visit_enum(EnumDe {
+                variant: Value::String(tag_name(&t)),
+                value: Some(t.value),
+            }),
+            Value::Mapping(m) => {
+                if m.len() != 1 {
+                    let keys: Vec<String> = m.keys().map(short_key).collect();
+                    let found = if keys.is_empty() {
+                        "an empty mapping".to_string()
+                    } else {
+                        format!("{} keys ({})", keys.len(), keys.join(", "))
+                    };
+                    return Err(de::Error::custom(format!(
+                        "found {found}; give exactly one of {}",
+                        one_of()
+                    )));
+                }
+                let mut it = m.into_iter();
+                match it.next() {
+                    Some((k, v)) => visitor.visit_enum(EnumDe {
+                        variant: k,
+                        value: Some(v),
+                    }),
+                    None => Err(de::Error::custom("found an empty mapping")),
+                }
+            }
+            other => Err(de::Error::custom(format!(
+                "invalid type: {}, expected one of {} (e.g. `{}: ...`)",
+                unexpected(&other),
+                one_of(),
+                variants.first().copied().unwrap_or("kind")
+            ))),
+        }
+    }
+
+    fn deserialize_tuple<V: Visitor<'de>>(self, len: usize, visitor: V) -> Result<V::Value, DeError> {
+        match &self.0 {
+            Value::Sequence(s) if s.len() != len => Err(de::Error::invalid_length(
+                s.len(),
+                &format!("a list of {len} entries").as_str(),
+            )),
+            _ => self.deserialize_any(visitor),
+        }
+    }
+
+    serde::forward_to_deserialize_any! {
+        bool i8 i16 i32 i64 i128 u8 u16 u32 u64 u128 f32 f64 char str string bytes byte_buf
+        unit unit_struct seq tuple_struct map struct identifier ignored_any
+    }
+}
+
+fn short_key(k: &Value) -> String {
+    match k {
+        Value::String(s) => s.clone(),
+        other => short(other),
+    }
+}
+
+struct SeqDe(std::vec::IntoIter<Value>);
+
+impl<'de> de::SeqAccess<'de> for SeqDe {
+    type Error = DeError;
+    fn next_element_seed<T: de::DeserializeSeed<'de>>(
+        &mut self,
+        seed: T,
+    ) -> Result<Option<T::Value>, DeError> {
+        match self.0.next() {
+            Some(v) => seed.deserialize(ValueDe(v)).map(Some),
+            None => Ok(None),
+        }
+    }
+    fn size_hint(&self) -> Option<usize> {
+        Some(self.0.len())
+    }
+}
+
+struct MapDe {
+    iter: serde_yaml::mapping::IntoIter,
+    value: Option<Value>,
+}
+
+impl<'de> MapAccess<'de> for MapDe {
+    type Error = DeError;
+    fn next_key_seed<K: de::DeserializeSeed<'de>>(
+        &mut self,
+        seed: K,
+    ) -> Result<Option<K::Value>, DeError> {
+        match self.iter.next() {
+            Some((k, v)) => {
+                self.value = Some(v);
+                seed.deserialize(ValueDe(k)).map(Some)
+            }
+            None => Ok(None),
+        }
+    }
+    fn next_value_seed<T: de::DeserializeSeed<'de>>(&mut self, seed: T) -> Result<T::Value, DeError> {
+        match self.value.take() {
+            Some(v) => seed.deserialize(ValueDe(v)),
+            None => Err(de::Error::custom("a mapping value is missing")),
+        }
+    }
+}
+
+struct EnumDe {
+    variant: Value,
+    value: Option<Value>,
+}
+
+impl<'de> de::EnumAccess<'de> for EnumDe {
+    type Error = DeError;
+    type Variant = VariantDe;
+    fn variant_seed<S: de::DeserializeSeed<'de>>(
+        self,
+        seed: S,
+    ) -> Result<(S::Value, VariantDe), DeError> {
+        let v = seed.deserialize(ValueDe(self.variant))?;
+        Ok((v, VariantDe(self.value)))
+    }
+}
+
+struct VariantDe(Option<Value>);
+
+impl<'de> de::VariantAccess<'de> for VariantDe {
+    type Error = DeError;
+    fn unit_variant(self) -> Result<(), DeError> {
+        match self.0 {
+            None | Some(Value::Null) => Ok(()),
+            Some(other) => Err(de::Error::invalid_type(unexpected(&other), &"no value")),
+        }
+    }
+    fn newtype_variant_seed<T: de::DeserializeSeed<'de>>(self, seed: T) -> Result<T::Value, DeError> {
+        match self.0 {
+            Some(v) => seed.deserialize(ValueDe(v)),
+            None => Err(de::Error::invalid_type(
+                de::Unexpected::UnitVariant,
+                &"a value after the kind (e.g. `uniform: [0.1, 0]`)",
+            )),
+        }
+    }
+    fn tuple_variant<V: Visitor<'de>>(self, _len: usize, visitor: V) -> Result<V::Value, DeError> {
+        match self.0 {
+            Some(v) => ValueDe(v).deserialize_seq(visitor),
+            None => Err(de::Error::invalid_type(de::Unexpected::UnitVariant, &"a list")),
+        }
+    }
+    fn struct_variant<V: Visitor<'de>>(
+        self,
+        _fields: &'static [&'static str],
+        visitor: V,
+    ) -> Result<V::Value, DeError> {
+        match self.0 {
+            Some(v) => ValueDe(v).deserialize_map(visitor),
+            None => Err(de::Error::invalid_type(de::Unexpected::UnitVariant, &"a mapping of keys")),
+        }
+    }
+}
+
+fn join_key(parent: &str, child: &str) -> String {
+    if parent.is_empty() {
+        child.to_string()
+    } else {
+        format!("{parent}.{child}")
+    }
+}
+
+/// Names quoted in backticks: "expected one of `a`, `b`" → [a, b].
+fn backticked(s: &str) -> Vec<&str> {
+    s.split('`').skip(1).step_by(2).collect()
+}
+
+/// The closest allowed name, if close enough to be a likely typo.
+pub fn suggest<'a>(given: &str, allowed: &[&'a str]) -> Option<&'a str> {
+    allowed
+        .iter()
+        .map(|a| (strsim::jaro_winkler(given, a), *a))
+        .filter(|(score, _)| *score >= 0.8)
+        .max_by(|x, y| x.0.total_cmp(&y.0))
+        .map(|(_, a)| a)
+}
+
+/// Turns a serde error message at `path` into a [`CaseError`] with a helpful message.
+/// `path` is where the error is; when its last segment is a map key, `parent` is the path
+/// without it and `last` that key.
+fn describe(path: String, parent: String, last: Option<String>, msg: &str) -> CaseError {
+    // Unknown key: the path already ends with the unknown key.
+    if let Some(rest) = msg.strip_prefix("unknown field `") {
+        let (parent, given) = match last {
+            Some(g) => (parent, g),
+            None => (path.clone(), rest.split('`').next().unwrap_or(rest).to_string()),
+        };
+        let tail = rest
+            .strip_prefix(given.as_str())
+            .and_then(|t| t.strip_prefix("`, "))
+            .unwrap_or(rest);
+        let allowed = backticked(tail);
+        let hint = match suggest(&given, &allowed) {
+            Some(s) => format!("; did you mean `{s}`?"),
+            None => ";".to_string(),
+        };
+        let m = if allowed.is_empty() {
+            format!("unknown key `{given}`; this section takes no keys")
+        } else {
+            format!("unknown key `{given}`{hint} allowed: {}", allowed.join(", "))
+        };
+        return CaseError::new(join_key(&parent, &given), m);
+    }
+    if let Some(rest) = msg.strip_prefix("unknown variant `") {
+        let (given, tail) = rest.split_once("`, ").unwrap_or((rest, ""));
+        let allowed = backticked(tail);
+        let what = match last.as_deref().unwrap_or(path.as_str()) {
+            "velocity" => "velocity kind",
+            "element" => "element",
+            p if p.starts_with("bodies") => "body kind",
+            _ => "value",
+        };
+        let mut m = format!("unknown {what} `{given}`");
+        match suggest(given, &allowed) {
+            Some(s) => m.push_str(&format!("; did you mean `{s}`? allowed: ")),
+            None => m.push_str("; allowed: "),
+        }
+        m.push_str(&allowed.join(", "));
+        return CaseError::new(path, m);
+    }
+    if let Some(rest) = msg.strip_prefix("missing field `") {
+        let field = rest.split('`').next().unwrap_or(rest);
+        let key = join_key(&path, field);
+        let m = if path.is_empty() {
+            "required section is missing"
+        } else {
+            "required key is missing"
+        };
+        return CaseError::new(key, m);
+    }
+    if let Some(rest) = msg.strip_prefix("invalid type: string \"") {
+        if let Some((s, expected)) = rest.rsplit_once("\", expected ") {
+            if matches!(expected, "f64" | "f32") {
+                if let Ok(f) = s.trim().parse::<f64>() {
+                    if !f.is_finite() {
+                        return CaseError::new(
+                            path,
+                            format!("{s} is not allowed; numbers must be finite (|x| < 1.8e308)"),
+                        );
+                    }
+                }
+            }
+        }
+    }
+    CaseError::new(path, msg)
+}
+
+// ------------------------------------------------------------------------------------------------
+// --set overrides
+// ------------------------------------------------------------------------------------------------
+
+/// Applies one `key.path=value` override to a YAML tree. The path is dot-separated with numeric
+/// list indices (`bodies.0.disc.radius`); the value is parsed as YAML; missing intermediate
+/// mappings are created. Under `petsc`, a key matches an existing option with or without `-`.
+pub fn apply_set(root: &mut Value, set: &str) -> Result<(), CaseError> {
+    let Some((path, raw)) = set.split_once('=') else {
+        return Err(CaseError::new(
+            "--set",
+            format!("`{set}` is not allowed; must be key.path=value (e.g. time.dt=0.005)"),
+        ));
+    };
+    let path = path.trim();
+    let segs: Vec<&str> = path.split('.').collect();
+    if path.is_empty() || segs.iter().any(|s| s.is_empty()) {
+        return Err(CaseError::new(
+            "--set",
+            format!(
+                "`{set}` is not allowed; the key path `{path}` must be non-empty names or \
+                 indices separated by single dots"
+            ),
+        ));
+    }
+    let value: Value = serde_yaml::from_str(raw).map_err(|e| {
+        CaseError::new(
+            path,
+            format!("--set value `{raw}` is not valid YAML: {e}"),
+        )
+    })?;
+    let value = untag(value);
+
+    let mut node: &mut Value = root;
+    for (i, seg) in segs.iter().enumerate() {
+        let last = i + 1 == segs.len();
+        let here = if i == 0 {
+            "the case".to_string()
+        } else {
+            format!("`{}`", segs[..i].join("."))
+        };
+        let is_index = seg.bytes().all(|b| b.is_ascii_digit());
+        if node.is_null() && !is_index {
+            *node = Value::Mapping(Mapping::new());
+        }
+        match node {
+            Value::Mapping(m) => {
+                if is_index {
+                    return Err(CaseError::new(
+                        path,
+                        format!("--set: {here} is a mapping, not a list; it cannot be indexed with {seg}"),
+                    ));
+                }
+                let mut key = Value::String(seg.to_string());
+                if i == 1 && segs[0] == "petsc" {
+                    let want = normalise_petsc_key(seg);
+                    if let Some(k) = m
+                        .keys()
+                        .find(|k| k.as_str().map(normalise_petsc_key).as_deref() == Some(&want))
+                    {
+                        key = k.clone();
+                    }
+                }
+                if last {
+                    m.insert(key, value);
+                    return Ok(());
+                }
+                node = m.entry(key).or_insert(Value::Null);
+            }
+            Value::Sequence(s) => {
+                let len = s.len();
+                if !is_index {
+                    return Err(CaseError::new(
+                        path,
+                        format!("--set: {here} is a list; index it with a number (0..{len}), not `{seg}`"),
+                    ));
+                }
+                let slot = seg.parse::<usize>().ok().and_then(|idx| s.get_mut(idx));
+                let Some(slot) = slot else {
+                    return Err(CaseError::new(
+                        path,
+                        format!("--set: index {seg} is out of range; {here} has {len} entries"),
+                    ));
+                };
+                if last {
+                    *slot = value;
+                    return Ok(());
+                }
+                node = slot;
+            }
+            other => {
+                let what = if is_index { "a list" } else { "a mapping" };
+                let shown = match other {
+                    Value::Bool(_) | Value::Number(_) | Value::String(_) => {
+                        format!("{} ({})", kind_of(other), short(other))
+                    }
+                    _ => kind_of(other).to_string(),
+                };
+                return Err(CaseError::new(
+                    path,
+                    format!("--set: {here} is {shown}, not {what}; it cannot be indexed with `{seg}`"),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+// ------------------------------------------------------------------------------------------------
+// Small checks and formatting
+// ------------------------------------------------------------------------------------------------
+
+/// Formats a number for messages: `-0.01`, `1e-10`, `NaN`, `inf`.
+pub fn fmt_num(v: f64) -> String {
+    if v.is_nan() {
+        "NaN".to_string()
+    } else if v.is_infinite() {
+        if v > 0.0 { "inf" } else { "-inf" }.to_string()
+    } else if v != 0.0 && (v.abs() < 1e-4 || v.abs() >= 1e7) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
+fn fmt_pt(p: [f64; 2]) -> String {
+    format!("[{}, {}]", fmt_num(p[0]), fmt_num(p[1]))
+}
+
+fn check_finite(key: &str, v: f64) -> Result<(), CaseError> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(CaseError::new(
+            key,
+            format!("{} is not allowed; must be a finite number", fmt_num(v)),
+        ))
+    }
+}
+
+fn check_finite_pt(key: &str, p: [f64; 2]) -> Result<(), CaseError> {
+    for (i, &x) in p.iter().enumerate() {
+        check_finite(&format!("{key}[{i}]"), x)?;
+    }
+    Ok(())
+}
+
+fn check_positive(key: &str, v: f64) -> Result<(), CaseError> {
+    check_finite(key, v)?;
+    if v > 0.0 {
+        Ok(())
+    } else {
+        Err(CaseError::new(
+            key,
+            format!("{} is not allowed; must be > 0", fmt_num(v)),
+        ))
+    }
+}
+
+/// `upper[i] > lower[i]` for each component.
+fn check_above(
+    key: &str,
+    upper: [f64; 2],
+    lower_key: &str,
+    lower: [f64; 2],
+) -> Result<(), CaseError> {
+    for i in 0..2 {
+        if upper[i] <= lower[i] || upper[i].is_nan() || lower[i].is_nan() {
+            return Err(CaseError::new(
+                format!("{key}[{i}]"),
+                format!(
+                    "{} is not allowed; must be > {lower_key}[{i}] = {}",
+                    fmt_num(upper[i]),
+                    fmt_num(lower[i])
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+// ------------------------------------------------------------------------------------------------
+// Tests
+// ------------------------------------------------------------------------------------------------
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const VALID: &str = "\
+name: translate-disc        # optional; default = file stem of the case file
+domain:
+  lower: [0.0, 0.0]         # m, box corner
+  upper: [1.0, 1.0]
+mesh:
+  cells: [32, 32]
+  element: quad
+  refine: 1
+bodies:
+  - disc: {center: [0.3, 0.5], radius: 0.15}
+  - rectangle: {lower: [0.1, 0.1], upper: [0.4, 0.3]}
+phase_field:
+  width_cells: 1.5
+velocity:
+  uniform: [0.2, 0.0]
+time:
+  t_end: 1.0
+  dt: 0.01
+  adaptive: true
+  dt_max: null
+  rtol: 1.0e-4
+  max_steps: 1000000
+output:
+  fields: true
+petsc:
+  ksp_type: preonly
+  -pc_type: lu
+  snes_rtol: 1e-8
+  snes_monitor:
+  ts_adapt_monitor: ''
+  snes_max_it: 20
+  ts_exact_final_time: true
+";
+
+    const MINIMAL: &str = "\
+domain: {lower: [0, 0], upper: [2, 1]}
+mesh: {cells: [20, 10]}
+bodies: [{disc: {center: [0.5, 0.5], radius: 0.2}}]
+velocity: {rotation: {center: [1, 0.5], omega: 1}}
+time: {t_end: 2, dt: 0.1}
+";
+
+    fn s(v: &[&str]) -> Vec<String> {
+        v.iter().map(|x| x.to_string()).collect()
+    }
+
+    fn err(yaml: &str, sets: &[&str]) -> String {
+        match parse(yaml, "test", &s(sets)) {
+            Ok(c) => panic!("expected an error, got {c:?}"),
+            Err(e) => e.to_string(),
+        }
+    }
+
+    #[test]
+    fn valid_case_parses_and_resolves_defaults() {
+        let c = parse(VALID, "ignored", &[]).unwrap();
+        assert_eq!(c.name, "translate-disc");
+        assert_eq!(c.domain.upper, [1.0, 1.0]);
+        assert_eq!(c.mesh.cells, [32, 32]);
+        assert_eq!(c.mesh.element, Element::Quad);
+        assert_eq!(c.mesh.refine, 1);
+        assert_eq!(c.bodies.len(), 2);
+        assert_eq!(
+            c.bodies[0],
+            Body::Disc {
+                center: [0.3, 0.5],
+                radius: 0.15
+            }
+        );
+        assert_eq!(c.phase_field.width_cells, Some(1.5));
+        assert_eq!(c.phase_field.width, None);
+        assert_eq!(c.velocity, Velocity::Uniform([0.2, 0.0]));
+        assert_eq!(c.time.dt_min, 1e-10);
+        assert_eq!(c.time.dt_max, None);
+        assert_eq!(c.time.atol, 1e-4);
+        assert_eq!(c.output.dir, PathBuf::from("out/translate-disc"));
+        assert!((c.output.interval - 0.1).abs() < 1e-15);
+        assert!(c.output.fields);
+        assert_eq!(
+            c.petsc.0,
+            vec![
+                ("-ksp_type".to_string(), "preonly".to_string()),
+                ("-pc_type".to_string(), "lu".to_string()),
+                ("-snes_rtol".to_string(), "1e-8".to_string()),
+                ("-snes_monitor".to_string(), "".to_string()),
+                ("-ts_adapt_monitor".to_string(), "".to_string()),
+                ("-snes_max_it".to_string(), "20".to_string()),
+                ("-ts_exact_final_time".to_string(), "true".to_string()),
+            ]
+        );
+        assert_eq!(c.petsc.get("pc_type"), Some("lu"));
+        assert_eq!(&c.petsc.args()[..4], &["-ksp_type", "preonly", "-pc_type", "lu"]);
+        let h = c.cell_size();
+        assert!((h[0] - 1.0 / 64.0).abs() < 1e-15 && (h[1] - 1.0 / 64.0).abs() < 1e-15);
+        assert!((c.interface_width() - 1.5 / 64.0).abs() < 1e-15);
+        // φ₀ is 1 deep inside, ½ on the boundary, 0 far outside.
+        assert!(c.initial_phase([0.3, 0.5]) > 0.999);
+        assert!((c.initial_phase([0.45, 0.5]) - 0.5).abs() < 1e-12);
+        assert!(c.initial_phase([0.9, 0.9]) < 1e-6);
+        assert!(c.signed_distance([0.25, 0.2]) < 0.0);
+    }
+
+    #[test]
+    fn minimal_case_fills_all_defaults() {
+        let c = parse(MINIMAL, "spin", &[]).unwrap();
+        assert_eq!(c.name, "spin");
+        assert_eq!(c.mesh.element, Element::Quad);
+        assert_eq!(c.mesh.refine, 0);
+        assert_eq!(c.phase_field, PhaseField::default());
+        assert!(c.time.adaptive);
+        assert_eq!(c.time.dt_min, 2e-10);
+        assert_eq!(c.time.rtol, 1e-4);
+        assert_eq!(c.time.max_steps, 1_000_000);
+        assert_eq!(c.output.dir, PathBuf::from("out/spin"));
+        assert_eq!(c.output.interval, 0.2);
+        assert!(c.output.fields);
+        assert!(c.petsc.is_empty());
+        assert_eq!(c.cell_size(), [0.1, 0.1]);
+        assert!((c.interface_width() - 0.1).abs() < 1e-15);
+        let v = c.velocity.at([1.0, 1.5]);
+        assert_eq!(v, [-1.0, 0.0]); // counter-clockwise
+        // Width in metres instead.
+        let c = parse(MINIMAL, "spin", &s(&["phase_field.width=0.03"])).unwrap();
+        assert_eq!(c.phase_field.width, Some(0.03));
+        assert_eq!(c.phase_field.width_cells, None);
+        assert_eq!(c.interface_width(), 0.03);
+        // Tagged enum form is accepted too.
+        let tagged = MINIMAL.replace("{disc: {center", "!disc {center");
+        let tagged = tagged.replace("radius: 0.2}}]", "radius: 0.2}]");
+        assert_eq!(parse(&tagged, "spin", &[]).unwrap().bodies, c.bodies);
+    }
+
+    #[test]
+    fn round_trip_to_yaml_and_json() {
+        for text in [VALID, MINIMAL] {
+            let c = parse(text, "rt", &[]).unwrap();
+            let y = c.to_yaml();
+            assert!(y.contains("- disc:"), "{y}");
+            assert!(y.contains("  lower: [0"), "{y}");
+            assert!(!y.contains('!'), "{y}");
+            let back = parse(&y, "other-name", &[]).unwrap_or_else(|e| panic!("{e}\n{y}"));
+            assert_eq!(back, c, "{y}");
+            let j = c.to_json();
+            assert_eq!(j["name"], serde_json::json!(c.name));
+            assert_eq!(j["time"]["t_end"], serde_json::json!(c.time.t_end));
+        }
+        let c = parse(VALID, "rt", &[]).unwrap();
+        let j = c.to_json();
+        assert_eq!(j["bodies"][0]["disc"]["radius"], serde_json::json!(0.15));
+        assert_eq!(j["velocity"]["uniform"], serde_json::json!([0.2, 0.0]));
+        assert_eq!(j["petsc"]["-pc_type"], serde_json::json!("lu"));
+        assert_eq!(j["petsc"]["-snes_monitor"], serde_json::Value::Null);
+    }
+
+    #[test]
+    fn unknown_keys_get_suggestions() {
+        assert_eq!(
+            err(&VALID.replace("  cells:", "  cels:"), &[]),
+            "mesh.cels: unknown key `cels`; did you mean `cells`? allowed: cells, element, refine"
+        );
+        assert_eq!(
+            err(&VALID.replace("time:", "tiem:"), &[]),
+            "tiem: unknown key `tiem`; did you mean `time`? allowed: name, domain, mesh, bodies, \
+             phase_field, velocity, time, output, petsc"
+        );
+        assert_eq!(
+            err(&format!("{VALID}colour: red\n"), &[]),
+            "colour: unknown key `colour`; allowed: name, domain, mesh, bodies, phase_field, \
+             velocity, time, output, petsc"
+        );
+        assert_eq!(
+            err(&VALID.replace("radius: 0.15", "radius: 0.15, radus: 1"), &[]),
+            "bodies[0].disc.radus: unknown key `radus`; did you mean `radius`? allowed: center, radius"
+        );
+        assert_eq!(
+            err(&VALID.replace("- disc:", "- disk:"), &[]),
+            "bodies[0]: unknown body kind `disk`; did you mean `disc`? allowed: disc, rectangle"
+        );
+        assert_eq!(
+            err(&VALID.replace("element: quad", "element: hex"), &[]),
+            "mesh.element: unknown element `hex`; allowed: quad, tri"
+        );
+    }
+
+    #[test]
+    fn enum_shape_errors() {
+        assert_eq!(
+            err(VALID, &["velocity={uniform: [1, 0], rotation: {center: [0, 0], omega: 1}}"]),
+            "velocity: found 2 keys (uniform, rotation); give exactly one of `uniform`, `rotation`"
+        );
+        assert_eq!(
+            err(VALID, &["velocity={}"]),
+            "velocity: found an empty mapping; give exactly one of `uniform`, `rotation`"
+        );
+        assert_eq!(
+            err(VALID, &["velocity=[1, 2]"]),
+            "velocity: invalid type: sequence, expected one of `uniform`, `rotation` (e.g. `uniform: ...`)"
+        );
+        assert_eq!(
+            err(VALID, &["velocity.uniform=[1, 2, 3]"]),
+            "velocity.uniform: invalid length 3, expected a list of 2 entries"
+        );
+        assert_eq!(
+            err(VALID, &["velocity=uniform"]),
+            "velocity.uniform: invalid type: unit variant, expected a value after the kind (e.g. `uniform: [0.1, 0]`)"
+        );
+        assert_eq!(
+            err(&format!("{VALID}\"a.b\": 1\n"), &[]),
+            "a.b: unknown key `a.b`; allowed: name, domain, mesh, bodies, phase_field, velocity, time, output, petsc"
+        );
+        assert_eq!(
+            err(VALID, &["mesh.element=Quad"]),
+            "mesh.element: unknown element `Quad`; did you mean `quad`? allowed: quad, tri"
+        );
+        assert_eq!(err(VALID, &["time="]), "time.t_end: required key is missing");
+    }
+
+    #[test]
+    fn round_trip_awkward_strings() {
+        let names = [
+            "a: b # c", "x\ny", "- dash", "null", "true", "1.5", "'q'", "\"dq\"", "é ü 漢",
+            "[x]", "{y}", "!tag", "&anchor", "*alias", "  padded  ", "tab\there", "%percent",
+            "a long name with many words that a YAML emitter might want to fold over several \
+             lines because it is longer than eighty characters",
+        ];
+        for name in names {
+            let mut c = parse(VALID, "t", &[]).unwrap();
+            c.name = name.to_string();
+            c.output.dir = PathBuf::from(format!("out/{name}"));
+            if !name.chars().any(char::is_control) {
+                c.petsc.set("options_left", name);
+            }
+            c.petsc.set("x:y", "");
+            c.validate().unwrap();
+            let y = c.to_yaml();
+            let back = parse(&y, "t", &[]).unwrap_or_else(|e| panic!("{e}\n{y}"));
+            assert_eq!(back, c, "{y}");
+        }
+    }
+
+    #[test]
+    fn type_errors_name_the_path() {
+        assert_eq!(
+            err(&VALID.replace("dt: 0.01", "dt: abc"), &[]),
+            "time.dt: invalid type: string \"abc\", expected f64"
+        );
+        assert_eq!(
+            err(&VALID.replace("cells: [32, 32]", "cells: [32, x]"), &[]),
+            "mesh.cells[1]: invalid type: string \"x\", expected u32"
+        );
+        assert_eq!(
+            err(&VALID.replace("cells: [32, 32]", "cells: [32]"), &[]),
+            "mesh.cells: invalid length 1, expected a list of 2 entries"
+        );
+        assert_eq!(
+            err(&VALID.replace("radius: 0.15", "radius: 1e400"), &[]),
+            "bodies[0].disc.radius: 1e400 is not allowed; numbers must be finite (|x| < 1.8e308)"
+        );
+        let e = err(&VALID.replace("  uniform: [0.2, 0.0]", "  uniform: [0.2, 0.0]\n  rotation: {center: [0, 0], omega: 1}"), &[]);
+        assert!(e.starts_with("velocity: ") && e.contains("exactly one"), "{e}");
+        let e = err(&VALID.replace("snes_max_it: 20", "snes_max_it: [1, 2]"), &[]);
+        assert!(e.starts_with("petsc.snes_max_it: invalid type: sequence"), "{e}");
+        assert_eq!(
+            err(&VALID.replace("-pc_type: lu", "-pc_type: lu\n  pc_type: ilu"), &[]),
+            "petsc: option `-pc_type` is given twice (with and without the leading '-'); give \
+             each option once"
+        );
+        assert_eq!(
+            err("domain: {lower: [0, 0], upper: [1, 1]}\n1: x\n", &[]),
+            "key 1 (a number) is not allowed; keys must be names"
+        );
+    }
+
+    #[test]
+    fn missing_sections_and_keys() {
+        assert_eq!(
+            err(&MINIMAL.replace("time: {t_end: 2, dt: 0.1}\n", ""), &[]),
+            "time: required section is missing"
+        );
+        assert_eq!(
+            err(&MINIMAL.replace("t_end: 2, ", ""), &[]),
+            "time.t_end: required key is missing"
+        );
+        assert!(err("", &[]).contains("is empty"));
+        assert!(err("- a\n- b\n", &[]).contains("must be a mapping of sections"));
+    }
+
+    #[test]
+    fn range_errors_name_key_value_and_rule() {
+        assert_eq!(
+            err(&VALID.replace("dt: 0.01", "dt: -0.01"), &[]),
+            "time.dt: -0.01 is not allowed; must be > 0"
+        );
+        assert_eq!(
+            err(&VALID.replace("dt: 0.01", "dt: 2"), &[]),
+            "time.dt: 2 is not allowed; must be <= time.t_end = 1"
+        );
+        assert_eq!(
+            err(VALID, &["time.dt_max=0.001"]),
+            "time.dt_max: 0.001 is not allowed; must be >= time.dt = 0.01 (or null for no limit)"
+        );
+        assert_eq!(
+            err(VALID, &["time.dt_min=0.1"]),
+            "time.dt_min: 0.1 is not allowed; must be <= time.dt = 0.01"
+        );
+        assert_eq!(
+            err(VALID, &["time.adaptive=false", "time.max_steps=10"]),
+            "time.max_steps: 10 is not allowed; the fixed step time.dt = 0.01 needs 100 steps to \
+             reach time.t_end = 1"
+        );
+        assert!(parse(VALID, "t", &s(&["time.adaptive=false", "time.max_steps=100"])).is_ok());
+        assert_eq!(
+            err(VALID, &["domain.upper=[1, 0]"]),
+            "domain.upper[1]: 0 is not allowed; must be > domain.lower[1] = 0"
+        );
+        assert_eq!(
+            err(VALID, &["mesh.cells=[0, 32]"]),
+            "mesh.cells[0]: 0 is not allowed; must be in 1..=4096"
+        );
+        assert_eq!(
+            err(VALID, &["mesh.cells.1=5000"]),
+            "mesh.cells[1]: 5000 is not allowed; must be in 1..=4096"
+        );
+        assert_eq!(
+            err(VALID, &["mesh.refine=7"]),
+            "mesh.refine: 7 is not allowed; must be in 0..=6"
+        );
+        assert_eq!(
+            err(VALID, &["bodies.1.rectangle.upper=[0.05, 0.3]"]),
+            "bodies[1].rectangle.upper[0]: 0.05 is not allowed; must be > bodies[1].rectangle.lower[0] = 0.1"
+        );
+        assert_eq!(
+            err(VALID, &["bodies.0.disc.radius=0"]),
+            "bodies[0].disc.radius: 0 is not allowed; must be > 0"
+        );
+        assert_eq!(err(VALID, &["bodies=[]"]), "bodies: an empty list is not allowed; give at least one body (disc or rectangle)");
+        assert_eq!(
+            err(VALID, &["phase_field.width=0.02"]),
+            "phase_field: both `width` and `width_cells` are given; give exactly one (width in m, \
+             or width_cells in cells of the finest mesh)"
+        );
+        assert_eq!(
+            err(VALID, &["phase_field.width_cells=-1"]),
+            "phase_field.width_cells: -1 is not allowed; must be > 0"
+        );
+        assert_eq!(
+            err(VALID, &["output.interval=0"]),
+            "output.interval: 0 is not allowed; must be > 0"
+        );
+        assert_eq!(err(VALID, &["output.dir=''"]), "output.dir: an empty path is not allowed; must name a directory");
+        assert_eq!(err(VALID, &["name=' '"]), "name: \" \" is not allowed; must be a non-empty name");
+        assert_eq!(
+            err(VALID, &["time.rtol=0"]),
+            "time.rtol: 0 is not allowed; must be > 0"
+        );
+        assert_eq!(
+            err(VALID, &["time.max_steps=0"]),
+            "time.max_steps: 0 is not allowed; must be >= 1"
+        );
+        let e = err(VALID, &["petsc.ksp type=gmres"]);
+        assert!(e.starts_with("petsc.-ksp type: option name \"-ksp type\" is not allowed"), "{e}");
+        let e = err(VALID, &["petsc.--x=1"]);
+        assert!(e.starts_with("petsc.--x: option name"), "{e}");
+    }
+
+    #[test]
+    fn missing_file_names_the_path() {
+        let p = Path::new("/nonexistent/dir/no-such-case.yaml");
+        let e = load(p, &[]).unwrap_err();
+        assert_eq!(e.key, "");
+        assert!(
+            e.to_string()
+                .starts_with("cannot read case file `/nonexistent/dir/no-such-case.yaml`: "),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn load_uses_file_stem_and_reports_yaml_location() {
+        let dir = std::env::temp_dir().join(format!("rmt-case-test-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("my-disc.yaml");
+        std::fs::write(&p, VALID.replace("name: translate-disc", "")).unwrap();
+        let c = load(&p, &s(&["mesh.refine=0"])).unwrap();
+        assert_eq!(c.name, "my-disc");
+        assert_eq!(c.output.dir, PathBuf::from("out/my-disc"));
+        assert_eq!(c.mesh.refine, 0);
+        let bad = dir.join("bad.yaml");
+        std::fs::write(&bad, "domain:\n  lower: [0, 0\n  upper: [1, 1]\nmesh: {cells: [1, 1]}\n")
+            .unwrap();
+        let e = load(&bad, &[]).unwrap_err().to_string();
+        assert!(e.starts_with(&format!("{}: malformed YAML at line ", bad.display())), "{e}");
+        assert!(e.contains("column"), "{e}");
+        let e = err("a: 1\na: 2\n", &[]);
+        assert_eq!(
+            e,
+            "case `test`: a key is given twice in the mapping that starts at line 1, column 1: \
+             duplicate entry with key \"a\""
+        );
+        let e = err(&VALID.replace("refine: 1", "refine: 99999999999999999999"), &[]);
+        assert_eq!(
+            e,
+            "case `test`: malformed YAML at line 8, column 11: mesh.refine: integer \
+             99999999999999999999 is out of range; integers must fit in 64 bits (write a float \
+             such as 1e20 where a real number is meant)"
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn set_overrides() {
+        let c = parse(
+            VALID,
+            "t",
+            &s(&[
+                "time.dt=0.005",
+                "mesh.cells=[64, 48]",
+                "bodies.0.disc.radius=0.2",
+                "bodies.1.rectangle.lower.1=0.05",
+                "time.adaptive=false",
+                "petsc.pc_type=ilu",
+                "petsc.snes_type=newtonls",
+                "petsc.-ts_monitor=",
+                "velocity={rotation: {center: [0.5, 0.5], omega: 2}}",
+                "name=renamed",
+            ]),
+        )
+        .unwrap();
+        assert_eq!(c.time.dt, 0.005);
+        assert_eq!(c.mesh.cells, [64, 48]);
+        assert_eq!(
+            c.bodies[0],
+            Body::Disc {
+                center: [0.3, 0.5],
+                radius: 0.2
+            }
+        );
+        assert_eq!(
+            c.bodies[1],
+            Body::Rectangle {
+                lower: [0.1, 0.05],
+                upper: [0.4, 0.3]
+            }
+        );
+        assert!(!c.time.adaptive);
+        // -pc_type replaced in place (file had `-pc_type`), new options appended.
+        assert_eq!(c.petsc.0[1], ("-pc_type".to_string(), "ilu".to_string()));
+        assert_eq!(c.petsc.get("snes_type"), Some("newtonls"));
+        assert_eq!(c.petsc.get("-ts_monitor"), Some(""));
+        assert_eq!(c.velocity, Velocity::Rotation { center: [0.5, 0.5], omega: 2.0 });
+        assert_eq!(c.name, "renamed");
+        assert_eq!(c.output.dir, PathBuf::from("out/renamed"));
+        // Creating sections that are absent.
+        let c = parse(MINIMAL, "m", &s(&["petsc.ksp_type=gmres", "output.interval=0.5"])).unwrap();
+        assert_eq!(c.petsc.0, vec![("-ksp_type".to_string(), "gmres".to_string())]);
+        assert_eq!(c.output.interval, 0.5);
+        // Creating the whole case from nothing but overrides.
+        let c = parse(
+            "",
+            "from-sets",
+            &s(&[
+                "domain={lower: [0, 0], upper: [1, 1]}",
+                "mesh.cells=[8, 8]",
+                "bodies=[{disc: {center: [0.5, 0.5], radius: 0.1}}]",
+                "velocity.uniform=[1, 0]",
+                "time.t_end=1",
+                "time.dt=0.1",
+            ]),
+        )
+        .unwrap();
+        assert_eq!(c.mesh.cells, [8, 8]);
+    }
+
+    #[test]
+    fn set_errors() {
+        assert_eq!(
+            err(VALID, &["time.dt"]),
+            "--set: `time.dt` is not allowed; must be key.path=value (e.g. time.dt=0.005)"
+        );
+        assert!(err(VALID, &["=1"]).starts_with("--set: `=1` is not allowed"));
+        assert!(err(VALID, &["time..dt=1"]).starts_with("--set: `time..dt=1` is not allowed"));
+        assert_eq!(
+            err(VALID, &["bodies.5.disc.radius=0.2"]),
+            "bodies.5.disc.radius: --set: index 5 is out of range; `bodies` has 2 entries"
+        );
+        assert_eq!(
+            err(VALID, &["mesh.0=1"]),
+            "mesh.0: --set: `mesh` is a mapping, not a list; it cannot be indexed with 0"
+        );
+        assert_eq!(
+            err(VALID, &["time.dt.x=1"]),
+            "time.dt.x: --set: `time.dt` is a number (0.01), not a mapping; it cannot be indexed with `x`"
+        );
+        assert_eq!(
+            err(VALID, &["bodies.first=1"]),
+            "bodies.first: --set: `bodies` is a list; index it with a number (0..2), not `first`"
+        );
+        assert!(err(VALID, &["mesh.cells=[1,"]).starts_with("mesh.cells: --set value `[1,` is not valid YAML"));
+        assert_eq!(
+            err(VALID, &["time.dt=abc"]),
+            "time.dt: invalid type: string \"abc\", expected f64"
+        );
+        assert_eq!(
+            err(VALID, &["bodies.99999999999999999999999=1"]),
+            "bodies.99999999999999999999999: --set: index 99999999999999999999999 is out of range; `bodies` has 2 entries"
+        );
+    }
+
+    #[test]
+    fn bodies_outside_the_domain() {
+        assert_eq!(
+            err(VALID, &["bodies.0.disc.center=[1.5, 0.5]", "bodies.0.disc.radius=0.4"]),
+            "bodies[0].disc: the disc with center [1.5, 0.5] and radius 0.4 lies entirely outside \
+             the domain [0, 0] .. [1, 1]; a body must overlap the domain (it may extend past its \
+             boundary)"
+        );
+        assert_eq!(
+            err(VALID, &["bodies.1.rectangle={lower: [-1, 0.2], upper: [0, 0.4]}"]),
+            "bodies[1].rectangle: the rectangle from [-1, 0.2] to [0, 0.4] lies entirely outside \
+             the domain [0, 0] .. [1, 1]; a body must overlap the domain (it may extend past its \
+             boundary)"
+        );
+        // Outside near a corner, although its bounding box overlaps.
+        assert!(err(VALID, &["bodies.0.disc={center: [1.3, 1.3], radius: 0.4}"])
+            .starts_with("bodies[0].disc: the disc"));
+        // Partly outside (a bar clamped in the wall) is fine.
+        let c = parse(
+            VALID,
+            "t",
+            &s(&[
+                "bodies.1.rectangle={lower: [-0.2, 0.4], upper: [0.6, 0.6]}",
+                "bodies.0.disc.center=[1.0, 0.5]",
+            ]),
+        )
+        .unwrap();
+        assert_eq!(c.bodies.len(), 2);
+    }
+
+    #[test]
+    fn tri_is_rejected() {
+        assert_eq!(
+            err(&VALID.replace("element: quad", "element: tri"), &[]),
+            "mesh.element: `tri` is not available yet (triangles arrive with interface-driven \
+             refinement); allowed: quad"
+        );
+    }
+
+    #[test]
+    fn non_finite_numbers_are_rejected() {
+        assert_eq!(
+            err(&VALID.replace("radius: 0.15", "radius: .nan"), &[]),
+            "bodies[0].disc.radius: NaN is not allowed; numbers must be finite"
+        );
+        assert_eq!(
+            err(VALID, &["time.t_end=.inf"]),
+            "time.t_end: inf is not allowed; numbers must be finite"
+        );
+        assert_eq!(
+            err(VALID, &["petsc.snes_rtol=-.inf"]),
+            "petsc.snes_rtol: -inf is not allowed; numbers must be finite"
+        );
+        assert_eq!(
+            err(VALID, &["velocity.uniform=[.nan, 0]"]),
+            "velocity.uniform[0]: NaN is not allowed; numbers must be finite"
+        );
+        // Also for a case built in code.
+        let mut c = parse(VALID, "t", &[]).unwrap();
+        c.time.rtol = f64::NAN;
+        assert_eq!(
+            c.validate().unwrap_err().to_string(),
+            "time.rtol: NaN is not allowed; must be a finite number"
+        );
+    }
+
+    /// Deterministic xorshift generator for the fuzz test.
+    struct Rng(u64);
+    impl Rng {
+        fn next(&mut self) -> u64 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            self.0
+        }
+        fn below(&mut self, n: usize) -> usize {
+            if n == 0 {
+                0
+            } else {
+                (self.next() % n as u64) as usize
+            }
+        }
+    }
+
+    fn mutate(text: &str, rng: &mut Rng) -> String {
+        let lines: Vec<&str> = text.lines().collect();
+        match rng.below(7) {
+            0 => {
+                // delete a char
+                let chars: Vec<char> = text.chars().collect();
+                let i = rng.below(chars.len());
+                chars
+                    .iter()
+                    .enumerate()
+                    .filter(|(j, _)| *j != i)
+                    .map(|(_, c)| c)
+                    .collect()
+            }
+            1 => {
+                // duplicate a line
+                let i = rng.below(lines.len());
+                let mut out: Vec<&str> = lines.clone();
+                out.insert(i, lines[i]);
+                out.join("\n")
+            }
+            2 | 3 => {
+                // replace a number
+                let repl = ["-1", "0", "\"x\"", "1e400", "-0.0", ".nan", "99999999999999999999"]
+                    [rng.below(7)];
+                let bytes = text.as_bytes();
+                let starts: Vec<usize> = (0..bytes.len())
+                    .filter(|&i| {
+                        bytes[i].is_ascii_digit() && (i == 0 || !bytes[i - 1].is_ascii_alphanumeric() && bytes[i - 1] != b'.')
+                    })
+                    .collect();
+                let i = starts[rng.below(starts.len())];
+                let mut j = i;
+                while j < bytes.len() && (bytes[j].is_ascii_digit() || b".eE-+".contains(&bytes[j])) {
+                    j += 1;
+                }
+                format!("{}{}{}", &text[..i], repl, &text[j..])
+            }
+            4 => {
+                // swap the keys of two lines
+                let keyed: Vec<usize> = (0..lines.len()).filter(|&i| lines[i].contains(':')).collect();
+                let a = keyed[rng.below(keyed.len())];
+                let b = keyed[rng.below(keyed.len())];
+                let (ka, ra) = lines[a].split_once(':').unwrap();
+                let (kb, rb) = lines[b].split_once(':').unwrap();
+                let mut out: Vec<String> = lines.iter().map(|l| l.to_string()).collect();
+                out[a] = format!("{}:{}", kb.trim_start(), ra);
+                out[a] = format!("{}{}", &ka[..ka.len() - ka.trim_start().len()], out[a]);
+                out[b] = format!("{}{}:{}", &kb[..kb.len() - kb.trim_start().len()], ka.trim_start(), rb);
+                out.join("\n")
+            }
+            5 => {
+                // delete a line
+                let i = rng.below(lines.len());
+                let mut out = lines.clone();
+                out.remove(i);
+                out.join("\n")
+            }
+            _ => {
+                // insert a YAML-significant char
+                let c = [':', '[', '{', '-', '\t', '!', '&', '*', ' ', '\n', '#', '\'', 'é'][rng.below(13)];
+                let chars: Vec<char> = text.chars().collect();
+                let i = rng.below(chars.len() + 1);
+                let mut out: String = chars[..i].iter().collect();
+                out.push(c);
+                out.extend(&chars[i..]);
+                out
+            }
+        }
+    }
+
+    #[test]
+    fn mutation_fuzz_never_panics() {
+        let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
+        let (mut ok, mut failed) = (0, 0);
+        for round in 0..300 {
+            let mut text = VALID.to_string();
+            for _ in 0..1 + round % 3 {
+                text = mutate(&text, &mut rng);
+            }
+            let sets = match round % 5 {
+                0 => vec![],
+                1 => s(&["bodies.1.rectangle.lower.0=-5"]),
+                2 => s(&["mesh.cells.1=[1]"]),
+                3 => s(&["petsc.x.y=1"]),
+                _ => s(&["time=3"]),
+            };
+            let t = text.clone();
+            let result = std::panic::catch_unwind(move || parse(&t, "fuzz", &sets));
+            match result {
+                Ok(Ok(c)) => {
+                    ok += 1;
+                    // A case that parsed must round-trip.
+                    let again = parse(&c.to_yaml(), "fuzz", &[]);
+                    assert_eq!(again.as_ref().ok(), Some(&c), "round trip of mutated case:\n{text}");
+                }
+                Ok(Err(e)) => {
+                    failed += 1;
+                    if std::env::var_os("CASE_FUZZ_PRINT").is_some() {
+                        println!("{e}");
+                    }
+                    assert!(!e.message.is_empty());
+                }
+                Err(_) => panic!("parse panicked on:\n{text}"),
+            }
+        }
+        assert!(ok > 0 && failed > 0, "ok {ok}, failed {failed}");
+    }
+}

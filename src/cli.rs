@@ -1,0 +1,151 @@
+//! The command line: `rmt-petsc case.yaml [--out DIR] [--set key.path=value ...] [PETSc options]`
+//! and `rmt-petsc check case.yaml`.
+use crate::run::{load_case, run, RunOptions};
+use clap::{Args, Parser, Subcommand};
+use std::path::PathBuf;
+
+const AFTER_HELP: &str = "\
+PETSc options follow the case file and rmt-petsc's own options (or come after `--`); they \
+override the case file's `petsc:` section. Examples:
+  mpirun -n 2 rmt-petsc cases/translate_disc.yaml
+  rmt-petsc cases/rotate_disc.yaml --set mesh.refine=1 --out out/fine -ts_monitor -snes_converged_reason
+  rmt-petsc check cases/rotate_disc.yaml --set time.t_end=2
+
+Outputs in the output directory: fields.h5 + fields.xmf (open fields.xmf in ParaView),
+diagnostics.csv (one row per accepted step), summary.json (\"complete\": true only for a run
+that reached t_end). Exit codes: 0 success, 1 run failure, 2 bad input.";
+
+#[derive(Parser, Debug)]
+#[command(name = "rmt-petsc", version, about = "Eulerian finite-strain solids: phase field + reference map on a fixed grid (PETSc)", after_help = AFTER_HELP, args_conflicts_with_subcommands = true)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Option<Command>,
+    #[command(flatten)]
+    pub run: RunArgs,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Validate a case and print it fully resolved (defaults filled in), without running.
+    Check(CaseArgs),
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct CaseArgs {
+    /// The case file (YAML).
+    pub case: PathBuf,
+    /// Override a case value: `--set mesh.refine=2`, `--set bodies.0.disc.radius=0.2`,
+    /// `--set petsc.pc_type=lu` (the value is YAML). Repeatable.
+    #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
+    pub sets: Vec<String>,
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct RunArgs {
+    /// The case file (YAML) to run.
+    pub case: Option<PathBuf>,
+    /// Output directory (overrides `output.dir`).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Override a case value (see `check --help`). Repeatable.
+    #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
+    pub sets: Vec<String>,
+    /// No per-step progress lines.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// Splits argv into rmt-petsc's arguments and PETSc's: PETSc's start at `--` or at the first
+/// single-dash option that is not one of ours (`-h`, `-q`, `-V`).
+pub fn split_args(args: &[String]) -> (Vec<String>, Vec<String>) {
+    let ours = ["-h", "-q", "-V"];
+    let mut mine = Vec::new();
+    let mut petsc = vec![args.first().cloned().unwrap_or_else(|| "rmt-petsc".into())];
+    let mut it = args.iter().skip(1);
+    mine.push(petsc[0].clone());
+    while let Some(a) = it.next() {
+        if a == "--" {
+            petsc.extend(it.cloned());
+            break;
+        }
+        let petsc_style = a.starts_with('-') && !a.starts_with("--") && a.len() > 2 && a.as_bytes()[1].is_ascii_alphabetic();
+        if petsc_style && !ours.contains(&a.as_str()) {
+            petsc.push(a.clone());
+            petsc.extend(it.cloned());
+            break;
+        }
+        mine.push(a.clone());
+    }
+    (mine, petsc)
+}
+
+/// The whole program; returns the process exit code.
+pub fn main(args: Vec<String>) -> i32 {
+    if std::env::var_os("SCOTCH_PTHREAD_NUMBER").is_none() {
+        // PT-Scotch can deadlock in DMPlexDistribute with its own threads.
+        std::env::set_var("SCOTCH_PTHREAD_NUMBER", "1");
+    }
+    let (mine, petsc_args) = split_args(&args);
+    let cli = match Cli::try_parse_from(&mine) {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return code;
+        }
+    };
+    if let Some(Command::Check(c)) = cli.command {
+        let opts = RunOptions { case_path: c.case, sets: c.sets, ..Default::default() };
+        return match load_case(&opts) {
+            Ok(case) => {
+                print!("{}", case.to_yaml());
+                0
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                e.exit_code()
+            }
+        };
+    }
+    let Some(case_path) = cli.run.case else {
+        eprintln!("error: no case file given; usage: rmt-petsc CASE.yaml [--out DIR] [--set KEY=VALUE ...] [PETSc options] (see --help)");
+        return 2;
+    };
+    let opts = RunOptions { case_path, out: cli.run.out, sets: cli.run.sets, progress: !cli.run.quiet };
+    // MPI first, PETSc second (the runtime drops them in reverse order).
+    let rt = match crate::petsc::Runtime::init(&petsc_args) {
+        Ok(rt) => rt,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return 1;
+        }
+    };
+    let world = rt.world();
+    use mpi::topology::Communicator;
+    let rank = world.rank();
+    let result = load_case(&opts).and_then(|case| run(&world, &case, opts.progress));
+    let code = match result {
+        Ok(r) if r.complete => {
+            if rank == 0 && opts.progress {
+                println!("done: {} (results in {})", r.reason, r.out_dir.display());
+            }
+            0
+        }
+        Ok(r) => {
+            if rank == 0 {
+                eprintln!("error: run incomplete: {} (last good state and diagnostics in {})", r.reason, r.out_dir.display());
+            }
+            1
+        }
+        Err(e) => {
+            if rank == 0 {
+                eprintln!("error: {e}");
+            }
+            e.exit_code()
+        }
+    };
+    drop(world);
+    drop(rt);
+    code
+}
+

@@ -1,0 +1,91 @@
+//! Per-step diagnostics (formulation §8): named columns, reduced over ranks.
+use mpi::collective::{CommunicatorCollectives, SystemOperation};
+use mpi::topology::SimpleCommunicator;
+
+/// How a column combines over ranks.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Reduce {
+    Sum,
+    Min,
+    Max,
+    /// Already global (time, dt, iteration counts, wall time).
+    None,
+}
+
+/// One row of `diagnostics.csv`: ordered, named values.
+#[derive(Debug, Clone, Default)]
+pub struct Row {
+    pub columns: Vec<(&'static str, f64)>,
+}
+
+impl Row {
+    pub fn push(&mut self, name: &'static str, v: f64) {
+        self.columns.push((name, v));
+    }
+    pub fn get(&self, name: &str) -> Option<f64> {
+        self.columns.iter().find(|(n, _)| *n == name).map(|(_, v)| *v)
+    }
+    pub fn header(&self) -> String {
+        self.columns.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(",")
+    }
+    pub fn line(&self) -> String {
+        self.columns.iter().map(|(_, v)| format!("{v:.12e}")).collect::<Vec<_>>().join(",")
+    }
+    pub fn to_json(&self) -> serde_json::Value {
+        let map = self.columns.iter().map(|(n, v)| (n.to_string(), json_number(*v))).collect();
+        serde_json::Value::Object(map)
+    }
+}
+
+/// JSON has no NaN or infinity: write them as null rather than an invalid file.
+pub fn json_number(v: f64) -> serde_json::Value {
+    serde_json::Number::from_f64(v).map(serde_json::Value::Number).unwrap_or(serde_json::Value::Null)
+}
+
+/// Local partial values being reduced into a [`Row`].
+pub struct Partial {
+    values: Vec<(&'static str, f64, Reduce)>,
+}
+
+impl Partial {
+    pub fn new() -> Self {
+        Partial { values: Vec::new() }
+    }
+    pub fn add(&mut self, name: &'static str, v: f64, how: Reduce) {
+        self.values.push((name, v, how));
+    }
+    /// Reduces every column over the communicator (one collective per kind of reduction).
+    pub fn reduce(self, world: &SimpleCommunicator) -> Row {
+        let pick = |r: Reduce| self.values.iter().filter(|c| c.2 == r).map(|c| c.1).collect::<Vec<f64>>();
+        let mut out = std::collections::HashMap::new();
+        for (how, op) in [(Reduce::Sum, SystemOperation::sum()), (Reduce::Min, SystemOperation::min()), (Reduce::Max, SystemOperation::max())] {
+            let local = pick(how);
+            if local.is_empty() {
+                continue;
+            }
+            let mut global = vec![0.0; local.len()];
+            world.all_reduce_into(&local[..], &mut global[..], op);
+            out.insert(how as u8, global);
+        }
+        let mut idx = [0usize; 4];
+        let mut row = Row::default();
+        for (name, v, how) in &self.values {
+            let value = match out.get(&(*how as u8)) {
+                Some(g) => {
+                    let i = &mut idx[*how as usize];
+                    *i += 1;
+                    g[*i - 1]
+                }
+                None => *v,
+            };
+            row.push(name, value);
+        }
+        row
+    }
+}
+
+impl Default for Partial {
+    fn default() -> Self {
+        Self::new()
+    }
+}

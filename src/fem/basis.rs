@@ -1,0 +1,246 @@
+//! Reference elements: Q1 on quadrilaterals (2×2 Gauss) and P1 on triangles (3-point rule).
+//!
+//! Nodes are numbered counter-clockwise. The mesh layer orders each cell's vertices that way.
+
+/// The element type is a parameter of the discretization, not a property of the code.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ElementKind {
+    /// Bilinear quadrilateral, nodes (−1,−1), (1,−1), (1,1), (−1,1).
+    Quad4,
+    /// Linear triangle, nodes (0,0), (1,0), (0,1).
+    Tri3,
+}
+
+/// A quadrature rule on the reference element.
+#[derive(Debug, Clone)]
+pub struct Quadrature {
+    pub points: Vec<[f64; 2]>,
+    pub weights: Vec<f64>,
+}
+
+impl ElementKind {
+    pub fn nodes(self) -> usize {
+        match self {
+            ElementKind::Quad4 => 4,
+            ElementKind::Tri3 => 3,
+        }
+    }
+
+    /// Reference node coordinates.
+    pub fn node_coords(self) -> &'static [[f64; 2]] {
+        match self {
+            ElementKind::Quad4 => &[[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]],
+            ElementKind::Tri3 => &[[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]],
+        }
+    }
+
+    /// Shape functions `N_a(ξ)` and their reference gradients `∂N_a/∂ξ`.
+    pub fn shape(self, p: [f64; 2], n: &mut [f64], dn: &mut [[f64; 2]]) {
+        match self {
+            ElementKind::Quad4 => {
+                for (a, c) in self.node_coords().iter().enumerate() {
+                    let (sx, sy) = (1.0 + c[0] * p[0], 1.0 + c[1] * p[1]);
+                    n[a] = 0.25 * sx * sy;
+                    dn[a] = [0.25 * c[0] * sy, 0.25 * c[1] * sx];
+                }
+            }
+            ElementKind::Tri3 => {
+                n[0] = 1.0 - p[0] - p[1];
+                n[1] = p[0];
+                n[2] = p[1];
+                dn[0] = [-1.0, -1.0];
+                dn[1] = [1.0, 0.0];
+                dn[2] = [0.0, 1.0];
+            }
+        }
+    }
+
+    /// Full rule: exact for the mass matrix of Q1 (2×2 Gauss) / degree 2 on triangles.
+    pub fn quadrature(self) -> Quadrature {
+        match self {
+            ElementKind::Quad4 => {
+                let g = 1.0 / 3f64.sqrt();
+                Quadrature {
+                    points: vec![[-g, -g], [g, -g], [g, g], [-g, g]],
+                    weights: vec![1.0; 4],
+                }
+            }
+            ElementKind::Tri3 => Quadrature {
+                points: vec![[1.0 / 6.0, 1.0 / 6.0], [2.0 / 3.0, 1.0 / 6.0], [1.0 / 6.0, 2.0 / 3.0]],
+                weights: vec![1.0 / 6.0; 3],
+            },
+        }
+    }
+
+    /// One-point rule (centroid): selective reduced integration of volumetric terms.
+    pub fn reduced_quadrature(self) -> Quadrature {
+        match self {
+            ElementKind::Quad4 => Quadrature { points: vec![[0.0, 0.0]], weights: vec![4.0] },
+            ElementKind::Tri3 => Quadrature { points: vec![[1.0 / 3.0, 1.0 / 3.0]], weights: vec![0.5] },
+        }
+    }
+}
+
+/// Shape values and physical gradients at the quadrature points of one cell.
+#[derive(Debug, Clone)]
+pub struct Geometry {
+    pub nodes: usize,
+    /// `n[q][a]`
+    pub n: Vec<[f64; 4]>,
+    /// `dn[q][a]` = ∇ₓ N_a at point q
+    pub dn: Vec<[[f64; 2]; 4]>,
+    /// physical position of point q
+    pub x: Vec<[f64; 2]>,
+    /// weight × |det ∂x/∂ξ|
+    pub jxw: Vec<f64>,
+}
+
+impl Geometry {
+    /// Isoparametric map of the cell with vertex coordinates `xe` (counter-clockwise).
+    /// Returns `None` for a degenerate or inverted cell.
+    pub fn new(kind: ElementKind, quad: &Quadrature, xe: &[[f64; 2]]) -> Option<Geometry> {
+        let nn = kind.nodes();
+        let mut g = Geometry {
+            nodes: nn,
+            n: Vec::with_capacity(quad.points.len()),
+            dn: Vec::with_capacity(quad.points.len()),
+            x: Vec::with_capacity(quad.points.len()),
+            jxw: Vec::with_capacity(quad.points.len()),
+        };
+        let mut n = [0.0; 4];
+        let mut dr = [[0.0; 2]; 4];
+        for (p, w) in quad.points.iter().zip(&quad.weights) {
+            kind.shape(*p, &mut n, &mut dr);
+            let mut jac = [[0.0; 2]; 2]; // ∂x_i/∂ξ_j
+            let mut x = [0.0; 2];
+            for a in 0..nn {
+                for i in 0..2 {
+                    x[i] += n[a] * xe[a][i];
+                    for j in 0..2 {
+                        jac[i][j] += xe[a][i] * dr[a][j];
+                    }
+                }
+            }
+            let det = jac[0][0] * jac[1][1] - jac[0][1] * jac[1][0];
+            if !(det > 0.0) {
+                return None;
+            }
+            let inv = [[jac[1][1] / det, -jac[0][1] / det], [-jac[1][0] / det, jac[0][0] / det]];
+            let mut dn = [[0.0; 2]; 4];
+            for a in 0..nn {
+                // ∇ₓN = J⁻ᵀ ∇_ξ N
+                dn[a] = [
+                    dr[a][0] * inv[0][0] + dr[a][1] * inv[1][0],
+                    dr[a][0] * inv[0][1] + dr[a][1] * inv[1][1],
+                ];
+            }
+            g.n.push(n);
+            g.dn.push(dn);
+            g.x.push(x);
+            g.jxw.push(w * det);
+        }
+        Some(g)
+    }
+
+    pub fn points(&self) -> usize {
+        self.jxw.len()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cell(kind: ElementKind) -> Vec<[f64; 2]> {
+        match kind {
+            // a skewed convex quad
+            ElementKind::Quad4 => vec![[0.1, 0.0], [1.2, 0.2], [1.0, 1.1], [0.0, 0.9]],
+            ElementKind::Tri3 => vec![[0.1, 0.0], [1.2, 0.2], [0.3, 1.1]],
+        }
+    }
+
+    #[test]
+    fn partition_of_unity_and_kronecker() {
+        for kind in [ElementKind::Quad4, ElementKind::Tri3] {
+            let (mut n, mut dn) = ([0.0; 4], [[0.0; 2]; 4]);
+            for (a, c) in kind.node_coords().iter().enumerate() {
+                kind.shape(*c, &mut n, &mut dn);
+                for b in 0..kind.nodes() {
+                    assert_eq!(n[b], if a == b { 1.0 } else { 0.0 });
+                }
+            }
+            kind.shape([0.13, 0.21], &mut n, &mut dn);
+            let s: f64 = n[..kind.nodes()].iter().sum();
+            let ds: [f64; 2] = [0, 1].map(|i| dn[..kind.nodes()].iter().map(|d| d[i]).sum());
+            assert!((s - 1.0).abs() < 1e-15 && ds[0].abs() < 1e-15 && ds[1].abs() < 1e-15);
+        }
+    }
+
+    #[test]
+    fn shape_gradients_match_finite_differences() {
+        for kind in [ElementKind::Quad4, ElementKind::Tri3] {
+            let p = [0.2, 0.3];
+            let (mut n, mut dn) = ([0.0; 4], [[0.0; 2]; 4]);
+            let (mut np, mut nm, mut tmp) = ([0.0; 4], [0.0; 4], [[0.0; 2]; 4]);
+            kind.shape(p, &mut n, &mut dn);
+            let h = 1e-6;
+            for j in 0..2 {
+                let (mut pp, mut pm) = (p, p);
+                pp[j] += h;
+                pm[j] -= h;
+                kind.shape(pp, &mut np, &mut tmp);
+                kind.shape(pm, &mut nm, &mut tmp);
+                for a in 0..kind.nodes() {
+                    assert!(((np[a] - nm[a]) / (2.0 * h) - dn[a][j]).abs() < 1e-9);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn quadrature_integrates_area_and_polynomials() {
+        for kind in [ElementKind::Quad4, ElementKind::Tri3] {
+            let xe = cell(kind);
+            let geo = Geometry::new(kind, &kind.quadrature(), &xe).unwrap();
+            let area: f64 = geo.jxw.iter().sum();
+            // shoelace formula
+            let m = xe.len();
+            let exact: f64 =
+                0.5 * (0..m).map(|i| xe[i][0] * xe[(i + 1) % m][1] - xe[(i + 1) % m][0] * xe[i][1]).sum::<f64>();
+            assert!((area - exact).abs() < 1e-14, "{kind:?}: {area} vs {exact}");
+            let red = Geometry::new(kind, &kind.reduced_quadrature(), &xe).unwrap();
+            // the one-point rule is exact for area only on affine cells; here check linear x
+            let xint: f64 = geo.x.iter().zip(&geo.jxw).map(|(x, w)| x[0] * w).sum();
+            let xint_red: f64 = red.x.iter().zip(&red.jxw).map(|(x, w)| x[0] * w).sum();
+            if kind == ElementKind::Tri3 {
+                assert!((xint - xint_red).abs() < 1e-14);
+            }
+            // Gauss 2×2 on the reference square integrates ξ²η² exactly (= 4/9)
+            if kind == ElementKind::Quad4 {
+                let q = kind.quadrature();
+                let s: f64 = q.points.iter().zip(&q.weights).map(|(p, w)| w * p[0].powi(2) * p[1].powi(2)).sum();
+                assert!((s - 4.0 / 9.0).abs() < 1e-15);
+            }
+        }
+    }
+
+    #[test]
+    fn physical_gradients_reproduce_linear_fields() {
+        for kind in [ElementKind::Quad4, ElementKind::Tri3] {
+            let xe = cell(kind);
+            let geo = Geometry::new(kind, &kind.quadrature(), &xe).unwrap();
+            let f = |x: [f64; 2]| 0.3 + 1.7 * x[0] - 0.4 * x[1];
+            for q in 0..geo.points() {
+                let g: [f64; 2] = [0, 1].map(|i| (0..kind.nodes()).map(|a| f(xe[a]) * geo.dn[q][a][i]).sum());
+                assert!((g[0] - 1.7).abs() < 1e-13 && (g[1] + 0.4).abs() < 1e-13);
+            }
+        }
+    }
+
+    #[test]
+    fn inverted_cell_is_rejected() {
+        let mut xe = cell(ElementKind::Quad4);
+        xe.reverse();
+        assert!(Geometry::new(ElementKind::Quad4, &ElementKind::Quad4.quadrature(), &xe).is_none());
+    }
+}

@@ -1,0 +1,7 @@
+//! Finite elements written here (not PetscFE): reference bases, quadrature, isoparametric
+//! geometry, and the pointwise-to-element assembly of residuals and exact Jacobians.
+pub mod assemble;
+pub mod basis;
+
+pub use assemble::{element_residual_jacobian, Point, PointJacobian, Pointwise};
+pub use basis::{ElementKind, Geometry, Quadrature};

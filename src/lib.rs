@@ -1,0 +1,20 @@
+//! rmt-petsc: soft solids under large deformation on a fixed (Eulerian) grid.
+//!
+//! The solid is marked by a phase field φ and its deformation recovered from the reference map
+//! ξ (`F = (∇ξ)⁻¹`); see `docs/formulation.md`. Rust computes element residuals and exact
+//! Jacobians; PETSc's SNES, TS (BDF2, adaptive) and DMPlex do the rest.
+pub mod case;
+pub mod fem;
+pub mod mesh;
+pub mod petsc;
+pub mod physics;
+pub mod problem;
+pub mod transport;
+pub mod output;
+pub mod cli;
+pub mod diagnostics;
+pub mod error;
+pub mod run;
+
+pub use error::Error;
+pub use run::{run, RunOptions, RunReport};

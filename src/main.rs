@@ -1,0 +1,4 @@
+//! `rmt-petsc`: parse, then hand over to the library.
+fn main() {
+    std::process::exit(rmt_petsc::cli::main(std::env::args().collect()));
+}

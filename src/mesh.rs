@@ -1,0 +1,263 @@
+//! The distributed mesh and the nodal discretization built on it.
+//!
+//! Rebuilding the [`Discretization`] on a new DM (after refinement) is a normal operation: it
+//! only needs the [`Mesh`] and the [`FieldLayout`].
+use crate::fem::ElementKind;
+use crate::petsc::{self, check, ffi, Dm, Section};
+
+/// The mesh as the element loop sees it: local cells with counter-clockwise vertices.
+pub struct Mesh {
+    pub dm: Dm,
+    pub kind: ElementKind,
+    pub lower: [f64; 2],
+    pub upper: [f64; 2],
+    /// First vertex point; vertex `v` has local index `v - v_start`.
+    pub v_start: i32,
+    /// Local vertex coordinates.
+    pub coords: Vec<[f64; 2]>,
+    /// Whether a local vertex lies on ∂Ω.
+    pub on_boundary: Vec<bool>,
+    /// `cell_vertices[c * nodes + a]`: local vertex index of node `a` of local cell `c`.
+    pub cell_vertices: Vec<usize>,
+}
+
+impl Mesh {
+    /// A box of `cells` quadrilaterals (or each split into two triangles), distributed, then
+    /// refined uniformly `refine` times.
+    pub fn boxed(kind: ElementKind, cells: [usize; 2], lower: [f64; 2], upper: [f64; 2], refine: u32) -> petsc::Result<Mesh> {
+        let comm = petsc::comm_world();
+        let serial = match kind {
+            ElementKind::Quad4 => Dm::plex_box_quads(comm, [cells[0] as i32, cells[1] as i32], lower, upper)?,
+            ElementKind::Tri3 => {
+                let (cells, coords) = if rank(comm)? == 0 { triangulated_box(cells, lower, upper) } else { (vec![], vec![]) };
+                Dm::plex_from_cells(comm, 3, &cells, &coords)?
+            }
+        };
+        let mut dm = serial.distribute()?;
+        for _ in 0..refine {
+            dm = dm.refine()?;
+        }
+        dm.set_name("mesh")?;
+        Mesh::from_dm(dm, kind, lower, upper)
+    }
+
+    /// Reads local cells, vertex coordinates and the boundary from a distributed DMPlex.
+    pub fn from_dm(dm: Dm, kind: ElementKind, lower: [f64; 2], upper: [f64; 2]) -> petsc::Result<Mesh> {
+        let (c_start, c_end) = dm.height_stratum(0)?;
+        let (v_start, v_end) = dm.depth_stratum(0)?;
+        let (csec, cdata) = dm.local_coordinates()?;
+        let mut coords = Vec::with_capacity((v_end - v_start) as usize);
+        for v in v_start..v_end {
+            let o = csec.offset(v)? as usize;
+            coords.push([cdata[o], cdata[o + 1]]);
+        }
+        let tol = 1e-10 * (upper[0] - lower[0]).abs().max((upper[1] - lower[1]).abs());
+        let on_boundary = coords
+            .iter()
+            .map(|x| (0..2).any(|i| (x[i] - lower[i]).abs() < tol || (x[i] - upper[i]).abs() < tol))
+            .collect();
+        let nn = kind.nodes();
+        let mut cell_vertices = Vec::with_capacity((c_end - c_start) as usize * nn);
+        for c in c_start..c_end {
+            let cl = dm.closure(c)?;
+            let mut vs: Vec<usize> =
+                cl.points().filter(|p| (v_start..v_end).contains(p)).map(|p| (p - v_start) as usize).collect();
+            if vs.len() != nn {
+                return Err(petsc::PetscError {
+                    code: ffi::PETSC_ERR_ARG_WRONG as i32,
+                    message: format!("cell {c} has {} vertices; a {kind:?} mesh needs {nn}", vs.len()),
+                });
+            }
+            order_counter_clockwise(&mut vs, &coords);
+            cell_vertices.extend(vs);
+        }
+        Ok(Mesh { dm, kind, lower, upper, v_start, coords, on_boundary, cell_vertices })
+    }
+
+    pub fn local_cells(&self) -> usize {
+        self.cell_vertices.len() / self.kind.nodes()
+    }
+
+    pub fn cell(&self, c: usize) -> &[usize] {
+        let nn = self.kind.nodes();
+        &self.cell_vertices[c * nn..(c + 1) * nn]
+    }
+
+    pub fn cell_coords(&self, c: usize, out: &mut [[f64; 2]]) {
+        for (o, &v) in out.iter_mut().zip(self.cell(c)) {
+            *o = self.coords[v];
+        }
+    }
+}
+
+fn rank(comm: ffi::MPI_Comm) -> petsc::Result<i32> {
+    let mut r = 0;
+    unsafe { check(mpi::ffi::MPI_Comm_rank(comm, &mut r))? };
+    Ok(r)
+}
+
+/// Sorts a convex cell's vertices counter-clockwise around their centroid (independent of
+/// PETSc's closure order, which the Q1/P1 node numbering must not rely on).
+fn order_counter_clockwise(vs: &mut [usize], coords: &[[f64; 2]]) {
+    let n = vs.len() as f64;
+    let c = vs.iter().fold([0.0, 0.0], |s, &v| [s[0] + coords[v][0] / n, s[1] + coords[v][1] / n]);
+    let angle = |v: usize| (coords[v][1] - c[1]).atan2(coords[v][0] - c[0]);
+    vs.sort_by(|&a, &b| angle(a).total_cmp(&angle(b)));
+    // start at the vertex nearest the lower-left, so that structured cells look alike
+    let start = (0..vs.len())
+        .min_by(|&i, &j| {
+            let s = |v: usize| coords[v][0] + coords[v][1];
+            s(vs[i]).total_cmp(&s(vs[j]))
+        })
+        .unwrap_or(0);
+    vs.rotate_left(start);
+}
+
+/// A structured box with each square split along its diagonal.
+fn triangulated_box(cells: [usize; 2], lower: [f64; 2], upper: [f64; 2]) -> (Vec<i32>, Vec<f64>) {
+    let (nx, ny) = (cells[0], cells[1]);
+    let mut coords = Vec::with_capacity(2 * (nx + 1) * (ny + 1));
+    for j in 0..=ny {
+        for i in 0..=nx {
+            coords.push(lower[0] + (upper[0] - lower[0]) * i as f64 / nx as f64);
+            coords.push(lower[1] + (upper[1] - lower[1]) * j as f64 / ny as f64);
+        }
+    }
+    let id = |i: usize, j: usize| (j * (nx + 1) + i) as i32;
+    let mut tris = Vec::with_capacity(6 * nx * ny);
+    for j in 0..ny {
+        for i in 0..nx {
+            tris.extend([id(i, j), id(i + 1, j), id(i + 1, j + 1)]);
+            tris.extend([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
+        }
+    }
+    (tris, coords)
+}
+
+/// Nodal fields of the problem and which of them are prescribed on ∂Ω.
+#[derive(Debug, Clone)]
+pub struct FieldLayout {
+    pub names: Vec<&'static str>,
+    pub components: Vec<usize>,
+    /// Fields whose every component is a Dirichlet dof on boundary vertices.
+    pub dirichlet: Vec<usize>,
+}
+
+impl FieldLayout {
+    /// Dofs per vertex.
+    pub fn per_node(&self) -> usize {
+        self.components.iter().sum()
+    }
+    /// Offset of field `f`'s first component within a vertex's dofs.
+    pub fn offset(&self, f: usize) -> usize {
+        self.components[..f].iter().sum()
+    }
+}
+
+/// The section (dof layout, with Dirichlet constraints) and the element restriction: for each
+/// local cell, the local offset of each node's dofs and their global indices (−1 where constrained).
+pub struct Discretization {
+    pub layout: FieldLayout,
+    pub section: Section,
+    /// Local-vector offset of local vertex `v`'s first dof.
+    pub vertex_offset: Vec<usize>,
+    /// Global row of each element dof, `cell * nodes * nc + a * nc + i`; −1 for constrained dofs.
+    pub global_rows: Vec<i32>,
+    /// Local-vector offsets of all constrained dofs with their vertex and component.
+    pub constrained: Vec<(usize, usize, usize)>,
+}
+
+impl Discretization {
+    pub fn new(mesh: &Mesh, layout: FieldLayout) -> petsc::Result<Discretization> {
+        let comm = mesh.dm.comm()?;
+        let nc = layout.per_node();
+        let (p_start, p_end) = mesh.dm.chart()?;
+        let nv = mesh.coords.len();
+        let section = Section::create(comm)?;
+        let s = section.as_raw();
+        let bc_comps: usize = layout.dirichlet.iter().map(|&f| layout.components[f]).sum();
+        unsafe {
+            check(ffi::PetscSectionSetNumFields(s, layout.names.len() as i32))?;
+            for (f, (name, ncomp)) in layout.names.iter().zip(&layout.components).enumerate() {
+                check(ffi::PetscSectionSetFieldComponents(s, f as i32, *ncomp as i32))?;
+                check(ffi::PetscSectionSetFieldName(s, f as i32, petsc::cstr(name).as_ptr()))?;
+            }
+            check(ffi::PetscSectionSetChart(s, p_start, p_end))?;
+            for v in 0..nv {
+                let p = mesh.v_start + v as i32;
+                check(ffi::PetscSectionSetDof(s, p, nc as i32))?;
+                for (f, ncomp) in layout.components.iter().enumerate() {
+                    check(ffi::PetscSectionSetFieldDof(s, p, f as i32, *ncomp as i32))?;
+                }
+                if mesh.on_boundary[v] && bc_comps > 0 {
+                    check(ffi::PetscSectionSetConstraintDof(s, p, bc_comps as i32))?;
+                    for &f in &layout.dirichlet {
+                        check(ffi::PetscSectionSetFieldConstraintDof(s, p, f as i32, layout.components[f] as i32))?;
+                    }
+                }
+            }
+            check(ffi::PetscSectionSetUp(s))?;
+            for v in (0..nv).filter(|&v| mesh.on_boundary[v] && bc_comps > 0) {
+                let p = mesh.v_start + v as i32;
+                let mut all = Vec::with_capacity(bc_comps);
+                for &f in &layout.dirichlet {
+                    let comps: Vec<i32> = (0..layout.components[f] as i32).collect();
+                    check(ffi::PetscSectionSetFieldConstraintIndices(s, p, f as i32, comps.as_ptr()))?;
+                    all.extend(comps.iter().map(|c| c + layout.offset(f) as i32));
+                }
+                check(ffi::PetscSectionSetConstraintIndices(s, p, all.as_ptr()))?;
+            }
+        }
+        mesh.dm.set_local_section(&section)?;
+        let local = section.as_ref();
+        let global = mesh.dm.global_section()?;
+        let mut vertex_offset = Vec::with_capacity(nv);
+        let mut vertex_rows = Vec::with_capacity(nv * nc);
+        let mut constrained = Vec::new();
+        for v in 0..nv {
+            let p = mesh.v_start + v as i32;
+            let off = local.offset(p)? as usize;
+            for f in 0..layout.names.len() {
+                // the element loop assumes a vertex's dofs are contiguous, in field order
+                debug_assert_eq!(local.field_offset(p, f as i32)? as usize, off + layout.offset(f));
+            }
+            vertex_offset.push(off);
+            let cind = local.constraint_indices(p)?;
+            let mut g = global.offset(p)?;
+            if g < 0 {
+                g = -(g + 1); // owned by another rank
+            }
+            let mut k = 0;
+            for i in 0..nc {
+                if cind.contains(&(i as i32)) {
+                    vertex_rows.push(-1);
+                    constrained.push((off + i, v, i));
+                } else {
+                    vertex_rows.push(g + k);
+                    k += 1;
+                }
+            }
+        }
+        let global_rows = mesh
+            .cell_vertices
+            .iter()
+            .flat_map(|&v| vertex_rows[v * nc..(v + 1) * nc].iter().copied())
+            .collect();
+        Ok(Discretization { layout, section, vertex_offset, global_rows, constrained })
+    }
+
+    pub fn per_node(&self) -> usize {
+        self.layout.per_node()
+    }
+}
+
+impl Mesh {
+    /// Cells over all ranks.
+    pub fn global_cells(&self) -> usize {
+        use mpi::collective::{CommunicatorCollectives, SystemOperation};
+        let world = mpi::topology::SimpleCommunicator::world();
+        let mut total = 0u64;
+        world.all_reduce_into(&(self.local_cells() as u64), &mut total, SystemOperation::sum());
+        total as usize
+    }
+}

@@ -1,0 +1,89 @@
+//! MPI first, PETSc second; torn down in reverse order.
+use super::{check, cstr, ffi, Result};
+use std::os::raw::{c_char, c_int};
+
+/// Owns the MPI universe and PETSc's initialisation. Drop order is PETSc, then MPI.
+pub struct Runtime {
+    petsc_initialized: bool,
+    // Declared last so that it is dropped last: MPI_Finalize after PetscFinalize.
+    universe: mpi::environment::Universe,
+}
+
+impl Runtime {
+    /// Starts MPI, then PETSc with `petsc_args` (command-line PETSc options; `argv[0]` first).
+    /// PETSc errors are returned, not printed: PETSc's error handler is replaced by the
+    /// "return" handler so that [`check`] carries the message to the caller.
+    pub fn init(petsc_args: &[String]) -> std::result::Result<Self, String> {
+        let universe = mpi::initialize().ok_or("MPI was already initialised")?;
+        // PETSc keeps argc/argv for the whole run: give it leaked copies.
+        let argv: Vec<*mut c_char> =
+            petsc_args.iter().map(|a| cstr(a).into_raw()).chain(std::iter::once(std::ptr::null_mut())).collect();
+        let argv: &'static mut [*mut c_char] = Box::leak(argv.into_boxed_slice());
+        let argc: &'static mut c_int = Box::leak(Box::new(petsc_args.len() as c_int));
+        let mut argv_ptr: *mut *mut c_char = argv.as_mut_ptr();
+        // SAFETY: argc/argv live forever; no options file, no help text.
+        let ierr = unsafe { ffi::PetscInitialize(argc, &mut argv_ptr, std::ptr::null(), std::ptr::null()) };
+        check(ierr).map_err(|e| format!("PetscInitialize failed: {e}"))?;
+        // SAFETY: the return handler only returns the code; messages stay retrievable.
+        let ierr = unsafe { ffi::PetscPushErrorHandler(Some(ffi::PetscReturnErrorHandler), std::ptr::null_mut()) };
+        check(ierr).map_err(|e| e.to_string())?;
+        Ok(Runtime { petsc_initialized: true, universe })
+    }
+
+    pub fn world(&self) -> mpi::topology::SimpleCommunicator {
+        use mpi::topology::Communicator;
+        self.universe.world().duplicate()
+    }
+}
+
+impl Drop for Runtime {
+    fn drop(&mut self) {
+        if self.petsc_initialized {
+            // SAFETY: every PETSc object is owned by a wrapper that borrows nothing from here
+            // and has been dropped before the runtime (it is created first, dropped last).
+            unsafe {
+                ffi::PetscFinalize();
+            }
+        }
+    }
+}
+
+/// Sets `-name value` in PETSc's options database unless the command line already set it, so the
+/// command line overrides the case file. `value` empty means a flag.
+pub fn options_set_default(name: &str, value: &str) -> Result<()> {
+    let n = cstr(name);
+    let mut set: ffi::PetscBool = 0;
+    // SAFETY: valid C strings; NULL options object means the global database.
+    unsafe {
+        check(ffi::PetscOptionsHasName(std::ptr::null_mut(), std::ptr::null(), n.as_ptr(), &mut set))?;
+        if set == 0 {
+            let v = cstr(value);
+            let vp = if value.is_empty() { std::ptr::null() } else { v.as_ptr() };
+            check(ffi::PetscOptionsSetValue(std::ptr::null_mut(), n.as_ptr(), vp))?;
+        }
+    }
+    Ok(())
+}
+
+/// Value of option `-name` if set (empty string for a flag).
+pub fn options_value(name: &str) -> Result<Option<String>> {
+    let n = cstr(name);
+    let mut buf = vec![0 as c_char; 4096];
+    let mut set: ffi::PetscBool = 0;
+    // SAFETY: the buffer length is passed; PETSc NUL-terminates.
+    unsafe {
+        check(ffi::PetscOptionsGetString(
+            std::ptr::null_mut(),
+            std::ptr::null(),
+            n.as_ptr(),
+            buf.as_mut_ptr(),
+            buf.len(),
+            &mut set,
+        ))?;
+    }
+    if set == 0 {
+        return Ok(None);
+    }
+    let s = unsafe { std::ffi::CStr::from_ptr(buf.as_ptr()) };
+    Ok(Some(s.to_string_lossy().into_owned()))
+}

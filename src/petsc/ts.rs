@@ -1,0 +1,227 @@
+//! TS with an IFunction, an exact IJacobian and a monitor, all implemented in Rust.
+//!
+//! Callbacks never unwind across FFI: a panic or a Rust error becomes a PETSc error code, and a
+//! domain error (state outside the model, e.g. `det ∇ξ ≤ 0`) is reported to SNES so that TS
+//! rejects the step and retries it smaller.
+use super::{check, cstr, ffi, raise, Dm, MatRef, Matrix, Result, Ts, VecRef, Vector};
+use std::cell::RefCell;
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::ptr;
+
+/// How a callback failed.
+#[derive(Debug, Clone)]
+pub enum CallbackError {
+    /// The state is outside the model's domain: reject the step, retry smaller.
+    Domain(String),
+    /// Anything else: abort the solve with this message.
+    Fatal(String),
+}
+
+impl From<super::PetscError> for CallbackError {
+    fn from(e: super::PetscError) -> Self {
+        CallbackError::Fatal(e.to_string())
+    }
+}
+
+/// `F(t, U, U_t) = 0` with its Jacobian `∂F/∂U + shift ∂F/∂U_t`.
+pub trait Implicit {
+    fn ifunction(&mut self, t: f64, u: VecRef, u_t: VecRef, f: VecRef) -> std::result::Result<(), CallbackError>;
+    fn ijacobian(&mut self, t: f64, u: VecRef, u_t: VecRef, shift: f64, a: MatRef, p: MatRef) -> std::result::Result<(), CallbackError>;
+    /// After each accepted step (and once at the start with `step = 0`).
+    fn monitor(&mut self, ts: ffi::TS, step: i32, t: f64, u: VecRef) -> std::result::Result<(), CallbackError>;
+}
+
+/// A configured TS together with the Rust problem it calls back into.
+pub struct Stepper<P: Implicit> {
+    // Dropped first: PETSc must not call back after the context is gone.
+    ts: Ts,
+    ctx: Box<RefCell<P>>,
+}
+
+fn guard<P: Implicit>(ctx: *mut std::ffi::c_void, ts: ffi::TS, jac: bool, f: impl FnOnce(&mut P) -> std::result::Result<(), CallbackError>) -> ffi::PetscErrorCode {
+    let cell = unsafe { &*(ctx as *const RefCell<P>) };
+    let out = catch_unwind(AssertUnwindSafe(|| match cell.try_borrow_mut() {
+        Ok(mut p) => f(&mut p),
+        Err(_) => Err(CallbackError::Fatal("re-entrant call into the Rust problem".into())),
+    }));
+    match out {
+        Ok(Ok(())) => 0,
+        Ok(Err(CallbackError::Domain(_))) => {
+            let mut snes = ptr::null_mut();
+            unsafe {
+                if ffi::TSGetSNES(ts, &mut snes) != 0 {
+                    return raise(ffi::PETSC_ERR_LIB as i32, "TSGetSNES failed in callback");
+                }
+                if jac {
+                    ffi::SNESSetJacobianDomainError(snes)
+                } else {
+                    ffi::SNESSetFunctionDomainError(snes)
+                }
+            }
+        }
+        Ok(Err(CallbackError::Fatal(msg))) => raise(ffi::PETSC_ERR_USER as i32, &msg),
+        Err(panic) => {
+            let msg = panic
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| panic.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown panic".into());
+            raise(ffi::PETSC_ERR_USER as i32, &format!("panic in Rust callback: {msg}"))
+        }
+    }
+}
+
+unsafe extern "C" fn ifunction_tramp<P: Implicit>(ts: ffi::TS, t: f64, u: ffi::Vec, u_t: ffi::Vec, f: ffi::Vec, ctx: *mut std::ffi::c_void) -> ffi::PetscErrorCode {
+    guard::<P>(ctx, ts, false, |p| p.ifunction(t, VecRef(u), VecRef(u_t), VecRef(f)))
+}
+
+unsafe extern "C" fn ijacobian_tramp<P: Implicit>(
+    ts: ffi::TS,
+    t: f64,
+    u: ffi::Vec,
+    u_t: ffi::Vec,
+    shift: f64,
+    a: ffi::Mat,
+    pm: ffi::Mat,
+    ctx: *mut std::ffi::c_void,
+) -> ffi::PetscErrorCode {
+    guard::<P>(ctx, ts, true, |p| p.ijacobian(t, VecRef(u), VecRef(u_t), shift, MatRef(a), MatRef(pm)))
+}
+
+unsafe extern "C" fn monitor_tramp<P: Implicit>(ts: ffi::TS, step: i32, t: f64, u: ffi::Vec, ctx: *mut std::ffi::c_void) -> ffi::PetscErrorCode {
+    guard::<P>(ctx, ts, false, |p| p.monitor(ts, step, t, VecRef(u)))
+}
+
+/// Time-stepping settings applied before `TSSetFromOptions` (so the command line wins).
+#[derive(Debug, Clone)]
+pub struct StepSettings {
+    pub t_end: f64,
+    pub dt: f64,
+    pub adaptive: bool,
+    pub dt_min: f64,
+    pub dt_max: Option<f64>,
+    pub rtol: f64,
+    pub atol: f64,
+    pub max_steps: i32,
+}
+
+/// Why TSSolve stopped.
+#[derive(Debug, Clone)]
+pub struct Outcome {
+    pub converged: bool,
+    pub reason: String,
+    pub steps: i32,
+    pub rejected: i32,
+    pub snes_failures: i32,
+    pub time: f64,
+}
+
+impl<P: Implicit> Stepper<P> {
+    /// TSBDF order 2 with TSADAPTBASIC by default; any implicit TS via `-ts_type`.
+    pub fn new(dm: &Dm, jac: &Matrix, problem: P, s: &StepSettings) -> Result<Self> {
+        let comm = dm.comm()?;
+        let mut raw = ptr::null_mut();
+        unsafe { check(ffi::TSCreate(comm, &mut raw))? };
+        let ts = unsafe { Ts::from_raw(raw) };
+        let ctx = Box::new(RefCell::new(problem));
+        let cp = &*ctx as *const RefCell<P> as *mut std::ffi::c_void;
+        let t = ts.as_raw();
+        unsafe {
+            check(ffi::TSSetDM(t, dm.as_raw()))?;
+            check(ffi::TSSetProblemType(t, ffi::TS_NONLINEAR))?;
+            check(ffi::TSSetType(t, c"bdf".as_ptr()))?;
+            check(ffi::TSBDFSetOrder(t, 2))?;
+            check(ffi::TSSetIFunction(t, ptr::null_mut(), Some(ifunction_tramp::<P>), cp))?;
+            check(ffi::TSSetIJacobian(t, jac.as_raw(), jac.as_raw(), Some(ijacobian_tramp::<P>), cp))?;
+            check(ffi::TSMonitorSet(t, Some(monitor_tramp::<P>), cp, None))?;
+            check(ffi::TSSetTime(t, 0.0))?;
+            check(ffi::TSSetTimeStep(t, s.dt))?;
+            check(ffi::TSSetMaxTime(t, s.t_end))?;
+            check(ffi::TSSetMaxSteps(t, s.max_steps))?;
+            check(ffi::TSSetExactFinalTime(t, ffi::TS_EXACTFINALTIME_MATCHSTEP))?;
+            // A failed Newton solve rejects the step (TSAdapt shrinks dt); give up only below dt_min.
+            check(ffi::TSSetMaxSNESFailures(t, -1))?;
+            check(ffi::TSSetMaxStepRejections(t, -1))?;
+            check(ffi::TSSetTolerances(t, s.atol, ptr::null_mut(), s.rtol, ptr::null_mut()))?;
+            let mut adapt = ptr::null_mut();
+            check(ffi::TSGetAdapt(t, &mut adapt))?;
+            let kind = if s.adaptive { c"basic" } else { c"none" };
+            check(ffi::TSAdaptSetType(adapt, kind.as_ptr()))?;
+            check(ffi::TSAdaptSetStepLimits(adapt, s.dt_min, s.dt_max.unwrap_or(s.t_end)))?;
+            check(ffi::TSSetFromOptions(t))?;
+        }
+        Ok(Stepper { ts, ctx })
+    }
+
+    pub fn raw(&self) -> ffi::TS {
+        self.ts.as_raw()
+    }
+
+    pub fn problem(&self) -> std::cell::Ref<'_, P> {
+        self.ctx.borrow()
+    }
+
+    pub fn problem_mut(&self) -> std::cell::RefMut<'_, P> {
+        self.ctx.borrow_mut()
+    }
+
+    /// Integrates `u` from its current time to `t_end`. A PETSc error (including a fatal callback
+    /// error) is returned; a diverged solve is reported in the [`Outcome`].
+    pub fn solve(&self, u: &mut Vector) -> Result<Outcome> {
+        let t = self.ts.as_raw();
+        unsafe {
+            check(ffi::TSSolve(t, u.as_raw()))?;
+        }
+        self.outcome()
+    }
+
+    pub fn outcome(&self) -> Result<Outcome> {
+        let t = self.ts.as_raw();
+        let (mut reason, mut steps, mut rej, mut fails, mut time) = (0, 0, 0, 0, 0.0);
+        unsafe {
+            check(ffi::TSGetConvergedReason(t, &mut reason))?;
+            check(ffi::TSGetStepNumber(t, &mut steps))?;
+            check(ffi::TSGetStepRejections(t, &mut rej))?;
+            check(ffi::TSGetSNESFailures(t, &mut fails))?;
+            check(ffi::TSGetTime(t, &mut time))?;
+        }
+        let name = match reason {
+            ffi::TS_CONVERGED_TIME => "CONVERGED_TIME",
+            ffi::TS_CONVERGED_ITS => "CONVERGED_ITS (max_steps reached)",
+            ffi::TS_CONVERGED_USER => "CONVERGED_USER",
+            ffi::TS_DIVERGED_NONLINEAR_SOLVE => "DIVERGED_NONLINEAR_SOLVE",
+            ffi::TS_DIVERGED_STEP_REJECTED => "DIVERGED_STEP_REJECTED",
+            ffi::TS_CONVERGED_ITERATING => "ITERATING",
+            _ => "OTHER",
+        }
+        .to_string();
+        Ok(Outcome { converged: reason > 0, reason: name, steps, rejected: rej, snes_failures: fails, time })
+    }
+}
+
+/// Cumulative nonlinear and linear iteration counts of a TS.
+pub fn iteration_counts(ts: ffi::TS) -> Result<(i32, i32)> {
+    let (mut n, mut l) = (0, 0);
+    unsafe {
+        check(ffi::TSGetSNESIterations(ts, &mut n))?;
+        check(ffi::TSGetKSPIterations(ts, &mut l))?;
+    }
+    Ok((n, l))
+}
+
+/// `TSInterpolate`: the solution at `t` inside the last step (dense output).
+pub fn interpolate(ts: ffi::TS, t: f64, out: &mut Vector) -> Result<()> {
+    unsafe { check(ffi::TSInterpolate(ts, t, out.as_raw())) }
+}
+
+/// Current step size and time.
+pub fn time_step(ts: ffi::TS) -> Result<f64> {
+    let mut dt = 0.0;
+    unsafe { check(ffi::TSGetTimeStep(ts, &mut dt))? };
+    Ok(dt)
+}
+
+pub fn set_option_prefix(ts: &Ts, prefix: &str) -> Result<()> {
+    let p = cstr(prefix);
+    unsafe { check(ffi::TSSetOptionsPrefix(ts.as_raw(), p.as_ptr())) }
+}

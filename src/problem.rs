@@ -1,0 +1,189 @@
+//! The discrete problem `F(t, U, U_t) = 0`: the element loop over a distributed DMPlex,
+//! Dirichlet values on constrained dofs, and the TS callbacks.
+use crate::fem::assemble::{element_residual_jacobian, DomainError, Workspace};
+use crate::fem::{Geometry, Pointwise};
+use crate::mesh::{Discretization, Mesh};
+use crate::petsc::{self, ts::CallbackError, Dm, MatRef, VecRef};
+
+/// Prescribed values of the constrained (Dirichlet) dofs: value and rate at `(x, t)`.
+pub trait Boundary {
+    fn value(&self, x: [f64; 2], t: f64, comp: usize) -> f64;
+    fn rate(&self, x: [f64; 2], t: f64, comp: usize) -> f64;
+}
+
+/// A residual term and the quadrature it is integrated with.
+pub enum Term {
+    /// Full rule (2×2 Gauss on quads).
+    Full(Box<dyn Pointwise>),
+    /// One-point rule (selective reduced integration).
+    Reduced(Box<dyn Pointwise>),
+}
+
+pub struct Assembler {
+    pub mesh: Mesh,
+    pub disc: Discretization,
+    full: Vec<Box<dyn Pointwise>>,
+    reduced: Vec<Box<dyn Pointwise>>,
+    boundary: Box<dyn Boundary>,
+    geo_full: Vec<Geometry>,
+    geo_reduced: Vec<Geometry>,
+    ws: Workspace,
+    /// The last domain error seen (for the failure report).
+    pub last_domain_error: Option<DomainError>,
+}
+
+impl Assembler {
+    pub fn new(mesh: Mesh, disc: Discretization, terms: Vec<Term>, boundary: Box<dyn Boundary>) -> Result<Self, String> {
+        let (mut full, mut reduced) = (Vec::new(), Vec::new());
+        for t in terms {
+            match t {
+                Term::Full(p) => full.push(p),
+                Term::Reduced(p) => reduced.push(p),
+            }
+        }
+        let kind = mesh.kind;
+        let (qf, qr) = (kind.quadrature(), kind.reduced_quadrature());
+        let mut xe = vec![[0.0; 2]; kind.nodes()];
+        let (mut geo_full, mut geo_reduced) = (Vec::new(), Vec::new());
+        for c in 0..mesh.local_cells() {
+            mesh.cell_coords(c, &mut xe);
+            let bad = || format!("cell {c} is degenerate or inverted: vertices {xe:?}");
+            geo_full.push(Geometry::new(kind, &qf, &xe).ok_or_else(bad)?);
+            if !reduced.is_empty() {
+                geo_reduced.push(Geometry::new(kind, &qr, &xe).ok_or_else(bad)?);
+            }
+        }
+        let ws = Workspace::new(disc.per_node());
+        Ok(Assembler { mesh, disc, full, reduced, boundary, geo_full, geo_reduced, ws, last_domain_error: None })
+    }
+
+    pub fn dm(&self) -> &Dm {
+        &self.mesh.dm
+    }
+
+    /// Scatters a global vector into a local one and sets its constrained dofs to the boundary
+    /// values (`rate = false`) or their time derivatives (`rate = true`).
+    pub fn to_local(&self, global: VecRef, local: VecRef, t: f64, rate: bool) -> petsc::Result<()> {
+        self.mesh.dm.global_to_local(global.0, local.0)?;
+        let mut l = local;
+        let mut a = l.write()?;
+        for &(off, v, comp) in &self.disc.constrained {
+            let x = self.mesh.coords[v];
+            a[off] = if rate { self.boundary.rate(x, t, comp) } else { self.boundary.value(x, t, comp) };
+        }
+        Ok(())
+    }
+
+    fn gather(&self, c: usize, src: &[f64], out: &mut [f64]) {
+        let nc = self.disc.per_node();
+        for (a, &v) in self.mesh.cell(c).iter().enumerate() {
+            let o = self.disc.vertex_offset[v];
+            out[a * nc..(a + 1) * nc].copy_from_slice(&src[o..o + nc]);
+        }
+    }
+
+    /// Element loop. Adds residuals into `f_local` and, with `jac`, the Jacobian into `jac`.
+    fn assemble(&mut self, t: f64, u: &[f64], u_t: &[f64], shift: f64, mut f_local: Option<&mut [f64]>, jac: Option<MatRef>) -> Result<(), CallbackError> {
+        let nn = self.mesh.kind.nodes();
+        let nc = self.disc.per_node();
+        let ndof = nn * nc;
+        let (mut ue, mut ue_t) = (vec![0.0; ndof], vec![0.0; ndof]);
+        let mut re = vec![0.0; ndof];
+        let mut ke = vec![0.0; if jac.is_some() { ndof * ndof } else { 0 }];
+        let full: Vec<&dyn Pointwise> = self.full.iter().map(|b| b.as_ref()).collect();
+        let reduced: Vec<&dyn Pointwise> = self.reduced.iter().map(|b| b.as_ref()).collect();
+        for c in 0..self.mesh.local_cells() {
+            self.gather(c, u, &mut ue);
+            self.gather(c, u_t, &mut ue_t);
+            re.iter_mut().for_each(|v| *v = 0.0);
+            ke.iter_mut().for_each(|v| *v = 0.0);
+            let mut k = jac.is_some().then_some(&mut ke[..]);
+            let mut res = element_residual_jacobian(&self.geo_full[c], &full, &mut self.ws, t, &ue, &ue_t, shift, &mut re, k.as_deref_mut());
+            if res.is_ok() && !reduced.is_empty() {
+                res = element_residual_jacobian(&self.geo_reduced[c], &reduced, &mut self.ws, t, &ue, &ue_t, shift, &mut re, k.as_deref_mut());
+            }
+            if let Err(e) = res {
+                let msg = e.to_string();
+                self.last_domain_error = Some(e);
+                return Err(CallbackError::Domain(msg));
+            }
+            if let Some(f) = f_local.as_deref_mut() {
+                for (a, &v) in self.mesh.cell(c).iter().enumerate() {
+                    let o = self.disc.vertex_offset[v];
+                    for i in 0..nc {
+                        f[o + i] += re[a * nc + i];
+                    }
+                }
+            }
+            if let Some(m) = jac {
+                let rows = &self.disc.global_rows[c * ndof..(c + 1) * ndof];
+                m.add_block(rows, rows, &ke)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// `F(t, U, U_t)` into the global vector `f`.
+    pub fn residual(&mut self, t: f64, u: VecRef, u_t: VecRef, f: VecRef) -> Result<(), CallbackError> {
+        let dm = self.mesh.dm.share()?;
+        let (ul, utl, fl) = (dm.get_local_vector()?, dm.get_local_vector()?, dm.get_local_vector()?);
+        self.to_local(u, ul.as_ref(), t, false)?;
+        self.to_local(u_t, utl.as_ref(), t, true)?;
+        let mut flr = fl.as_ref();
+        flr.set_all(0.0)?;
+        {
+            let (ua, uta) = (ul.as_ref(), utl.as_ref());
+            let (ua, uta) = (ua.read()?, uta.read()?);
+            let mut fa = flr.write()?;
+            self.assemble(t, &ua, &uta, 0.0, Some(&mut fa), None)?;
+        }
+        let mut fg = f;
+        fg.set_all(0.0)?;
+        dm.local_to_global_add(fl.raw(), f.0)?;
+        Ok(())
+    }
+
+    /// `∂F/∂U + shift ∂F/∂U_t` into `p` (and `a` if it is a different matrix).
+    pub fn jacobian(&mut self, t: f64, u: VecRef, u_t: VecRef, shift: f64, a: MatRef, p: MatRef) -> Result<(), CallbackError> {
+        let dm = self.mesh.dm.share()?;
+        let (ul, utl) = (dm.get_local_vector()?, dm.get_local_vector()?);
+        self.to_local(u, ul.as_ref(), t, false)?;
+        self.to_local(u_t, utl.as_ref(), t, true)?;
+        p.zero()?;
+        {
+            let (ua, uta) = (ul.as_ref(), utl.as_ref());
+            let (ua, uta) = (ua.read()?, uta.read()?);
+            self.assemble(t, &ua, &uta, shift, None, Some(p))?;
+        }
+        p.assemble()?;
+        if a.0 != p.0 {
+            a.assemble()?;
+        }
+        Ok(())
+    }
+
+    /// Calls `f(x, u, grad_u, jxw)` at every full-rule quadrature point of the local cells
+    /// (each cell belongs to exactly one rank: sums over ranks are integrals over Ω).
+    pub fn for_each_point(&mut self, u: &[f64], mut f: impl FnMut([f64; 2], &[f64], &[[f64; 2]], f64)) {
+        let nn = self.mesh.kind.nodes();
+        let nc = self.disc.per_node();
+        let mut ue = vec![0.0; nn * nc];
+        let (mut uq, mut gq) = (vec![0.0; nc], vec![[0.0; 2]; nc]);
+        for c in 0..self.mesh.local_cells() {
+            self.gather(c, u, &mut ue);
+            let geo = &self.geo_full[c];
+            for q in 0..geo.points() {
+                uq.iter_mut().for_each(|v| *v = 0.0);
+                gq.iter_mut().for_each(|v| *v = [0.0; 2]);
+                for a in 0..nn {
+                    for i in 0..nc {
+                        uq[i] += geo.n[q][a] * ue[a * nc + i];
+                        gq[i][0] += geo.dn[q][a][0] * ue[a * nc + i];
+                        gq[i][1] += geo.dn[q][a][1] * ue[a * nc + i];
+                    }
+                }
+                f(geo.x[q], &uq, &gq, geo.jxw[q]);
+            }
+        }
+    }
+}

@@ -1,0 +1,444 @@
+//! One run of a case: set-up, time integration, output, summary.
+use crate::case::{self, Case};
+use crate::diagnostics::{json_number, Partial, Reduce, Row};
+use crate::error::Error;
+use crate::fem::ElementKind;
+use crate::mesh::{Discretization, FieldLayout, Mesh};
+use crate::output::{write_atomically, FieldWriter, OutField};
+use crate::petsc::ts::{self, CallbackError, Implicit, StepSettings, Stepper};
+use crate::petsc::{self, ffi, MatRef, VecRef, Vector};
+use crate::physics::phasefield;
+use crate::problem::{Assembler, Boundary, Term};
+use crate::transport::{comp, PhaseTransport, PrescribedVelocity, ReferenceMapTransport, VelocityField};
+use mpi::collective::{CommunicatorCollectives, SystemOperation};
+use mpi::topology::{Communicator, SimpleCommunicator};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// What the command line asks of a run.
+#[derive(Debug, Clone, Default)]
+pub struct RunOptions {
+    pub case_path: PathBuf,
+    pub out: Option<PathBuf>,
+    pub sets: Vec<String>,
+    /// Print one progress line per step (rank 0).
+    pub progress: bool,
+}
+
+/// The end of a run, as written to `summary.json`.
+#[derive(Debug, Clone)]
+pub struct RunReport {
+    pub complete: bool,
+    pub reason: String,
+    pub out_dir: PathBuf,
+    pub summary: serde_json::Value,
+}
+
+/// Loads the case (with `--set` overrides and `--out`), validated.
+pub fn load_case(opts: &RunOptions) -> Result<Case, Error> {
+    let mut c = case::load(&opts.case_path, &opts.sets)?;
+    if let Some(out) = &opts.out {
+        c.output.dir = out.clone();
+    }
+    Ok(c)
+}
+
+/// True on every rank iff `ok` on every rank (so that all ranks fail together, never hang).
+fn all_ok(world: &SimpleCommunicator, ok: bool) -> bool {
+    let mut g = 0i32;
+    world.all_reduce_into(&(ok as i32), &mut g, SystemOperation::min());
+    g == 1
+}
+
+/// Prescribed boundary velocity of the transport problem: `v_g = v_p(x)`, steady.
+struct PrescribedBoundary(VelocityField);
+
+impl Boundary for PrescribedBoundary {
+    fn value(&self, x: [f64; 2], _t: f64, c: usize) -> f64 {
+        self.0.at(x)[c - comp::V]
+    }
+    fn rate(&self, _x: [f64; 2], _t: f64, _c: usize) -> f64 {
+        0.0
+    }
+}
+
+fn layout() -> FieldLayout {
+    FieldLayout { names: vec!["phi", "v", "xi"], components: vec![1, 2, 2], dirichlet: vec![1] }
+}
+
+/// Runs a case to its end. Call after [`petsc::Runtime::init`], with the case-file PETSc
+/// options not yet applied.
+pub fn run(world: &SimpleCommunicator, case: &Case, progress: bool) -> Result<RunReport, Error> {
+    let t0 = Instant::now();
+    let rank = world.rank();
+    for (k, v) in &case.petsc.0 {
+        petsc::options_set_default(k, v)?;
+    }
+    let kind = match case.mesh.element {
+        case::Element::Quad => ElementKind::Quad4,
+        case::Element::Tri => ElementKind::Tri3,
+    };
+    let cells = [case.mesh.cells[0] as usize, case.mesh.cells[1] as usize];
+    let mesh = Mesh::boxed(kind, cells, case.domain.lower, case.domain.upper, case.mesh.refine)?;
+    let have_cells = mesh.local_cells() > 0;
+    if !all_ok(world, have_cells) {
+        let total = mesh.global_cells();
+        return Err(Error::Input(format!(
+            "mesh.cells: {:?} with refine {} gives {total} cells, fewer than some of the {} ranks can own; use fewer ranks or more cells",
+            case.mesh.cells, case.mesh.refine, world.size()
+        )));
+    }
+    let disc = Discretization::new(&mesh, layout())?;
+    let velocity = match case.velocity {
+        case::Velocity::Uniform(c) => VelocityField::Uniform(c),
+        case::Velocity::Rotation { center, omega } => VelocityField::Rotation { center, omega },
+    };
+    let terms = vec![
+        Term::Full(Box::new(PhaseTransport)),
+        Term::Full(Box::new(ReferenceMapTransport)),
+        Term::Full(Box::new(PrescribedVelocity(velocity))),
+    ];
+    let asm = Assembler::new(mesh, disc, terms, Box::new(PrescribedBoundary(velocity))).map_err(Error::Run)?;
+
+    // Initial state: φ₀ from the bodies' signed distance (formulation §3), v = v_p, ξ = x.
+    let w = case.interface_width();
+    let shapes: Vec<phasefield::Shape> = case
+        .bodies
+        .iter()
+        .map(|b| match *b {
+            case::Body::Disc { center, radius } => phasefield::Shape::Disc { center: center.into(), radius },
+            case::Body::Rectangle { lower, upper } => phasefield::Shape::Rectangle { lower: lower.into(), upper: upper.into() },
+        })
+        .collect();
+    let dm = asm.dm().share()?;
+    let mut u = dm.create_global_vector()?;
+    u.set_name("solution")?;
+    {
+        let local = dm.get_local_vector()?;
+        {
+            let mut l = local.as_ref();
+            let mut a = l.write()?;
+            for (v, x) in asm.mesh.coords.iter().enumerate() {
+                let o = asm.disc.vertex_offset[v];
+                let vp = velocity.at(*x);
+                a[o + comp::PHI] = phasefield::initial_profile(phasefield::shapes_distance(&shapes, &(*x).into()), w);
+                a[o + comp::V] = vp[0];
+                a[o + comp::V + 1] = vp[1];
+                a[o + comp::XI] = x[0];
+                a[o + comp::XI + 1] = x[1];
+            }
+        }
+        unsafe {
+            petsc::check(ffi::DMLocalToGlobalBegin(dm.as_raw(), local.raw(), ffi::INSERT_VALUES, u.as_raw()))?;
+            petsc::check(ffi::DMLocalToGlobalEnd(dm.as_raw(), local.raw(), ffi::INSERT_VALUES, u.as_raw()))?;
+        }
+    }
+
+    // Output directory: created and checked before anything is written into it.
+    let out_dir = case.output.dir.clone();
+    let dir_ok = rank != 0 || prepare_dir(&out_dir).map_err(|e| eprintln!("error: {e}")).is_ok();
+    if !all_ok(world, dir_ok) {
+        return Err(Error::Input(format!("output.dir: {:?} cannot be created or written", out_dir.display().to_string())));
+    }
+    let writer = if case.output.fields {
+        let fields = vec![
+            OutField { name: "phi", components: 1 },
+            OutField { name: "v", components: 2 },
+            OutField { name: "xi", components: 2 },
+            OutField { name: "u", components: 2 },
+        ];
+        Some(FieldWriter::create(&asm.mesh, fields, &out_dir)?)
+    } else {
+        None
+    };
+    let csv = if rank == 0 {
+        Some(std::fs::File::create(out_dir.join("diagnostics.csv")).map_err(|e| Error::Io(format!("diagnostics.csv: {e}")))?)
+    } else {
+        None
+    };
+    let dofs = u.global_size()?;
+    let cells_total = asm.mesh.global_cells();
+    let base_summary = serde_json::json!({
+        "case": case.to_json(),
+        "ranks": world.size(),
+        "cells": cells_total,
+        "dofs": dofs,
+        "element": format!("{kind:?}"),
+        "interface_width": w,
+        "active_effects": ["prescribed_velocity", "phase_transport", "reference_map_transport"],
+        "version": env!("CARGO_PKG_VERSION"),
+        "git": env!("RMT_GIT_VERSION"),
+    });
+    if rank == 0 {
+        let mut s = base_summary.clone();
+        s["complete"] = false.into();
+        s["reason"] = "running".into();
+        write_json(&out_dir.join("summary.json"), &s)?;
+        println!(
+            "rmt-petsc {}: case {:?}, {} ranks, {} cells ({kind:?}), {} dofs; effects: prescribed velocity, transport of phi and xi",
+            env!("CARGO_PKG_VERSION"),
+            case.name,
+            world.size(),
+            cells_total,
+            dofs
+        );
+    }
+
+    let jac = dm.create_matrix()?;
+    let settings = StepSettings {
+        t_end: case.time.t_end,
+        dt: case.time.dt,
+        adaptive: case.time.adaptive,
+        dt_min: case.time.dt_min,
+        dt_max: case.time.dt_max,
+        rtol: case.time.rtol,
+        atol: case.time.atol,
+        max_steps: case.time.max_steps.min(i32::MAX as u64) as i32,
+    };
+    let scratch = u.duplicate()?;
+    let driver = Driver {
+        asm,
+        velocity,
+        writer,
+        csv,
+        world: world.duplicate(),
+        progress: progress && rank == 0,
+        t_end: case.time.t_end,
+        interval: case.output.interval,
+        next_output: 0,
+        prev_t: 0.0,
+        prev_its: (0, 0),
+        started: Instant::now(),
+        output_s: 0.0,
+        first: None,
+        last: None,
+        scratch,
+        failure: None,
+    };
+    let setup_s = t0.elapsed().as_secs_f64();
+    let stepper = Stepper::new(&dm, &jac, driver, &settings)?;
+    let solve_start = Instant::now();
+    let solved = stepper.solve(&mut u);
+    let solve_s = solve_start.elapsed().as_secs_f64();
+    let outcome = stepper.outcome()?;
+    let (newton, linear) = ts::iteration_counts(stepper.raw())?;
+    let d = stepper.problem();
+    let (complete, reason) = match &solved {
+        Ok(o) if o.converged && (o.time - case.time.t_end).abs() <= 1e-9 * case.time.t_end => (true, o.reason.clone()),
+        Ok(o) => (false, format!("TS stopped at t = {:.6e} ({}){}", o.time, o.reason, d.failure_detail())),
+        Err(e) => (false, format!("{e}{}", d.failure_detail())),
+    };
+    if let Some(w) = &d.writer {
+        if rank == 0 {
+            w.write_xdmf().map_err(|e| Error::Io(format!("fields.xmf: {e}")))?;
+        }
+    }
+    let mut summary = base_summary;
+    summary["complete"] = complete.into();
+    summary["reason"] = reason.clone().into();
+    summary["steps"] = outcome.steps.into();
+    summary["rejected_steps"] = outcome.rejected.into();
+    summary["snes_failures"] = outcome.snes_failures.into();
+    summary["newton_iterations"] = newton.into();
+    summary["linear_iterations"] = linear.into();
+    summary["t_final"] = json_number(outcome.time);
+    summary["output_times"] = d.writer.as_ref().map(|w| w.times().iter().map(|t| json_number(*t)).collect::<Vec<_>>()).into();
+    summary["initial"] = d.first.as_ref().map(Row::to_json).into();
+    summary["final"] = d.last.as_ref().map(Row::to_json).into();
+    summary["timings"] = serde_json::json!({
+        "setup_s": setup_s,
+        "solve_s": solve_s,
+        "output_s": d.output_s,
+        "total_s": t0.elapsed().as_secs_f64(),
+    });
+    if rank == 0 {
+        write_json(&out_dir.join("summary.json"), &summary)?;
+    }
+    drop(d);
+    Ok(RunReport { complete, reason, out_dir, summary })
+}
+
+fn prepare_dir(dir: &Path) -> Result<(), String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("output.dir: cannot create {}: {e}", dir.display()))?;
+    let probe = dir.join(".rmt-petsc-write-test");
+    std::fs::write(&probe, b"").map_err(|e| format!("output.dir: {} is not writable: {e}", dir.display()))?;
+    let _ = std::fs::remove_file(probe);
+    // stale results of an earlier run must not pass for this one's
+    for f in ["summary.json", "diagnostics.csv", "fields.h5", "fields.xmf"] {
+        let _ = std::fs::remove_file(dir.join(f));
+    }
+    Ok(())
+}
+
+fn write_json(path: &Path, v: &serde_json::Value) -> Result<(), Error> {
+    let text = serde_json::to_string_pretty(v).map_err(|e| Error::Io(e.to_string()))?;
+    write_atomically(path, text.as_bytes()).map_err(|e| Error::Io(format!("{}: {e}", path.display())))
+}
+
+/// The TS callbacks: residual, Jacobian, and per-step diagnostics and output.
+struct Driver {
+    asm: Assembler,
+    velocity: VelocityField,
+    writer: Option<FieldWriter>,
+    csv: Option<std::fs::File>,
+    world: SimpleCommunicator,
+    progress: bool,
+    t_end: f64,
+    interval: f64,
+    next_output: usize,
+    prev_t: f64,
+    prev_its: (i32, i32),
+    started: Instant,
+    output_s: f64,
+    first: Option<Row>,
+    last: Option<Row>,
+    scratch: Vector,
+    failure: Option<String>,
+}
+
+impl Driver {
+    fn failure_detail(&self) -> String {
+        match (&self.asm.last_domain_error, &self.failure) {
+            (_, Some(f)) => format!("; {f}"),
+            (Some(e), None) => format!("; last domain error: {e}"),
+            _ => String::new(),
+        }
+    }
+
+    /// Output times: multiples of the interval before `t_end`, then `t_end` itself.
+    fn output_time(&self, k: usize) -> Option<f64> {
+        let t = k as f64 * self.interval;
+        if t < self.t_end * (1.0 - 1e-9) {
+            Some(t)
+        } else if (k as f64 - 1.0) * self.interval < self.t_end * (1.0 - 1e-9) {
+            Some(self.t_end)
+        } else {
+            None
+        }
+    }
+
+    /// Diagnostics of the state `u` (global vector) at time `t`.
+    fn diagnostics(&mut self, t: f64, u: VecRef) -> petsc::Result<Partial> {
+        let dm = self.asm.dm().share()?;
+        let local = dm.get_local_vector()?;
+        self.asm.to_local(u, local.as_ref(), t, false)?;
+        let lr = local.as_ref();
+        let a = lr.read()?;
+        let (mut vol, mut pmin, mut pmax, mut xi_err) = (0.0, f64::INFINITY, f64::NEG_INFINITY, 0.0f64);
+        let mut finite = true;
+        self.asm.for_each_point(&a, |_x, uq, _g, jxw| vol += uq[comp::PHI] * jxw);
+        for (v, x) in self.asm.mesh.coords.iter().enumerate() {
+            let o = self.asm.disc.vertex_offset[v];
+            let phi = a[o + comp::PHI];
+            finite &= a[o..o + comp::COUNT].iter().all(|z| z.is_finite());
+            pmin = pmin.min(phi);
+            pmax = pmax.max(phi);
+            let ex = self.velocity.exact_xi(*x, t);
+            xi_err = xi_err.max((a[o + comp::XI] - ex[0]).abs().max((a[o + comp::XI + 1] - ex[1]).abs()));
+        }
+        let mut p = Partial::new();
+        p.add("phi_min", pmin, Reduce::Min);
+        p.add("phi_max", pmax, Reduce::Max);
+        p.add("phase_volume", vol, Reduce::Sum);
+        p.add("xi_error_max", xi_err, Reduce::Max);
+        p.add("nonfinite", if finite { 0.0 } else { 1.0 }, Reduce::Max);
+        Ok(p)
+    }
+
+    fn write_fields(&mut self, step: usize, t: f64, u: VecRef) -> petsc::Result<()> {
+        let Some(w) = self.writer.as_mut() else { return Ok(()) };
+        let dm = self.asm.mesh.dm.share()?;
+        let local = dm.get_local_vector()?;
+        self.asm.to_local(u, local.as_ref(), t, false)?;
+        let lr = local.as_ref();
+        let a = lr.read()?;
+        let (asm, o_phi, o_v, o_xi, o_u) = (&self.asm, w.offset(0), w.offset(1), w.offset(2), w.offset(3));
+        w.write(step, t, |v, out| {
+            let o = asm.disc.vertex_offset[v];
+            let x = asm.mesh.coords[v];
+            out[o_phi] = a[o + comp::PHI];
+            out[o_v..o_v + 2].copy_from_slice(&a[o + comp::V..o + comp::V + 2]);
+            out[o_xi..o_xi + 2].copy_from_slice(&a[o + comp::XI..o + comp::XI + 2]);
+            out[o_u] = x[0] - a[o + comp::XI];
+            out[o_u + 1] = x[1] - a[o + comp::XI + 1];
+        })?;
+        if self.world.rank() == 0 {
+            w.write_xdmf().map_err(|e| petsc::PetscError { code: ffi::PETSC_ERR_FILE_WRITE as i32, message: format!("fields.xmf: {e}") })?;
+        }
+        Ok(())
+    }
+}
+
+impl Implicit for Driver {
+    fn ifunction(&mut self, t: f64, u: VecRef, u_t: VecRef, f: VecRef) -> Result<(), CallbackError> {
+        self.asm.residual(t, u, u_t, f)
+    }
+
+    fn ijacobian(&mut self, t: f64, u: VecRef, u_t: VecRef, shift: f64, a: MatRef, p: MatRef) -> Result<(), CallbackError> {
+        self.asm.jacobian(t, u, u_t, shift, a, p)
+    }
+
+    fn monitor(&mut self, ts_raw: ffi::TS, step: i32, t: f64, u: VecRef) -> Result<(), CallbackError> {
+        let (newton, linear) = ts::iteration_counts(ts_raw)?;
+        let dt = t - self.prev_t;
+        let out_start = Instant::now();
+        // Field outputs at the requested times inside the step just taken (dense output).
+        while let Some(t_out) = self.output_time(self.next_output) {
+            if t_out > t * (1.0 + 1e-12) + 1e-300 {
+                break;
+            }
+            let k = self.next_output;
+            if (t_out - t).abs() <= 1e-12 * self.t_end.max(t) {
+                self.write_fields(k, t_out, u)?;
+            } else {
+                ts::interpolate(ts_raw, t_out, &mut self.scratch)?;
+                let s = VecRef(self.scratch.as_raw());
+                self.write_fields(k, t_out, s)?;
+            }
+            self.next_output += 1;
+        }
+        self.output_s += out_start.elapsed().as_secs_f64();
+        let partial = self.diagnostics(t, u)?;
+        let wall = self.started.elapsed().as_secs_f64();
+        let mut row = Row::default();
+        row.push("step", step as f64);
+        row.push("t", t);
+        row.push("dt", dt);
+        row.push("snes_its", (newton - self.prev_its.0) as f64);
+        row.push("ksp_its", (linear - self.prev_its.1) as f64);
+        for (n, v) in partial.reduce(&self.world).columns {
+            row.push(n, v);
+        }
+        row.push("wall_s", wall);
+        if row.get("nonfinite") == Some(1.0) {
+            self.failure = Some(format!("non-finite values in the state at t = {t:.6e}, step {step}"));
+            return Err(CallbackError::Fatal(self.failure.clone().unwrap_or_default()));
+        }
+        if let Some(f) = self.csv.as_mut() {
+            let io = |e: std::io::Error| CallbackError::Fatal(format!("diagnostics.csv: {e}"));
+            if self.first.is_none() {
+                writeln!(f, "{}", row.header()).map_err(io)?;
+            }
+            writeln!(f, "{}", row.line()).map_err(io)?;
+            f.flush().map_err(io)?;
+        }
+        if self.progress {
+            let eta = if t > 0.0 { wall / t * (self.t_end - t).max(0.0) } else { f64::NAN };
+            println!(
+                "step {step:6}  t {t:.4e}  dt {dt:.3e}  newton {:3}  ksp {:5}  phi [{:+.3}, {:.3}]  wall {wall:7.2}s  eta {eta:7.1}s",
+                newton - self.prev_its.0,
+                linear - self.prev_its.1,
+                row.get("phi_min").unwrap_or(f64::NAN),
+                row.get("phi_max").unwrap_or(f64::NAN),
+            );
+        }
+        self.prev_t = t;
+        self.prev_its = (newton, linear);
+        if self.first.is_none() {
+            self.first = Some(row.clone());
+        }
+        self.last = Some(row);
+        Ok(())
+    }
+}
