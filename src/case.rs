@@ -22,6 +22,7 @@
 //! it a `validate(&self, key, ...)` method and call that from [`Case::validate`]. Non-finite
 //! numbers and unknown keys are handled generically and need no new code.
 
+use crate::physics::phasefield;
 use serde::de::{self, Deserializer, MapAccess, Visitor};
 use serde::ser::{SerializeMap, Serializer};
 use serde::{Deserialize, Serialize};
@@ -496,18 +497,14 @@ impl Body {
 
     /// Signed distance from `x` to the body's boundary, in m (negative inside).
     pub fn signed_distance(&self, x: [f64; 2]) -> f64 {
+        self.shape().signed_distance(&x.into())
+    }
+
+    /// The body as the phase-field kernels see it.
+    pub fn shape(&self) -> phasefield::Shape {
         match *self {
-            Body::Disc { center, radius } => {
-                (x[0] - center[0]).hypot(x[1] - center[1]) - radius
-            }
-            Body::Rectangle { lower, upper } => {
-                let c = [0.5 * (lower[0] + upper[0]), 0.5 * (lower[1] + upper[1])];
-                let h = [0.5 * (upper[0] - lower[0]), 0.5 * (upper[1] - lower[1])];
-                let q = [(x[0] - c[0]).abs() - h[0], (x[1] - c[1]).abs() - h[1]];
-                let outside = q[0].max(0.0).hypot(q[1].max(0.0));
-                let inside = q[0].max(q[1]).min(0.0);
-                outside + inside
-            }
+            Body::Disc { center, radius } => phasefield::Shape::Disc { center: center.into(), radius },
+            Body::Rectangle { lower, upper } => phasefield::Shape::Rectangle { lower: lower.into(), upper: upper.into() },
         }
     }
 
@@ -850,8 +847,7 @@ impl Case {
 
     /// Initial phase field φ₀(x) = ½[1 − tanh(d(x) / (√2 w))].
     pub fn initial_phase(&self, x: [f64; 2]) -> f64 {
-        let d = self.signed_distance(x);
-        0.5 * (1.0 - (d / (std::f64::consts::SQRT_2 * self.interface_width())).tanh())
+        phasefield::initial_profile(self.signed_distance(x), self.interface_width())
     }
 }
 

@@ -29,11 +29,20 @@ impl Row {
         self.columns.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(",")
     }
     pub fn line(&self) -> String {
-        self.columns.iter().map(|(_, v)| format!("{v:.12e}")).collect::<Vec<_>>().join(",")
+        self.columns.iter().map(|(_, v)| format_value(*v)).collect::<Vec<_>>().join(",")
     }
     pub fn to_json(&self) -> serde_json::Value {
         let map = self.columns.iter().map(|(n, v)| (n.to_string(), json_number(*v))).collect();
         serde_json::Value::Object(map)
+    }
+}
+
+/// Integers (step, iteration counts) as integers, everything else with 12 significant digits.
+fn format_value(v: f64) -> String {
+    if v.fract() == 0.0 && v.abs() < 1e15 {
+        format!("{}", v as i64)
+    } else {
+        format!("{v:.12e}")
     }
 }
 

@@ -7,7 +7,6 @@ use crate::mesh::{Discretization, FieldLayout, Mesh};
 use crate::output::{write_atomically, FieldWriter, OutField};
 use crate::petsc::ts::{self, CallbackError, Implicit, StepSettings, Stepper};
 use crate::petsc::{self, ffi, MatRef, VecRef, Vector};
-use crate::physics::phasefield;
 use crate::problem::{Assembler, Boundary, Term};
 use crate::transport::{comp, PhaseTransport, PrescribedVelocity, ReferenceMapTransport, VelocityField};
 use mpi::collective::{CommunicatorCollectives, SystemOperation};
@@ -103,14 +102,6 @@ pub fn run(world: &SimpleCommunicator, case: &Case, progress: bool) -> Result<Ru
 
     // Initial state: φ₀ from the bodies' signed distance (formulation §3), v = v_p, ξ = x.
     let w = case.interface_width();
-    let shapes: Vec<phasefield::Shape> = case
-        .bodies
-        .iter()
-        .map(|b| match *b {
-            case::Body::Disc { center, radius } => phasefield::Shape::Disc { center: center.into(), radius },
-            case::Body::Rectangle { lower, upper } => phasefield::Shape::Rectangle { lower: lower.into(), upper: upper.into() },
-        })
-        .collect();
     let dm = asm.dm().share()?;
     let mut u = dm.create_global_vector()?;
     u.set_name("solution")?;
@@ -122,7 +113,7 @@ pub fn run(world: &SimpleCommunicator, case: &Case, progress: bool) -> Result<Ru
             for (v, x) in asm.mesh.coords.iter().enumerate() {
                 let o = asm.disc.vertex_offset[v];
                 let vp = velocity.at(*x);
-                a[o + comp::PHI] = phasefield::initial_profile(phasefield::shapes_distance(&shapes, &(*x).into()), w);
+                a[o + comp::PHI] = case.initial_phase(*x);
                 a[o + comp::V] = vp[0];
                 a[o + comp::V + 1] = vp[1];
                 a[o + comp::XI] = x[0];

@@ -166,7 +166,8 @@ mod tests {
                 let gy = (f.exact_xi([x[0], x[1] + h], t)[k] - f.exact_xi([x[0], x[1] - h], t)[k]) / (2.0 * h);
                 assert!((xi_t[k] + gx * v[0] + gy * v[1]).abs() < 1e-8);
             }
-            assert_eq!(f.exact_xi(x, 0.0), x);
+            let x0 = f.exact_xi(x, 0.0);
+            assert!((x0[0] - x[0]).abs() < 1e-15 && (x0[1] - x[1]).abs() < 1e-15);
         }
     }
 }

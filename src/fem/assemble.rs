@@ -88,6 +88,8 @@ pub struct Workspace {
     f0: Vec<f64>,
     f1: Vec<[f64; 2]>,
     g: PointJacobian,
+    /// Component pairs `i*nc + j` with a nonzero block at the current point.
+    pairs: Vec<usize>,
 }
 
 impl Workspace {
@@ -100,6 +102,7 @@ impl Workspace {
             f0: vec![0.0; nc],
             f1: vec![[0.0; 2]; nc],
             g: PointJacobian::new(nc),
+            pairs: Vec::with_capacity(nc * nc),
         }
     }
 
@@ -160,20 +163,37 @@ pub fn element_residual_jacobian(
             term.jacobian(&point, shift, &mut ws.g)?;
         }
         let g = &ws.g;
-        for a in 0..nn {
-            for i in 0..nc {
-                let row = (a * nc + i) * ndof;
-                for b in 0..nn {
-                    for j in 0..nc {
-                        let ij = i * nc + j;
-                        let mut v = n[a] * g.g0[ij] * n[b];
-                        v += n[a] * (g.g1[ij * 2] * dn[b][0] + g.g1[ij * 2 + 1] * dn[b][1]);
-                        for d in 0..2 {
-                            let id = (i * 2 + d) * nc + j;
-                            v += dn[a][d] * (g.g2[id] * n[b] + g.g3[id * 2] * dn[b][0] + g.g3[id * 2 + 1] * dn[b][1]);
-                        }
-                        ke[row + b * nc + j] += w * v;
-                    }
+        // Physics couples few component pairs: visit only those (the blocks are dense in nodes).
+        ws.pairs.clear();
+        for ij in 0..nc * nc {
+            let (i, j) = (ij / nc, ij % nc);
+            let any = g.g0[ij] != 0.0
+                || g.g1[ij * 2] != 0.0
+                || g.g1[ij * 2 + 1] != 0.0
+                || (0..2).any(|d| {
+                    let id = (i * 2 + d) * nc + j;
+                    g.g2[id] != 0.0 || g.g3[id * 2] != 0.0 || g.g3[id * 2 + 1] != 0.0
+                });
+            if any {
+                ws.pairs.push(ij);
+            }
+        }
+        for &ij in &ws.pairs {
+            let (i, j) = (ij / nc, ij % nc);
+            let (g0, g1) = (g.g0[ij], [g.g1[ij * 2], g.g1[ij * 2 + 1]]);
+            let id = [i * 2 * nc + j, (i * 2 + 1) * nc + j];
+            let g2 = [g.g2[id[0]], g.g2[id[1]]];
+            let g3 = [[g.g3[id[0] * 2], g.g3[id[0] * 2 + 1]], [g.g3[id[1] * 2], g.g3[id[1] * 2 + 1]]];
+            for b in 0..nn {
+                // the trial function's contribution, then the test function's
+                let (nb, db) = (n[b], dn[b]);
+                let c0 = w * (g0 * nb + g1[0] * db[0] + g1[1] * db[1]);
+                let c1 = [
+                    w * (g2[0] * nb + g3[0][0] * db[0] + g3[0][1] * db[1]),
+                    w * (g2[1] * nb + g3[1][0] * db[0] + g3[1][1] * db[1]),
+                ];
+                for a in 0..nn {
+                    ke[(a * nc + i) * ndof + b * nc + j] += n[a] * c0 + dn[a][0] * c1[0] + dn[a][1] * c1[1];
                 }
             }
         }
