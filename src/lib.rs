@@ -18,3 +18,5 @@ pub mod run;
 
 pub use error::Error;
 pub use run::{run, RunOptions, RunReport};
+pub mod fields;
+pub mod solid;

@@ -2,13 +2,7 @@
 //! given). Each equation is its own [`Pointwise`] term.
 use crate::fem::assemble::{DomainError, Point, PointJacobian, Pointwise};
 
-/// Component indices of the nodal unknowns (formulation §1): φ, v (2), ξ (2).
-pub mod comp {
-    pub const PHI: usize = 0;
-    pub const V: usize = 1;
-    pub const XI: usize = 3;
-    pub const COUNT: usize = 5;
-}
+pub use crate::fields::comp;
 use comp::{PHI, V, XI};
 
 /// A prescribed velocity field.

@@ -24,6 +24,8 @@ impl std::fmt::Display for DomainError {
 pub struct Point<'a> {
     pub t: f64,
     pub x: [f64; 2],
+    /// Size of the cell the point lies in (√area), for mesh-tied coefficients.
+    pub h: f64,
     pub u: &'a [f64],
     pub u_t: &'a [f64],
     /// `grad[i] = ∇u_i`
@@ -146,7 +148,7 @@ pub fn element_residual_jacobian(
         ws.interpolate(geo, q, ue, ue_t);
         let w = geo.jxw[q];
         let (n, dn) = (&geo.n[q], &geo.dn[q]);
-        let point = Point { t, x: geo.x[q], u: &ws.u, u_t: &ws.u_t, grad: &ws.grad };
+        let point = Point { t, x: geo.x[q], h: geo.h, u: &ws.u, u_t: &ws.u_t, grad: &ws.grad };
         ws.f0.iter_mut().for_each(|v| *v = 0.0);
         ws.f1.iter_mut().for_each(|v| *v = [0.0; 2]);
         for term in terms {

@@ -93,6 +93,8 @@ pub struct Geometry {
     pub x: Vec<[f64; 2]>,
     /// weight × |det ∂x/∂ξ|
     pub jxw: Vec<f64>,
+    /// Cell size √area (√(2·area) on triangles: the leg of a right triangle).
+    pub h: f64,
 }
 
 impl Geometry {
@@ -106,6 +108,7 @@ impl Geometry {
             dn: Vec::with_capacity(quad.points.len()),
             x: Vec::with_capacity(quad.points.len()),
             jxw: Vec::with_capacity(quad.points.len()),
+            h: 0.0,
         };
         let mut n = [0.0; 4];
         let mut dr = [[0.0; 2]; 4];
@@ -139,12 +142,23 @@ impl Geometry {
             g.x.push(x);
             g.jxw.push(w * det);
         }
+        let area = polygon_area(xe);
+        g.h = match kind {
+            ElementKind::Quad4 => area.sqrt(),
+            ElementKind::Tri3 => (2.0 * area).sqrt(),
+        };
         Some(g)
     }
 
     pub fn points(&self) -> usize {
         self.jxw.len()
     }
+}
+
+/// Shoelace area of a counter-clockwise polygon.
+pub fn polygon_area(xe: &[[f64; 2]]) -> f64 {
+    let m = xe.len();
+    0.5 * (0..m).map(|i| xe[i][0] * xe[(i + 1) % m][1] - xe[(i + 1) % m][0] * xe[i][1]).sum::<f64>()
 }
 
 #[cfg(test)]
@@ -203,10 +217,7 @@ mod tests {
             let xe = cell(kind);
             let geo = Geometry::new(kind, &kind.quadrature(), &xe).unwrap();
             let area: f64 = geo.jxw.iter().sum();
-            // shoelace formula
-            let m = xe.len();
-            let exact: f64 =
-                0.5 * (0..m).map(|i| xe[i][0] * xe[(i + 1) % m][1] - xe[(i + 1) % m][0] * xe[i][1]).sum::<f64>();
+            let exact = polygon_area(&xe);
             assert!((area - exact).abs() < 1e-14, "{kind:?}: {area} vs {exact}");
             let red = Geometry::new(kind, &kind.reduced_quadrature(), &xe).unwrap();
             // the one-point rule is exact for area only on affine cells; here check linear x
