@@ -5,22 +5,37 @@
 //! validates ranges and cross-checks. Every error is a [`CaseError`] that names the key path
 //! (`time.dt`, `bodies[1].disc.radius`, ...), the offending value and what is allowed.
 //!
+//! A case describes one of two problems (formulation §1–§5):
+//!
+//! - the **transport problem**: a prescribed `velocity:` carries φ and ξ;
+//! - the **solid-mechanics problem**: no `velocity:`, a `material:` section instead; the
+//!   sections `background`, `gravity`, `drives`, `points` and `solver` belong to it only.
+//!
+//! Exactly one of `velocity` and `material` must be given.
+//!
 //! Pipeline of [`parse`] / [`load`]:
 //!
 //! 1. YAML text → `serde_yaml::Value` (syntax errors carry the file name, line and column);
 //! 2. YAML tags used for enums (`!disc {..}`) are rewritten to the map form (`disc: {..}`);
 //! 3. `--set` overrides are applied to the value tree ([`apply_set`]);
-//! 4. the tree is checked for non-string keys and non-finite numbers (rejected everywhere);
+//! 4. the tree is checked for non-string keys and non-finite numbers (rejected everywhere),
+//!    and for the problem's sections (`velocity` and `material` both given; a section of the
+//!    solid-mechanics problem in a transport case);
 //! 5. defaults that depend on other values (`name`, `output.dir`, `output.interval`,
-//!    `time.dt_min`, `phase_field.width_cells`) are filled in the tree;
+//!    `time.dt_min`, `phase_field.width_cells`, `background.density`,
+//!    `drives[i].relaxation_time`) and the sections of the solid-mechanics problem that are
+//!    absent (`background`, `gravity`, `drives`, `points`, `solver`) are filled in the tree;
 //! 6. the tree is deserialised through `serde_path_to_error` (static defaults come from
 //!    `#[serde(default = ...)]`; unknown keys get a "did you mean" suggestion);
 //! 7. [`Case::validate`] checks ranges and cross-checks.
 //!
 //! Extending: add a section struct with `#[serde(deny_unknown_fields)]` and `///` docs on every
-//! field, add it to [`Case`] (and to [`SECTIONS`] to fix its place in the canonical order), give
-//! it a `validate(&self, key, ...)` method and call that from [`Case::validate`]. Non-finite
-//! numbers and unknown keys are handled generically and need no new code.
+//! field, add it to [`Case`] (and to [`SECTIONS`] to fix its place in the canonical order, and
+//! to `impl Serialize for Case`, which writes the sections in that order and leaves out those of
+//! the other problem), give it a `validate(&self, key, ...)` method and call that from
+//! [`Case::validate`]. A section of the solid-mechanics problem only also goes into
+//! [`MECHANICS_ONLY`]. Non-finite numbers and unknown keys are handled generically and need no
+//! new code; a default that depends on other values is filled in `fill_dependent_defaults`.
 
 use crate::physics::phasefield;
 use serde::de::{self, Deserializer, MapAccess, Visitor};
@@ -48,6 +63,27 @@ pub const DEFAULT_OUTPUT_FRACTION: f64 = 0.1;
 pub const DEFAULT_TOL: f64 = 1e-4;
 /// Default `time.max_steps`.
 pub const DEFAULT_MAX_STEPS: u64 = 1_000_000;
+/// Default centre `a` of the smooth Heaviside.
+pub const DEFAULT_HEAVISIDE_CENTER: f64 = 0.5;
+/// Default slope width `h` of the smooth Heaviside.
+pub const DEFAULT_HEAVISIDE_WIDTH: f64 = 0.1;
+/// Default `phase_field.solid_threshold` (H_tol).
+pub const DEFAULT_SOLID_THRESHOLD: f64 = 1e-3;
+/// Default Allen–Cahn mobility L, in 1/s.
+pub const DEFAULT_MOBILITY: f64 = 1.0;
+/// Default background density as a fraction of `material.density`.
+pub const DEFAULT_BACKGROUND_DENSITY_FRACTION: f64 = 1e-3;
+/// Default background viscosity μ_b, in Pa·s.
+pub const DEFAULT_BACKGROUND_VISCOSITY: f64 = 1e-3;
+/// Default width of a drive's smoothed indicator, in cells of the finest mesh.
+pub const DEFAULT_DRIVE_SMOOTHING: f64 = 2.0;
+/// Default `drives[i].relaxation_time` is min(this × `time.dt`, [`DRIVE_RELAXATION_T_END_FRACTION`]
+/// × `time.t_end`).
+pub const DRIVE_RELAXATION_DT_FACTOR: f64 = 10.0;
+/// See [`DRIVE_RELAXATION_DT_FACTOR`].
+pub const DRIVE_RELAXATION_T_END_FRACTION: f64 = 1e-2;
+/// Default `solver.background_map_diffusion`.
+pub const DEFAULT_BACKGROUND_MAP_DIFFUSION: f64 = 1.0;
 
 /// The top-level sections in their canonical order (errors are reported in this order).
 pub const SECTIONS: &[&str] = &[
@@ -57,10 +93,20 @@ pub const SECTIONS: &[&str] = &[
     "bodies",
     "phase_field",
     "velocity",
+    "material",
+    "background",
+    "gravity",
     "time",
+    "drives",
+    "points",
+    "solver",
     "output",
     "petsc",
 ];
+
+/// The top-level sections that belong to the solid-mechanics problem only (besides `material`,
+/// which selects it): not allowed in a transport case.
+pub const MECHANICS_ONLY: &[&str] = &["background", "gravity", "drives", "points", "solver"];
 
 fn default_true() -> bool {
     true
@@ -70,6 +116,27 @@ fn default_tol() -> f64 {
 }
 fn default_max_steps() -> u64 {
     DEFAULT_MAX_STEPS
+}
+fn default_heaviside_center() -> f64 {
+    DEFAULT_HEAVISIDE_CENTER
+}
+fn default_heaviside_width() -> f64 {
+    DEFAULT_HEAVISIDE_WIDTH
+}
+fn default_solid_threshold() -> f64 {
+    DEFAULT_SOLID_THRESHOLD
+}
+fn default_mobility() -> f64 {
+    DEFAULT_MOBILITY
+}
+fn default_background_viscosity() -> f64 {
+    DEFAULT_BACKGROUND_VISCOSITY
+}
+fn default_drive_smoothing() -> f64 {
+    DEFAULT_DRIVE_SMOOTHING
+}
+fn default_background_map_diffusion() -> f64 {
+    DEFAULT_BACKGROUND_MAP_DIFFUSION
 }
 
 // ------------------------------------------------------------------------------------------------
@@ -119,7 +186,13 @@ impl std::error::Error for CaseError {}
 // ------------------------------------------------------------------------------------------------
 
 /// A complete, resolved case: every default filled in.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+///
+/// Either the transport problem (`velocity` is `Some`, `material` is `None`, and the sections
+/// of the solid-mechanics problem keep their defaults: `background` and `solver` default,
+/// `gravity` `None`, `drives` and `points` empty) or the solid-mechanics problem (`velocity`
+/// `None`, `material` `Some`). Serialised ([`Case::to_yaml`], [`Case::to_json`]) in the order
+/// of [`SECTIONS`], without the sections of the other problem.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Case {
     /// Case name, used in output paths and reports. Optional; default: the file stem of the
@@ -130,21 +203,89 @@ pub struct Case {
     pub domain: Domain,
     /// The mesh of the box. Required.
     pub mesh: Mesh,
-    /// The solid, as a union of shapes in the initial configuration. Required, non-empty.
+    /// The solid, as a union of shapes in the initial (= reference) configuration. Required,
+    /// non-empty.
     pub bodies: Vec<Body>,
-    /// Phase-field parameters. Optional section; default: `width_cells: 1.0`.
+    /// Phase-field parameters. Optional section; every key has a default.
     #[serde(default)]
     pub phase_field: PhaseField,
-    /// The prescribed velocity field (transport problem). Required, exactly one kind.
-    pub velocity: Velocity,
+    /// The prescribed velocity field: given for the transport problem, absent (or null) for
+    /// the solid-mechanics problem. Exactly one of `velocity` and `material` must be given.
+    #[serde(default)]
+    pub velocity: Option<Velocity>,
+    /// The solid's material: given for the solid-mechanics problem, absent for the transport
+    /// problem. Exactly one of `velocity` and `material` must be given.
+    #[serde(default)]
+    pub material: Option<Material>,
+    /// The background medium outside the solid (formulation §4.1). Solid-mechanics problem
+    /// only; optional section, every key has a default. Left at its default (and not written)
+    /// for the transport problem.
+    #[serde(default)]
+    pub background: Background,
+    /// Gravity b, in m/s², each component finite. Solid-mechanics problem only; optional;
+    /// absent or null: no gravity (the effect is off).
+    #[serde(default)]
+    pub gravity: Option<[f64; 2]>,
     /// Time integration. Required (`t_end` and `dt` have no default).
     pub time: Time,
+    /// Material drives (formulation §4.6). Solid-mechanics problem only; optional; default:
+    /// none.
+    #[serde(default)]
+    pub drives: Vec<Drive>,
+    /// Material points to track. Solid-mechanics problem only; optional; default: none.
+    #[serde(default)]
+    pub points: Vec<Point>,
+    /// Discretisation choices of the solid-mechanics problem. Solid-mechanics problem only;
+    /// optional section, every key has a default. Left at its default (and not written) for the
+    /// transport problem.
+    #[serde(default)]
+    pub solver: Solver,
     /// Output. Optional section; every key has a default.
     #[serde(default)]
     pub output: Output,
     /// PETSc options passed to the solver, in order. Optional; default: none.
     #[serde(default)]
     pub petsc: PetscOptions,
+}
+
+impl Serialize for Case {
+    /// The sections in the order of [`SECTIONS`]; `velocity` only when given; `material`,
+    /// `background`, `gravity`, `drives`, `points` and `solver` only for the solid-mechanics
+    /// problem (or when they differ from their defaults, so that nothing is hidden).
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        let mech = self.material.is_some();
+        let mut map = serializer.serialize_map(None)?;
+        map.serialize_entry("name", &self.name)?;
+        map.serialize_entry("domain", &self.domain)?;
+        map.serialize_entry("mesh", &self.mesh)?;
+        map.serialize_entry("bodies", &self.bodies)?;
+        map.serialize_entry("phase_field", &self.phase_field)?;
+        if let Some(v) = &self.velocity {
+            map.serialize_entry("velocity", v)?;
+        }
+        if let Some(m) = &self.material {
+            map.serialize_entry("material", m)?;
+        }
+        if mech || self.background != Background::default() {
+            map.serialize_entry("background", &self.background)?;
+        }
+        if mech || self.gravity.is_some() {
+            map.serialize_entry("gravity", &self.gravity)?;
+        }
+        map.serialize_entry("time", &self.time)?;
+        if mech || !self.drives.is_empty() {
+            map.serialize_entry("drives", &self.drives)?;
+        }
+        if mech || !self.points.is_empty() {
+            map.serialize_entry("points", &self.points)?;
+        }
+        if mech || self.solver != Solver::default() {
+            map.serialize_entry("solver", &self.solver)?;
+        }
+        map.serialize_entry("output", &self.output)?;
+        map.serialize_entry("petsc", &self.petsc)?;
+        map.end()
+    }
 }
 
 /// The fixed box Ω = [lower, upper], meshed once and never moved.
@@ -216,6 +357,19 @@ pub struct PhaseField {
     /// size). Default: 1.0 when `width` is not given; finite and > 0.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub width_cells: Option<f64>,
+    /// The smooth Heaviside H(φ) that weights the solid (formulation §3). Optional
+    /// sub-section; every key has a default.
+    #[serde(default)]
+    pub heaviside: Heaviside,
+    /// Allen–Cahn relaxation of φ (the right-hand side of formulation §3/§5). Optional;
+    /// absent or null: off (φ is only transported); `{}`: on with every default. Allowed for
+    /// both problems.
+    #[serde(default)]
+    pub relaxation: Option<Relaxation>,
+    /// H_tol (dimensionless): the solid stress is evaluated only where H(φ) > H_tol
+    /// (formulation §2, §4.3). Default: 1e-3; in (0, 0.5).
+    #[serde(default = "default_solid_threshold")]
+    pub solid_threshold: f64,
 }
 
 impl Default for PhaseField {
@@ -223,7 +377,377 @@ impl Default for PhaseField {
         PhaseField {
             width: None,
             width_cells: Some(DEFAULT_WIDTH_CELLS),
+            heaviside: Heaviside::default(),
+            relaxation: None,
+            solid_threshold: DEFAULT_SOLID_THRESHOLD,
         }
+    }
+}
+
+/// Which form of the smooth Heaviside to use (formulation §3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum HeavisideKind {
+    /// `rescaled`: Ĥ = (H(φ) − H(0)) / (H(1) − H(0)), exactly 0 and 1 at the pure phases.
+    #[default]
+    Rescaled,
+    /// `raw`: the paper's H(φ) = ½[tanh((φ − a)/h) + 1] (Eq. 13); H(0) > 0.
+    Raw,
+}
+
+impl From<HeavisideKind> for phasefield::HeavisideKind {
+    fn from(k: HeavisideKind) -> Self {
+        match k {
+            HeavisideKind::Rescaled => phasefield::HeavisideKind::Rescaled,
+            HeavisideKind::Raw => phasefield::HeavisideKind::Raw,
+        }
+    }
+}
+
+/// The smooth Heaviside H(φ) = ½[tanh((φ − a)/h) + 1], raw or rescaled (formulation §3).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Heaviside {
+    /// Centre a (dimensionless, a value of φ). Default: 0.5; in (0, 1).
+    #[serde(default = "default_heaviside_center")]
+    pub center: f64,
+    /// Slope width h (dimensionless, in units of φ). Default: 0.1; finite and > 0.
+    #[serde(default = "default_heaviside_width")]
+    pub width: f64,
+    /// `rescaled` (default; exactly 0 and 1 at φ = 0 and φ = 1) or `raw` (the paper's form).
+    #[serde(default)]
+    pub kind: HeavisideKind,
+}
+
+impl Default for Heaviside {
+    fn default() -> Self {
+        Heaviside {
+            center: DEFAULT_HEAVISIDE_CENTER,
+            width: DEFAULT_HEAVISIDE_WIDTH,
+            kind: HeavisideKind::Rescaled,
+        }
+    }
+}
+
+impl Heaviside {
+    /// The Heaviside as the phase-field kernels see it.
+    pub fn to_physics(&self) -> phasefield::Heaviside {
+        phasefield::Heaviside::new(self.center, self.width, self.kind.into())
+    }
+
+    /// Checks `center` in (0, 1) and `width` > 0. `key` is `phase_field.heaviside`.
+    pub fn validate(&self, key: &str) -> Result<(), CaseError> {
+        check_open_interval(&format!("{key}.center"), self.center, 0.0, 1.0)?;
+        check_positive(&format!("{key}.width"), self.width)
+    }
+}
+
+/// The Allen–Cahn interface parameter ε: a length, or `auto`.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum Epsilon {
+    /// `auto`: ε = the initial interface width w ([`Case::interface_width`]), for which the
+    /// initial profile φ₀ = ½[1 − tanh(d/(√2 w))] is the equilibrium of ε² φ'' = W'(φ).
+    #[default]
+    Auto,
+    /// ε in m; finite and > 0 (the paper uses 1e-4).
+    Value(f64),
+}
+
+impl Serialize for Epsilon {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        match *self {
+            Epsilon::Auto => serializer.serialize_str("auto"),
+            Epsilon::Value(v) => serializer.serialize_f64(v),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for Epsilon {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = Epsilon;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a length in m (> 0) or `auto`")
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<Epsilon, E> {
+                Ok(Epsilon::Value(v as f64))
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<Epsilon, E> {
+                Ok(Epsilon::Value(v as f64))
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<Epsilon, E> {
+                Ok(Epsilon::Value(v))
+            }
+            fn visit_str<E: de::Error>(self, v: &str) -> Result<Epsilon, E> {
+                if v == "auto" {
+                    Ok(Epsilon::Auto)
+                } else {
+                    Err(E::custom(format!(
+                        "`{v}` is not allowed; give a length in m (> 0) or `auto`"
+                    )))
+                }
+            }
+        }
+        deserializer.deserialize_any(V)
+    }
+}
+
+/// Allen–Cahn relaxation of the phase field: `L ε² ∫ ∇w·∇φ + L ∫ w W'(φ)` in R_φ
+/// (formulation §5).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Relaxation {
+    /// Mobility L, in 1/s. Default: 1.0; finite and > 0.
+    #[serde(default = "default_mobility")]
+    pub mobility: f64,
+    /// Interface parameter ε, in m: a number (finite, > 0) or `auto` (= the initial interface
+    /// width w). Default: `auto`. See [`Case::epsilon`] for the resolved value.
+    #[serde(default)]
+    pub epsilon: Epsilon,
+}
+
+impl Default for Relaxation {
+    fn default() -> Self {
+        Relaxation {
+            mobility: DEFAULT_MOBILITY,
+            epsilon: Epsilon::Auto,
+        }
+    }
+}
+
+impl Relaxation {
+    /// Checks `mobility` > 0 and `epsilon` > 0. `key` is `phase_field.relaxation`.
+    pub fn validate(&self, key: &str) -> Result<(), CaseError> {
+        check_positive(&format!("{key}.mobility"), self.mobility)?;
+        if let Epsilon::Value(e) = self.epsilon {
+            let k = format!("{key}.epsilon");
+            check_finite(&k, e)?;
+            if e <= 0.0 {
+                return Err(CaseError::new(
+                    k,
+                    format!("{} is not allowed; must be > 0 (a length in m) or `auto`", fmt_num(e)),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The solid: compressible neo-Hookean, σ_s = G J^{-5/3} dev B + κ (J − 1) I (formulation §2).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Material {
+    /// Shear modulus G, in Pa. Required; finite and > 0.
+    pub shear: f64,
+    /// Bulk modulus κ, in Pa. Required; finite and > 0 (rubber-like: κ ≫ G).
+    pub bulk: f64,
+    /// Reference density ρ_s, in kg/m³. Required; finite and > 0.
+    pub density: f64,
+}
+
+impl Material {
+    /// Checks that the moduli and the density are > 0. `key` is `material`.
+    pub fn validate(&self, key: &str) -> Result<(), CaseError> {
+        check_positive(&format!("{key}.shear"), self.shear)?;
+        check_positive(&format!("{key}.bulk"), self.bulk)?;
+        check_positive(&format!("{key}.density"), self.density)
+    }
+}
+
+/// The background medium that fills Ω outside the solid (formulation §4.1): mixture density
+/// ρ = H ρ_s / J + (1 − H) ρ_b, mixture stress σ = H σ_s + (1 − H) μ_b (∇v + ∇vᵀ).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Background {
+    /// Density ρ_b, in kg/m³. Default (absent or null): 1e-3 × `material.density`; finite and
+    /// >= 0. (Resolved while parsing; the serde default 0 is only a placeholder.)
+    #[serde(default)]
+    pub density: f64,
+    /// Newtonian viscosity μ_b, in Pa·s. Default: 1e-3; finite and >= 0. Not both `density`
+    /// and `viscosity` may be 0 (the velocity outside the solid would be undetermined).
+    #[serde(default = "default_background_viscosity")]
+    pub viscosity: f64,
+}
+
+impl Default for Background {
+    /// Placeholder density 0 (resolved while parsing from `material.density`), viscosity 1e-3.
+    fn default() -> Self {
+        Background {
+            density: 0.0,
+            viscosity: DEFAULT_BACKGROUND_VISCOSITY,
+        }
+    }
+}
+
+impl Background {
+    /// Checks `density` >= 0, `viscosity` >= 0, not both 0. `key` is `background`.
+    pub fn validate(&self, key: &str) -> Result<(), CaseError> {
+        check_non_negative(&format!("{key}.density"), self.density)?;
+        check_non_negative(&format!("{key}.viscosity"), self.viscosity)?;
+        if self.density == 0.0 && self.viscosity == 0.0 {
+            return Err(CaseError::new(
+                key,
+                "density 0 and viscosity 0 leave the velocity undetermined outside the solid \
+                 (formulation §4.1); give a positive density or viscosity",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// An axis-aligned rectangle [lower, upper].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Region {
+    /// Lower-left corner, in m. Required; finite.
+    pub lower: [f64; 2],
+    /// Upper-right corner, in m. Required; finite and > `lower` componentwise.
+    pub upper: [f64; 2],
+}
+
+/// A material drive (formulation §4.6): the penalty force
+/// f_drive = −β H(φ) χ_R(ξ) (v − v_drive), β = ρ_s / τ_drive, on the material that started in
+/// `region`; it moves with the material because χ_R is evaluated at ξ.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Drive {
+    /// The driven material: a rectangle in reference coordinates, in m. Required; finite,
+    /// `upper` > `lower`, and it must overlap a body.
+    pub region: Region,
+    /// Drive velocity v_drive, in m/s. Required; finite.
+    pub velocity: [f64; 2],
+    /// Time t_release, in s, after which the drive is off. Optional (null: never released);
+    /// finite and > 0.
+    #[serde(default)]
+    pub release: Option<f64>,
+    /// Relaxation time τ_drive, in s (penalty β = ρ_s / τ_drive); should be far shorter than
+    /// the scene's time scale. Default (absent or null): min(10 × `time.dt`,
+    /// 1e-2 × `time.t_end`); finite and > 0. (Resolved while parsing; the serde default 0 is
+    /// only a placeholder.)
+    #[serde(default)]
+    pub relaxation_time: f64,
+    /// Width of the smoothed indicator χ_R, in cells of the finest mesh. Default: 2.0; finite
+    /// and > 0.
+    #[serde(default = "default_drive_smoothing")]
+    pub smoothing: f64,
+}
+
+impl Drive {
+    /// Checks the region (and that it overlaps a body), the velocity, `release`,
+    /// `relaxation_time` and `smoothing`. `key` is e.g. `drives[0]`.
+    pub fn validate(&self, key: &str, bodies: &[Body]) -> Result<(), CaseError> {
+        let r = &self.region;
+        let rk = format!("{key}.region");
+        check_finite_pt(&format!("{rk}.lower"), r.lower)?;
+        check_finite_pt(&format!("{rk}.upper"), r.upper)?;
+        check_above(&format!("{rk}.upper"), r.upper, &format!("{rk}.lower"), r.lower)?;
+        if !bodies.iter().any(|b| b.overlaps_box(r.lower, r.upper)) {
+            return Err(CaseError::new(
+                rk,
+                format!(
+                    "the rectangle from {} to {} (reference coordinates) does not overlap any \
+                     body; the drive would act on nothing",
+                    fmt_pt(r.lower),
+                    fmt_pt(r.upper)
+                ),
+            ));
+        }
+        check_finite_pt(&format!("{key}.velocity"), self.velocity)?;
+        if let Some(t) = self.release {
+            check_positive(&format!("{key}.release"), t)?;
+        }
+        check_positive(&format!("{key}.relaxation_time"), self.relaxation_time)?;
+        check_positive(&format!("{key}.smoothing"), self.smoothing)
+    }
+}
+
+/// A material point whose position and fields are reported over time.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Point {
+    /// Name in reports. Required; non-empty, letters, digits and `_` only, unique.
+    pub name: String,
+    /// Reference coordinates (where the material starts), in m. Required; finite, inside a
+    /// body (signed distance < 0) and inside the domain.
+    pub at: [f64; 2],
+}
+
+/// Volumetric integration of the κ (J − 1) term (formulation §4.5).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Volumetric {
+    /// `reduced`: one-point quadrature per cell for the volumetric part (against locking).
+    #[default]
+    Reduced,
+    /// `full`: the full quadrature for the whole stress.
+    Full,
+}
+
+/// How the mixture density enters the momentum equation (formulation §4.1).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DensityMode {
+    /// `pointwise`: ρ = H ρ_s / J + (1 − H) ρ_b at each quadrature point.
+    #[default]
+    Pointwise,
+    /// `field`: ρ is a nodal field, the L2 projection of the above (paper Eq. 22).
+    Field,
+}
+
+/// How ξ is kept well defined in the background (formulation §4.3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum BackgroundMap {
+    /// `diffuse`: transport plus a diffusive extension weighted by (1 − H).
+    #[default]
+    Diffuse,
+    /// `transport`: pure transport everywhere (the paper's scheme; may fold in the background).
+    Transport,
+}
+
+/// Discretisation choices of the solid-mechanics problem.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Solver {
+    /// `reduced` (default) or `full` integration of κ (J − 1) (formulation §4.5).
+    #[serde(default)]
+    pub volumetric: Volumetric,
+    /// Whether inertia includes the convective term H (∇v) v (formulation §5). Default: true.
+    #[serde(default = "default_true")]
+    pub convection: bool,
+    /// Mixture density `pointwise` (default) or as the L2-projected `field` ρ (paper Eq. 22).
+    #[serde(default)]
+    pub density: DensityMode,
+    /// How ξ is kept well defined in the background: `diffuse` (default) or `transport`
+    /// (formulation §4.3).
+    #[serde(default)]
+    pub background_map: BackgroundMap,
+    /// Dimensionless coefficient c of the background ξ diffusion D = c h |v| (used with
+    /// `background_map: diffuse`; 0 turns the diffusion off). Default: 1.0; finite and >= 0.
+    #[serde(default = "default_background_map_diffusion")]
+    pub background_map_diffusion: f64,
+}
+
+impl Default for Solver {
+    fn default() -> Self {
+        Solver {
+            volumetric: Volumetric::Reduced,
+            convection: true,
+            density: DensityMode::Pointwise,
+            background_map: BackgroundMap::Diffuse,
+            background_map_diffusion: DEFAULT_BACKGROUND_MAP_DIFFUSION,
+        }
+    }
+}
+
+impl Solver {
+    /// Checks `background_map_diffusion` >= 0. `key` is `solver`.
+    pub fn validate(&self, key: &str) -> Result<(), CaseError> {
+        check_non_negative(
+            &format!("{key}.background_map_diffusion"),
+            self.background_map_diffusion,
+        )
     }
 }
 
@@ -683,7 +1207,61 @@ impl PhaseField {
             )),
             (Some(w), None) => check_positive(&format!("{key}.width"), w),
             (None, Some(c)) => check_positive(&format!("{key}.width_cells"), c),
+        }?;
+        self.heaviside.validate(&format!("{key}.heaviside"))?;
+        if let Some(r) = &self.relaxation {
+            r.validate(&format!("{key}.relaxation"))?;
         }
+        check_open_interval(&format!("{key}.solid_threshold"), self.solid_threshold, 0.0, 0.5)
+    }
+}
+
+impl Point {
+    /// Checks the name's characters and that `at` lies inside a body and the domain. `key` is
+    /// e.g. `points[0]`. (Uniqueness of names is checked by [`Case::validate`].)
+    pub fn validate(&self, key: &str, bodies: &[Body], domain: &Domain) -> Result<(), CaseError> {
+        if self.name.is_empty()
+            || !self.name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+        {
+            return Err(CaseError::new(
+                format!("{key}.name"),
+                format!(
+                    "{:?} is not allowed; must be a non-empty name of letters, digits and _ \
+                     ([A-Za-z0-9_]+)",
+                    self.name
+                ),
+            ));
+        }
+        let k = format!("{key}.at");
+        check_finite_pt(&k, self.at)?;
+        let d = bodies
+            .iter()
+            .map(|b| b.signed_distance(self.at))
+            .fold(f64::INFINITY, f64::min);
+        if d >= 0.0 || d.is_nan() {
+            return Err(CaseError::new(
+                k,
+                format!(
+                    "{} is not allowed; must lie inside a body (its signed distance to the \
+                     solid is {} m, must be < 0)",
+                    fmt_pt(self.at),
+                    fmt_num(round_sig(d, 6))
+                ),
+            ));
+        }
+        if (0..2).any(|i| self.at[i] < domain.lower[i] || self.at[i] > domain.upper[i]) {
+            return Err(CaseError::new(
+                k,
+                format!(
+                    "{} is not allowed; must lie inside the domain {} .. {} (the point is \
+                     inside a body, but in its part outside the domain)",
+                    fmt_pt(self.at),
+                    fmt_pt(domain.lower),
+                    fmt_pt(domain.upper)
+                ),
+            ));
+        }
+        Ok(())
     }
 }
 
@@ -794,11 +1372,86 @@ impl Case {
             body.validate(&format!("bodies[{i}]"), &self.domain)?;
         }
         self.phase_field.validate("phase_field")?;
-        self.velocity.validate("velocity")?;
+        match (&self.velocity, &self.material) {
+            (Some(_), Some(_)) => return Err(both_problems_error()),
+            (None, None) => {
+                return Err(CaseError::new(
+                    "velocity",
+                    "neither `velocity` nor `material` is given; give exactly one: `velocity:` \
+                     for the transport problem (a prescribed velocity) or `material:` for the \
+                     solid-mechanics problem",
+                ))
+            }
+            (Some(velocity), None) => {
+                velocity.validate("velocity")?;
+                let given = [
+                    ("background", self.background != Background::default()),
+                    ("gravity", self.gravity.is_some()),
+                    ("drives", !self.drives.is_empty()),
+                    ("points", !self.points.is_empty()),
+                    ("solver", self.solver != Solver::default()),
+                ];
+                if let Some((key, _)) = given.iter().find(|(_, g)| *g) {
+                    return Err(mechanics_only_error(key));
+                }
+            }
+            (None, Some(material)) => {
+                material.validate("material")?;
+                self.background.validate("background")?;
+                if let Some(g) = self.gravity {
+                    check_finite_pt("gravity", g)?;
+                }
+            }
+        }
         self.time.validate("time")?;
+        for (i, drive) in self.drives.iter().enumerate() {
+            drive.validate(&format!("drives[{i}]"), &self.bodies)?;
+        }
+        for (i, point) in self.points.iter().enumerate() {
+            let key = format!("points[{i}]");
+            point.validate(&key, &self.bodies, &self.domain)?;
+            if let Some(j) = self.points[..i].iter().position(|p| p.name == point.name) {
+                return Err(CaseError::new(
+                    format!("{key}.name"),
+                    format!(
+                        "{:?} is not allowed; points[{j}] has the same name (points[{j}] and \
+                         points[{i}]); names must be unique",
+                        point.name
+                    ),
+                ));
+            }
+        }
+        self.solver.validate("solver")?;
         self.output.validate("output")?;
         self.petsc.validate("petsc")?;
         Ok(())
+    }
+
+    /// Whether the case is the solid-mechanics problem (no `velocity:`, a `material:` section).
+    pub fn is_mechanics(&self) -> bool {
+        self.velocity.is_none()
+    }
+
+    /// The resolved Allen–Cahn ε, in m, when `phase_field.relaxation` is on: the given value,
+    /// or for `auto` the initial interface width w ([`Case::interface_width`]). `None` when the
+    /// relaxation is off.
+    pub fn epsilon(&self) -> Option<f64> {
+        self.phase_field.relaxation.as_ref().map(|r| match r.epsilon {
+            Epsilon::Auto => self.interface_width(),
+            Epsilon::Value(e) => e,
+        })
+    }
+
+    /// The resolved background density ρ_b, in kg/m³, for the solid-mechanics problem; `None`
+    /// for the transport problem.
+    pub fn background_density(&self) -> Option<f64> {
+        self.material.as_ref().map(|_| self.background.density)
+    }
+
+    /// The background viscosity μ_b, in Pa·s, for the solid-mechanics problem; `None` for the
+    /// transport problem.
+    pub fn background_viscosity(&self) -> Option<f64> {
+        self.material.as_ref().map(|_| self.background.viscosity)
     }
 
     /// The fully resolved case as YAML, in the layout of the documented schema (enums in map
@@ -907,14 +1560,33 @@ fn parse_from(
             "{origin}: a case file must be a mapping of sections"
         )));
     };
-    for section in ["domain", "mesh", "phase_field", "time", "output", "petsc"] {
+    // A null section is an empty one (every key at its default).
+    for section in [
+        "domain", "mesh", "phase_field", "material", "background", "time", "solver", "output",
+        "petsc",
+    ] {
         if let Some(v) = map.get_mut(section) {
             if v.is_null() {
                 *v = Value::Mapping(Mapping::new());
             }
         }
     }
+    for list in ["drives", "points"] {
+        if let Some(v) = map.get_mut(list) {
+            if v.is_null() {
+                *v = Value::Sequence(Vec::new());
+            }
+        }
+    }
+    if let Some(Value::Mapping(pf)) = map.get_mut("phase_field") {
+        if let Some(v) = pf.get_mut("heaviside") {
+            if v.is_null() {
+                *v = Value::Mapping(Mapping::new());
+            }
+        }
+    }
     check_tree(&Value::Mapping(map.clone()), &mut String::new())?;
+    check_problem(&map)?;
     fill_dependent_defaults(&mut map, default_name);
     let case = deserialize_case(Value::Mapping(canonical_order(map)))?;
     case.validate()?;
@@ -1118,9 +1790,56 @@ fn missing_or_null(m: &Mapping, key: &str) -> bool {
     m.get(key).is_none_or(Value::is_null)
 }
 
-/// Fills `name`, `output.dir`, `output.interval`, `time.dt_min` and `phase_field.width_cells`
-/// where absent or null. Leaves anything of the wrong type alone (deserialisation reports it).
+/// The problem's sections, on the tree (so that an empty `drives: []` or `background: {}` in
+/// a transport case is caught too): `velocity` (non-null) and `material` not both; in a
+/// transport case none of [`MECHANICS_ONLY`]. That neither is given is left to
+/// [`Case::validate`], after deserialisation has had the chance to point out a misspelt key.
+fn check_problem(root: &Mapping) -> Result<(), CaseError> {
+    if missing_or_null(root, "velocity") {
+        return Ok(());
+    }
+    if root.contains_key("material") {
+        return Err(both_problems_error());
+    }
+    match MECHANICS_ONLY.iter().find(|k| root.contains_key(**k)) {
+        Some(key) => Err(mechanics_only_error(key)),
+        None => Ok(()),
+    }
+}
+
+/// Fills `name`, `output.dir`, `output.interval`, `time.dt_min`, `phase_field.width_cells`,
+/// `background.density` and `drives[i].relaxation_time` where absent or null, and, for the
+/// solid-mechanics problem, the absent sections `background`, `gravity` (null), `drives`,
+/// `points` and `solver`. Leaves anything of the wrong type alone (deserialisation reports it).
 fn fill_dependent_defaults(root: &mut Mapping, default_name: &str) {
+    let mechanics = missing_or_null(root, "velocity") && root.contains_key("material");
+    if mechanics {
+        for (section, empty) in [
+            ("background", Value::Mapping(Mapping::new())),
+            ("gravity", Value::Null),
+            ("drives", Value::Sequence(Vec::new())),
+            ("points", Value::Sequence(Vec::new())),
+            ("solver", Value::Mapping(Mapping::new())),
+        ] {
+            if !root.contains_key(section) {
+                root.insert(section.into(), empty);
+            }
+        }
+        let rho_s = root
+            .get("material")
+            .and_then(Value::as_mapping)
+            .and_then(|m| m.get("density"))
+            .and_then(Value::as_f64);
+        if let (Some(rho_s), Some(Value::Mapping(bg))) = (rho_s, root.get_mut("background")) {
+            if missing_or_null(bg, "density") {
+                bg.insert(
+                    "density".into(),
+                    (DEFAULT_BACKGROUND_DENSITY_FRACTION * rho_s).into(),
+                );
+            }
+        }
+    }
+
     if missing_or_null(root, "name") {
         root.insert("name".into(), Value::String(default_name.to_string()));
     }
@@ -1128,6 +1847,19 @@ fn fill_dependent_defaults(root: &mut Mapping, default_name: &str) {
     let time = root.get("time").and_then(Value::as_mapping);
     let t_end = time.and_then(|t| t.get("t_end")).and_then(Value::as_f64);
     let dt = time.and_then(|t| t.get("dt")).and_then(Value::as_f64);
+
+    if let (Some(t_end), Some(dt), Some(Value::Sequence(drives))) =
+        (t_end, dt, root.get_mut("drives"))
+    {
+        let tau = (DRIVE_RELAXATION_DT_FACTOR * dt).min(DRIVE_RELAXATION_T_END_FRACTION * t_end);
+        for drive in drives.iter_mut() {
+            if let Value::Mapping(d) = drive {
+                if missing_or_null(d, "relaxation_time") {
+                    d.insert("relaxation_time".into(), tau.into());
+                }
+            }
+        }
+    }
 
     if let Some(Value::Mapping(time)) = root.get_mut("time") {
         if missing_or_null(time, "dt_min") {
@@ -1355,6 +2087,10 @@ impl<'de> Deserializer<'de> for ValueDe {
                     None => Err(de::Error::custom("found an empty mapping")),
                 }
             }
+            Value::Null => Err(de::Error::custom(format!(
+                "a value is missing (null); give one of {}",
+                one_of()
+            ))),
             other => Err(de::Error::custom(format!(
                 "invalid type: {}, expected one of {} (e.g. `{}: ...`)",
                 unexpected(&other),
@@ -1541,6 +2277,7 @@ fn describe(path: String, parent: String, last: Option<String>, msg: &str) -> Ca
         let what = match last.as_deref().unwrap_or(path.as_str()) {
             "velocity" => "velocity kind",
             "element" => "element",
+            "kind" => "Heaviside kind",
             p if p.starts_with("bodies") => "body kind",
             _ => "value",
         };
@@ -1704,6 +2441,11 @@ pub fn fmt_num(v: f64) -> String {
     }
 }
 
+/// `v` rounded to `digits` significant digits (for derived numbers in messages).
+fn round_sig(v: f64, digits: usize) -> f64 {
+    format!("{v:.*e}", digits.saturating_sub(1)).parse().unwrap_or(v)
+}
+
 fn fmt_pt(p: [f64; 2]) -> String {
     format!("[{}, {}]", fmt_num(p[0]), fmt_num(p[1]))
 }
@@ -1736,6 +2478,51 @@ fn check_positive(key: &str, v: f64) -> Result<(), CaseError> {
             format!("{} is not allowed; must be > 0", fmt_num(v)),
         ))
     }
+}
+
+fn check_non_negative(key: &str, v: f64) -> Result<(), CaseError> {
+    check_finite(key, v)?;
+    if v >= 0.0 {
+        Ok(())
+    } else {
+        Err(CaseError::new(
+            key,
+            format!("{} is not allowed; must be >= 0", fmt_num(v)),
+        ))
+    }
+}
+
+/// `lo < v < hi`.
+fn check_open_interval(key: &str, v: f64, lo: f64, hi: f64) -> Result<(), CaseError> {
+    check_finite(key, v)?;
+    if lo < v && v < hi {
+        Ok(())
+    } else {
+        Err(CaseError::new(
+            key,
+            format!(
+                "{} is not allowed; must be in ({}, {}) (both ends excluded)",
+                fmt_num(v),
+                fmt_num(lo),
+                fmt_num(hi)
+            ),
+        ))
+    }
+}
+
+fn both_problems_error() -> CaseError {
+    CaseError::new(
+        "velocity",
+        "`velocity` and `material` are both given; give exactly one: `velocity:` for the \
+         transport problem (a prescribed velocity) or `material:` for the solid-mechanics problem",
+    )
+}
+
+fn mechanics_only_error(key: &str) -> CaseError {
+    CaseError::new(
+        key,
+        "only for the solid-mechanics problem (remove `velocity:` to solve it)",
+    )
 }
 
 /// `upper[i] > lower[i]` for each component.
@@ -1811,6 +2598,62 @@ velocity: {rotation: {center: [1, 0.5], omega: 1}}
 time: {t_end: 2, dt: 0.1}
 ";
 
+    const MECH: &str = "\
+name: stretch-bar
+domain: {lower: [0.0, 0.0], upper: [1.2, 1.0]}
+mesh: {cells: [24, 20], refine: 1}
+bodies:
+  - rectangle: {lower: [0.2, 0.4], upper: [1.0, 0.6]}
+  - disc: {center: [0.6, 0.8], radius: 0.1}
+phase_field:
+  width_cells: 1.5
+  heaviside: {center: 0.5, width: 0.1, kind: rescaled}
+  relaxation: {mobility: 2.0, epsilon: auto}
+  solid_threshold: 1.0e-3
+material:                 # compressible neo-Hookean
+  shear: 1.0e4
+  bulk: 1.0e6
+  density: 1000.0
+background:
+  viscosity: 2.0e-3
+gravity: [0.0, -9.81]
+drives:
+  - region: {lower: [0.8, 0.4], upper: [1.0, 0.6]}
+    velocity: [0.1, 0.0]
+    release: 0.5
+  - region: {lower: [0.2, 0.4], upper: [0.3, 0.6]}
+    velocity: [0.0, 0.0]
+    relaxation_time: 1.0e-4
+    smoothing: 3
+points:
+  - name: tip
+    at: [0.95, 0.5]
+  - name: disc_centre
+    at: [0.6, 0.8]
+time:
+  t_end: 1.0
+  dt: 1.0e-4
+solver:
+  volumetric: full
+  convection: false
+output:
+  fields: true
+petsc:
+  snes_rtol: 1e-8
+";
+
+    const MECH_MINIMAL: &str = "\
+domain: {lower: [0, 0], upper: [1, 1]}
+mesh: {cells: [10, 10]}
+bodies: [{disc: {center: [0.5, 0.5], radius: 0.2}}]
+material: {shear: 1.0e4, bulk: 1.0e6, density: 1000}
+time: {t_end: 2, dt: 0.01}
+";
+
+    /// The top-level keys, as listed by unknown-key errors.
+    const TOP: &str = "name, domain, mesh, bodies, phase_field, velocity, material, background, \
+                       gravity, time, drives, points, solver, output, petsc";
+
     fn s(v: &[&str]) -> Vec<String> {
         v.iter().map(|x| x.to_string()).collect()
     }
@@ -1840,7 +2683,7 @@ time: {t_end: 2, dt: 0.1}
         );
         assert_eq!(c.phase_field.width_cells, Some(1.5));
         assert_eq!(c.phase_field.width, None);
-        assert_eq!(c.velocity, Velocity::Uniform([0.2, 0.0]));
+        assert_eq!(c.velocity, Some(Velocity::Uniform([0.2, 0.0])));
         assert_eq!(c.time.dt_min, 1e-10);
         assert_eq!(c.time.dt_max, None);
         assert_eq!(c.time.atol, 1e-4);
@@ -1888,7 +2731,7 @@ time: {t_end: 2, dt: 0.1}
         assert!(c.petsc.is_empty());
         assert_eq!(c.cell_size(), [0.1, 0.1]);
         assert!((c.interface_width() - 0.1).abs() < 1e-15);
-        let v = c.velocity.at([1.0, 1.5]);
+        let v = c.velocity.as_ref().unwrap().at([1.0, 1.5]);
         assert_eq!(v, [-1.0, 0.0]); // counter-clockwise
         // Width in metres instead.
         let c = parse(MINIMAL, "spin", &s(&["phase_field.width=0.03"])).unwrap();
@@ -1931,13 +2774,11 @@ time: {t_end: 2, dt: 0.1}
         );
         assert_eq!(
             err(&VALID.replace("time:", "tiem:"), &[]),
-            "tiem: unknown key `tiem`; did you mean `time`? allowed: name, domain, mesh, bodies, \
-             phase_field, velocity, time, output, petsc"
+            format!("tiem: unknown key `tiem`; did you mean `time`? allowed: {TOP}")
         );
         assert_eq!(
             err(&format!("{VALID}colour: red\n"), &[]),
-            "colour: unknown key `colour`; allowed: name, domain, mesh, bodies, phase_field, \
-             velocity, time, output, petsc"
+            format!("colour: unknown key `colour`; allowed: {TOP}")
         );
         assert_eq!(
             err(&VALID.replace("radius: 0.15", "radius: 0.15, radus: 1"), &[]),
@@ -1977,13 +2818,21 @@ time: {t_end: 2, dt: 0.1}
         );
         assert_eq!(
             err(&format!("{VALID}\"a.b\": 1\n"), &[]),
-            "a.b: unknown key `a.b`; allowed: name, domain, mesh, bodies, phase_field, velocity, time, output, petsc"
+            format!("a.b: unknown key `a.b`; allowed: {TOP}")
         );
         assert_eq!(
             err(VALID, &["mesh.element=Quad"]),
             "mesh.element: unknown element `Quad`; did you mean `quad`? allowed: quad, tri"
         );
         assert_eq!(err(VALID, &["time="]), "time.t_end: required key is missing");
+        assert_eq!(
+            err(VALID, &["mesh.element=null"]),
+            "mesh.element: a value is missing (null); give one of `quad`, `tri`"
+        );
+        assert_eq!(
+            err(MECH, &["solver.volumetric="]),
+            "solver.volumetric: a value is missing (null); give one of `reduced`, `full`"
+        );
     }
 
     #[test]
@@ -2218,7 +3067,7 @@ time: {t_end: 2, dt: 0.1}
         assert_eq!(c.petsc.0[1], ("-pc_type".to_string(), "ilu".to_string()));
         assert_eq!(c.petsc.get("snes_type"), Some("newtonls"));
         assert_eq!(c.petsc.get("-ts_monitor"), Some(""));
-        assert_eq!(c.velocity, Velocity::Rotation { center: [0.5, 0.5], omega: 2.0 });
+        assert_eq!(c.velocity, Some(Velocity::Rotation { center: [0.5, 0.5], omega: 2.0 }));
         assert_eq!(c.name, "renamed");
         assert_eq!(c.output.dir, PathBuf::from("out/renamed"));
         // Creating sections that are absent.
@@ -2343,6 +3192,540 @@ time: {t_end: 2, dt: 0.1}
         );
     }
 
+    #[test]
+    fn mechanics_case_parses_and_resolves_defaults() {
+        let c = parse(MECH, "ignored", &[]).unwrap();
+        assert!(c.is_mechanics());
+        assert_eq!(c.velocity, None);
+        assert_eq!(
+            c.material,
+            Some(Material { shear: 1e4, bulk: 1e6, density: 1000.0 })
+        );
+        assert_eq!(c.background, Background { density: 1.0, viscosity: 2e-3 });
+        assert_eq!(c.background_density(), Some(1.0));
+        assert_eq!(c.background_viscosity(), Some(2e-3));
+        assert_eq!(c.gravity, Some([0.0, -9.81]));
+        assert_eq!(c.phase_field.heaviside, Heaviside::default());
+        assert_eq!(
+            c.phase_field.relaxation,
+            Some(Relaxation { mobility: 2.0, epsilon: Epsilon::Auto })
+        );
+        assert_eq!(c.epsilon(), Some(c.interface_width()));
+        assert!((c.interface_width() - 1.5 * 0.025).abs() < 1e-15);
+        assert_eq!(c.phase_field.solid_threshold, 1e-3);
+        assert_eq!(c.drives.len(), 2);
+        assert_eq!(
+            c.drives[0],
+            Drive {
+                region: Region { lower: [0.8, 0.4], upper: [1.0, 0.6] },
+                velocity: [0.1, 0.0],
+                release: Some(0.5),
+                // min(10 × dt, 1e-2 × t_end) = min(1e-3, 1e-2)
+                relaxation_time: 1e-3,
+                smoothing: 2.0,
+            }
+        );
+        assert_eq!(c.drives[1].release, None);
+        assert_eq!(c.drives[1].relaxation_time, 1e-4);
+        assert_eq!(c.drives[1].smoothing, 3.0);
+        assert_eq!(
+            c.points,
+            vec![
+                Point { name: "tip".into(), at: [0.95, 0.5] },
+                Point { name: "disc_centre".into(), at: [0.6, 0.8] },
+            ]
+        );
+        assert_eq!(
+            c.solver,
+            Solver {
+                volumetric: Volumetric::Full,
+                convection: false,
+                density: DensityMode::Pointwise,
+                background_map: BackgroundMap::Diffuse,
+                background_map_diffusion: 1.0,
+            }
+        );
+        let h = c.phase_field.heaviside.to_physics();
+        assert_eq!(h.value(0.0), 0.0);
+        assert_eq!(h.value(1.0), 1.0);
+
+        // Everything at its default.
+        let c = parse(MECH_MINIMAL, "drop", &[]).unwrap();
+        assert!(c.is_mechanics());
+        assert_eq!(c.phase_field, PhaseField::default());
+        assert_eq!(c.phase_field.heaviside.kind, HeavisideKind::Rescaled);
+        assert_eq!((c.phase_field.heaviside.center, c.phase_field.heaviside.width), (0.5, 0.1));
+        assert_eq!(c.epsilon(), None);
+        assert_eq!(c.background, Background { density: 1.0, viscosity: 1e-3 });
+        assert_eq!(c.gravity, None);
+        assert!(c.drives.is_empty() && c.points.is_empty());
+        assert_eq!(c.solver, Solver::default());
+        assert_eq!(c.solver.volumetric, Volumetric::Reduced);
+        assert!(c.solver.convection);
+        assert_eq!(c.solver.background_map, BackgroundMap::Diffuse);
+        // Defaults that depend on other values, also when given as null.
+        let c = parse(
+            MECH_MINIMAL,
+            "drop",
+            &s(&[
+                "drives=[{region: {lower: [0.5, 0.5], upper: [1, 1]}, velocity: [0, 1], relaxation_time: null}]",
+                "background={density: null, viscosity: 0}",
+                "phase_field.relaxation={epsilon: 2.5e-3}",
+                "phase_field.heaviside=null",
+                "solver=null",
+                "points=null",
+            ]),
+        )
+        .unwrap();
+        assert_eq!(c.drives[0].relaxation_time, 0.02); // min(10 × 0.01, 1e-2 × 2)
+        assert_eq!(c.background, Background { density: 1.0, viscosity: 0.0 });
+        assert_eq!(c.epsilon(), Some(2.5e-3));
+        assert_eq!(c.phase_field.relaxation.as_ref().unwrap().mobility, 1.0);
+        assert_eq!(c.phase_field.heaviside, Heaviside::default());
+        assert_eq!(c.solver, Solver::default());
+        assert!(c.points.is_empty());
+        // `velocity: null` is no velocity.
+        let c2 = parse(&format!("{MECH_MINIMAL}velocity: null\n"), "drop", &[]).unwrap();
+        assert!(c2.is_mechanics());
+        // The transport problem has none of it.
+        let t = parse(VALID, "t", &[]).unwrap();
+        assert!(!t.is_mechanics());
+        assert_eq!(t.background_density(), None);
+        assert_eq!(t.background_viscosity(), None);
+        assert_eq!(t.epsilon(), None);
+        assert_eq!(t.material, None);
+        assert_eq!(t.background, Background::default());
+        assert_eq!(t.solver, Solver::default());
+    }
+
+    #[test]
+    fn exactly_one_problem() {
+        let both = "velocity: `velocity` and `material` are both given; give exactly one: \
+                    `velocity:` for the transport problem (a prescribed velocity) or `material:` \
+                    for the solid-mechanics problem";
+        assert_eq!(
+            err(VALID, &["material={shear: 1, bulk: 100, density: 1}"]),
+            both
+        );
+        assert_eq!(err(MECH, &["velocity.uniform=[1, 0]"]), both);
+        assert_eq!(err(VALID, &["material=null"]), both);
+        // Also for a case built in code.
+        let mut c = parse(VALID, "t", &[]).unwrap();
+        c.material = parse(MECH, "m", &[]).unwrap().material;
+        assert_eq!(c.validate().unwrap_err().to_string(), both);
+        let neither = "velocity: neither `velocity` nor `material` is given; give exactly one: \
+                       `velocity:` for the transport problem (a prescribed velocity) or \
+                       `material:` for the solid-mechanics problem";
+        assert_eq!(err(&MINIMAL.replace("velocity: {rotation: {center: [1, 0.5], omega: 1}}\n", ""), &[]), neither);
+        assert_eq!(err(VALID, &["velocity=null"]), neither);
+        c.material = None;
+        c.velocity = None;
+        assert_eq!(c.validate().unwrap_err().to_string(), neither);
+        // The sections of the solid-mechanics problem are not for the transport problem, even
+        // when empty.
+        for (set, key) in [
+            ("background={viscosity: 1}", "background"),
+            ("background=null", "background"),
+            ("gravity=[0, -9.81]", "gravity"),
+            ("gravity=null", "gravity"),
+            ("drives=[]", "drives"),
+            ("points=[{name: a, at: [0.3, 0.5]}]", "points"),
+            ("solver.convection=false", "solver"),
+        ] {
+            assert_eq!(
+                err(VALID, &[set]),
+                format!("{key}: only for the solid-mechanics problem (remove `velocity:` to solve it)"),
+                "{set}"
+            );
+        }
+        let mut c = parse(VALID, "t", &[]).unwrap();
+        c.gravity = Some([0.0, -1.0]);
+        assert_eq!(
+            c.validate().unwrap_err().to_string(),
+            "gravity: only for the solid-mechanics problem (remove `velocity:` to solve it)"
+        );
+        c.gravity = None;
+        c.solver.density = DensityMode::Field;
+        assert_eq!(
+            c.validate().unwrap_err().to_string(),
+            "solver: only for the solid-mechanics problem (remove `velocity:` to solve it)"
+        );
+        // Phase-field relaxation is valid for transport too.
+        let c = parse(VALID, "t", &s(&["phase_field.relaxation={mobility: 0.5, epsilon: 1e-4}"]))
+            .unwrap();
+        assert_eq!(c.epsilon(), Some(1e-4));
+        let c = parse(VALID, "t", &s(&["phase_field.relaxation={}"])).unwrap();
+        assert_eq!(c.phase_field.relaxation, Some(Relaxation::default()));
+        assert_eq!(c.epsilon(), Some(c.interface_width()));
+        // A misspelt `material` gets its suggestion rather than "neither".
+        assert!(
+            err(&MECH.replace("material:", "materal:"), &[])
+                .starts_with("materal: unknown key `materal`; did you mean `material`? allowed: "),
+            "{}",
+            err(&MECH.replace("material:", "materal:"), &[])
+        );
+    }
+
+    #[test]
+    fn mechanics_range_errors_name_key_value_and_rule() {
+        let cases: &[(&[&str], &str)] = &[
+            (&["material.shear=0"], "material.shear: 0 is not allowed; must be > 0"),
+            (&["material.shear=-1e4"], "material.shear: -10000 is not allowed; must be > 0"),
+            (&["material.bulk=0"], "material.bulk: 0 is not allowed; must be > 0"),
+            (&["material.bulk=-5"], "material.bulk: -5 is not allowed; must be > 0"),
+            (&["material.density=0"], "material.density: 0 is not allowed; must be > 0"),
+            (&["material.density=-1"], "material.density: -1 is not allowed; must be > 0"),
+            (
+                &["background={density: 0, viscosity: 0}"],
+                "background: density 0 and viscosity 0 leave the velocity undetermined outside \
+                 the solid (formulation §4.1); give a positive density or viscosity",
+            ),
+            (&["background.density=-1"], "background.density: -1 is not allowed; must be >= 0"),
+            (
+                &["background.viscosity=-0.5"],
+                "background.viscosity: -0.5 is not allowed; must be >= 0",
+            ),
+            (
+                &["phase_field.relaxation.epsilon=0"],
+                "phase_field.relaxation.epsilon: 0 is not allowed; must be > 0 (a length in m) \
+                 or `auto`",
+            ),
+            (
+                &["phase_field.relaxation.epsilon=-1e-4"],
+                "phase_field.relaxation.epsilon: -0.0001 is not allowed; must be > 0 (a length in \
+                 m) or `auto`",
+            ),
+            (
+                &["phase_field.relaxation.epsilon=foo"],
+                "phase_field.relaxation.epsilon: `foo` is not allowed; give a length in m (> 0) \
+                 or `auto`",
+            ),
+            (
+                &["phase_field.relaxation.epsilon=true"],
+                "phase_field.relaxation.epsilon: invalid type: boolean `true`, expected a length \
+                 in m (> 0) or `auto`",
+            ),
+            (
+                &["phase_field.relaxation.mobility=0"],
+                "phase_field.relaxation.mobility: 0 is not allowed; must be > 0",
+            ),
+            (
+                &["phase_field.heaviside.center=0"],
+                "phase_field.heaviside.center: 0 is not allowed; must be in (0, 1) (both ends \
+                 excluded)",
+            ),
+            (
+                &["phase_field.heaviside.center=1"],
+                "phase_field.heaviside.center: 1 is not allowed; must be in (0, 1) (both ends \
+                 excluded)",
+            ),
+            (
+                &["phase_field.heaviside.center=1.5"],
+                "phase_field.heaviside.center: 1.5 is not allowed; must be in (0, 1) (both ends \
+                 excluded)",
+            ),
+            (
+                &["phase_field.heaviside.width=0"],
+                "phase_field.heaviside.width: 0 is not allowed; must be > 0",
+            ),
+            (
+                &["phase_field.solid_threshold=0.5"],
+                "phase_field.solid_threshold: 0.5 is not allowed; must be in (0, 0.5) (both ends \
+                 excluded)",
+            ),
+            (
+                &["phase_field.solid_threshold=0"],
+                "phase_field.solid_threshold: 0 is not allowed; must be in (0, 0.5) (both ends \
+                 excluded)",
+            ),
+            (
+                &["drives.0.region={lower: [2, 2], upper: [3, 3]}"],
+                "drives[0].region: the rectangle from [2, 2] to [3, 3] (reference coordinates) \
+                 does not overlap any body; the drive would act on nothing",
+            ),
+            // Touching a body's edge is no overlap.
+            (
+                &["drives.0.region={lower: [1.0, 0.4], upper: [1.1, 0.6]}"],
+                "drives[0].region: the rectangle from [1, 0.4] to [1.1, 0.6] (reference \
+                 coordinates) does not overlap any body; the drive would act on nothing",
+            ),
+            (
+                &["drives.1.region.upper=[0.1, 0.6]"],
+                "drives[1].region.upper[0]: 0.1 is not allowed; must be > \
+                 drives[1].region.lower[0] = 0.2",
+            ),
+            (&["drives.0.release=0"], "drives[0].release: 0 is not allowed; must be > 0"),
+            (
+                &["drives.1.relaxation_time=-1"],
+                "drives[1].relaxation_time: -1 is not allowed; must be > 0",
+            ),
+            (&["drives.0.smoothing=0"], "drives[0].smoothing: 0 is not allowed; must be > 0"),
+            (
+                &["drives.0.velocity=[1, .nan]"],
+                "drives[0].velocity[1]: NaN is not allowed; numbers must be finite",
+            ),
+            (
+                &["points.0.at=[0.1, 0.5]"],
+                "points[0].at: [0.1, 0.5] is not allowed; must lie inside a body (its signed \
+                 distance to the solid is 0.1 m, must be < 0)",
+            ),
+            (
+                &["points.1.at=[0.5, 0.6]"],
+                "points[1].at: [0.5, 0.6] is not allowed; must lie inside a body (its signed \
+                 distance to the solid is 0 m, must be < 0)",
+            ),
+            (
+                &["bodies.0.rectangle.upper=[1.5, 0.6]", "points.0.at=[1.3, 0.5]"],
+                "points[0].at: [1.3, 0.5] is not allowed; must lie inside the domain [0, 0] .. \
+                 [1.2, 1] (the point is inside a body, but in its part outside the domain)",
+            ),
+            (
+                &["points.1.name=tip"],
+                "points[1].name: \"tip\" is not allowed; points[0] has the same name (points[0] \
+                 and points[1]); names must be unique",
+            ),
+            (
+                &["points.1.name=tip top"],
+                "points[1].name: \"tip top\" is not allowed; must be a non-empty name of \
+                 letters, digits and _ ([A-Za-z0-9_]+)",
+            ),
+            (
+                &["points.0.name=''"],
+                "points[0].name: \"\" is not allowed; must be a non-empty name of letters, \
+                 digits and _ ([A-Za-z0-9_]+)",
+            ),
+            (&["points.0.name=1"], "points[0].name: invalid type: integer `1`, expected a string"),
+            (
+                &["solver.background_map_diffusion=-1"],
+                "solver.background_map_diffusion: -1 is not allowed; must be >= 0",
+            ),
+            (&["gravity=[0, .inf]"], "gravity[1]: inf is not allowed; numbers must be finite"),
+            (&["gravity=[0]"], "gravity: invalid length 1, expected a list of 2 entries"),
+        ];
+        for (sets, want) in cases {
+            assert_eq!(err(MECH, sets), *want, "{sets:?}");
+        }
+        // Duplicates name both indices, also further apart.
+        let e = err(
+            &MECH.replace(
+                "    at: [0.6, 0.8]
+",
+                "    at: [0.6, 0.8]
+  - name: disc_centre
+    at: [0.6, 0.75]
+",
+            ),
+            &[],
+        );
+        assert_eq!(
+            e,
+            "points[2].name: \"disc_centre\" is not allowed; points[1] has the same name \
+             (points[1] and points[2]); names must be unique"
+        );
+        // A drive region needs only to overlap some body, possibly partly.
+        let c = parse(MECH, "m", &s(&["drives.0.region={lower: [0.95, 0.0], upper: [2, 0.45]}"]))
+            .unwrap();
+        assert_eq!(c.drives[0].region.upper, [2.0, 0.45]);
+        // Either ρ_b or μ_b may be 0 alone.
+        assert!(parse(MECH, "m", &s(&["background={density: 0}"])).is_ok());
+        assert!(parse(MECH, "m", &s(&["background={viscosity: 0}"])).is_ok());
+        // Built in code, too.
+        let mut c = parse(MECH, "m", &[]).unwrap();
+        c.background = Background { density: 0.0, viscosity: 0.0 };
+        assert!(c.validate().unwrap_err().to_string().starts_with("background: density 0 and viscosity 0"));
+        c.background.viscosity = 1e-3;
+        c.material.as_mut().unwrap().bulk = f64::NAN;
+        assert_eq!(
+            c.validate().unwrap_err().to_string(),
+            "material.bulk: NaN is not allowed; must be a finite number"
+        );
+        c.material.as_mut().unwrap().bulk = 1e6;
+        c.gravity = Some([f64::INFINITY, 0.0]);
+        assert_eq!(
+            c.validate().unwrap_err().to_string(),
+            "gravity[0]: inf is not allowed; must be a finite number"
+        );
+    }
+
+    #[test]
+    fn mechanics_type_and_key_errors() {
+        assert_eq!(
+            err(MECH, &["material.shaer=1"]),
+            "material.shaer: unknown key `shaer`; did you mean `shear`? allowed: shear, bulk, density"
+        );
+        assert_eq!(
+            err(MECH_MINIMAL, &["material={shear: 1, bulk: 100}"]),
+            "material.density: required key is missing"
+        );
+        assert_eq!(
+            err(MECH, &["background.viscocity=1"]),
+            "background.viscocity: unknown key `viscocity`; did you mean `viscosity`? allowed: \
+             density, viscosity"
+        );
+        assert_eq!(
+            err(MECH, &["phase_field.heavyside.center=0.4"]),
+            "phase_field.heavyside: unknown key `heavyside`; did you mean `heaviside`? allowed: \
+             width, width_cells, heaviside, relaxation, solid_threshold"
+        );
+        assert_eq!(
+            err(MECH, &["phase_field.heaviside.centre=0.4"]),
+            "phase_field.heaviside.centre: unknown key `centre`; did you mean `center`? allowed: \
+             center, width, kind"
+        );
+        assert_eq!(
+            err(MECH, &["phase_field.heaviside.kind=rescale"]),
+            "phase_field.heaviside.kind: unknown Heaviside kind `rescale`; did you mean \
+             `rescaled`? allowed: rescaled, raw"
+        );
+        assert_eq!(
+            err(MECH, &["phase_field.relaxation.mobilty=1"]),
+            "phase_field.relaxation.mobilty: unknown key `mobilty`; did you mean `mobility`? \
+             allowed: mobility, epsilon"
+        );
+        assert_eq!(
+            err(MECH, &["drives.0.relese=1"]),
+            "drives[0].relese: unknown key `relese`; did you mean `release`? allowed: region, \
+             velocity, release, relaxation_time, smoothing"
+        );
+        assert_eq!(
+            err(MECH, &["drives.0.region.lowr=[0, 0]"]),
+            "drives[0].region.lowr: unknown key `lowr`; did you mean `lower`? allowed: lower, upper"
+        );
+        assert_eq!(
+            err(MECH, &["drives.0={region: {lower: [0.8, 0.4], upper: [1, 0.6]}}"]),
+            "drives[0].velocity: required key is missing"
+        );
+        assert_eq!(
+            err(MECH, &["points.0.nme=x"]),
+            "points[0].nme: unknown key `nme`; did you mean `name`? allowed: name, at"
+        );
+        assert_eq!(
+            err(MECH, &["solver.volumetrc=full"]),
+            "solver.volumetrc: unknown key `volumetrc`; did you mean `volumetric`? allowed: \
+             volumetric, convection, density, background_map, background_map_diffusion"
+        );
+        assert_eq!(
+            err(MECH, &["solver.density=fields"]),
+            "solver.density: unknown value `fields`; did you mean `field`? allowed: pointwise, field"
+        );
+        assert_eq!(
+            err(MECH, &["solver.background_map=advect"]),
+            "solver.background_map: unknown value `advect`; allowed: diffuse, transport"
+        );
+        assert_eq!(
+            err(MECH, &["solver.volumetric=Reduced"]),
+            "solver.volumetric: unknown value `Reduced`; did you mean `reduced`? allowed: reduced, full"
+        );
+        assert_eq!(
+            err(MECH, &["gravity=-9.81"]),
+            "gravity: invalid type: floating point `-9.81`, expected an array of length 2"
+        );
+        assert_eq!(
+            err(&format!("{MECH}gravty: [0, -1]\n"), &[]),
+            format!("gravty: unknown key `gravty`; did you mean `gravity`? allowed: {TOP}")
+        );
+    }
+
+    #[test]
+    fn set_gravity_and_other_mechanics_keys() {
+        let c = parse(MECH_MINIMAL, "g", &s(&["gravity=[0,-9.81]"])).unwrap();
+        assert_eq!(c.gravity, Some([0.0, -9.81]));
+        let c = parse(MECH, "g", &s(&["gravity=null"])).unwrap();
+        assert_eq!(c.gravity, None);
+        let c = parse(MECH, "g", &s(&["gravity.1=-1.62"])).unwrap();
+        assert_eq!(c.gravity, Some([0.0, -1.62]));
+        let c = parse(
+            MECH,
+            "g",
+            &s(&[
+                "material.shear=2e4",
+                "phase_field.heaviside.kind=raw",
+                "phase_field.relaxation.epsilon=1e-4",
+                "drives.0.release=null",
+                "points.0.at=[0.9, 0.45]",
+                "solver.density=field",
+                "solver.background_map=transport",
+            ]),
+        )
+        .unwrap();
+        assert_eq!(c.material.as_ref().unwrap().shear, 2e4);
+        assert_eq!(c.phase_field.heaviside.kind, HeavisideKind::Raw);
+        assert_eq!(c.epsilon(), Some(1e-4));
+        assert_eq!(c.drives[0].release, None);
+        assert_eq!(c.points[0].at, [0.9, 0.45]);
+        assert_eq!(c.solver.density, DensityMode::Field);
+        assert_eq!(c.solver.background_map, BackgroundMap::Transport);
+        // Turning a transport case into a mechanics case from the command line.
+        let c = parse(
+            MINIMAL,
+            "m",
+            &s(&["velocity=null", "material={shear: 1, bulk: 100, density: 1}", "gravity=[0, -1]"]),
+        )
+        .unwrap();
+        assert!(c.is_mechanics());
+        assert_eq!(c.background_density(), Some(1e-3));
+    }
+
+    #[test]
+    fn mechanics_round_trip() {
+        for (text, sets) in [
+            (MECH, vec![]),
+            (MECH_MINIMAL, vec![]),
+            (MECH, s(&["phase_field.relaxation.epsilon=1e-4", "phase_field.heaviside.kind=raw"])),
+            (MECH, s(&["phase_field.width=0.02", "phase_field.width_cells=null"])),
+            (VALID, s(&["phase_field.relaxation={mobility: 3}"])),
+        ] {
+            let c = parse(text, "rt", &sets).unwrap();
+            let y = c.to_yaml();
+            let back = parse(&y, "other-name", &[]).unwrap_or_else(|e| panic!("{e}\n{y}"));
+            assert_eq!(back, c, "{y}");
+            // The resolved case shows every default.
+            assert!(y.contains("solid_threshold: 0.001"), "{y}");
+            assert!(y.contains("  heaviside:\n    center: 0.5\n    width: 0.1\n    kind: "), "{y}");
+            if c.is_mechanics() {
+                for key in ["background:", "gravity:", "drives:", "points:", "solver:", "  density: 1"] {
+                    assert!(y.contains(key), "{key}\n{y}");
+                }
+                assert!(!y.contains("velocity:\n"), "{y}");
+            } else {
+                for key in ["material", "background", "gravity", "drives", "points", "solver"] {
+                    assert!(!y.contains(key), "{key}\n{y}");
+                }
+            }
+            let j = c.to_json();
+            assert_eq!(j["phase_field"]["solid_threshold"], serde_json::json!(1e-3));
+        }
+        let c = parse(MECH_MINIMAL, "rt", &[]).unwrap();
+        let y = c.to_yaml();
+        assert!(y.contains("\ngravity: null\n"), "{y}");
+        assert!(y.contains("\ndrives: []\n"), "{y}");
+        assert!(y.contains("  relaxation: null\n"), "{y}");
+        assert!(y.contains("solver:\n  volumetric: reduced\n  convection: true\n  density: pointwise\n  background_map: diffuse\n  background_map_diffusion: 1.0\n"), "{y}");
+        let c = parse(MECH, "rt", &[]).unwrap();
+        let y = c.to_yaml();
+        assert!(y.contains("drives:\n  - region:\n      lower: [0.8, 0.4]\n"), "{y}");
+        assert!(y.contains("    epsilon: auto\n"), "{y}");
+        let j = c.to_json();
+        assert_eq!(j["phase_field"]["relaxation"]["epsilon"], serde_json::json!("auto"));
+        assert_eq!(j["material"]["bulk"], serde_json::json!(1e6));
+        assert_eq!(j["background"]["density"], serde_json::json!(1.0));
+        assert_eq!(j["gravity"], serde_json::json!([0.0, -9.81]));
+        assert_eq!(j["drives"][0]["release"], serde_json::json!(0.5));
+        assert_eq!(j["drives"][1]["release"], serde_json::Value::Null);
+        assert_eq!(j["points"][0]["name"], serde_json::json!("tip"));
+        assert_eq!(j["solver"]["volumetric"], serde_json::json!("full"));
+        assert!(j.get("velocity").is_none());
+        // Point names that look like other YAML scalars.
+        for name in ["1_000", "0x1F", "0o17", "1e5", "true", "null", "NaN", "inf", "_", "0", "Yes", "off", "y"] {
+            let mut c = parse(MECH, "rt", &[]).unwrap();
+            c.points[0].name = name.to_string();
+            c.validate().unwrap();
+            let y = c.to_yaml();
+            let back = parse(&y, "rt", &[]).unwrap_or_else(|e| panic!("{e}\n{y}"));
+            assert_eq!(back, c, "{y}");
+        }
+    }
+
     /// Deterministic xorshift generator for the fuzz test.
     struct Rng(u64);
     impl Rng {
@@ -2435,24 +3818,31 @@ time: {t_end: 2, dt: 0.1}
     #[test]
     fn mutation_fuzz_never_panics() {
         let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
-        let (mut ok, mut failed) = (0, 0);
-        for round in 0..300 {
-            let mut text = VALID.to_string();
+        let (mut ok, mut failed, mut ok_mech) = (0, 0, 0);
+        for round in 0..600 {
+            let base = if round % 2 == 0 { VALID } else { MECH };
+            let mut text = base.to_string();
             for _ in 0..1 + round % 3 {
                 text = mutate(&text, &mut rng);
             }
-            let sets = match round % 5 {
+            let sets = match (round / 2) % 8 {
                 0 => vec![],
                 1 => s(&["bodies.1.rectangle.lower.0=-5"]),
                 2 => s(&["mesh.cells.1=[1]"]),
                 3 => s(&["petsc.x.y=1"]),
-                _ => s(&["time=3"]),
+                4 => s(&["time=3"]),
+                5 => s(&["gravity=[0,-9.81]"]),
+                6 => s(&["phase_field.relaxation.epsilon=auto"]),
+                _ => s(&["drives.0.release=2"]),
             };
             let t = text.clone();
             let result = std::panic::catch_unwind(move || parse(&t, "fuzz", &sets));
             match result {
                 Ok(Ok(c)) => {
                     ok += 1;
+                    if c.is_mechanics() {
+                        ok_mech += 1;
+                    }
                     // A case that parsed must round-trip.
                     let again = parse(&c.to_yaml(), "fuzz", &[]);
                     assert_eq!(again.as_ref().ok(), Some(&c), "round trip of mutated case:\n{text}");
@@ -2468,5 +3858,6 @@ time: {t_end: 2, dt: 0.1}
             }
         }
         assert!(ok > 0 && failed > 0, "ok {ok}, failed {failed}");
+        assert!(ok_mech > 0, "no mutated mechanics case parsed");
     }
 }

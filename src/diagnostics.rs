@@ -15,24 +15,24 @@ pub enum Reduce {
 /// One row of `diagnostics.csv`: ordered, named values.
 #[derive(Debug, Clone, Default)]
 pub struct Row {
-    pub columns: Vec<(&'static str, f64)>,
+    pub columns: Vec<(String, f64)>,
 }
 
 impl Row {
-    pub fn push(&mut self, name: &'static str, v: f64) {
-        self.columns.push((name, v));
+    pub fn push(&mut self, name: impl Into<String>, v: f64) {
+        self.columns.push((name.into(), v));
     }
     pub fn get(&self, name: &str) -> Option<f64> {
         self.columns.iter().find(|(n, _)| *n == name).map(|(_, v)| *v)
     }
     pub fn header(&self) -> String {
-        self.columns.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(",")
+        self.columns.iter().map(|(n, _)| n.as_str()).collect::<Vec<_>>().join(",")
     }
     pub fn line(&self) -> String {
         self.columns.iter().map(|(_, v)| format_value(*v)).collect::<Vec<_>>().join(",")
     }
     pub fn to_json(&self) -> serde_json::Value {
-        let map = self.columns.iter().map(|(n, v)| (n.to_string(), json_number(*v))).collect();
+        let map = self.columns.iter().map(|(n, v)| (n.clone(), json_number(*v))).collect();
         serde_json::Value::Object(map)
     }
 }
@@ -53,15 +53,15 @@ pub fn json_number(v: f64) -> serde_json::Value {
 
 /// Local partial values being reduced into a [`Row`].
 pub struct Partial {
-    values: Vec<(&'static str, f64, Reduce)>,
+    values: Vec<(String, f64, Reduce)>,
 }
 
 impl Partial {
     pub fn new() -> Self {
         Partial { values: Vec::new() }
     }
-    pub fn add(&mut self, name: &'static str, v: f64, how: Reduce) {
-        self.values.push((name, v, how));
+    pub fn add(&mut self, name: impl Into<String>, v: f64, how: Reduce) {
+        self.values.push((name.into(), v, how));
     }
     /// Reduces every column over the communicator (one collective per kind of reduction).
     pub fn reduce(self, world: &SimpleCommunicator) -> Row {
@@ -87,7 +87,7 @@ impl Partial {
                 }
                 None => *v,
             };
-            row.push(name, value);
+            row.push(name.clone(), value);
         }
         row
     }

@@ -20,3 +20,5 @@ pub use error::Error;
 pub use run::{run, RunOptions, RunReport};
 pub mod fields;
 pub mod solid;
+pub mod points;
+pub mod scene;

@@ -5,33 +5,30 @@ use crate::petsc::{self, check, ffi, Dm, Section, Vector, Viewer};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-/// A nodal output field: name and number of components.
+/// An output field: name and number of components.
 #[derive(Debug, Clone)]
 pub struct OutField {
     pub name: &'static str,
     pub components: usize,
 }
 
-/// Fields on a clone of the mesh DM without constraints, so that Dirichlet values and derived
-/// quantities are written as they are, not as the solver's reduced vector holds them.
-pub struct FieldWriter {
+/// One family of output fields (on vertices or on cells) on a clone of the mesh DM with its own
+/// section without constraints, so Dirichlet values and derived quantities are written as they are.
+struct Part {
     dm: Dm,
     _section: Section,
     fields: Vec<OutField>,
-    per_node: usize,
-    offsets: Vec<usize>,
+    per_point: usize,
     global: Vector,
-    viewer: Viewer,
-    path: PathBuf,
-    xdmf: PathBuf,
-    times: Vec<f64>,
-    cells: usize,
-    vertices: usize,
-    corners: usize,
+    /// vertex_fields or cell_fields
+    group: &'static str,
+    /// `fields` or `cellfields`: PETSc names datasets `<vec>_<field>`
+    vec_name: &'static str,
+    count: usize,
 }
 
-impl FieldWriter {
-    pub fn create(mesh: &Mesh, fields: Vec<OutField>, dir: &Path) -> petsc::Result<FieldWriter> {
+impl Part {
+    fn create(mesh: &Mesh, fields: Vec<OutField>, on_cells: bool) -> petsc::Result<Part> {
         let comm = mesh.dm.comm()?;
         let mut raw = std::ptr::null_mut();
         unsafe { check(ffi::DMClone(mesh.dm.as_raw(), &mut raw))? };
@@ -39,8 +36,9 @@ impl FieldWriter {
         dm.set_name("mesh")?;
         let section = Section::create(comm)?;
         let s = section.as_raw();
-        let per_node: usize = fields.iter().map(|f| f.components).sum();
+        let per_point: usize = fields.iter().map(|f| f.components).sum();
         let (p0, p1) = dm.chart()?;
+        let (q0, q1) = if on_cells { dm.height_stratum(0)? } else { dm.depth_stratum(0)? };
         unsafe {
             check(ffi::PetscSectionSetNumFields(s, fields.len() as i32))?;
             for (i, f) in fields.iter().enumerate() {
@@ -48,9 +46,8 @@ impl FieldWriter {
                 check(ffi::PetscSectionSetFieldName(s, i as i32, petsc::cstr(f.name).as_ptr()))?;
             }
             check(ffi::PetscSectionSetChart(s, p0, p1))?;
-            for v in 0..mesh.coords.len() {
-                let p = mesh.v_start + v as i32;
-                check(ffi::PetscSectionSetDof(s, p, per_node as i32))?;
+            for p in q0..q1 {
+                check(ffi::PetscSectionSetDof(s, p, per_point as i32))?;
                 for (i, f) in fields.iter().enumerate() {
                     check(ffi::PetscSectionSetFieldDof(s, p, i as i32, f.components as i32))?;
                 }
@@ -59,23 +56,71 @@ impl FieldWriter {
         }
         dm.set_local_section(&section)?;
         let global = dm.create_global_vector()?;
-        global.set_name("fields")?;
+        let vec_name = if on_cells { "cellfields" } else { "fields" };
+        global.set_name(vec_name)?;
+        let count = global.global_size()? / per_point.max(1);
+        let group = if on_cells { "cell_fields" } else { "vertex_fields" };
+        Ok(Part { dm, _section: section, fields, per_point, global, group, vec_name, count })
+    }
+
+    fn offset(&self, field: usize) -> usize {
+        self.fields[..field].iter().map(|f| f.components).sum()
+    }
+
+    /// Fills the local vector point by point (`fill(local index, values)`), then the global one.
+    fn fill(&mut self, on_cells: bool, mut fill: impl FnMut(usize, &mut [f64])) -> petsc::Result<()> {
+        let local = self.dm.get_local_vector()?;
+        let lsec = self.dm.local_section()?;
+        let (q0, q1) = if on_cells { self.dm.height_stratum(0)? } else { self.dm.depth_stratum(0)? };
+        {
+            let mut lr = local.as_ref();
+            let mut a = lr.write()?;
+            for q in 0..(q1 - q0) as usize {
+                let o = lsec.offset(q0 + q as i32)? as usize;
+                fill(q, &mut a[o..o + self.per_point]);
+            }
+        }
+        unsafe {
+            check(ffi::DMLocalToGlobalBegin(self.dm.as_raw(), local.raw(), ffi::INSERT_VALUES, self.global.as_raw()))?;
+            check(ffi::DMLocalToGlobalEnd(self.dm.as_raw(), local.raw(), ffi::INSERT_VALUES, self.global.as_raw()))
+        }
+    }
+
+    fn view(&self, step: usize, t: f64, viewer: &Viewer) -> petsc::Result<()> {
+        unsafe {
+            check(ffi::DMSetOutputSequenceNumber(self.dm.as_raw(), step as i32, t))?;
+            check(ffi::VecView(self.global.as_raw(), viewer.as_raw()))
+        }
+    }
+}
+
+/// `fields.h5` through PETSc's HDF5 viewer (XDMF layout: mesh once, fields at each output time)
+/// and the `fields.xmf` that ParaView opens as one time series.
+pub struct FieldWriter {
+    vertex: Part,
+    cell: Option<Part>,
+    viewer: Viewer,
+    path: PathBuf,
+    xdmf: PathBuf,
+    times: Vec<f64>,
+    cells: usize,
+    corners: usize,
+}
+
+impl FieldWriter {
+    /// Opens `dir/fields.h5` and writes the mesh. `cell_fields` may be empty.
+    pub fn create(mesh: &Mesh, vertex_fields: Vec<OutField>, cell_fields: Vec<OutField>, dir: &Path) -> petsc::Result<FieldWriter> {
+        let vertex = Part::create(mesh, vertex_fields, false)?;
+        let cell = if cell_fields.is_empty() { None } else { Some(Part::create(mesh, cell_fields, true)?) };
         let path = dir.join("fields.h5");
-        let viewer = Viewer::hdf5_create(comm, &path)?;
+        let viewer = Viewer::hdf5_create(mesh.dm.comm()?, &path)?;
         viewer.push_format(ffi::PETSC_VIEWER_HDF5_XDMF)?;
-        unsafe { check(ffi::DMView(dm.as_raw(), viewer.as_raw()))? };
-        let offsets = fields.iter().scan(0, |o, f| { let r = *o; *o += f.components; Some(r) }).collect();
-        let vertices = global.global_size()? / per_node.max(1);
+        unsafe { check(ffi::DMView(vertex.dm.as_raw(), viewer.as_raw()))? };
         Ok(FieldWriter {
             cells: mesh.global_cells(),
-            vertices,
             corners: mesh.kind.nodes(),
-            dm,
-            _section: section,
-            fields,
-            per_node,
-            offsets,
-            global,
+            vertex,
+            cell,
             viewer,
             path,
             xdmf: dir.join("fields.xmf"),
@@ -83,73 +128,79 @@ impl FieldWriter {
         })
     }
 
-    /// Writes one output time. `fill(v, out)` writes local vertex `v`'s values, field after field.
-    pub fn write(&mut self, step: usize, t: f64, mut fill: impl FnMut(usize, &mut [f64])) -> petsc::Result<()> {
-        {
-            let local = self.dm.get_local_vector()?;
-            let lsec = self.dm.local_section()?;
-            let (v0, v1) = self.dm.depth_stratum(0)?;
-            {
-                let mut lr = local.as_ref();
-                let mut a = lr.write()?;
-                for v in 0..(v1 - v0) as usize {
-                    let o = lsec.offset(v0 + v as i32)? as usize;
-                    fill(v, &mut a[o..o + self.per_node]);
-                }
-            }
-            unsafe {
-                check(ffi::DMLocalToGlobalBegin(self.dm.as_raw(), local.raw(), ffi::INSERT_VALUES, self.global.as_raw()))?;
-                check(ffi::DMLocalToGlobalEnd(self.dm.as_raw(), local.raw(), ffi::INSERT_VALUES, self.global.as_raw()))?;
-            }
-        }
-        unsafe {
-            check(ffi::DMSetOutputSequenceNumber(self.dm.as_raw(), step as i32, t))?;
-            check(ffi::VecView(self.global.as_raw(), self.viewer.as_raw()))?;
+    /// Writes one output time: `fill_vertex(v, out)` for local vertex `v`, `fill_cell(c, out)`
+    /// for local cell `c`, each writing its fields one after the other.
+    pub fn write(&mut self, step: usize, t: f64, fill_vertex: impl FnMut(usize, &mut [f64]), fill_cell: impl FnMut(usize, &mut [f64])) -> petsc::Result<()> {
+        self.vertex.fill(false, fill_vertex)?;
+        self.vertex.view(step, t, &self.viewer)?;
+        if let Some(c) = self.cell.as_mut() {
+            c.fill(true, fill_cell)?;
+            c.view(step, t, &self.viewer)?;
         }
         self.viewer.flush()?;
         self.times.push(t);
         Ok(())
     }
 
-    /// Rewrites `fields.xmf` for the times written so far (rank 0 only): a temporal collection
-    /// that ParaView opens as one time series.
+    /// Offset of vertex field `i` within a vertex's values.
+    pub fn vertex_offset(&self, i: usize) -> usize {
+        self.vertex.offset(i)
+    }
+
+    /// Offset of cell field `i` within a cell's values.
+    pub fn cell_offset(&self, i: usize) -> usize {
+        self.cell.as_ref().map_or(0, |c| c.offset(i))
+    }
+
+    /// Rewrites `fields.xmf` for the times written so far (rank 0 only).
     pub fn write_xdmf(&self) -> std::io::Result<()> {
         let h5 = self.path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-        let (nt, nv, nc) = (self.times.len(), self.vertices, self.cells);
-        let topo = match self.corners {
-            3 => "Triangle",
-            _ => "Quadrilateral",
-        };
+        let (nt, nv, nc, corners) = (self.times.len(), self.vertex.count, self.cells, self.corners);
+        let topo = if corners == 3 { "Triangle" } else { "Quadrilateral" };
         let mut x = String::new();
-        let _ = writeln!(x, r#"<?xml version="1.0" ?>
+        let _ = writeln!(
+            x,
+            r#"<?xml version="1.0" ?>
 <!DOCTYPE Xdmf SYSTEM "Xdmf.dtd" []>
 <Xdmf xmlns:xi="http://www.w3.org/2001/XInclude" Version="2.2">
   <Domain>
     <DataItem Name="cells" ItemType="Uniform" Format="HDF" NumberType="Int" Precision="4" Dimensions="{nc} {corners}">{h5}:/viz/topology/cells</DataItem>
     <DataItem Name="vertices" Format="HDF" NumberType="Float" Precision="8" Dimensions="{nv} 2">{h5}:/geometry/vertices</DataItem>
-    <Grid Name="TimeSeries" GridType="Collection" CollectionType="Temporal">"#, corners = self.corners);
+    <Grid Name="TimeSeries" GridType="Collection" CollectionType="Temporal">"#
+        );
         for (k, t) in self.times.iter().enumerate() {
-            let _ = writeln!(x, r#"      <Grid Name="mesh" GridType="Uniform">
+            let _ = writeln!(
+                x,
+                r#"      <Grid Name="mesh" GridType="Uniform">
         <Topology TopologyType="{topo}" NumberOfElements="{nc}">
           <xi:include xpointer="xpointer(/Xdmf/Domain/DataItem[@Name='cells'])"/>
         </Topology>
         <Geometry GeometryType="XY">
           <xi:include xpointer="xpointer(/Xdmf/Domain/DataItem[@Name='vertices'])"/>
         </Geometry>
-        <Time Value="{t:e}"/>"#);
-            for f in &self.fields {
-                let (kind, tail, rank) = if f.components == 1 { ("Scalar", String::new(), 2) } else { ("Vector", format!(" {}", f.components), 3) };
-                let (start, stride, count) = if rank == 2 {
-                    (format!("{k} 0"), "1 1".to_string(), format!("1 {nv}"))
-                } else {
-                    (format!("{k} 0 0"), "1 1 1".to_string(), format!("1 {nv} {}", f.components))
-                };
-                let _ = writeln!(x, r#"        <Attribute Name="{name}" Type="{kind}" Center="Node">
-          <DataItem ItemType="HyperSlab" Dimensions="1 {nv}{tail}" Type="HyperSlab">
+        <Time Value="{t:e}"/>"#
+            );
+            for (part, center) in std::iter::once((&self.vertex, "Node")).chain(self.cell.iter().map(|c| (c, "Cell"))) {
+                for f in &part.fields {
+                    let n = part.count;
+                    let (kind, tail, rank, start, stride, count) = if f.components == 1 {
+                        ("Scalar", String::new(), 2, format!("{k} 0"), "1 1", format!("1 {n}"))
+                    } else {
+                        ("Vector", format!(" {}", f.components), 3, format!("{k} 0 0"), "1 1 1", format!("1 {n} {}", f.components))
+                    };
+                    let _ = writeln!(
+                        x,
+                        r#"        <Attribute Name="{name}" Type="{kind}" Center="{center}">
+          <DataItem ItemType="HyperSlab" Dimensions="1 {n}{tail}" Type="HyperSlab">
             <DataItem Dimensions="3 {rank}" Format="XML">{start} {stride} {count}</DataItem>
-            <DataItem Dimensions="{nt} {nv}{tail}" Format="HDF" NumberType="Float" Precision="8">{h5}:/vertex_fields/fields_{name}</DataItem>
+            <DataItem Dimensions="{nt} {n}{tail}" Format="HDF" NumberType="Float" Precision="8">{h5}:/{group}/{vec}_{name}</DataItem>
           </DataItem>
-        </Attribute>"#, name = f.name);
+        </Attribute>"#,
+                        name = f.name,
+                        group = part.group,
+                        vec = part.vec_name
+                    );
+                }
             }
             let _ = writeln!(x, "      </Grid>");
         }
@@ -159,10 +210,6 @@ impl FieldWriter {
 
     pub fn times(&self) -> &[f64] {
         &self.times
-    }
-
-    pub fn offset(&self, field: usize) -> usize {
-        self.offsets[field]
     }
 
     pub fn path(&self) -> &Path {

@@ -3,12 +3,14 @@ use crate::case::{self, Case};
 use crate::diagnostics::{json_number, Partial, Reduce, Row};
 use crate::error::Error;
 use crate::fem::ElementKind;
-use crate::mesh::{Discretization, FieldLayout, Mesh};
+use crate::fields::comp;
+use crate::mesh::{Discretization, Mesh};
 use crate::output::{write_atomically, FieldWriter, OutField};
 use crate::petsc::ts::{self, CallbackError, Implicit, StepSettings, Stepper};
 use crate::petsc::{self, ffi, MatRef, VecRef, Vector};
-use crate::problem::{Assembler, Boundary, Term};
-use crate::transport::{comp, PhaseTransport, PrescribedVelocity, ReferenceMapTransport, VelocityField};
+use crate::problem::Assembler;
+use crate::scene::{Physics, Scene};
+use crate::solid::grad_xi;
 use mpi::collective::{CommunicatorCollectives, SystemOperation};
 use mpi::topology::{Communicator, SimpleCommunicator};
 use std::io::Write;
@@ -50,22 +52,6 @@ fn all_ok(world: &SimpleCommunicator, ok: bool) -> bool {
     g == 1
 }
 
-/// Prescribed boundary velocity of the transport problem: `v_g = v_p(x)`, steady.
-struct PrescribedBoundary(VelocityField);
-
-impl Boundary for PrescribedBoundary {
-    fn value(&self, x: [f64; 2], _t: f64, c: usize) -> f64 {
-        self.0.at(x)[c - comp::V]
-    }
-    fn rate(&self, _x: [f64; 2], _t: f64, _c: usize) -> f64 {
-        0.0
-    }
-}
-
-fn layout() -> FieldLayout {
-    FieldLayout { names: vec!["phi", "v", "xi"], components: vec![1, 2, 2], dirichlet: vec![1] }
-}
-
 /// Runs a case to its end. Call after [`petsc::Runtime::init`], with the case-file PETSc
 /// options not yet applied.
 pub fn run(world: &SimpleCommunicator, case: &Case, progress: bool) -> Result<RunReport, Error> {
@@ -88,19 +74,12 @@ pub fn run(world: &SimpleCommunicator, case: &Case, progress: bool) -> Result<Ru
             case.mesh.cells, case.mesh.refine, world.size()
         )));
     }
-    let disc = Discretization::new(&mesh, layout())?;
-    let velocity = match case.velocity {
-        case::Velocity::Uniform(c) => VelocityField::Uniform(c),
-        case::Velocity::Rotation { center, omega } => VelocityField::Rotation { center, omega },
-    };
-    let terms = vec![
-        Term::Full(Box::new(PhaseTransport)),
-        Term::Full(Box::new(ReferenceMapTransport)),
-        Term::Full(Box::new(PrescribedVelocity(velocity))),
-    ];
-    let asm = Assembler::new(mesh, disc, terms, Box::new(PrescribedBoundary(velocity))).map_err(Error::Run)?;
-
-    // Initial state: φ₀ from the bodies' signed distance (formulation §3), v = v_p, ξ = x.
+    let scene = Scene::from_case(case);
+    let disc = Discretization::new(&mesh, scene.layout.clone())?;
+    let Scene { physics, terms, boundary, effects, epsilon, .. } = scene;
+    let asm = Assembler::new(mesh, disc, terms, boundary).map_err(Error::Run)?;
+    // Initial state: φ₀ from the bodies' signed distance (formulation §3), v = v_p (or 0), ξ = x,
+    // ρ the mixture density of the undeformed state.
     let w = case.interface_width();
     let dm = asm.dm().share()?;
     let mut u = dm.create_global_vector()?;
@@ -112,8 +91,16 @@ pub fn run(world: &SimpleCommunicator, case: &Case, progress: bool) -> Result<Ru
             let mut a = l.write()?;
             for (v, x) in asm.mesh.coords.iter().enumerate() {
                 let o = asm.disc.vertex_offset[v];
-                let vp = velocity.at(*x);
-                a[o + comp::PHI] = case.initial_phase(*x);
+                let vp = match &physics {
+                    Physics::Transport { velocity } => velocity.at(*x),
+                    Physics::Solid { .. } => [0.0, 0.0],
+                };
+                let phi = case.initial_phase(*x);
+                a[o + comp::PHI] = phi;
+                if let Physics::Solid { solid, background_density, density_field: true, .. } = &physics {
+                    let h = solid.heaviside.value(phi);
+                    a[o + comp::RHO] = h * solid.density + (1.0 - h) * background_density;
+                }
                 a[o + comp::V] = vp[0];
                 a[o + comp::V + 1] = vp[1];
                 a[o + comp::XI] = x[0];
@@ -138,8 +125,13 @@ pub fn run(world: &SimpleCommunicator, case: &Case, progress: bool) -> Result<Ru
             OutField { name: "v", components: 2 },
             OutField { name: "xi", components: 2 },
             OutField { name: "u", components: 2 },
+            OutField { name: "H", components: 1 },
         ];
-        Some(FieldWriter::create(&asm.mesh, fields, &out_dir)?)
+        let cell_fields = match physics {
+            Physics::Transport { .. } => vec![],
+            Physics::Solid { .. } => vec![OutField { name: "J", components: 1 }, OutField { name: "von_mises", components: 1 }],
+        };
+        Some(FieldWriter::create(&asm.mesh, fields, cell_fields, &out_dir)?)
     } else {
         None
     };
@@ -157,7 +149,8 @@ pub fn run(world: &SimpleCommunicator, case: &Case, progress: bool) -> Result<Ru
         "dofs": dofs,
         "element": format!("{kind:?}"),
         "interface_width": w,
-        "active_effects": ["prescribed_velocity", "phase_transport", "reference_map_transport"],
+        "active_effects": effects,
+        "epsilon": epsilon.map(|(e, how)| serde_json::json!({"value": e, "chosen": how})),
         "version": env!("CARGO_PKG_VERSION"),
         "git": env!("RMT_GIT_VERSION"),
     });
@@ -167,12 +160,13 @@ pub fn run(world: &SimpleCommunicator, case: &Case, progress: bool) -> Result<Ru
         s["reason"] = "running".into();
         write_json(&out_dir.join("summary.json"), &s)?;
         println!(
-            "rmt-petsc {}: case {:?}, {} ranks, {} cells ({kind:?}), {} dofs; effects: prescribed velocity, transport of phi and xi",
+            "rmt-petsc {}: case {:?}, {} ranks, {} cells ({kind:?}), {} dofs\n  effects: {}",
             env!("CARGO_PKG_VERSION"),
             case.name,
             world.size(),
             cells_total,
-            dofs
+            dofs,
+            effects.join("; ")
         );
     }
 
@@ -188,9 +182,15 @@ pub fn run(world: &SimpleCommunicator, case: &Case, progress: bool) -> Result<Ru
         max_steps: case.time.max_steps.min(i32::MAX as u64) as i32,
     };
     let scratch = u.duplicate()?;
+    let points: Vec<(String, [f64; 2])> = case.points.iter().map(|p| (p.name.clone(), p.at)).collect();
     let driver = Driver {
         asm,
-        velocity,
+        physics,
+        last_points: points.iter().map(|p| p.1).collect(),
+        points,
+        mass0: None,
+        work: 0.0,
+        prev_power: None,
         writer,
         csv,
         world: world.duplicate(),
@@ -270,7 +270,14 @@ fn write_json(path: &Path, v: &serde_json::Value) -> Result<(), Error> {
 /// The TS callbacks: residual, Jacobian, and per-step diagnostics and output.
 struct Driver {
     asm: Assembler,
-    velocity: VelocityField,
+    physics: Physics,
+    /// Material points: name and reference position; their last located positions.
+    points: Vec<(String, [f64; 2])>,
+    last_points: Vec<[f64; 2]>,
+    mass0: Option<f64>,
+    /// Work done by gravity and drives so far (trapezoidal in time).
+    work: f64,
+    prev_power: Option<f64>,
     writer: Option<FieldWriter>,
     csv: Option<std::fs::File>,
     world: SimpleCommunicator,
@@ -309,30 +316,87 @@ impl Driver {
         }
     }
 
-    /// Diagnostics of the state `u` (global vector) at time `t`.
+    /// Diagnostics of the state `u` (global vector) at time `t` (formulation §8), local parts.
     fn diagnostics(&mut self, t: f64, u: VecRef) -> petsc::Result<Partial> {
         let dm = self.asm.dm().share()?;
         let local = dm.get_local_vector()?;
         self.asm.to_local(u, local.as_ref(), t, false)?;
         let lr = local.as_ref();
         let a = lr.read()?;
-        let (mut vol, mut pmin, mut pmax, mut xi_err) = (0.0, f64::INFINITY, f64::NEG_INFINITY, 0.0f64);
+        let (mut pmin, mut pmax) = (f64::INFINITY, f64::NEG_INFINITY);
         let mut finite = true;
-        self.asm.for_each_point(&a, |_x, uq, _g, jxw| vol += uq[comp::PHI] * jxw);
+        let mut xi_err = 0.0f64;
         for (v, x) in self.asm.mesh.coords.iter().enumerate() {
             let o = self.asm.disc.vertex_offset[v];
             let phi = a[o + comp::PHI];
-            finite &= a[o..o + comp::COUNT].iter().all(|z| z.is_finite());
+            finite &= a[o..o + self.asm.disc.per_node()].iter().all(|z| z.is_finite());
             pmin = pmin.min(phi);
             pmax = pmax.max(phi);
-            let ex = self.velocity.exact_xi(*x, t);
-            xi_err = xi_err.max((a[o + comp::XI] - ex[0]).abs().max((a[o + comp::XI + 1] - ex[1]).abs()));
+            if let Physics::Transport { velocity } = &self.physics {
+                let ex = velocity.exact_xi(*x, t);
+                xi_err = xi_err.max((a[o + comp::XI] - ex[0]).abs().max((a[o + comp::XI + 1] - ex[1]).abs()));
+            }
         }
         let mut p = Partial::new();
         p.add("phi_min", pmin, Reduce::Min);
         p.add("phi_max", pmax, Reduce::Max);
-        p.add("phase_volume", vol, Reduce::Sum);
-        p.add("xi_error_max", xi_err, Reduce::Max);
+        let mut vol = 0.0;
+        match &self.physics {
+            Physics::Transport { .. } => {
+                self.asm.for_each_point(&a, |_x, uq, _g, jxw| vol += uq[comp::PHI] * jxw);
+                p.add("phase_volume", vol, Reduce::Sum);
+                p.add("xi_error_max", xi_err, Reduce::Max);
+            }
+            Physics::Solid { solid, background_density, gravity, drives, density_field } => {
+                let (mut mass, mut ke, mut ee, mut power) = (0.0, 0.0, 0.0, 0.0);
+                let (mut jmin, mut jmax, mut jdev) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64);
+                let mut bad = 0.0f64;
+                let (s, rho_b, g, drives, field) = (*solid, *background_density, *gravity, drives.clone(), *density_field);
+                self.asm.for_each_point(&a, |x, uq, gq, jxw| {
+                    let phi = uq[comp::PHI];
+                    let h = s.heaviside.value(phi);
+                    let pt = crate::fem::Point { t, x, h: 0.0, u: uq, u_t: uq, grad: gq };
+                    let gx = grad_xi(&pt);
+                    let det = gx.determinant();
+                    vol += phi * jxw;
+                    let m = h * s.density * det;
+                    mass += m * jxw;
+                    let v2 = uq[comp::V].powi(2) + uq[comp::V + 1].powi(2);
+                    let rho = if field { uq[comp::RHO] } else { m + (1.0 - h) * rho_b };
+                    ke += 0.5 * rho * v2 * jxw;
+                    if h > s.h_tol {
+                        match s.material.energy_density_current(&gx) {
+                            Ok(w) => ee += h * w * jxw,
+                            Err(_) => bad = 1.0,
+                        }
+                    }
+                    if h > 0.5 && det > 0.0 {
+                        let j = 1.0 / det;
+                        jmin = jmin.min(j);
+                        jmax = jmax.max(j);
+                        jdev = jdev.max((j - 1.0).abs());
+                    } else if h > 0.5 {
+                        bad = 1.0;
+                    }
+                    if let Some(g) = g {
+                        power += m * (g[0] * uq[comp::V] + g[1] * uq[comp::V + 1]) * jxw;
+                    }
+                    for d in &drives {
+                        let f = d.force(&pt);
+                        power += (f[0] * uq[comp::V] + f[1] * uq[comp::V + 1]) * jxw;
+                    }
+                });
+                p.add("mass", mass, Reduce::Sum);
+                p.add("phase_volume", vol, Reduce::Sum);
+                p.add("J_min", jmin, Reduce::Min);
+                p.add("J_max", jmax, Reduce::Max);
+                p.add("J_dev_max", jdev, Reduce::Max);
+                p.add("kinetic_energy", ke, Reduce::Sum);
+                p.add("elastic_energy", ee, Reduce::Sum);
+                p.add("external_power", power, Reduce::Sum);
+                p.add("folded", bad, Reduce::Max);
+            }
+        }
         p.add("nonfinite", if finite { 0.0 } else { 1.0 }, Reduce::Max);
         Ok(p)
     }
@@ -344,7 +408,18 @@ impl Driver {
         self.asm.to_local(u, local.as_ref(), t, false)?;
         let lr = local.as_ref();
         let a = lr.read()?;
-        let (asm, o_phi, o_v, o_xi, o_u) = (&self.asm, w.offset(0), w.offset(1), w.offset(2), w.offset(3));
+        let (asm, o_phi, o_v, o_xi, o_u, o_h) = (&self.asm, w.vertex_offset(0), w.vertex_offset(1), w.vertex_offset(2), w.vertex_offset(3), w.vertex_offset(4));
+        let (o_j, o_vm) = (w.cell_offset(0), w.cell_offset(1));
+        let solid = match &self.physics {
+            Physics::Solid { solid, .. } => Some(*solid),
+            Physics::Transport { .. } => None,
+        };
+        let hv = solid.map(|s| s.heaviside).unwrap_or_default();
+        let nn = asm.mesh.kind.nodes();
+        let center = match asm.mesh.kind {
+            crate::fem::ElementKind::Quad4 => [0.0, 0.0],
+            crate::fem::ElementKind::Tri3 => [1.0 / 3.0, 1.0 / 3.0],
+        };
         w.write(step, t, |v, out| {
             let o = asm.disc.vertex_offset[v];
             let x = asm.mesh.coords[v];
@@ -353,6 +428,27 @@ impl Driver {
             out[o_xi..o_xi + 2].copy_from_slice(&a[o + comp::XI..o + comp::XI + 2]);
             out[o_u] = x[0] - a[o + comp::XI];
             out[o_u + 1] = x[1] - a[o + comp::XI + 1];
+            out[o_h] = hv.value(a[o + comp::PHI]);
+        }, |c, out| {
+            // J and von Mises stress at the cell centre (∇ξ is one value there for Q1/P1);
+            // 0 where there is no solid or the map is folded (never NaN in the output).
+            let Some(s) = solid else { return };
+            let mut xe = [[0.0; 2]; 4];
+            asm.mesh.cell_coords(c, &mut xe[..nn]);
+            let Some(geo) = crate::fem::Geometry::new(asm.mesh.kind, &crate::fem::Quadrature { points: vec![center], weights: vec![1.0] }, &xe[..nn]) else { return };
+            let (mut gx, mut phi) = (nalgebra::Matrix2::zeros(), 0.0);
+            for (k, &vtx) in asm.mesh.cell(c).iter().enumerate() {
+                let o = asm.disc.vertex_offset[vtx];
+                phi += geo.n[0][k] * a[o + comp::PHI];
+                for i in 0..2 {
+                    for d in 0..2 {
+                        gx[(i, d)] += a[o + comp::XI + i] * geo.dn[0][k][d];
+                    }
+                }
+            }
+            let det = gx.determinant();
+            out[o_j] = if det > 0.0 { 1.0 / det } else { 0.0 };
+            out[o_vm] = if s.heaviside.value(phi) > s.h_tol { s.material.von_mises(&gx).unwrap_or(0.0) } else { 0.0 };
         })?;
         if self.world.rank() == 0 {
             w.write_xdmf().map_err(|e| petsc::PetscError { code: ffi::PETSC_ERR_FILE_WRITE as i32, message: format!("fields.xmf: {e}") })?;
@@ -398,8 +494,38 @@ impl Implicit for Driver {
         row.push("dt", dt);
         row.push("snes_its", (newton - self.prev_its.0) as f64);
         row.push("ksp_its", (linear - self.prev_its.1) as f64);
-        for (n, v) in partial.reduce(&self.world).columns {
-            row.push(n, v);
+        let reduced = partial.reduce(&self.world);
+        for (n, v) in &reduced.columns {
+            row.push(n.clone(), *v);
+        }
+        if let Some(mass) = reduced.get("mass") {
+            let m0 = *self.mass0.get_or_insert(mass);
+            row.push("mass_drift", if m0 != 0.0 { (mass - m0).abs() / m0.abs() } else { 0.0 });
+            let power = reduced.get("external_power").unwrap_or(0.0);
+            if let Some(p0) = self.prev_power {
+                self.work += 0.5 * (p0 + power) * dt;
+            }
+            self.prev_power = Some(power);
+            row.push("external_work", self.work);
+            let e = reduced.get("kinetic_energy").unwrap_or(0.0) + reduced.get("elastic_energy").unwrap_or(0.0);
+            row.push("total_energy", e);
+        }
+        if !self.points.is_empty() {
+            let dm = self.asm.dm().share()?;
+            let local = dm.get_local_vector()?;
+            self.asm.to_local(u, local.as_ref(), t, false)?;
+            let lr = local.as_ref();
+            let a = lr.read()?;
+            let targets: Vec<[f64; 2]> = self.points.iter().map(|p| p.1).collect();
+            let found = crate::points::locate(&self.world, &self.asm.mesh, &self.asm.disc, &a, &targets);
+            for (i, x) in found.iter().enumerate() {
+                // a point that left the solid keeps its last position (never NaN in the output)
+                if x[0].is_finite() {
+                    self.last_points[i] = *x;
+                }
+                row.push(format!("{}_x", self.points[i].0), self.last_points[i][0]);
+                row.push(format!("{}_y", self.points[i].0), self.last_points[i][1]);
+            }
         }
         row.push("wall_s", wall);
         if row.get("nonfinite") == Some(1.0) {

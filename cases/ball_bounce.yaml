@@ -1,0 +1,21 @@
+# Paper §3.4, Fig. 8: a rubber-like ball falls under gravity onto the bottom wall (v = 0),
+# deforms, bounces and comes back up. Expected: the centre's vertical velocity changes sign after
+# contact, the solid mass is conserved (drift < 1 %) and J stays close to 1 (κ/G = 100).
+name: ball-bounce
+domain: {lower: [0.0, 0.0], upper: [1.0, 1.0]}
+mesh: {cells: [64, 64]}
+bodies:
+  - disc: {center: [0.5, 0.45], radius: 0.15}
+phase_field: {width_cells: 1.5}
+material: {shear: 1.0e5, bulk: 1.0e7, density: 1000.0}
+background: {viscosity: 1.0e-2}
+gravity: [0.0, -9.81]
+points:
+  - {name: center, at: [0.5, 0.45]}
+  - {name: bottom, at: [0.5, 0.32]}
+time: {t_end: 0.8, dt: 1.0e-3, rtol: 1.0e-3, atol: 1.0e-3}
+output: {interval: 0.01}
+petsc:
+  pc_type: lu
+  pc_factor_mat_solver_type: mumps
+  snes_rtol: 1.0e-8

@@ -1,0 +1,29 @@
+# Paper §3.3, Fig. 7: a disc pulled from both sides by material drives until t = 0.2 s, then
+# released. Expected: it contracts along the stretch direction after the release and oscillates
+# about its initial shape; with no dissipation but the background's, the total energy after the
+# release stays constant up to BDF2's numerical dissipation.
+name: disc-release
+domain: {lower: [0.0, 0.0], upper: [1.0, 1.0]}
+mesh: {cells: [64, 64]}
+bodies:
+  - disc: {center: [0.5, 0.5], radius: 0.2}
+phase_field: {width_cells: 1.5}
+material: {shear: 1.0e4, bulk: 1.0e6, density: 1000.0}
+background: {viscosity: 1.0e-3}
+drives:
+  - region: {lower: [0.25, 0.3], upper: [0.36, 0.7]}
+    velocity: [-0.1, 0.0]
+    release: 0.2
+  - region: {lower: [0.64, 0.3], upper: [0.75, 0.7]}
+    velocity: [0.1, 0.0]
+    release: 0.2
+points:
+  - {name: left, at: [0.32, 0.5]}
+  - {name: right, at: [0.68, 0.5]}
+  - {name: top, at: [0.5, 0.68]}
+time: {t_end: 1.0, dt: 1.0e-3, rtol: 1.0e-3, atol: 1.0e-4}
+output: {interval: 0.02}
+petsc:
+  pc_type: lu
+  pc_factor_mat_solver_type: mumps
+  snes_rtol: 1.0e-8

@@ -1,0 +1,120 @@
+//! Material points: where the material that started at `X` is now, found by inverting ξ.
+use crate::fem::ElementKind;
+use crate::fields::comp::{PHI, XI};
+use crate::mesh::{Discretization, Mesh};
+use mpi::collective::{CommunicatorCollectives, SystemOperation};
+use mpi::topology::SimpleCommunicator;
+
+/// Solves `ξ(x) = X` inside the cells of this rank; `None` if no solid cell holds `X`.
+/// Returns `(x, φ(x))`; cells with mean φ below ½ are skipped (the background's ξ is only an
+/// extension and may fold).
+pub fn locate_local(mesh: &Mesh, disc: &Discretization, u: &[f64], target: [f64; 2]) -> Option<([f64; 2], f64)> {
+    let kind = mesh.kind;
+    let nn = kind.nodes();
+    let (mut n, mut dn) = ([0.0; 4], [[0.0; 2]; 4]);
+    let mut best: Option<([f64; 2], f64)> = None;
+    for c in 0..mesh.local_cells() {
+        let verts = mesh.cell(c);
+        let at = |a: usize, i: usize| u[disc.vertex_offset[verts[a]] + i];
+        let phi_mean: f64 = (0..nn).map(|a| at(a, PHI)).sum::<f64>() / nn as f64;
+        if phi_mean < 0.5 {
+            continue;
+        }
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for a in 0..nn {
+            for k in 0..2 {
+                lo[k] = lo[k].min(at(a, XI + k));
+                hi[k] = hi[k].max(at(a, XI + k));
+            }
+        }
+        let pad = 1e-9 * (hi[0] - lo[0]).abs().max((hi[1] - lo[1]).abs());
+        if (0..2).any(|k| target[k] < lo[k] - pad || target[k] > hi[k] + pad) {
+            continue;
+        }
+        // Newton on the reference coordinates r: Σ N_a(r) ξ_a = X
+        let mut r = match kind {
+            ElementKind::Quad4 => [0.0, 0.0],
+            ElementKind::Tri3 => [1.0 / 3.0, 1.0 / 3.0],
+        };
+        let mut ok = false;
+        for _ in 0..20 {
+            kind.shape(r, &mut n, &mut dn);
+            let mut res = [-target[0], -target[1]];
+            let mut jac = [[0.0; 2]; 2];
+            for a in 0..nn {
+                for k in 0..2 {
+                    res[k] += n[a] * at(a, XI + k);
+                    for j in 0..2 {
+                        jac[k][j] += dn[a][j] * at(a, XI + k);
+                    }
+                }
+            }
+            let det = jac[0][0] * jac[1][1] - jac[0][1] * jac[1][0];
+            if det.abs() < 1e-300 {
+                break;
+            }
+            let dr = [(jac[1][1] * res[0] - jac[0][1] * res[1]) / det, (-jac[1][0] * res[0] + jac[0][0] * res[1]) / det];
+            r = [r[0] - dr[0], r[1] - dr[1]];
+            if dr[0].abs().max(dr[1].abs()) < 1e-13 {
+                ok = true;
+                break;
+            }
+        }
+        let tol = 1e-8;
+        let inside = match kind {
+            ElementKind::Quad4 => r.iter().all(|v| v.abs() <= 1.0 + tol),
+            ElementKind::Tri3 => r[0] >= -tol && r[1] >= -tol && r[0] + r[1] <= 1.0 + tol,
+        };
+        if !ok || !inside {
+            continue;
+        }
+        kind.shape(r, &mut n, &mut dn);
+        let mut x = [0.0; 2];
+        let mut phi = 0.0;
+        for a in 0..nn {
+            let xa = mesh.coords[verts[a]];
+            x[0] += n[a] * xa[0];
+            x[1] += n[a] * xa[1];
+            phi += n[a] * at(a, PHI);
+        }
+        if best.map_or(true, |(_, p)| phi > p) {
+            best = Some((x, phi));
+        }
+    }
+    best
+}
+
+/// [`locate_local`] over all ranks: the candidate with the largest φ wins (ties, on shared
+/// edges, are averaged). NaN where no rank holds the point in the solid.
+pub fn locate(world: &SimpleCommunicator, mesh: &Mesh, disc: &Discretization, u: &[f64], targets: &[[f64; 2]]) -> Vec<[f64; 2]> {
+    let local: Vec<Option<([f64; 2], f64)>> = targets.iter().map(|t| locate_local(mesh, disc, u, *t)).collect();
+    let q: Vec<f64> = local.iter().map(|c| c.map_or(-1.0, |(_, p)| p)).collect();
+    let mut qmax = vec![0.0; q.len()];
+    if !q.is_empty() {
+        world.all_reduce_into(&q[..], &mut qmax[..], SystemOperation::max());
+    }
+    let mut mine = vec![0.0; 3 * targets.len()];
+    for (i, c) in local.iter().enumerate() {
+        if let Some((x, p)) = c {
+            if *p >= qmax[i] {
+                mine[3 * i] = x[0];
+                mine[3 * i + 1] = x[1];
+                mine[3 * i + 2] = 1.0;
+            }
+        }
+    }
+    let mut sum = vec![0.0; mine.len()];
+    if !mine.is_empty() {
+        world.all_reduce_into(&mine[..], &mut sum[..], SystemOperation::sum());
+    }
+    (0..targets.len())
+        .map(|i| {
+            let k = sum[3 * i + 2];
+            if k > 0.0 && qmax[i] >= 0.0 {
+                [sum[3 * i] / k, sum[3 * i + 1] / k]
+            } else {
+                [f64::NAN, f64::NAN]
+            }
+        })
+        .collect()
+}

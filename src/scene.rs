@@ -1,0 +1,174 @@
+//! What a case asks for, turned into fields, residual terms and boundary values. Each effect is
+//! assembled only when the scene calls for it (formulation §7), and is named in the run log.
+use crate::case::{self, Case};
+use crate::fields::comp;
+use crate::mesh::FieldLayout;
+use crate::physics::{neohookean::NeoHookean, phasefield};
+use crate::problem::{Boundary, Term};
+use crate::solid::{
+    BackgroundMapDiffusion, BackgroundViscosity, Convection, Density, DensityProjection, Drive, Gravity, Inertia, PhaseRelaxation, Solid, SolidPressure,
+    SolidStress, StressPart,
+};
+use crate::transport::{PhaseTransport, PrescribedVelocity, ReferenceMapTransport, VelocityField};
+
+/// The physics a scene solves.
+pub enum Physics {
+    /// φ and ξ carried by a prescribed velocity.
+    Transport { velocity: VelocityField },
+    /// The phase-field / reference-map / momentum system.
+    Solid { solid: Solid, background_density: f64, gravity: Option<[f64; 2]>, drives: Vec<Drive>, density_field: bool },
+}
+
+pub struct Scene {
+    pub physics: Physics,
+    pub layout: FieldLayout,
+    pub terms: Vec<Term>,
+    pub boundary: Box<dyn Boundary>,
+    /// Active effects, for the run log and summary.json.
+    pub effects: Vec<String>,
+    /// ε used by the Allen–Cahn relaxation and how it was chosen, if relaxation is on.
+    pub epsilon: Option<(f64, &'static str)>,
+}
+
+/// Prescribed boundary velocity of the transport problem: `v_g = v_p(x)`, steady.
+struct PrescribedBoundary(VelocityField);
+
+impl Boundary for PrescribedBoundary {
+    fn value(&self, x: [f64; 2], _t: f64, c: usize) -> f64 {
+        self.0.at(x)[c - comp::V]
+    }
+    fn rate(&self, _x: [f64; 2], _t: f64, _c: usize) -> f64 {
+        0.0
+    }
+}
+
+/// No-slip walls: `v = 0` on ∂Ω (formulation §5).
+struct Walls;
+
+impl Boundary for Walls {
+    fn value(&self, _x: [f64; 2], _t: f64, _c: usize) -> f64 {
+        0.0
+    }
+    fn rate(&self, _x: [f64; 2], _t: f64, _c: usize) -> f64 {
+        0.0
+    }
+}
+
+pub fn heaviside(case: &Case) -> phasefield::Heaviside {
+    let h = &case.phase_field.heaviside;
+    let kind = match h.kind {
+        case::HeavisideKind::Rescaled => phasefield::HeavisideKind::Rescaled,
+        case::HeavisideKind::Raw => phasefield::HeavisideKind::Raw,
+    };
+    phasefield::Heaviside::new(h.center, h.width, kind)
+}
+
+impl Scene {
+    pub fn from_case(case: &Case) -> Scene {
+        let hv = heaviside(case);
+        let mut terms = vec![Term::Full(Box::new(PhaseTransport)), Term::Full(Box::new(ReferenceMapTransport))];
+        let mut effects = vec!["phase transport".to_string(), "reference-map transport".to_string()];
+        let epsilon = case.phase_field.relaxation.as_ref().map(|r| {
+            let how = match r.epsilon {
+                case::Epsilon::Auto => "auto (= initial interface width w)",
+                case::Epsilon::Value(_) => "given",
+            };
+            let eps = case.epsilon().unwrap_or_else(|| case.interface_width());
+            terms.push(Term::Full(Box::new(PhaseRelaxation { mobility: r.mobility, epsilon: eps })));
+            effects.push(format!("phase-field relaxation (L = {}, epsilon = {eps:.3e} m, {how})", r.mobility));
+            (eps, how)
+        });
+        let Some(material) = case.material.as_ref() else {
+            let velocity = match case.velocity.as_ref() {
+                Some(case::Velocity::Uniform(c)) => VelocityField::Uniform(*c),
+                Some(case::Velocity::Rotation { center, omega }) => VelocityField::Rotation { center: *center, omega: *omega },
+                None => VelocityField::Uniform([0.0, 0.0]),
+            };
+            terms.push(Term::Full(Box::new(PrescribedVelocity(velocity))));
+            effects.insert(0, "prescribed velocity".to_string());
+            return Scene {
+                physics: Physics::Transport { velocity },
+                layout: FieldLayout { names: vec!["phi", "v", "xi"], components: vec![1, 2, 2], dirichlet: vec![1] },
+                terms,
+                boundary: Box::new(PrescribedBoundary(velocity)),
+                effects,
+                epsilon,
+            };
+        };
+        let solid = Solid {
+            material: NeoHookean::new(material.shear, material.bulk),
+            density: material.density,
+            heaviside: hv,
+            h_tol: case.phase_field.solid_threshold,
+        };
+        let rho_b = case.background_density().unwrap_or(0.0);
+        let density_field = case.solver.density == case::DensityMode::Field;
+        let density = if density_field { Density::Field } else { Density::Pointwise { solid, background: rho_b } };
+        effects.push(format!("neo-Hookean solid (G = {:e} Pa, kappa = {:e} Pa)", material.shear, material.bulk));
+        effects.push("inertia".into());
+        terms.push(Term::Full(Box::new(Inertia(density))));
+        match case.solver.volumetric {
+            case::Volumetric::Reduced => {
+                terms.push(Term::Full(Box::new(SolidStress { solid, part: StressPart::Deviatoric })));
+                terms.push(Term::Reduced(Box::new(SolidPressure(solid))));
+                effects.push("selective reduced integration of kappa(J-1)".into());
+            }
+            case::Volumetric::Full => terms.push(Term::Full(Box::new(SolidStress { solid, part: StressPart::Full }))),
+        }
+        if case.solver.convection {
+            terms.push(Term::Full(Box::new(Convection { density, heaviside: hv })));
+            effects.push("convective term".into());
+        }
+        let mu_b = case.background.viscosity;
+        if mu_b > 0.0 {
+            terms.push(Term::Full(Box::new(BackgroundViscosity { viscosity: mu_b, heaviside: hv })));
+            effects.push(format!("background viscosity ({mu_b:e} Pa s)"));
+        }
+        if density_field {
+            terms.push(Term::Full(Box::new(DensityProjection { solid, background: rho_b })));
+            effects.push("density field (paper Eq. 22)".into());
+        }
+        if let Some(g) = case.gravity {
+            terms.push(Term::Full(Box::new(Gravity { solid, g })));
+            effects.push(format!("gravity ({}, {}) m/s^2", g[0], g[1]));
+        }
+        let h = case.cell_size();
+        let hmin = h[0].min(h[1]);
+        let drives: Vec<Drive> = case
+            .drives
+            .iter()
+            .map(|d| Drive {
+                heaviside: hv,
+                lower: d.region.lower,
+                upper: d.region.upper,
+                velocity: d.velocity,
+                beta: material.density / d.relaxation_time,
+                width: d.smoothing * hmin,
+                release: d.release,
+                ramp: d.relaxation_time,
+            })
+            .collect();
+        for (i, d) in drives.iter().enumerate() {
+            terms.push(Term::Full(Box::new(*d)));
+            effects.push(format!(
+                "drive {i} (v = ({}, {}) m/s{})",
+                d.velocity[0],
+                d.velocity[1],
+                d.release.map(|r| format!(", released at {r} s")).unwrap_or_default()
+            ));
+        }
+        if case.solver.background_map == case::BackgroundMap::Diffuse && case.solver.background_map_diffusion > 0.0 {
+            terms.push(Term::Full(Box::new(BackgroundMapDiffusion { coefficient: case.solver.background_map_diffusion, heaviside: hv })));
+            effects.push("background reference-map diffusion".into());
+        }
+        let (names, components) = if density_field { (vec!["phi", "v", "xi", "rho"], vec![1, 2, 2, 1]) } else { (vec!["phi", "v", "xi"], vec![1, 2, 2]) };
+        Scene {
+            physics: Physics::Solid { solid, background_density: rho_b, gravity: case.gravity, drives, density_field },
+            layout: FieldLayout { names, components, dirichlet: vec![1] },
+            terms,
+            boundary: Box::new(Walls),
+            effects,
+            epsilon,
+        }
+    }
+}
