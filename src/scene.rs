@@ -158,7 +158,11 @@ impl Scene {
             ));
         }
         if case.solver.background_map == case::BackgroundMap::Diffuse && case.solver.background_map_diffusion > 0.0 {
-            terms.push(Term::Full(Box::new(BackgroundMapDiffusion { coefficient: case.solver.background_map_diffusion, heaviside: hv })));
+            terms.push(Term::Full(Box::new(BackgroundMapDiffusion {
+                coefficient: case.solver.background_map_diffusion,
+                heaviside: hv,
+                speed_floor: hmin / case.time.t_end,
+            })));
             effects.push("background reference-map diffusion".into());
         }
         let (names, components) = if density_field { (vec!["phi", "v", "xi", "rho"], vec![1, 2, 2, 1]) } else { (vec!["phi", "v", "xi"], vec![1, 2, 2]) };

@@ -387,39 +387,77 @@ impl Pointwise for PhaseRelaxation {
 }
 
 /// Keeps the background reference map a smooth extension of the solid's (formulation §4.3):
-/// `∫ (1 − H) D ∇w : ∇ξ` with `D = c h |v|` (a cell Péclet number of order one where nothing
-/// resists motion). An affine ξ has no Laplacian, so uniform deformation is left alone; folds are
-/// smoothed out before they can reach the solid.
+/// `ξ_t + (∇ξ) v = D Δξ` with `D = c h (1 − H) s(|v|)`, a cell Péclet number of order one where
+/// nothing resists motion. Weak form `∫ D ∇w : ∇ξ + ∫ w · (∇D · ∇)ξ`: the second integral cancels
+/// the part of the first that would act on an affine ξ through the variation of `D` across the
+/// interface, so a uniformly deformed map is left alone and only folds are smoothed. `s` is `|v|`
+/// made C¹ below `speed_floor` (Huber): `|v|` itself has a kink at rest that stalls Newton.
 pub struct BackgroundMapDiffusion {
     pub coefficient: f64,
     pub heaviside: phasefield::Heaviside,
+    /// Below this speed (m/s) the diffusion no longer matters: a cell per run (h / t_end).
+    pub speed_floor: f64,
 }
 
-const SPEED_FLOOR: f64 = 1e-12;
+impl BackgroundMapDiffusion {
+    /// `s(|v|)`, `ds/dv_m` and `d²s/dv_m dv_n`.
+    fn speed(&self, v: [f64; 2]) -> (f64, [f64; 2], [[f64; 2]; 2]) {
+        let n = (v[0] * v[0] + v[1] * v[1]).sqrt();
+        let v0 = self.speed_floor;
+        if n >= v0 {
+            let u = [v[0] / n, v[1] / n];
+            let h = [[(1.0 - u[0] * u[0]) / n, -u[0] * u[1] / n], [-u[0] * u[1] / n, (1.0 - u[1] * u[1]) / n]];
+            (n, u, h)
+        } else {
+            ((n * n + v0 * v0) / (2.0 * v0), [v[0] / v0, v[1] / v0], [[1.0 / v0, 0.0], [0.0, 1.0 / v0]])
+        }
+    }
+}
 
 impl Pointwise for BackgroundMapDiffusion {
-    fn residual(&self, p: &Point, _f0: &mut [f64], f1: &mut [[f64; 2]]) -> Result<(), DomainError> {
-        let speed = (p.u[V].powi(2) + p.u[V + 1].powi(2) + SPEED_FLOOR * SPEED_FLOOR).sqrt();
-        let d = (1.0 - self.heaviside.value(p.u[PHI])) * self.coefficient * p.h * speed;
+    fn residual(&self, p: &Point, f0: &mut [f64], f1: &mut [[f64; 2]]) -> Result<(), DomainError> {
+        let phi = p.u[PHI];
+        let (s, ds, _) = self.speed([p.u[V], p.u[V + 1]]);
+        let (w, dw) = (1.0 - self.heaviside.value(phi), -self.heaviside.deriv(phi));
+        let c = self.coefficient * p.h;
+        let d = c * w * s;
+        // ∂_e D = c [w' s ∂_e φ + w Σ_m ds_m ∂_e v_m]
+        let grad_d: [f64; 2] = [0, 1].map(|e| c * (dw * s * p.grad[PHI][e] + w * (ds[0] * p.grad[V][e] + ds[1] * p.grad[V + 1][e])));
         for k in 0..2 {
             for e in 0..2 {
                 f1[XI + k][e] += d * p.grad[XI + k][e];
+                f0[XI + k] += grad_d[e] * p.grad[XI + k][e];
             }
         }
         Ok(())
     }
     fn jacobian(&self, p: &Point, _shift: f64, j: &mut PointJacobian) -> Result<(), DomainError> {
-        let speed = (p.u[V].powi(2) + p.u[V + 1].powi(2) + SPEED_FLOOR * SPEED_FLOOR).sqrt();
-        let w = 1.0 - self.heaviside.value(p.u[PHI]);
+        let phi = p.u[PHI];
+        let (s, ds, dds) = self.speed([p.u[V], p.u[V + 1]]);
+        let (w, dw, ddw) = (1.0 - self.heaviside.value(phi), -self.heaviside.deriv(phi), -self.heaviside.second_deriv(phi));
         let c = self.coefficient * p.h;
-        let d = w * c * speed;
+        let d = c * w * s;
+        let gv = |m: usize, e: usize| p.grad[V + m][e];
+        let dv_e = |e: usize| ds[0] * gv(0, e) + ds[1] * gv(1, e); // Σ_m ds_m ∂_e v_m
+        let grad_d: [f64; 2] = [0, 1].map(|e| c * (dw * s * p.grad[PHI][e] + w * dv_e(e)));
         for k in 0..2 {
             for e in 0..2 {
                 let g = p.grad[XI + k][e];
+                // the diffusive flux D ∇ξ
                 j.add_g3(XI + k, e, XI + k, e, d);
-                j.add_g2(XI + k, e, PHI, -self.heaviside.deriv(p.u[PHI]) * c * speed * g);
+                j.add_g2(XI + k, e, PHI, c * dw * s * g);
                 for m in 0..2 {
-                    j.add_g2(XI + k, e, V + m, w * c * p.u[V + m] / speed * g);
+                    j.add_g2(XI + k, e, V + m, c * w * ds[m] * g);
+                }
+                // the correction (∇D · ∇)ξ
+                j.add_g1(XI + k, XI + k, e, grad_d[e]);
+                let d_phi = c * (ddw * s * p.grad[PHI][e] + dw * dv_e(e));
+                j.add_g0(XI + k, PHI, d_phi * g);
+                j.add_g1(XI + k, PHI, e, c * dw * s * g);
+                for m in 0..2 {
+                    let d_vm = c * (dw * ds[m] * p.grad[PHI][e] + w * (dds[0][m] * gv(0, e) + dds[1][m] * gv(1, e)));
+                    j.add_g0(XI + k, V + m, d_vm * g);
+                    j.add_g1(XI + k, V + m, e, c * w * ds[m] * g);
                 }
             }
         }
@@ -523,7 +561,8 @@ mod tests {
             ("gravity", Box::new(Gravity { solid: s, g: [0.3, -9.81] })),
             ("drive", Box::new(drive)),
             ("relaxation", Box::new(PhaseRelaxation { mobility: 1.5, epsilon: 0.2 })),
-            ("background map", Box::new(BackgroundMapDiffusion { coefficient: 0.8, heaviside: hv })),
+            ("background map", Box::new(BackgroundMapDiffusion { coefficient: 0.8, heaviside: hv, speed_floor: 0.1 })),
+            ("background map, fast", Box::new(BackgroundMapDiffusion { coefficient: 0.8, heaviside: hv, speed_floor: 1e-3 })),
             ("transport", Box::new(PhaseTransport)),
             ("map transport", Box::new(ReferenceMapTransport)),
         ];
