@@ -525,3 +525,48 @@ fn shipped_translate_disc_runs() {
     assert!(d.col("xi_error_max").iter().all(|&e| e < 1e-9), "{:?}", d.col("xi_error_max"));
     check_summary(&run, 1.0, "translate-disc");
 }
+
+// ------------------------------------------------------------------------------------------------
+// Variants of the translation case
+// ------------------------------------------------------------------------------------------------
+
+/// `time.adaptive: false` with a step that does not divide t_end (0.03 into 0.5): the run ends
+/// exactly at t_end after ceil(t_end / dt) = 17 steps, ξ still exact, all steps but the last
+/// two (which PETSc shortens to land on t_end; measured 0.025 each) of size dt.
+#[test]
+fn translation_fixed_step_2_ranks() {
+    let run = Run::new("fixed-step-n2", 2, &test_case("translate.yaml"), &["--set", "time.adaptive=false", "--set", "time.dt=0.03"]);
+    run.assert_success();
+    let d = run.diagnostics();
+    check_diagnostics(&d, TR_T_END);
+    assert_eq!(d.rows.len() - 1, 17, "steps: {:?}", d.col("t"));
+    let dt = d.col("dt");
+    for (i, &h) in dt.iter().enumerate().skip(1) {
+        if i + 2 < dt.len() {
+            assert!(close(h, 0.03, 1e-12, 0.0), "step {i}: dt {h}");
+        } else {
+            assert!(h > 0.0 && h <= 0.03 * (1.0 + 1e-12), "step {i}: dt {h}");
+        }
+    }
+    assert!(d.col("xi_error_max").iter().all(|&e| e < 1e-9));
+    check_summary(&run, TR_T_END, "test-translate");
+}
+
+/// `output.fields: false`: no fields.h5 / fields.xmf, summary output_times is null, the run
+/// is otherwise the same (same steps and final diagnostics as with fields).
+#[test]
+fn translation_without_fields() {
+    let run = Run::new("no-fields-n1", 1, &test_case("translate.yaml"), &["--set", "output.fields=false"]);
+    run.assert_success();
+    let mut files: Vec<String> = std::fs::read_dir(&run.out).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    files.sort();
+    assert_eq!(files, ["diagnostics.csv", "summary.json"]);
+    let s = run.summary();
+    assert!(s["output_times"].is_null(), "{s:#}");
+    let (d, base) = (run.diagnostics(), translate(1).diagnostics());
+    assert_eq!(d.rows.len(), base.rows.len());
+    for c in ["t", "phase_volume", "phi_min", "phi_max"] {
+        assert!(close(d.last(c), base.last(c), 1e-12, 1e-15), "{c}: {} vs {}", d.last(c), base.last(c));
+    }
+    check_summary(&run, TR_T_END, "test-translate");
+}

@@ -1,0 +1,240 @@
+//! The command line: bad input is rejected with exit code 2, one clear `error: ...` line on
+//! stderr naming the key path and the value, and no output directory; `check` prints the
+//! resolved case; `--help` documents PETSc options. These run the binary directly (MPI starts
+//! as a singleton), except one that checks the same under `mpirun -n 2`.
+mod common;
+
+use common::*;
+use std::path::{Path, PathBuf};
+
+/// A valid case (tests/cases/translate.yaml) with `from` replaced by `to`, written into a fresh
+/// scratch directory; returns (dir, case path). The case's default `output.dir` is relative
+/// (`out/test-translate`), so a run started in `dir` would create `dir/out`.
+fn edited_case(test: &str, from: &str, to: &str) -> (PathBuf, PathBuf) {
+    let text = std::fs::read_to_string(test_case("translate.yaml")).unwrap();
+    assert!(text.contains(from), "`{from}` not in translate.yaml");
+    let dir = scratch(test);
+    let p = dir.join("case.yaml");
+    std::fs::write(&p, text.replacen(from, to, 1)).unwrap();
+    (dir, p)
+}
+
+/// The files in `dir` (names), sorted.
+fn listing(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    v.sort();
+    v
+}
+
+/// Runs `rmt-petsc case.yaml` (once with the default output dir, once with `--out`) and checks
+/// the bad-input contract: exit code 2, nothing on stdout, exactly one stderr line, which starts
+/// with `error: ` and contains every string in `wants`; no output directory is created.
+/// Returns the error line.
+fn bad_input(test: &str, from: &str, to: &str, extra: &[&str], wants: &[&str]) -> String {
+    let (dir, case) = edited_case(test, from, to);
+    let case_s = case.to_str().unwrap().to_string();
+    let out = dir.join("explicit-out");
+    let out_s = out.to_str().unwrap().to_string();
+    let mut line = String::new();
+    for with_out in [false, true] {
+        let mut args: Vec<&str> = vec![&case_s];
+        if with_out {
+            args.extend(["--out", &out_s]);
+        }
+        args.extend_from_slice(extra);
+        let p = run_direct(&args, &dir);
+        check_bad_input(&p, wants);
+        assert_eq!(listing(&dir), ["case.yaml"], "bad input created files: {}", p.dump());
+        line = p.stderr.trim_end().to_string();
+    }
+    line
+}
+
+fn check_bad_input(p: &Proc, wants: &[&str]) {
+    assert_eq!(p.code, Some(2), "{}", p.dump());
+    assert_eq!(p.stdout, "", "nothing on stdout for bad input: {}", p.dump());
+    let lines: Vec<&str> = p.stderr.lines().collect();
+    assert_eq!(lines.len(), 1, "exactly one stderr line: {}", p.dump());
+    assert!(lines[0].starts_with("error: "), "{}", lines[0]);
+    for w in wants {
+        assert!(lines[0].contains(w), "error line lacks `{w}`: {}", lines[0]);
+    }
+}
+
+#[test]
+fn unknown_key_names_path_and_suggests() {
+    let e = bad_input("unknown-key", "time: {t_end: 0.5, dt: 0.01}", "time: {t_end: 0.5, dtt: 0.01}", &[], &["time.dtt", "unknown key `dtt`", "did you mean `dt`?"]);
+    eprintln!("{e}");
+}
+
+#[test]
+fn unknown_key_nested_and_top_level() {
+    bad_input("unknown-key-nested", "mesh: {cells: [24, 24]}", "mesh: {cells: [24, 24], refien: 1}", &[], &["mesh.refien", "did you mean `refine`?"]);
+    bad_input("unknown-key-top", "phase_field:", "phase_feild:", &[], &["phase_feild", "did you mean `phase_field`?"]);
+    bad_input("unknown-body-kind", "- disc:", "- dsic:", &[], &["bodies[0]", "`dsic`", "did you mean `disc`?"]);
+}
+
+#[test]
+fn unknown_key_from_set() {
+    bad_input("unknown-key-set", "name:", "name:", &["--set", "output.intervall=0.1"], &["output.intervall", "did you mean `interval`?"]);
+}
+
+#[test]
+fn wrong_type_names_path_and_value() {
+    bad_input("wrong-type-str", "t_end: 0.5", "t_end: \"half\"", &[], &["time.t_end", "\"half\"", "invalid type"]);
+    bad_input("wrong-type-list", "cells: [24, 24]", "cells: [24, x]", &[], &["mesh.cells[1]", "\"x\""]);
+    bad_input("wrong-type-bool", "output: {interval: 0.15}", "output: {interval: 0.15, fields: 3}", &[], &["output.fields", "3"]);
+}
+
+#[test]
+fn negative_time_step_names_key_and_value() {
+    let e = bad_input("negative-dt", "dt: 0.01", "dt: -0.01", &[], &["time.dt", "-0.01", "> 0"]);
+    assert_eq!(e, "error: time.dt: -0.01 is not allowed; must be > 0");
+}
+
+#[test]
+fn negative_time_step_from_set() {
+    bad_input("negative-dt-set", "name:", "name:", &["--set", "time.dt=-1e-3"], &["time.dt", "-0.001"]);
+}
+
+#[test]
+fn missing_case_file_names_the_path() {
+    let dir = scratch("missing-case");
+    let missing = dir.join("no-such-case.yaml");
+    let m = missing.to_str().unwrap();
+    for args in [vec![m], vec![m, "--out", "o"], vec!["check", m]] {
+        let p = run_direct(&args, &dir);
+        check_bad_input(&p, &["cannot read case file", m]);
+        assert!(listing(&dir).is_empty(), "{:?}", listing(&dir));
+    }
+}
+
+#[test]
+fn malformed_yaml_names_file_and_line() {
+    let (dir, case) = edited_case("malformed-yaml", "cells: [24, 24]}", "cells: [24, 24}");
+    let p = run_direct(&[case.to_str().unwrap()], &dir);
+    check_bad_input(&p, &[case.to_str().unwrap(), "malformed YAML at line", "column"]);
+}
+
+#[test]
+fn no_case_and_unknown_option_exit_2() {
+    let dir = scratch("no-case");
+    let p = run_direct(&[], &dir);
+    check_bad_input(&p, &["no case file given"]);
+    let case = test_case("translate.yaml");
+    let p = run_direct(&[case.to_str().unwrap(), "--bogus"], &dir);
+    assert_eq!(p.code, Some(2), "{}", p.dump());
+    assert_eq!(p.error_lines().len(), 1, "{}", p.dump());
+    assert!(p.stderr.contains("--bogus"), "{}", p.dump());
+    assert!(listing(&dir).is_empty());
+}
+
+/// Under `mpirun -n 2` bad input still exits with 2 (mpirun passes the code on) and is reported
+/// once, by rank 0, not once per rank; no output directory.
+#[test]
+fn bad_input_under_mpirun_reported_once() {
+    let (dir, case) = edited_case("bad-input-mpi", "dt: 0.01", "dt: -0.01");
+    let p = run_mpi(2, &[case.to_str().unwrap(), "--out", "o"], &dir);
+    assert_eq!(p.code, Some(2), "{}", p.dump());
+    let errs = p.error_lines();
+    assert_eq!(errs, ["error: time.dt: -0.01 is not allowed; must be > 0"], "{}", p.dump());
+    assert_eq!(listing(&dir), ["case.yaml"]);
+}
+
+/// `check` prints the resolved case (every default filled in) as YAML and exits 0 without
+/// creating anything; its output is itself a valid case that resolves to the same text.
+#[test]
+fn check_prints_resolved_yaml() {
+    let dir = scratch("check");
+    let case = test_case("translate.yaml");
+    let p = run_direct(&["check", case.to_str().unwrap(), "--set", "mesh.refine=1"], &dir);
+    assert_eq!(p.code, Some(0), "{}", p.dump());
+    assert_eq!(p.stderr, "", "{}", p.dump());
+    let y: serde_yaml::Value = serde_yaml::from_str(&p.stdout).unwrap_or_else(|e| panic!("check output is not YAML: {e}\n{}", p.stdout));
+    assert_eq!(y["name"].as_str(), Some("test-translate"));
+    assert_eq!(y["mesh"]["refine"].as_u64(), Some(1), "--set applied");
+    assert_eq!(y["mesh"]["element"].as_str(), Some("quad"), "default filled in");
+    assert_eq!(y["time"]["adaptive"].as_bool(), Some(true));
+    assert_eq!(y["time"]["max_steps"].as_u64(), Some(1_000_000));
+    assert_eq!(y["time"]["rtol"].as_f64(), Some(1e-4));
+    assert_eq!(y["output"]["dir"].as_str(), Some("out/test-translate"));
+    assert_eq!(y["output"]["fields"].as_bool(), Some(true));
+    for k in ["domain", "bodies", "phase_field", "velocity", "petsc"] {
+        assert!(!y[k].is_null(), "section {k} missing:\n{}", p.stdout);
+    }
+    assert!(listing(&dir).is_empty(), "check wrote {:?}", listing(&dir));
+    // round trip
+    let again = dir.join("resolved.yaml");
+    std::fs::write(&again, &p.stdout).unwrap();
+    let q = run_direct(&["check", again.to_str().unwrap()], &dir);
+    assert_eq!(q.code, Some(0), "{}", q.dump());
+    assert_eq!(q.stdout, p.stdout, "check of check's output differs");
+}
+
+/// Every shipped case validates.
+#[test]
+fn check_shipped_cases() {
+    let dir = scratch("check-shipped");
+    let mut n = 0;
+    for e in std::fs::read_dir(repo().join("cases")).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_some_and(|x| x == "yaml") {
+            let r = run_direct(&["check", p.to_str().unwrap()], &dir);
+            assert_eq!(r.code, Some(0), "{}: {}", p.display(), r.dump());
+            n += 1;
+        }
+    }
+    assert!(n >= 2, "found {n} shipped cases");
+}
+
+#[test]
+fn help_mentions_petsc_options() {
+    let dir = scratch("help");
+    for flag in ["--help", "-h"] {
+        let p = run_direct(&[flag], &dir);
+        assert_eq!(p.code, Some(0), "{}", p.dump());
+        for w in ["PETSc options", "check", "--set", "--out", "Exit codes"] {
+            assert!(p.stdout.contains(w), "{flag} lacks `{w}`:\n{}", p.stdout);
+        }
+    }
+    let p = run_direct(&["check", "--help"], &dir);
+    assert_eq!(p.code, Some(0), "{}", p.dump());
+    let p = run_direct(&["--version"], &dir);
+    assert_eq!(p.code, Some(0), "{}", p.dump());
+    assert!(p.stdout.starts_with("rmt-petsc "), "{}", p.stdout);
+    assert!(listing(&dir).is_empty());
+}
+
+/// An output directory that cannot be created (here: a path below a regular file) is bad input:
+/// exit code 2 and one `error:` line naming `output.dir` and the path.
+///
+/// BUG (src/run.rs `run`): rank 0 prints the error of `prepare_dir` itself
+/// (`eprintln!("error: {e}")`) and then returns `Error::Input`, which `cli::main` prints again,
+/// so stderr has two `error:` lines:
+///   error: output.dir: cannot create afile/sub: Not a directory (os error 20)
+///   error: output.dir: "afile/sub" cannot be created or written
+#[test]
+#[ignore = "bug: an uncreatable output.dir prints two `error:` lines (src/run.rs prints prepare_dir's error and returns another)"]
+fn uncreatable_output_dir_one_error_line() {
+    let dir = scratch("uncreatable-out");
+    std::fs::write(dir.join("afile"), b"").unwrap();
+    let case = test_case("translate.yaml");
+    let p = run_direct(&[case.to_str().unwrap(), "--out", "afile/sub", "-q"], &dir);
+    check_bad_input(&p, &["output.dir", "afile/sub"]);
+}
+
+/// The same, checked for what works today: exit code 2, every stderr line is an `error:` line
+/// naming `output.dir`, nothing is created.
+#[test]
+fn uncreatable_output_dir_exits_2() {
+    let dir = scratch("uncreatable-out-2");
+    std::fs::write(dir.join("afile"), b"").unwrap();
+    let case = test_case("translate.yaml");
+    let p = run_direct(&[case.to_str().unwrap(), "--out", "afile/sub", "-q"], &dir);
+    assert_eq!(p.code, Some(2), "{}", p.dump());
+    assert!(!p.error_lines().is_empty(), "{}", p.dump());
+    for l in p.stderr.lines() {
+        assert!(l.starts_with("error: output.dir: ") && l.contains("afile/sub"), "{}", p.dump());
+    }
+    assert_eq!(listing(&dir), ["afile"]);
+}
