@@ -229,6 +229,7 @@ fn check_xdmf(run: &Run, fl: &Fields) {
         .expect("a temporal collection");
     let grids: Vec<_> = collection.children().filter(|n| n.has_tag_name("Grid")).collect();
     assert_eq!(grids.len(), fl.times.len(), "one <Grid> per output time");
+    let mut attributes = 0;
     for (g, t) in grids.iter().zip(&fl.times) {
         let tv: f64 = g
             .children()
@@ -239,20 +240,29 @@ fn check_xdmf(run: &Run, fl: &Fields) {
             .unwrap();
         assert!(close(tv, *t, 1e-14, 0.0), "grid time {tv}, /time {t}");
         let names: Vec<&str> = g.children().filter(|n| n.has_tag_name("Attribute")).filter_map(|n| n.attribute("Name")).collect();
-        assert_eq!(names, ["phi", "v", "xi", "u"]);
+        // the documented fields, first, in this order (more may follow, e.g. H)
+        assert!(names.len() >= 4 && names[..4] == ["phi", "v", "xi", "u"], "attributes {names:?}");
+        attributes += names.len();
     }
     let mut refs = 0;
     for item in doc.descendants().filter(|n| n.has_tag_name("DataItem") && n.attribute("Format") == Some("HDF")) {
         let r = item.text().unwrap_or("").trim();
         let (file, dataset) = r.split_once(':').unwrap_or_else(|| panic!("HDF reference `{r}`"));
         assert_eq!(file, "fields.h5");
-        let shape = fl.shapes.get(dataset).unwrap_or_else(|| panic!("fields.xmf references {dataset}, not in fields.h5"));
+        let shape = match fl.shapes.get(dataset) {
+            Some(s) => s.clone(),
+            None => {
+                let f = hdf5::File::open(run.out.join("fields.h5")).unwrap();
+                let d = f.dataset(dataset).unwrap_or_else(|e| panic!("fields.xmf references {dataset}, not in fields.h5: {e}"));
+                d.shape()
+            }
+        };
         let dims: Vec<usize> = item.attribute("Dimensions").unwrap().split_whitespace().map(|x| x.parse().unwrap()).collect();
-        assert_eq!(&dims, shape, "Dimensions of {dataset}");
+        assert_eq!(dims, shape, "Dimensions of {dataset}");
         refs += 1;
     }
-    // cells, vertices and four fields per grid
-    assert_eq!(refs, 2 + 4 * grids.len());
+    // cells, vertices and one per attribute of each grid
+    assert_eq!(refs, 2 + attributes);
 }
 
 /// The max over rows of the max over columns of |a − b| / (1e-8·max(|a|, |b|) + floor): ≤ 1 when
