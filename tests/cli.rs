@@ -238,3 +238,12 @@ fn uncreatable_output_dir_exits_2() {
     }
     assert_eq!(listing(&dir), ["afile"]);
 }
+
+/// A case is either the transport problem (`velocity:`) or the solid-mechanics problem
+/// (`material:`): both, neither, or a mechanics-only section in a transport case is bad input.
+#[test]
+fn problem_selection_errors() {
+    bad_input("both-problems", "name:", "name:", &["--set", "material={shear: 1, bulk: 100, density: 1}"], &["velocity", "`material`", "give exactly one"]);
+    bad_input("no-problem", "name:", "name:", &["--set", "velocity=null"], &["neither `velocity` nor `material`"]);
+    bad_input("mechanics-section-in-transport", "name:", "name:", &["--set", "gravity=[0, -9.81]"], &["gravity", "only for the solid-mechanics problem"]);
+}
