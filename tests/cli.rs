@@ -247,3 +247,26 @@ fn problem_selection_errors() {
     bad_input("no-problem", "name:", "name:", &["--set", "velocity=null"], &["neither `velocity` nor `material`"]);
     bad_input("mechanics-section-in-transport", "name:", "name:", &["--set", "gravity=[0, -9.81]"], &["gravity", "only for the solid-mechanics problem"]);
 }
+
+/// rmt-petsc's own options after a PETSc option must not be lost: `case.yaml -ts_monitor
+/// --out DIR -q` must either write to DIR or be rejected as bad input (exit 2), never run and
+/// write the results to the default `output.dir` instead.
+///
+/// BUG (src/cli.rs `split_args`): everything from the first PETSc-style option on is handed to
+/// PETSc, which ignores `--out DIR -q` without a word: the run exits 0, prints progress lines
+/// and writes `out/<name>/` (where it may overwrite an earlier run's results), not `DIR`.
+#[test]
+#[ignore = "bug: `--out`/`-q`/`--set` after a PETSc option are silently passed to PETSc and ignored (src/cli.rs split_args)"]
+fn own_options_after_petsc_options_not_lost() {
+    let dir = scratch("options-after-petsc");
+    let case = test_case("translate.yaml");
+    let p = run_direct(&[case.to_str().unwrap(), "-ts_max_snes_failures", "5", "--out", "mine", "-q"], &dir);
+    match p.code {
+        Some(0) => {
+            assert!(dir.join("mine").join("summary.json").exists(), "--out ignored: {:?}\n{}", listing(&dir), p.dump());
+            assert!(!dir.join("out").exists(), "wrote the default output.dir: {}", p.dump());
+        }
+        Some(2) => assert!(p.stderr.contains("--out"), "{}", p.dump()),
+        _ => panic!("{}", p.dump()),
+    }
+}
