@@ -299,7 +299,7 @@ fn compare_ranks(a: &Diagnostics, b: &Diagnostics) {
 // ------------------------------------------------------------------------------------------------
 
 /// ξ = x − c t is exact for Q1 in space and BDF2 in time: xi_error_max < 1e-9 at every accepted
-/// step (measured: ≤ 4e-13 on both 1 and 2 ranks).
+/// step (measured: ≤ 2.3e-15 on 1 rank, ≤ 7.7e-15 on 2 ranks).
 fn check_translation_exact(run: &Run) {
     let d = run.diagnostics();
     check_diagnostics(&d, TR_T_END);
