@@ -16,6 +16,7 @@ points:
   - {name: mid, at: [0.5, 0.15]}
 time: {t_end: 0.25, dt: 2.0e-4, rtol: 1.0e-4, atol: 1.0e-5}
 output: {interval: 0.01}
+solver: {background_map: transport}
 petsc:
   pc_type: lu
   pc_factor_mat_solver_type: mumps

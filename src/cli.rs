@@ -55,28 +55,70 @@ pub struct RunArgs {
     pub quiet: bool,
 }
 
-/// Splits argv into rmt-petsc's arguments and PETSc's: PETSc's start at `--` or at the first
-/// single-dash option that is not one of ours (`-h`, `-q`, `-V`).
+/// Splits argv into rmt-petsc's arguments and PETSc's. rmt-petsc's own options (`--out`,
+/// `--set`, `-q`/`--quiet`, `-h`/`--help`, `-V`/`--version`) are recognised wherever they stand;
+/// PETSc's start at `--` or at the first other single-dash option, and take the values that
+/// follow them.
 pub fn split_args(args: &[String]) -> (Vec<String>, Vec<String>) {
-    let ours = ["-h", "-q", "-V"];
-    let mut mine = Vec::new();
-    let mut petsc = vec![args.first().cloned().unwrap_or_else(|| "rmt-petsc".into())];
-    let mut it = args.iter().skip(1);
-    mine.push(petsc[0].clone());
+    let program = args.first().cloned().unwrap_or_else(|| "rmt-petsc".into());
+    let (mut mine, mut petsc) = (vec![program.clone()], vec![program]);
+    let takes_value = |a: &str| a == "--out" || a == "--set";
+    let own_flag = |a: &str| matches!(a, "-q" | "--quiet" | "-h" | "--help" | "-V" | "--version");
+    let mut in_petsc = false;
+    let mut it = args.iter().skip(1).peekable();
     while let Some(a) = it.next() {
         if a == "--" {
             petsc.extend(it.cloned());
             break;
         }
-        let petsc_style = a.starts_with('-') && !a.starts_with("--") && a.len() > 2 && a.as_bytes()[1].is_ascii_alphabetic();
-        if petsc_style && !ours.contains(&a.as_str()) {
-            petsc.push(a.clone());
-            petsc.extend(it.cloned());
-            break;
+        if takes_value(a) {
+            mine.push(a.clone());
+            mine.extend(it.next().cloned());
+            continue;
         }
-        mine.push(a.clone());
+        if own_flag(a) || a.starts_with("--out=") || a.starts_with("--set=") {
+            mine.push(a.clone());
+            continue;
+        }
+        let petsc_style = a.starts_with('-') && !a.starts_with("--") && a.len() > 1 && a.as_bytes()[1].is_ascii_alphabetic();
+        in_petsc |= petsc_style;
+        if in_petsc {
+            petsc.push(a.clone());
+        } else {
+            mine.push(a.clone());
+        }
     }
     (mine, petsc)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::split_args;
+
+    fn split(s: &str) -> (Vec<String>, Vec<String>) {
+        split_args(&s.split_whitespace().map(String::from).collect::<Vec<_>>())
+    }
+
+    #[test]
+    fn own_options_are_found_anywhere() {
+        let (m, p) = split("rmt case.yaml -ts_type beuler --out dir -snes_monitor -q --set a.b=1 -pc_type lu");
+        assert_eq!(m, ["rmt", "case.yaml", "--out", "dir", "-q", "--set", "a.b=1"]);
+        assert_eq!(p, ["rmt", "-ts_type", "beuler", "-snes_monitor", "-pc_type", "lu"]);
+    }
+
+    #[test]
+    fn double_dash_hands_the_rest_to_petsc() {
+        let (m, p) = split("rmt case.yaml -- -q -x 1");
+        assert_eq!(m, ["rmt", "case.yaml"]);
+        assert_eq!(p, ["rmt", "-q", "-x", "1"]);
+    }
+
+    #[test]
+    fn check_subcommand_is_ours() {
+        let (m, p) = split("rmt check case.yaml --set time.dt=-1");
+        assert_eq!(m, ["rmt", "check", "case.yaml", "--set", "time.dt=-1"]);
+        assert_eq!(p, ["rmt"]);
+    }
 }
 
 /// The whole program; returns the process exit code.

@@ -115,9 +115,10 @@ pub fn run(world: &SimpleCommunicator, case: &Case, progress: bool) -> Result<Ru
 
     // Output directory: created and checked before anything is written into it.
     let out_dir = case.output.dir.clone();
-    let dir_ok = rank != 0 || prepare_dir(&out_dir).map_err(|e| eprintln!("error: {e}")).is_ok();
-    if !all_ok(world, dir_ok) {
-        return Err(Error::Input(format!("output.dir: {:?} cannot be created or written", out_dir.display().to_string())));
+    let dir = if rank == 0 { prepare_dir(&out_dir) } else { Ok(()) };
+    if !all_ok(world, dir.is_ok()) {
+        // only rank 0 prints, and it has the reason
+        return Err(Error::Input(dir.err().unwrap_or_else(|| format!("output.dir: {} cannot be created or written", out_dir.display()))));
     }
     let writer = if case.output.fields {
         let fields = vec![

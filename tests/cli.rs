@@ -207,14 +207,7 @@ fn help_mentions_petsc_options() {
 
 /// An output directory that cannot be created (here: a path below a regular file) is bad input:
 /// exit code 2 and one `error:` line naming `output.dir` and the path.
-///
-/// BUG (src/run.rs `run`): rank 0 prints the error of `prepare_dir` itself
-/// (`eprintln!("error: {e}")`) and then returns `Error::Input`, which `cli::main` prints again,
-/// so stderr has two `error:` lines:
-///   error: output.dir: cannot create afile/sub: Not a directory (os error 20)
-///   error: output.dir: "afile/sub" cannot be created or written
 #[test]
-#[ignore = "bug: an uncreatable output.dir prints two `error:` lines (src/run.rs prints prepare_dir's error and returns another)"]
 fn uncreatable_output_dir_one_error_line() {
     let dir = scratch("uncreatable-out");
     std::fs::write(dir.join("afile"), b"").unwrap();
@@ -251,12 +244,7 @@ fn problem_selection_errors() {
 /// rmt-petsc's own options after a PETSc option must not be lost: `case.yaml -ts_monitor
 /// --out DIR -q` must either write to DIR or be rejected as bad input (exit 2), never run and
 /// write the results to the default `output.dir` instead.
-///
-/// BUG (src/cli.rs `split_args`): everything from the first PETSc-style option on is handed to
-/// PETSc, which ignores `--out DIR -q` without a word: the run exits 0, prints progress lines
-/// and writes `out/<name>/` (where it may overwrite an earlier run's results), not `DIR`.
 #[test]
-#[ignore = "bug: `--out`/`-q`/`--set` after a PETSc option are silently passed to PETSc and ignored (src/cli.rs split_args)"]
 fn own_options_after_petsc_options_not_lost() {
     let dir = scratch("options-after-petsc");
     let case = test_case("translate.yaml");
