@@ -49,9 +49,7 @@ impl Assembler {
             mesh.cell_coords(c, &mut xe);
             let bad = || format!("cell {c} is degenerate or inverted: vertices {xe:?}");
             geo_full.push(Geometry::new(kind, &qf, &xe).ok_or_else(bad)?);
-            if !reduced.is_empty() {
-                geo_reduced.push(Geometry::new(kind, &qr, &xe).ok_or_else(bad)?);
-            }
+            geo_reduced.push(Geometry::new(kind, &qr, &xe).ok_or_else(bad)?);
         }
         let ws = Workspace::new(disc.per_node());
         Ok(Assembler { mesh, disc, full, reduced, boundary, geo_full, geo_reduced, ws, last_domain_error: None })
@@ -162,16 +160,26 @@ impl Assembler {
         Ok(())
     }
 
+    /// Whether any term is integrated with the one-point rule (selective reduced integration).
+    pub fn has_reduced_terms(&self) -> bool {
+        !self.reduced.is_empty()
+    }
+
     /// Calls `f(x, u, grad_u, jxw)` at every full-rule quadrature point of the local cells
     /// (each cell belongs to exactly one rank: sums over ranks are integrals over Ω).
-    pub fn for_each_point(&mut self, u: &[f64], mut f: impl FnMut([f64; 2], &[f64], &[[f64; 2]], f64)) {
+    pub fn for_each_point(&mut self, u: &[f64], f: impl FnMut([f64; 2], &[f64], &[[f64; 2]], f64)) {
+        self.for_each_point_of(false, u, f)
+    }
+
+    /// [`Self::for_each_point`] with the full (`reduced = false`) or the one-point rule.
+    pub fn for_each_point_of(&mut self, reduced: bool, u: &[f64], mut f: impl FnMut([f64; 2], &[f64], &[[f64; 2]], f64)) {
         let nn = self.mesh.kind.nodes();
         let nc = self.disc.per_node();
         let mut ue = vec![0.0; nn * nc];
         let (mut uq, mut gq) = (vec![0.0; nc], vec![[0.0; 2]; nc]);
         for c in 0..self.mesh.local_cells() {
             self.gather(c, u, &mut ue);
-            let geo = &self.geo_full[c];
+            let geo = if reduced { &self.geo_reduced[c] } else { &self.geo_full[c] };
             for q in 0..geo.points() {
                 uq.iter_mut().for_each(|v| *v = 0.0);
                 gq.iter_mut().for_each(|v| *v = [0.0; 2]);

@@ -251,6 +251,21 @@ pub fn run(world: &SimpleCommunicator, case: &Case, progress: bool) -> Result<Ru
     Ok(RunReport { complete, reason, out_dir, summary })
 }
 
+/// `J = 1/det ∇ξ` statistics over the solid (`H > ½`); a folded map there is flagged.
+fn j_stats(h: f64, det: f64, jmin: &mut f64, jmax: &mut f64, jdev: &mut f64, bad: &mut f64) {
+    if h <= 0.5 {
+        return;
+    }
+    if det > 0.0 {
+        let j = 1.0 / det;
+        *jmin = jmin.min(j);
+        *jmax = jmax.max(j);
+        *jdev = jdev.max((j - 1.0).abs());
+    } else {
+        *bad = 1.0;
+    }
+}
+
 fn prepare_dir(dir: &Path) -> Result<(), String> {
     std::fs::create_dir_all(dir).map_err(|e| format!("output.dir: cannot create {}: {e}", dir.display()))?;
     let probe = dir.join(".rmt-petsc-write-test");
@@ -353,6 +368,9 @@ impl Driver {
                 let (mut jmin, mut jmax, mut jdev) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64);
                 let mut bad = 0.0f64;
                 let (s, rho_b, g, drives, field) = (*solid, *background_density, *gravity, drives.clone(), *density_field);
+                // The volumetric energy and J are measured with the rule the volumetric stress is
+                // integrated with: at 2×2 points they would see the modes SRI leaves free.
+                let sri = self.asm.has_reduced_terms();
                 self.asm.for_each_point(&a, |x, uq, gq, jxw| {
                     let phi = uq[comp::PHI];
                     let h = s.heaviside.value(phi);
@@ -365,19 +383,16 @@ impl Driver {
                     let v2 = uq[comp::V].powi(2) + uq[comp::V + 1].powi(2);
                     let rho = if field { uq[comp::RHO] } else { m + (1.0 - h) * rho_b };
                     ke += 0.5 * rho * v2 * jxw;
-                    if h > s.h_tol {
-                        match s.material.energy_density_current(&gx) {
-                            Ok(w) => ee += h * w * jxw,
+                    let hw = s.stress_weight(phi).0;
+                    if hw > 0.0 {
+                        let w = if sri { s.material.strain_energy_deviatoric(&gx) } else { s.material.strain_energy(&gx) };
+                        match w {
+                            Ok(w) => ee += hw * w * det * jxw,
                             Err(_) => bad = 1.0,
                         }
                     }
-                    if h > 0.5 && det > 0.0 {
-                        let j = 1.0 / det;
-                        jmin = jmin.min(j);
-                        jmax = jmax.max(j);
-                        jdev = jdev.max((j - 1.0).abs());
-                    } else if h > 0.5 {
-                        bad = 1.0;
+                    if !sri {
+                        j_stats(h, det, &mut jmin, &mut jmax, &mut jdev, &mut bad);
                     }
                     if let Some(g) = g {
                         power += m * (g[0] * uq[comp::V] + g[1] * uq[comp::V + 1]) * jxw;
@@ -387,6 +402,22 @@ impl Driver {
                         power += (f[0] * uq[comp::V] + f[1] * uq[comp::V + 1]) * jxw;
                     }
                 });
+                if sri {
+                    self.asm.for_each_point_of(true, &a, |x, uq, gq, jxw| {
+                        let h = s.heaviside.value(uq[comp::PHI]);
+                        let hw = s.stress_weight(uq[comp::PHI]).0;
+                        let pt = crate::fem::Point { t, x, h: 0.0, u: uq, u_t: uq, grad: gq };
+                        let gx = grad_xi(&pt);
+                        let det = gx.determinant();
+                        if hw > 0.0 {
+                            match s.material.strain_energy_volumetric(&gx) {
+                                Ok(w) => ee += hw * w * det * jxw,
+                                Err(_) => bad = 1.0,
+                            }
+                        }
+                        j_stats(h, det, &mut jmin, &mut jmax, &mut jdev, &mut bad);
+                    });
+                }
                 p.add("mass", mass, Reduce::Sum);
                 p.add("phase_volume", vol, Reduce::Sum);
                 p.add("J_min", jmin, Reduce::Min);

@@ -32,6 +32,25 @@ impl Solid {
     fn h(&self, phi: f64) -> (f64, f64) {
         (self.heaviside.value(phi), self.heaviside.deriv(phi))
     }
+
+    /// The weight of the solid stress, `H c(H)`, and its φ-derivative. `c` rises smoothly (C¹)
+    /// from 0 at `H = h_tol` to 1 at `H = 2 h_tol`: where `H ≤ h_tol` the stress is not evaluated
+    /// at all (the background's ξ may be folded there), and no jump in the residual stalls Newton
+    /// or the step control when φ crosses the threshold.
+    #[inline]
+    pub fn stress_weight(&self, phi: f64) -> (f64, f64) {
+        let (h, dh) = self.h(phi);
+        let s = (h - self.h_tol) / self.h_tol;
+        if s <= 0.0 {
+            (0.0, 0.0)
+        } else if s >= 1.0 {
+            (h, dh)
+        } else {
+            let c = s * s * (3.0 - 2.0 * s);
+            let dc = 6.0 * s * (1.0 - s) / self.h_tol;
+            (h * c, dh * (c + h * dc))
+        }
+    }
 }
 
 /// Which part of the solid stress a term integrates (selective reduced integration, §4.5).
@@ -51,8 +70,8 @@ pub struct SolidStress {
 
 impl Pointwise for SolidStress {
     fn residual(&self, p: &Point, _f0: &mut [f64], f1: &mut [[f64; 2]]) -> Result<(), DomainError> {
-        let (h, _) = self.solid.h(p.u[PHI]);
-        if h <= self.solid.h_tol {
+        let (h, _) = self.solid.stress_weight(p.u[PHI]);
+        if h == 0.0 {
             return Ok(());
         }
         let g = grad_xi(p);
@@ -71,8 +90,8 @@ impl Pointwise for SolidStress {
     }
 
     fn jacobian(&self, p: &Point, _shift: f64, j: &mut PointJacobian) -> Result<(), DomainError> {
-        let (h, dh) = self.solid.h(p.u[PHI]);
-        if h <= self.solid.h_tol {
+        let (h, dh) = self.solid.stress_weight(p.u[PHI]);
+        if h == 0.0 {
             return Ok(());
         }
         let g = grad_xi(p);
@@ -101,8 +120,8 @@ pub struct SolidPressure(pub Solid);
 
 impl Pointwise for SolidPressure {
     fn residual(&self, p: &Point, _f0: &mut [f64], f1: &mut [[f64; 2]]) -> Result<(), DomainError> {
-        let (h, _) = self.0.h(p.u[PHI]);
-        if h <= self.0.h_tol {
+        let (h, _) = self.0.stress_weight(p.u[PHI]);
+        if h == 0.0 {
             return Ok(());
         }
         let pr = self.0.material.cauchy_volumetric(&grad_xi(p)).map_err(|e| domain(e, p))?;
@@ -113,8 +132,8 @@ impl Pointwise for SolidPressure {
     }
 
     fn jacobian(&self, p: &Point, _shift: f64, j: &mut PointJacobian) -> Result<(), DomainError> {
-        let (h, dh) = self.0.h(p.u[PHI]);
-        if h <= self.0.h_tol {
+        let (h, dh) = self.0.stress_weight(p.u[PHI]);
+        if h == 0.0 {
             return Ok(());
         }
         let (pr, dp) = self.0.material.cauchy_volumetric_gradient(&grad_xi(p)).map_err(|e| domain(e, p))?;
@@ -572,6 +591,17 @@ mod tests {
         }
         let all: Vec<&dyn Pointwise> = terms.iter().map(|(_, t)| t.as_ref()).collect();
         check(&all, comp::COUNT);
+    }
+
+    #[test]
+    fn smooth_stress_gate_has_an_exact_jacobian() {
+        // a threshold inside the sampled range of H, so the C¹ ramp itself is differentiated
+        let s = Solid { h_tol: 0.3, ..solid() };
+        let terms: [&dyn Pointwise; 2] = [&SolidStress { solid: s, part: StressPart::Deviatoric }, &SolidPressure(s)];
+        check(&terms, comp::COUNT);
+        let (w0, _) = s.stress_weight(0.3);
+        assert_eq!(w0, 0.0);
+        assert!((s.stress_weight(1.0).0 - 1.0).abs() < 1e-12);
     }
 
     #[test]
