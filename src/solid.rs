@@ -559,7 +559,8 @@ mod tests {
                 let u = state(&xe, nc, seed);
                 let u_old = state(&xe, nc, seed + 100);
                 let err = max_jacobian_error(kind, &xe, terms, nc, &u, &u_old, 150.0, 0.1);
-                assert!(err < 2e-6, "{kind:?} seed {seed}: Jacobian error {err}");
+                // measured ≤ 1.2e-9 (central differences)
+                assert!(err < 1e-7, "{kind:?} seed {seed}: Jacobian error {err}");
             }
         }
     }

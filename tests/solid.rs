@@ -1,0 +1,91 @@
+//! Solid mechanics through the real binary (formulation §5, §9).
+mod common;
+use common::*;
+
+/// `||J − J_fd||_F / ||J||_F` values printed by `-snes_test_jacobian`.
+fn jacobian_errors(out: &str) -> Vec<f64> {
+    out.lines()
+        .filter_map(|l| l.split("||J - Jfd||_F/||J||_F = ").nth(1))
+        .filter_map(|r| r.split(',').next()?.trim().parse::<f64>().ok())
+        .collect()
+}
+
+/// The assembled Jacobian of every term at once (incl. the density-field variant) agrees with
+/// PETSc's finite differences at every Newton iterate of two time steps, on 1 and 2 ranks.
+#[test]
+fn assembled_jacobian_matches_finite_differences() {
+    for (ranks, density) in [(1, "pointwise"), (2, "pointwise"), (1, "field")] {
+        let name = format!("jacobian-{ranks}-{density}");
+        let set = format!("solver.density={density}");
+        let run = Run::new(&name, ranks, &test_case("jacobian.yaml"), &["--set", &set, "-ts_max_steps", "2", "-snes_test_jacobian"]);
+        let text = format!("{}{}", run.proc.stdout, run.proc.stderr);
+        let errs = jacobian_errors(&text);
+        assert!(errs.len() >= 4, "expected a Jacobian test per Newton iterate:\n{}", run.proc.dump());
+        let worst = errs.iter().cloned().fold(0.0, f64::max);
+        // measured 1.3e-7: the noise of forward differences (the element Jacobians agree with
+        // central differences to 1e-9 in the unit tests; the linear transport case gives 7e-10)
+        assert!(worst < 1e-6, "{name}: ||J - Jfd||/||J|| = {worst:e}");
+    }
+}
+
+/// Euler–Bernoulli deflection of a clamped–clamped beam under self-weight with Timoshenko's shear
+/// correction (formulation §9), plane strain.
+fn clamped_beam_deflection(shear: f64, bulk: f64, density: f64, g: f64, length: f64, thickness: f64) -> f64 {
+    let e = 9.0 * bulk * shear / (3.0 * bulk + shear);
+    let nu = (3.0 * bulk - 2.0 * shear) / (2.0 * (3.0 * bulk + shear));
+    let e_plane = e / (1.0 - nu * nu);
+    let q = density * g * thickness;
+    let inertia = thickness.powi(3) / 12.0;
+    q * length.powi(4) / (384.0 * e_plane * inertia) + q * length.powi(2) / (8.0 * 5.0 / 6.0 * shear * thickness)
+}
+
+/// First maximum of the mid-span deflection over twice the static deflection δ.
+fn beam_peak_ratio(name: &str, ranks: u32, extra: &[&str]) -> f64 {
+    let run = Run::new(name, ranks, &test_case("beam.yaml"), extra);
+    run.assert_success();
+    let d = run.diagnostics();
+    let y = d.col("mid_y");
+    let peak = y.iter().map(|v| y[0] - v).fold(f64::NEG_INFINITY, f64::max);
+    let delta = clamped_beam_deflection(2.0e6, 2.0e8, 1000.0, 9.81, 1.0, 0.12);
+    // no dissipation: the energy put in by gravity is all still there
+    let (e, w) = (d.last("kinetic_energy") + d.last("elastic_energy"), d.last("external_work"));
+    assert!((e - w).abs() < 0.01 * w, "{name}: energy {e} vs work of gravity {w}");
+    assert!(d.col("mass_drift").iter().all(|m| *m < 1e-2));
+    eprintln!("[{name}] first maximum {peak:.4e} m, 2δ = {:.4e} m, ratio {:.4}", 2.0 * delta, peak / (2.0 * delta));
+    peak / (2.0 * delta)
+}
+
+/// The clamped beam oscillates about the Euler–Bernoulli deflection δ: its first maximum is 2δ
+/// within 5 % (measured 0.959 with 12 cells through the thickness; t = 0.1 gives 0.953 with 10
+/// cells and 0.904 with 5: the error is O(h),
+/// the diffuse interface widening the section).
+#[test]
+fn clamped_beam_first_maximum_is_twice_the_static_deflection() {
+    let ratio = beam_peak_ratio("beam-sri", 2, &[]);
+    assert!((ratio - 1.0).abs() < 0.05, "first maximum / 2δ = {ratio}");
+}
+
+/// Without selective reduced integration Q1 locks (κ/G = 100): the same check must fail.
+#[test]
+fn clamped_beam_locks_without_reduced_integration() {
+    let ratio = beam_peak_ratio("beam-full", 2, &["--set", "solver.volumetric=full"]);
+    assert!(ratio < 0.95, "no locking seen: first maximum / 2δ = {ratio}");
+}
+
+/// The same mechanics scene on 1 and 2 ranks gives the same diagnostics to solver tolerance.
+#[test]
+fn mechanics_same_on_1_and_2_ranks() {
+    let args = ["--set", "time.t_end=0.3", "--set", "solver.background_map=transport", "-snes_rtol", "1e-12", "-snes_atol", "1e-13"];
+    let one = Run::new("mech-1", 1, &test_case("jacobian.yaml"), &args);
+    let two = Run::new("mech-2", 2, &test_case("jacobian.yaml"), &args);
+    one.assert_success();
+    two.assert_success();
+    let (a, b) = (one.diagnostics(), two.diagnostics());
+    for col in ["t", "mass", "phase_volume", "J_min", "J_max", "kinetic_energy", "elastic_energy", "external_work", "phi_min", "phi_max"] {
+        let (x, y) = (a.col(col), b.col(col));
+        assert_eq!(x.len(), y.len(), "{col}: step counts differ");
+        for (i, (p, q)) in x.iter().zip(&y).enumerate() {
+            assert!(close(*p, *q, 1e-7, 1e-10), "{col} at row {i}: {p} (1 rank) vs {q} (2 ranks)");
+        }
+    }
+}
