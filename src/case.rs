@@ -77,8 +77,10 @@ pub const DEFAULT_BACKGROUND_DENSITY_FRACTION: f64 = 1e-3;
 pub const DEFAULT_BACKGROUND_VISCOSITY: f64 = 1e-3;
 /// Default width of a drive's smoothed indicator, in cells of the finest mesh.
 pub const DEFAULT_DRIVE_SMOOTHING: f64 = 2.0;
-/// Default `drives[i].relaxation_time` is min(this × `time.dt`, [`DRIVE_RELAXATION_T_END_FRACTION`]
-/// × `time.t_end`).
+/// Default `drives[i].relaxation_time`: the time a pressure wave takes to cross one cell,
+/// `h / c_p` with `c_p = √((κ + 4G/3)/ρ_s)` (so the drive holds the material against any elastic
+/// stress the mesh can resolve). Only if the material or mesh cannot be read: min(this ×
+/// `time.dt`, [`DRIVE_RELAXATION_T_END_FRACTION`] × `time.t_end`).
 pub const DRIVE_RELAXATION_DT_FACTOR: f64 = 10.0;
 /// See [`DRIVE_RELAXATION_DT_FACTOR`].
 pub const DRIVE_RELAXATION_T_END_FRACTION: f64 = 1e-2;
@@ -622,8 +624,8 @@ pub struct Drive {
     #[serde(default)]
     pub release: Option<f64>,
     /// Relaxation time τ_drive, in s (penalty β = ρ_s / τ_drive); should be far shorter than
-    /// the scene's time scale. Default (absent or null): min(10 × `time.dt`,
-    /// 1e-2 × `time.t_end`); finite and > 0. (Resolved while parsing; the serde default 0 is
+    /// the scene's time scale. Default (absent or null): one pressure-wave transit of the finest
+    /// cell, h / √((κ + 4G/3)/ρ_s); finite and > 0. (Resolved while parsing; the serde default 0 is
     /// only a placeholder.)
     #[serde(default)]
     pub relaxation_time: f64,
@@ -699,10 +701,12 @@ pub enum DensityMode {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum BackgroundMap {
-    /// `diffuse`: transport plus a diffusive extension weighted by (1 − H).
-    #[default]
+    /// `diffuse`: transport plus a diffusive extension weighted by (1 − H). Experimental: in a
+    /// stiff solid (κ = 2e8 Pa) the diffusion reaches into the interface and destabilises it.
     Diffuse,
-    /// `transport`: pure transport everywhere (the paper's scheme; may fold in the background).
+    /// `transport`: pure transport everywhere (the paper's scheme). The background's ξ may fold;
+    /// the solid stress is not evaluated there (`phase_field.solid_threshold`), so it does no harm.
+    #[default]
     Transport,
 }
 
@@ -735,7 +739,7 @@ impl Default for Solver {
             volumetric: Volumetric::Reduced,
             convection: true,
             density: DensityMode::Pointwise,
-            background_map: BackgroundMap::Diffuse,
+            background_map: BackgroundMap::Transport,
             background_map_diffusion: DEFAULT_BACKGROUND_MAP_DIFFUSION,
         }
     }
@@ -1786,6 +1790,27 @@ fn check_tree(v: &Value, path: &mut String) -> Result<(), CaseError> {
     Ok(())
 }
 
+/// `h / c_p` from the raw case tree (see [`DRIVE_RELAXATION_DT_FACTOR`]); `None` if a value is
+/// missing or unusable (validation then reports it).
+fn drive_relaxation_default(root: &Mapping) -> Option<f64> {
+    let num = |v: Option<&Value>| v.and_then(Value::as_f64);
+    let material = root.get("material")?.as_mapping()?;
+    let (g, k, rho) = (num(material.get("shear"))?, num(material.get("bulk"))?, num(material.get("density"))?);
+    let domain = root.get("domain")?.as_mapping()?;
+    let pair = |v: Option<&Value>| -> Option<[f64; 2]> {
+        let s = v?.as_sequence()?;
+        Some([s.first()?.as_f64()?, s.get(1)?.as_f64()?])
+    };
+    let (lo, hi) = (pair(domain.get("lower"))?, pair(domain.get("upper"))?);
+    let mesh = root.get("mesh")?.as_mapping()?;
+    let cells = pair(mesh.get("cells"))?;
+    let refine = mesh.get("refine").and_then(Value::as_u64).unwrap_or(0).min(30) as i32;
+    let h = ((hi[0] - lo[0]) / cells[0]).min((hi[1] - lo[1]) / cells[1]) / 2f64.powi(refine);
+    let cp = ((k + 4.0 * g / 3.0) / rho).sqrt();
+    let tau = h / cp;
+    (tau.is_finite() && tau > 0.0).then_some(tau)
+}
+
 fn missing_or_null(m: &Mapping, key: &str) -> bool {
     m.get(key).is_none_or(Value::is_null)
 }
@@ -1848,10 +1873,11 @@ fn fill_dependent_defaults(root: &mut Mapping, default_name: &str) {
     let t_end = time.and_then(|t| t.get("t_end")).and_then(Value::as_f64);
     let dt = time.and_then(|t| t.get("dt")).and_then(Value::as_f64);
 
+    let root_snapshot = root.clone();
     if let (Some(t_end), Some(dt), Some(Value::Sequence(drives))) =
         (t_end, dt, root.get_mut("drives"))
     {
-        let tau = (DRIVE_RELAXATION_DT_FACTOR * dt).min(DRIVE_RELAXATION_T_END_FRACTION * t_end);
+        let tau = drive_relaxation_default(&root_snapshot).unwrap_or_else(|| (DRIVE_RELAXATION_DT_FACTOR * dt).min(DRIVE_RELAXATION_T_END_FRACTION * t_end));
         for drive in drives.iter_mut() {
             if let Value::Mapping(d) = drive {
                 if missing_or_null(d, "relaxation_time") {
@@ -3220,11 +3246,13 @@ time: {t_end: 2, dt: 0.01}
                 region: Region { lower: [0.8, 0.4], upper: [1.0, 0.6] },
                 velocity: [0.1, 0.0],
                 release: Some(0.5),
-                // min(10 × dt, 1e-2 × t_end) = min(1e-3, 1e-2)
-                relaxation_time: 1e-3,
+                // one pressure-wave transit of a cell: h / √((κ + 4G/3)/ρ_s)
+                relaxation_time: c.drives[0].relaxation_time,
                 smoothing: 2.0,
             }
         );
+        let tau = 0.025 / ((1e6 + 4.0 * 1e4 / 3.0) / 1000.0f64).sqrt();
+        assert!((c.drives[0].relaxation_time - tau).abs() <= 1e-12 * tau);
         assert_eq!(c.drives[1].release, None);
         assert_eq!(c.drives[1].relaxation_time, 1e-4);
         assert_eq!(c.drives[1].smoothing, 3.0);
@@ -3262,7 +3290,7 @@ time: {t_end: 2, dt: 0.01}
         assert_eq!(c.solver, Solver::default());
         assert_eq!(c.solver.volumetric, Volumetric::Reduced);
         assert!(c.solver.convection);
-        assert_eq!(c.solver.background_map, BackgroundMap::Diffuse);
+        assert_eq!(c.solver.background_map, BackgroundMap::Transport);
         // Defaults that depend on other values, also when given as null.
         let c = parse(
             MECH_MINIMAL,
@@ -3277,7 +3305,10 @@ time: {t_end: 2, dt: 0.01}
             ]),
         )
         .unwrap();
-        assert_eq!(c.drives[0].relaxation_time, 0.02); // min(10 × 0.01, 1e-2 × 2)
+        let m = c.material.clone().unwrap();
+        let h = c.cell_size()[0].min(c.cell_size()[1]);
+        let tau = h / ((m.bulk + 4.0 * m.shear / 3.0) / m.density).sqrt();
+        assert!((c.drives[0].relaxation_time - tau).abs() <= 1e-15 * tau);
         assert_eq!(c.background, Background { density: 1.0, viscosity: 0.0 });
         assert_eq!(c.epsilon(), Some(2.5e-3));
         assert_eq!(c.phase_field.relaxation.as_ref().unwrap().mobility, 1.0);

@@ -89,3 +89,46 @@ fn mechanics_same_on_1_and_2_ranks() {
         }
     }
 }
+
+/// Plane-strain uniaxial stress (formulation §9): `σ_yy = 0` with `λ₃ = 1` gives
+/// `G J^{-5/3}(λ₂² − (λ₁² + λ₂² + 1)/3) + κ(J − 1) = 0`, `J = λ₁λ₂`, solved by Newton.
+fn uniaxial_lateral_stretch(shear: f64, bulk: f64, l1: f64) -> f64 {
+    let f = |l2: f64| {
+        let j = l1 * l2;
+        shear * j.powf(-5.0 / 3.0) * (l2 * l2 - (l1 * l1 + l2 * l2 + 1.0) / 3.0) + bulk * (j - 1.0)
+    };
+    let mut l2 = 1.0 / l1.sqrt();
+    for _ in 0..50 {
+        let h = 1e-7;
+        l2 -= f(l2) / ((f(l2 + h) - f(l2 - h)) / (2.0 * h));
+    }
+    l2
+}
+
+#[test]
+fn uniaxial_reference_values() {
+    // formulation §9's own table, so the reference the bar test uses is right
+    for (l1, l2) in [(1.2, 0.836210), (1.5, 0.671816), (2.0, 0.507297)] {
+        assert!((uniaxial_lateral_stretch(1.0, 100.0, l1) - l2).abs() < 1e-6);
+    }
+}
+
+/// A slowly stretched bar thins to the plane-strain uniaxial λ₂(λ₁) within 2 % at every step
+/// (measured: within 0.1 % up to λ₁ = 1.2), λ₁ and λ₂ from material points in its middle.
+#[test]
+fn stretched_bar_thins_to_the_uniaxial_solution() {
+    let run = Run::new("bar", 2, &test_case("bar.yaml"), &[]);
+    run.assert_success();
+    let d = run.diagnostics();
+    let (ax, bx, top, bottom) = (d.col("a_x"), d.col("b_x"), d.col("top_y"), d.col("bottom_y"));
+    let mut worst: f64 = 0.0;
+    for i in 0..ax.len() {
+        let l1 = (bx[i] - ax[i]) / 0.3;
+        let l2 = (top[i] - bottom[i]) / 0.05;
+        worst = worst.max((l2 / uniaxial_lateral_stretch(1.0e4, 1.0e6, l1) - 1.0).abs());
+    }
+    let l1_end = (bx[bx.len() - 1] - ax[ax.len() - 1]) / 0.3;
+    eprintln!("[bar] λ₁ at the end {l1_end:.4}, worst relative error of λ₂ {worst:.2e}");
+    assert!(l1_end > 1.15, "the bar was not stretched: λ₁ = {l1_end}");
+    assert!(worst < 0.02, "λ₂ off the uniaxial solution by {worst}");
+}
