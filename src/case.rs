@@ -3269,7 +3269,7 @@ time: {t_end: 2, dt: 0.01}
                 volumetric: Volumetric::Full,
                 convection: false,
                 density: DensityMode::Pointwise,
-                background_map: BackgroundMap::Diffuse,
+                background_map: BackgroundMap::Transport,
                 background_map_diffusion: 1.0,
             }
         );
@@ -3731,7 +3731,7 @@ time: {t_end: 2, dt: 0.01}
         assert!(y.contains("\ngravity: null\n"), "{y}");
         assert!(y.contains("\ndrives: []\n"), "{y}");
         assert!(y.contains("  relaxation: null\n"), "{y}");
-        assert!(y.contains("solver:\n  volumetric: reduced\n  convection: true\n  density: pointwise\n  background_map: diffuse\n  background_map_diffusion: 1.0\n"), "{y}");
+        assert!(y.contains("solver:\n  volumetric: reduced\n  convection: true\n  density: pointwise\n  background_map: transport\n  background_map_diffusion: 1.0\n"), "{y}");
         let c = parse(MECH, "rt", &[]).unwrap();
         let y = c.to_yaml();
         assert!(y.contains("drives:\n  - region:\n      lower: [0.8, 0.4]\n"), "{y}");
