@@ -80,10 +80,7 @@ impl Part {
                 fill(q, &mut a[o..o + self.per_point]);
             }
         }
-        unsafe {
-            check(ffi::DMLocalToGlobalBegin(self.dm.as_raw(), local.raw(), ffi::INSERT_VALUES, self.global.as_raw()))?;
-            check(ffi::DMLocalToGlobalEnd(self.dm.as_raw(), local.raw(), ffi::INSERT_VALUES, self.global.as_raw()))
-        }
+        self.dm.local_to_global_insert(local.raw(), self.global.as_raw())
     }
 
     fn view(&self, step: usize, t: f64, viewer: &Viewer) -> petsc::Result<()> {

@@ -107,10 +107,7 @@ pub fn run(world: &SimpleCommunicator, case: &Case, progress: bool) -> Result<Ru
                 a[o + comp::XI + 1] = x[1];
             }
         }
-        unsafe {
-            petsc::check(ffi::DMLocalToGlobalBegin(dm.as_raw(), local.raw(), ffi::INSERT_VALUES, u.as_raw()))?;
-            petsc::check(ffi::DMLocalToGlobalEnd(dm.as_raw(), local.raw(), ffi::INSERT_VALUES, u.as_raw()))?;
-        }
+        dm.local_to_global_insert(local.raw(), u.as_raw())?;
     }
 
     // Output directory: created and checked before anything is written into it.

@@ -199,6 +199,14 @@ impl Dm {
         }
     }
 
+    /// Copies owned local values into the global vector (`INSERT_VALUES`).
+    pub fn local_to_global_insert(&self, l: ffi::Vec, g: ffi::Vec) -> Result<()> {
+        unsafe {
+            check(ffi::DMLocalToGlobalBegin(self.as_raw(), l, ffi::INSERT_VALUES, g))?;
+            check(ffi::DMLocalToGlobalEnd(self.as_raw(), l, ffi::INSERT_VALUES, g))
+        }
+    }
+
     /// Sums local contributions into the global vector (`ADD_VALUES`).
     pub fn local_to_global_add(&self, l: ffi::Vec, g: ffi::Vec) -> Result<()> {
         unsafe {
