@@ -132,3 +132,34 @@ fn stretched_bar_thins_to_the_uniaxial_solution() {
     assert!(l1_end > 1.15, "the bar was not stretched: λ₁ = {l1_end}");
     assert!(worst < 0.02, "λ₂ off the uniaxial solution by {worst}");
 }
+
+/// The paper's stretch-and-release disc (§3.3): pulled from both sides until t = 0.2 s, then
+/// released. It must contract past its initial width and oscillate about it, and its energy
+/// after the release must never grow and decay no faster than BDF2 and the background viscosity
+/// dissipate it. Measured at 32² on 2 ranks: width 0.360 → 0.3865 at the release, then between
+/// 0.334 and 0.3866 (mid-range 0.3603); energy down 5.4 % over the 0.24 s after the release,
+/// never above its value at the release; mass drift ≤ 0.15 %.
+#[test]
+fn released_disc_oscillates_about_its_initial_shape() {
+    let run = Run::new("disc", 2, &test_case("disc.yaml"), &[]);
+    run.assert_success();
+    let d = run.diagnostics();
+    let (t, left, right) = (d.col("t"), d.col("left_x"), d.col("right_x"));
+    let energy: Vec<f64> = d.col("kinetic_energy").iter().zip(d.col("elastic_energy")).map(|(k, e)| k + e).collect();
+    let width: Vec<f64> = left.iter().zip(&right).map(|(l, r)| r - l).collect();
+    let w0 = width[0];
+    let release = 0.2;
+    let at_release = t.iter().rposition(|&s| s <= release).unwrap();
+    assert!(width[at_release] > 1.05 * w0, "not stretched: {} vs {w0}", width[at_release]);
+    // after the drive's smooth switch-off (a few τ_drive, far below 0.01 s)
+    let after: Vec<usize> = (0..t.len()).filter(|&i| t[i] >= release + 0.01).collect();
+    let (wmin, wmax) = after.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &i| (a.min(width[i]), b.max(width[i])));
+    assert!(wmin < w0, "never contracted past the initial width {w0}: min {wmin}");
+    assert!(((wmin + wmax) / 2.0 - w0).abs() < 0.02 * w0, "oscillates about {} instead of {w0}", (wmin + wmax) / 2.0);
+    let e0 = energy[after[0]];
+    let emax = after.iter().map(|&i| energy[i]).fold(f64::NEG_INFINITY, f64::max);
+    let elast = energy[*after.last().unwrap()];
+    assert!(emax <= e0 * (1.0 + 1e-3), "energy grew after the release: {emax} > {e0}");
+    assert!(elast >= 0.9 * e0, "energy decayed too fast: {elast} from {e0}");
+    assert!(d.col("mass_drift").iter().all(|m| *m < 1e-2));
+}
