@@ -18,6 +18,9 @@ time: {t_end: 0.25, dt: 2.0e-4, rtol: 1.0e-4, atol: 1.0e-5}
 output: {interval: 0.01}
 solver: {background_map: transport}
 petsc:
+  ksp_type: gmres
   pc_type: lu
+  snes_lag_preconditioner: 4
+  snes_lag_preconditioner_persists: true
   pc_factor_mat_solver_type: mumps
   snes_rtol: 1.0e-9
