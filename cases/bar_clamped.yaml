@@ -20,9 +20,6 @@ points:
 time: {t_end: 5.0, dt: 1.0e-3, rtol: 1.0e-3, atol: 1.0e-3}
 output: {interval: 0.25}
 petsc:
-  ksp_type: gmres
   pc_type: lu
-  snes_lag_preconditioner: 4
-  snes_lag_preconditioner_persists: true
   pc_factor_mat_solver_type: mumps
   snes_rtol: 1.0e-8
