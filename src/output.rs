@@ -208,10 +208,6 @@ impl FieldWriter {
     pub fn times(&self) -> &[f64] {
         &self.times
     }
-
-    pub fn path(&self) -> &Path {
-        &self.path
-    }
 }
 
 /// Writes `path` through a temporary file and a rename, so a reader never sees half a file.

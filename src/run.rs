@@ -330,12 +330,8 @@ impl Driver {
     }
 
     /// Diagnostics of the state `u` (global vector) at time `t` (formulation §8), local parts.
-    fn diagnostics(&mut self, t: f64, u: VecRef) -> petsc::Result<Partial> {
-        let dm = self.asm.dm().share()?;
-        let local = dm.get_local_vector()?;
-        self.asm.to_local(u, local.as_ref(), t, false)?;
-        let lr = local.as_ref();
-        let a = lr.read()?;
+    /// `a` is the local (ghosted) state with its boundary values.
+    fn diagnostics(&mut self, t: f64, a: &[f64]) -> Partial {
         let (mut pmin, mut pmax) = (f64::INFINITY, f64::NEG_INFINITY);
         let mut finite = true;
         let mut xi_err = 0.0f64;
@@ -427,7 +423,7 @@ impl Driver {
             }
         }
         p.add("nonfinite", if finite { 0.0 } else { 1.0 }, Reduce::Max);
-        Ok(p)
+        p
     }
 
     fn write_fields(&mut self, step: usize, t: f64, u: VecRef) -> petsc::Result<()> {
@@ -477,7 +473,7 @@ impl Driver {
             }
             let det = gx.determinant();
             out[o_j] = if det > 0.0 { 1.0 / det } else { 0.0 };
-            out[o_vm] = if s.heaviside.value(phi) > s.h_tol { s.material.von_mises(&gx).unwrap_or(0.0) } else { 0.0 };
+            out[o_vm] = if s.stress_weight(phi).0 > 0.0 { s.material.von_mises(&gx).unwrap_or(0.0) } else { 0.0 };
         })?;
         if self.world.rank() == 0 {
             w.write_xdmf().map_err(|e| petsc::PetscError { code: ffi::PETSC_ERR_FILE_WRITE as i32, message: format!("fields.xmf: {e}") })?;
@@ -515,7 +511,13 @@ impl Implicit for Driver {
             self.next_output += 1;
         }
         self.output_s += out_start.elapsed().as_secs_f64();
-        let partial = self.diagnostics(t, u)?;
+        // one scatter of the state serves the diagnostics and the material points
+        let dm = self.asm.dm().share()?;
+        let local = dm.get_local_vector()?;
+        self.asm.to_local(u, local.as_ref(), t, false)?;
+        let lr = local.as_ref();
+        let a = lr.read()?;
+        let partial = self.diagnostics(t, &a);
         let wall = self.started.elapsed().as_secs_f64();
         let mut row = Row::default();
         row.push("step", step as f64);
@@ -540,11 +542,6 @@ impl Implicit for Driver {
             row.push("total_energy", e);
         }
         if !self.points.is_empty() {
-            let dm = self.asm.dm().share()?;
-            let local = dm.get_local_vector()?;
-            self.asm.to_local(u, local.as_ref(), t, false)?;
-            let lr = local.as_ref();
-            let a = lr.read()?;
             let targets: Vec<[f64; 2]> = self.points.iter().map(|p| p.1).collect();
             let found = crate::points::locate(&self.world, &self.asm.mesh, &self.asm.disc, &a, &targets);
             for (i, x) in found.iter().enumerate() {

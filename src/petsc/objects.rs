@@ -97,9 +97,6 @@ impl Vector {
     pub fn set_all(&mut self, a: f64) -> Result<()> {
         unsafe { check(ffi::VecSet(self.raw, a)) }
     }
-    pub fn copy_from(&mut self, src: &Vector) -> Result<()> {
-        unsafe { check(ffi::VecCopy(src.raw, self.raw)) }
-    }
     pub fn set_name(&self, name: &str) -> Result<()> {
         set_name(self.raw as ffi::PetscObject, name)
     }

@@ -3,7 +3,7 @@
 //! Callbacks never unwind across FFI: a panic or a Rust error becomes a PETSc error code, and a
 //! domain error (state outside the model, e.g. `det ∇ξ ≤ 0`) is reported to SNES so that TS
 //! rejects the step and retries it smaller.
-use super::{check, cstr, ffi, raise, Dm, MatRef, Matrix, Result, Ts, VecRef, Vector};
+use super::{check, ffi, raise, Dm, MatRef, Matrix, Result, Ts, VecRef, Vector};
 use std::cell::RefCell;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::ptr;
@@ -161,10 +161,6 @@ impl<P: Implicit> Stepper<P> {
         self.ctx.borrow()
     }
 
-    pub fn problem_mut(&self) -> std::cell::RefMut<'_, P> {
-        self.ctx.borrow_mut()
-    }
-
     /// Integrates `u` from its current time to `t_end`. A PETSc error (including a fatal callback
     /// error) is returned; a diverged solve is reported in the [`Outcome`].
     pub fn solve(&self, u: &mut Vector) -> Result<Outcome> {
@@ -212,16 +208,4 @@ pub fn iteration_counts(ts: ffi::TS) -> Result<(i32, i32)> {
 /// `TSInterpolate`: the solution at `t` inside the last step (dense output).
 pub fn interpolate(ts: ffi::TS, t: f64, out: &mut Vector) -> Result<()> {
     unsafe { check(ffi::TSInterpolate(ts, t, out.as_raw())) }
-}
-
-/// Current step size and time.
-pub fn time_step(ts: ffi::TS) -> Result<f64> {
-    let mut dt = 0.0;
-    unsafe { check(ffi::TSGetTimeStep(ts, &mut dt))? };
-    Ok(dt)
-}
-
-pub fn set_option_prefix(ts: &Ts, prefix: &str) -> Result<()> {
-    let p = cstr(prefix);
-    unsafe { check(ffi::TSSetOptionsPrefix(ts.as_raw(), p.as_ptr())) }
 }
