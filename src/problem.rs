@@ -81,7 +81,8 @@ impl Assembler {
     }
 
     /// Element loop. Adds residuals into `f_local` and, with `jac`, the Jacobian into `jac`.
-    fn assemble(&mut self, t: f64, u: &[f64], u_t: &[f64], shift: f64, mut f_local: Option<&mut [f64]>, jac: Option<MatRef>) -> Result<(), CallbackError> {
+    /// Returns whether a cell of this rank left the model's domain.
+    fn assemble(&mut self, t: f64, u: &[f64], u_t: &[f64], shift: f64, mut f_local: Option<&mut [f64]>, jac: Option<MatRef>) -> Result<bool, CallbackError> {
         let nn = self.mesh.kind.nodes();
         let nc = self.disc.per_node();
         let ndof = nn * nc;
@@ -101,9 +102,9 @@ impl Assembler {
                 res = element_residual_jacobian(&self.geo_reduced[c], &reduced, &mut self.ws, t, &ue, &ue_t, shift, &mut re, k.as_deref_mut());
             }
             if let Err(e) = res {
-                let msg = e.to_string();
+                // Stop the loop but not the collective calls that follow (see `collective`).
                 self.last_domain_error = Some(e);
-                return Err(CallbackError::Domain(msg));
+                return Ok(true);
             }
             if let Some(f) = f_local.as_deref_mut() {
                 for (a, &v) in self.mesh.cell(c).iter().enumerate() {
@@ -118,7 +119,37 @@ impl Assembler {
                 m.add_block(rows, rows, &ke)?;
             }
         }
-        Ok(())
+        Ok(false)
+    }
+
+    /// A domain error on any rank is one on every rank. Raised on one rank only, it would leave
+    /// the others waiting in the next collective call (the scatter or the matrix assembly),
+    /// and SNES would take different branches on different ranks.
+    fn collective(&mut self, local: bool) -> Result<(), CallbackError> {
+        let comm = self.mesh.dm.comm()?;
+        let (mine, mut any) = (local as i32, 0i32);
+        // SAFETY: one int, a valid communicator, called by every rank of it.
+        unsafe {
+            petsc::check(mpi::ffi::MPI_Allreduce(
+                &mine as *const i32 as *const std::ffi::c_void,
+                &mut any as *mut i32 as *mut std::ffi::c_void,
+                1,
+                mpi::ffi::RSMPI_INT32_T,
+                mpi::ffi::RSMPI_MAX,
+                comm,
+            ))?
+        };
+        if any == 0 {
+            return Ok(());
+        }
+        if !local {
+            self.last_domain_error = None;
+        }
+        let msg = match &self.last_domain_error {
+            Some(e) => e.to_string(),
+            None => "the state left the model's domain on another rank".to_string(),
+        };
+        Err(CallbackError::Domain(msg))
     }
 
     /// `F(t, U, U_t)` into the global vector `f`.
@@ -129,16 +160,17 @@ impl Assembler {
         self.to_local(u_t, utl.as_ref(), t, true)?;
         let mut flr = fl.as_ref();
         flr.set_all(0.0)?;
+        let bad;
         {
             let (ua, uta) = (ul.as_ref(), utl.as_ref());
             let (ua, uta) = (ua.read()?, uta.read()?);
             let mut fa = flr.write()?;
-            self.assemble(t, &ua, &uta, 0.0, Some(&mut fa), None)?;
+            bad = self.assemble(t, &ua, &uta, 0.0, Some(&mut fa), None)?;
         }
         let mut fg = f;
         fg.set_all(0.0)?;
         dm.local_to_global_add(fl.raw(), f.0)?;
-        Ok(())
+        self.collective(bad)
     }
 
     /// `∂F/∂U + shift ∂F/∂U_t` into `p` (and `a` if it is a different matrix).
@@ -148,16 +180,17 @@ impl Assembler {
         self.to_local(u, ul.as_ref(), t, false)?;
         self.to_local(u_t, utl.as_ref(), t, true)?;
         p.zero()?;
+        let bad;
         {
             let (ua, uta) = (ul.as_ref(), utl.as_ref());
             let (ua, uta) = (ua.read()?, uta.read()?);
-            self.assemble(t, &ua, &uta, shift, None, Some(p))?;
+            bad = self.assemble(t, &ua, &uta, shift, None, Some(p))?;
         }
         p.assemble()?;
         if a.0 != p.0 {
             a.assemble()?;
         }
-        Ok(())
+        self.collective(bad)
     }
 
     /// Whether any term is integrated with the one-point rule (selective reduced integration).
