@@ -55,8 +55,9 @@ pub const MAX_CELLS: u32 = 4096;
 pub const MAX_REFINE: u32 = 6;
 /// Default interface width in cells of the finest mesh.
 pub const DEFAULT_WIDTH_CELLS: f64 = 1.0;
-/// Default `time.dt_min` as a fraction of `time.t_end`.
-pub const DEFAULT_DT_MIN_FRACTION: f64 = 1e-10;
+/// Default `time.dt_min` as a fraction of `time.t_end`: a run whose steps are cut to 1e-7 of its
+/// length has stalled (it would need ten million steps), so it stops there with a reason.
+pub const DEFAULT_DT_MIN_FRACTION: f64 = 1e-7;
 /// Default `output.interval` as a fraction of `time.t_end`.
 pub const DEFAULT_OUTPUT_FRACTION: f64 = 0.1;
 /// Default relative and absolute tolerance of the step adaptor.
@@ -781,7 +782,8 @@ pub struct Time {
     /// `true`: BDF2 with the basic step adaptor; `false`: fixed step `dt`. Default: true.
     #[serde(default = "default_true")]
     pub adaptive: bool,
-    /// Smallest step the adaptor may take, in s. Default: min(1e-10 × `t_end`, `dt`);
+    /// Smallest step the adaptor may take, in s: a step that fails and would be retried shorter
+    /// than this ends the run (incomplete, with the reason). Default: min(1e-7 × `t_end`, `dt`);
     /// > 0 and <= `dt`. (Resolved while parsing; the serde default 0 is only a placeholder.)
     #[serde(default)]
     pub dt_min: f64,
@@ -2710,7 +2712,7 @@ time: {t_end: 2, dt: 0.01}
         assert_eq!(c.phase_field.width_cells, Some(1.5));
         assert_eq!(c.phase_field.width, None);
         assert_eq!(c.velocity, Some(Velocity::Uniform([0.2, 0.0])));
-        assert_eq!(c.time.dt_min, 1e-10);
+        assert_eq!(c.time.dt_min, 1e-7);
         assert_eq!(c.time.dt_max, None);
         assert_eq!(c.time.atol, 1e-4);
         assert_eq!(c.output.dir, PathBuf::from("out/translate-disc"));
@@ -2748,7 +2750,7 @@ time: {t_end: 2, dt: 0.01}
         assert_eq!(c.mesh.refine, 0);
         assert_eq!(c.phase_field, PhaseField::default());
         assert!(c.time.adaptive);
-        assert_eq!(c.time.dt_min, 2e-10);
+        assert_eq!(c.time.dt_min, 2e-7);
         assert_eq!(c.time.rtol, 1e-4);
         assert_eq!(c.time.max_steps, 1_000_000);
         assert_eq!(c.output.dir, PathBuf::from("out/spin"));

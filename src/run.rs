@@ -218,6 +218,21 @@ pub fn run(world: &SimpleCommunicator, case: &Case, progress: bool) -> Result<Ru
         Ok(o) => (false, format!("TS stopped at t = {:.6e} ({}){}", o.time, o.reason, d.failure_detail())),
         Err(e) => (false, format!("{e}{}", d.failure_detail())),
     };
+    drop(d);
+    // The last accepted state (TS keeps it in `u`) as a final output frame, so that a failed
+    // run can be inspected where it stopped.
+    let mut last_state_written = None;
+    if !complete && solved.is_ok() {
+        let mut d = stepper.problem_mut();
+        let t_last = outcome.time;
+        let already = d.writer.as_ref().map(|w| w.times().last().is_some_and(|&tw| (tw - t_last).abs() <= 1e-12 * t_last.abs().max(1e-300))).unwrap_or(true);
+        if !already {
+            let k = d.next_output;
+            d.write_fields(k, t_last, VecRef(u.as_raw()))?;
+            last_state_written = Some(t_last);
+        }
+    }
+    let d = stepper.problem();
     if let Some(w) = &d.writer {
         if rank == 0 {
             w.write_xdmf().map_err(|e| Error::Io(format!("fields.xmf: {e}")))?;
@@ -232,6 +247,13 @@ pub fn run(world: &SimpleCommunicator, case: &Case, progress: bool) -> Result<Ru
     summary["newton_iterations"] = newton.into();
     summary["linear_iterations"] = linear.into();
     summary["t_final"] = json_number(outcome.time);
+    if !complete {
+        summary["last_good_state"] = serde_json::json!({
+            "t": json_number(outcome.time),
+            "written_to_fields": last_state_written.is_some() || d.writer.as_ref().is_some_and(|w| w.times().last().is_some_and(|&tw| (tw - outcome.time).abs() <= 1e-12 * outcome.time.abs().max(1e-300))),
+            "diagnostics_step": d.last.as_ref().and_then(|r| r.get("step")).map(json_number),
+        });
+    }
     summary["output_times"] = d.writer.as_ref().map(|w| w.times().iter().map(|t| json_number(*t)).collect::<Vec<_>>()).into();
     summary["initial"] = d.first.as_ref().map(Row::to_json).into();
     summary["final"] = d.last.as_ref().map(Row::to_json).into();
@@ -491,7 +513,24 @@ impl Implicit for Driver {
         self.asm.jacobian(t, u, u_t, shift, a, p)
     }
 
+    fn below_dt_min(&mut self, t: f64, dt: f64, dt_min: f64) {
+        let why = match &self.asm.last_domain_error {
+            Some(e) => format!("the last attempt left the model's domain: {e}"),
+            None => "Newton did not converge (see -snes_converged_reason)".to_string(),
+        };
+        self.failure = Some(format!(
+            "the step from t = {t:.6e} (step {}) was cut to dt = {dt:.3e}, below time.dt_min = {dt_min:.3e}; {why}",
+            self.last.as_ref().and_then(|r| r.get("step")).map(|s| s as i64 + 1).unwrap_or(0)
+        ));
+    }
+
     fn monitor(&mut self, ts_raw: ffi::TS, step: i32, t: f64, u: VecRef) -> Result<(), CallbackError> {
+        // TSSolve monitors the last state again after a failed step: one row per accepted step
+        if self.last.as_ref().and_then(|r| r.get("step")) == Some(step as f64) {
+            return Ok(());
+        }
+        // a domain error of a retried, then accepted step is not this run's failure
+        self.asm.last_domain_error = None;
         let (newton, linear) = ts::iteration_counts(ts_raw)?;
         let dt = t - self.prev_t;
         let out_start = Instant::now();

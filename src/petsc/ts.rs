@@ -27,6 +27,8 @@ impl From<super::PetscError> for CallbackError {
 pub trait Implicit {
     fn ifunction(&mut self, t: f64, u: VecRef, u_t: VecRef, f: VecRef) -> std::result::Result<(), CallbackError>;
     fn ijacobian(&mut self, t: f64, u: VecRef, u_t: VecRef, shift: f64, a: MatRef, p: MatRef) -> std::result::Result<(), CallbackError>;
+    /// The step from `t` was cut below `dt_min` after failed attempts: the solve stops here.
+    fn below_dt_min(&mut self, _t: f64, _dt: f64, _dt_min: f64) {}
     /// After each accepted step (and once at the start with `step = 0`).
     fn monitor(&mut self, ts: ffi::TS, step: i32, t: f64, u: VecRef) -> std::result::Result<(), CallbackError>;
 }
@@ -71,8 +73,34 @@ fn guard<P: Implicit>(ctx: *mut std::ffi::c_void, ts: ffi::TS, jac: bool, f: imp
     }
 }
 
+/// `Some((t, dt, dt_min))` when the step being attempted from `t` is shorter than TSAdapt's
+/// `dt_min` and is not the final step cut short to land on `t_end`. PETSc halves the step after
+/// every failed Newton solve with no floor of its own, so without this check a run that cannot
+/// continue would retry forever with ever smaller steps.
+fn below_floor(ts: ffi::TS) -> Result<Option<(f64, f64, f64)>> {
+    let (mut t, mut dt, mut t_end, mut dt_min, mut dt_max) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    let mut adapt = ptr::null_mut();
+    unsafe {
+        check(ffi::TSGetTime(ts, &mut t))?;
+        check(ffi::TSGetTimeStep(ts, &mut dt))?;
+        check(ffi::TSGetMaxTime(ts, &mut t_end))?;
+        check(ffi::TSGetAdapt(ts, &mut adapt))?;
+        check(ffi::TSAdaptGetStepLimits(adapt, &mut dt_min, &mut dt_max))?;
+    }
+    let last = t + dt >= t_end * (1.0 - 1e-12);
+    Ok((dt < dt_min * (1.0 - 1e-12) && !last).then_some((t, dt, dt_min)))
+}
+
 unsafe extern "C" fn ifunction_tramp<P: Implicit>(ts: ffi::TS, t: f64, u: ffi::Vec, u_t: ffi::Vec, f: ffi::Vec, ctx: *mut std::ffi::c_void) -> ffi::PetscErrorCode {
-    guard::<P>(ctx, ts, false, |p| p.ifunction(t, VecRef(u), VecRef(u_t), VecRef(f)))
+    guard::<P>(ctx, ts, false, |p| {
+        if let Some((t0, dt, dt_min)) = below_floor(ts)? {
+            // The same on every rank (TS state is collective): stop, and fail this solve fast.
+            unsafe { check(ffi::TSSetConvergedReason(ts, ffi::TS_DIVERGED_STEP_REJECTED))? };
+            p.below_dt_min(t0, dt, dt_min);
+            return Err(CallbackError::Domain(format!("time step {dt:.3e} below dt_min {dt_min:.3e}")));
+        }
+        p.ifunction(t, VecRef(u), VecRef(u_t), VecRef(f))
+    })
 }
 
 unsafe extern "C" fn ijacobian_tramp<P: Implicit>(
@@ -142,6 +170,8 @@ impl<P: Implicit> Stepper<P> {
             // A failed Newton solve rejects the step (TSAdapt shrinks dt); give up only below dt_min.
             check(ffi::TSSetMaxSNESFailures(t, -1))?;
             check(ffi::TSSetMaxStepRejections(t, -1))?;
+            // A failed run is reported through its converged reason, not as a PETSc error.
+            check(ffi::TSSetErrorIfStepFails(t, 0))?;
             check(ffi::TSSetTolerances(t, s.atol, ptr::null_mut(), s.rtol, ptr::null_mut()))?;
             let mut adapt = ptr::null_mut();
             check(ffi::TSGetAdapt(t, &mut adapt))?;
@@ -159,6 +189,11 @@ impl<P: Implicit> Stepper<P> {
 
     pub fn problem(&self) -> std::cell::Ref<'_, P> {
         self.ctx.borrow()
+    }
+
+    /// Mutable access to the problem, outside TSSolve only (callbacks borrow it too).
+    pub fn problem_mut(&self) -> std::cell::RefMut<'_, P> {
+        self.ctx.borrow_mut()
     }
 
     /// Integrates `u` from its current time to `t_end`. A PETSc error (including a fatal callback

@@ -1,0 +1,72 @@
+//! Failure handling (issue 5): a run that cannot continue retries smaller steps down to
+//! `time.dt_min`, then stops with the reason (time, step, which check, where), keeps the last
+//! good state and diagnostics, marks `summary.json` incomplete and exits non-zero.
+mod common;
+use common::*;
+
+/// The last accepted time in `fields.xmf` (the `<Time Value="…"/>` of the last grid).
+fn last_xdmf_time(out: &std::path::Path) -> f64 {
+    let x = std::fs::read_to_string(out.join("fields.xmf")).expect("fields.xmf");
+    let i = x.rfind("<Time Value=\"").expect("a time in fields.xmf") + "<Time Value=\"".len();
+    x[i..].split('"').next().unwrap().parse().expect("a number")
+}
+
+/// Checks what every failed run must leave behind and returns the reason.
+fn assert_failed_cleanly(r: &Run) -> String {
+    assert_eq!(r.proc.code, Some(1), "a run that cannot continue exits 1:\n{}", r.proc.dump());
+    let s = r.summary();
+    assert_eq!(s["complete"], false, "{s}");
+    let reason = s["reason"].as_str().unwrap().to_string();
+    assert!(reason.contains("DIVERGED_STEP_REJECTED") && reason.contains("below time.dt_min"), "{reason}");
+    let err = r.proc.error_lines();
+    assert!(err.iter().any(|l| l.contains("run incomplete") && l.contains("below time.dt_min")), "{}", r.proc.dump());
+    // the last good state: diagnostics up to it, its time in summary.json
+    let d = r.diagnostics();
+    let t_last = d.last("t");
+    let good = &s["last_good_state"];
+    // (the CSV has 13 significant digits)
+    assert!(close(good["t"].as_f64().unwrap(), t_last, 1e-11, 1e-300), "{s}");
+    assert_eq!(good["diagnostics_step"].as_f64().unwrap(), d.last("step"));
+    assert!(close(s["t_final"].as_f64().unwrap(), t_last, 1e-11, 1e-300));
+    let steps = d.col("step");
+    assert!(steps.windows(2).all(|w| w[1] == w[0] + 1.0), "one row per accepted step: {steps:?}");
+    assert!(t_last < s["case"]["time"]["t_end"].as_f64().unwrap());
+    for c in &d.header {
+        assert!(d.col(c).iter().all(|v| v.is_finite()), "column {c} has a non-finite value");
+    }
+    reason
+}
+
+/// A solid torn apart by two drives: its map folds inside the solid, so every retry is a domain
+/// error. The reason names the check (`det ∇ξ`) and where it failed; the last good state is the
+/// last frame of fields.xmf.
+#[test]
+fn persistent_domain_error_stops_at_dt_min() {
+    let r = Run::new("failure-domain", 2, &test_case("tear.yaml"), &[]);
+    let reason = assert_failed_cleanly(&r);
+    assert!(reason.contains("left the model's domain") && reason.contains("det ∇ξ") && reason.contains("at x = ("), "{reason}");
+    assert!(reason.contains("was cut to dt = ") && reason.contains("(step "), "{reason}");
+    let s = r.summary();
+    assert_eq!(s["last_good_state"]["written_to_fields"], true);
+    let t_last = r.diagnostics().last("t");
+    assert!((last_xdmf_time(&r.out) - t_last).abs() <= 1e-9 * t_last, "fields.xmf must end at the last good state {t_last}");
+    // measured: it folds at t = 0.2168 s; the disc is sheared by 6 m/s across its width
+    assert!(t_last > 0.1 && t_last < 0.29, "t_last = {t_last}");
+}
+
+/// Newton that can never converge (one iteration allowed, unreachable tolerance): the step is
+/// halved until it would go below dt_min, then the run stops at t = 0 with the reason.
+#[test]
+fn newton_failure_stops_at_dt_min() {
+    let r = Run::new(
+        "failure-newton",
+        1,
+        &test_case("disc.yaml"),
+        &["--set", "time.dt_min=1e-4", "-snes_max_it", "1", "-snes_rtol", "1e-14", "-snes_atol", "1e-300", "-snes_stol", "0"],
+    );
+    let reason = assert_failed_cleanly(&r);
+    assert!(reason.contains("Newton did not converge"), "{reason}");
+    assert!(reason.contains("time.dt_min = 1.000e-4"), "{reason}");
+    // no step was ever accepted: only the initial row
+    assert_eq!(r.diagnostics().col("t"), vec![0.0]);
+}
