@@ -110,34 +110,6 @@ pub fn run(world: &SimpleCommunicator, case: &Case, progress: bool) -> Result<Ru
         dm.local_to_global_insert(local.raw(), u.as_raw())?;
     }
 
-    // Output directory: created and checked before anything is written into it.
-    let out_dir = case.output.dir.clone();
-    let dir = if rank == 0 { prepare_dir(&out_dir) } else { Ok(()) };
-    if !all_ok(world, dir.is_ok()) {
-        // only rank 0 prints, and it has the reason
-        return Err(Error::Input(dir.err().unwrap_or_else(|| format!("output.dir: {} cannot be created or written", out_dir.display()))));
-    }
-    let writer = if case.output.fields {
-        let fields = vec![
-            OutField { name: "phi", components: 1 },
-            OutField { name: "v", components: 2 },
-            OutField { name: "xi", components: 2 },
-            OutField { name: "u", components: 2 },
-            OutField { name: "H", components: 1 },
-        ];
-        let cell_fields = match physics {
-            Physics::Transport { .. } => vec![],
-            Physics::Solid { .. } => vec![OutField { name: "J", components: 1 }, OutField { name: "von_mises", components: 1 }],
-        };
-        Some(FieldWriter::create(&asm.mesh, fields, cell_fields, &out_dir)?)
-    } else {
-        None
-    };
-    let csv = if rank == 0 {
-        Some(std::fs::File::create(out_dir.join("diagnostics.csv")).map_err(|e| Error::Io(format!("diagnostics.csv: {e}")))?)
-    } else {
-        None
-    };
     let dofs = u.global_size()?;
     let cells_total = asm.mesh.global_cells();
     let base_summary = serde_json::json!({
@@ -152,22 +124,6 @@ pub fn run(world: &SimpleCommunicator, case: &Case, progress: bool) -> Result<Ru
         "version": env!("CARGO_PKG_VERSION"),
         "git": env!("RMT_GIT_VERSION"),
     });
-    if rank == 0 {
-        let mut s = base_summary.clone();
-        s["complete"] = false.into();
-        s["reason"] = "running".into();
-        write_json(&out_dir.join("summary.json"), &s)?;
-        println!(
-            "rmt-petsc {}: case {:?}, {} ranks, {} cells ({kind:?}), {} dofs\n  effects: {}",
-            env!("CARGO_PKG_VERSION"),
-            case.name,
-            world.size(),
-            cells_total,
-            dofs,
-            effects.join("; ")
-        );
-    }
-
     let jac = dm.create_matrix()?;
     let settings = StepSettings {
         t_end: case.time.t_end,
@@ -189,8 +145,8 @@ pub fn run(world: &SimpleCommunicator, case: &Case, progress: bool) -> Result<Ru
         mass0: None,
         work: 0.0,
         prev_power: None,
-        writer,
-        csv,
+        writer: None,
+        csv: None,
         world: world.duplicate(),
         progress: progress && rank == 0,
         t_end: case.time.t_end,
@@ -205,8 +161,64 @@ pub fn run(world: &SimpleCommunicator, case: &Case, progress: bool) -> Result<Ru
         scratch,
         failure: None,
     };
-    let setup_s = t0.elapsed().as_secs_f64();
     let stepper = Stepper::new(&dm, &jac, driver, &settings)?;
+    // Every solver object has read its options now: one that nothing read is a typo or belongs
+    // to a solver this run does not use. Refused before anything is written.
+    let unused = unused_options(case)?;
+    if !unused.is_empty() {
+        return Err(Error::Input(unused.join("; ")));
+    }
+    // Output directory: created and checked before anything is written into it.
+    let out_dir = case.output.dir.clone();
+    let dir = if rank == 0 { prepare_dir(&out_dir) } else { Ok(()) };
+    if !all_ok(world, dir.is_ok()) {
+        // only rank 0 prints, and it has the reason
+        return Err(Error::Input(dir.err().unwrap_or_else(|| format!("output.dir: {} cannot be created or written", out_dir.display()))));
+    }
+    let writer = if case.output.fields {
+        let fields = vec![
+            OutField { name: "phi", components: 1 },
+            OutField { name: "v", components: 2 },
+            OutField { name: "xi", components: 2 },
+            OutField { name: "u", components: 2 },
+            OutField { name: "H", components: 1 },
+        ];
+        let d = stepper.problem();
+        let cell_fields = match d.physics {
+            Physics::Transport { .. } => vec![],
+            Physics::Solid { .. } => vec![OutField { name: "J", components: 1 }, OutField { name: "von_mises", components: 1 }],
+        };
+        Some(FieldWriter::create(&d.asm.mesh, fields, cell_fields, &out_dir)?)
+    } else {
+        None
+    };
+    let csv = if rank == 0 {
+        Some(std::fs::File::create(out_dir.join("diagnostics.csv")).map_err(|e| Error::Io(format!("diagnostics.csv: {e}")))?)
+    } else {
+        None
+    };
+    {
+        let mut d = stepper.problem_mut();
+        d.writer = writer;
+        d.csv = csv;
+    }
+    if rank == 0 {
+        let mut s = base_summary.clone();
+        s["complete"] = false.into();
+        s["reason"] = "running".into();
+        write_json(&out_dir.join("summary.json"), &s)?;
+        println!(
+            "rmt-petsc {}: case {:?}, {} ranks, {} cells ({kind:?}), {} dofs\n  effects: {}",
+            env!("CARGO_PKG_VERSION"),
+            case.name,
+            world.size(),
+            cells_total,
+            dofs,
+            effects.join("; ")
+        );
+    }
+
+    let setup_s = t0.elapsed().as_secs_f64();
     let solve_start = Instant::now();
     let solved = stepper.solve(&mut u);
     let solve_s = solve_start.elapsed().as_secs_f64();
@@ -268,6 +280,34 @@ pub fn run(world: &SimpleCommunicator, case: &Case, progress: bool) -> Result<Ru
     }
     drop(d);
     Ok(RunReport { complete, reason, out_dir, summary })
+}
+
+/// PETSc options that no solver object read, as messages naming the option, where it came from
+/// and what to do. Options PETSc reads only later in a run (at the factorization, at the end,
+/// at PetscFinalize) are not judged here.
+fn unused_options(case: &Case) -> Result<Vec<String>, Error> {
+    // Families read after set-up: solver packages' options at MatGetFactor, sub-solvers at
+    // PCSetUp, viewers at the end of a solve, and PETSc's own at PetscFinalize.
+    const LATE_PREFIXES: [&str; 12] =
+        ["mat_mumps_", "mat_superlu", "mat_umfpack_", "mat_cholmod_", "mat_klu_", "mat_strumpack_", "sub_", "fieldsplit_", "mg_levels_", "mg_coarse_", "redundant_", "options_"];
+    const LATE_NAMES: [&str; 6] = ["malloc_dump", "malloc_view", "objects_dump", "log_view", "memory_view", "help"];
+    let from_case: Vec<String> = case.petsc.0.iter().map(|(k, _)| k.trim_start_matches('-').to_string()).collect();
+    let mut msgs = Vec::new();
+    for (name, value) in petsc::options_unused()? {
+        let late = LATE_PREFIXES.iter().any(|p| name.starts_with(p))
+            || LATE_NAMES.contains(&name.as_str())
+            || name.ends_with("_view")
+            || name.contains("_view_");
+        if late {
+            continue;
+        }
+        let source = if from_case.contains(&name) { format!("petsc.{name} in the case file") } else { format!("-{name} on the command line") };
+        let shown = value.map(|v| format!(" {v}")).unwrap_or_default();
+        msgs.push(format!(
+            "{source} (-{name}{shown}): no solver object of this run reads this PETSc option; check its spelling (rmt-petsc CASE -help lists the options each object reads) or remove it"
+        ));
+    }
+    Ok(msgs)
 }
 
 /// `J = 1/det ∇ξ` statistics over the solid (`H > ½`); a folded map there is flagged.

@@ -258,3 +258,17 @@ fn own_options_after_petsc_options_not_lost() {
         _ => panic!("{}", p.dump()),
     }
 }
+
+/// A PETSc option that no solver object reads (a typo, or an option of a solver this run does not
+/// use) is bad input, from the command line or from the case's `petsc:` section, refused before
+/// anything is written. Options PETSc reads only later (viewers at the end of a solve, solver
+/// packages at the factorization) are accepted.
+#[test]
+fn unused_petsc_option_is_bad_input() {
+    bad_input("unused-petsc-cli", "name:", "name:", &["-snes_rtoll", "1e-3"], &["-snes_rtoll 1e-3", "no solver object"]);
+    bad_input("unused-petsc-case", "name:", "name:", &["--set", "petsc.ksp_tpye=gmres"], &["petsc.ksp_tpye in the case file", "gmres"]);
+    let dir = scratch("late-petsc-options");
+    let case = test_case("translate.yaml");
+    let p = run_direct(&[case.to_str().unwrap(), "--out", "o", "-q", "-ts_view", "-mat_mumps_icntl_14", "40", "-snes_rtol", "1e-9"], &dir);
+    assert_eq!(p.code, Some(0), "{}", p.dump());
+}

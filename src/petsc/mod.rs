@@ -12,7 +12,7 @@ pub mod ts;
 
 pub use error::{check, raise, PetscError, Result};
 pub use objects::*;
-pub use runtime::{options_set_default, options_value, Runtime};
+pub use runtime::{options_set_default, options_unused, options_value, Runtime};
 
 /// `PETSC_COMM_WORLD` (rsmpi's world unless reassigned before `PetscInitialize`).
 pub fn comm_world() -> ffi::MPI_Comm {

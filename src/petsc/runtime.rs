@@ -87,3 +87,22 @@ pub fn options_value(name: &str) -> Result<Option<String>> {
     let s = unsafe { std::ffi::CStr::from_ptr(buf.as_ptr()) };
     Ok(Some(s.to_string_lossy().into_owned()))
 }
+
+/// Options in PETSc's database that no object has queried yet: `(name without '-', value)`.
+pub fn options_unused() -> Result<Vec<(String, Option<String>)>> {
+    let mut n: ffi::PetscInt = 0;
+    let (mut names, mut values): (*mut *mut c_char, *mut *mut c_char) = (std::ptr::null_mut(), std::ptr::null_mut());
+    let mut out = Vec::new();
+    // SAFETY: PETSc allocates both arrays of `n` strings; they are read, then given back.
+    unsafe {
+        check(ffi::PetscOptionsLeftGet(std::ptr::null_mut(), &mut n, &mut names, &mut values))?;
+        for i in 0..n as usize {
+            let name = std::ffi::CStr::from_ptr(*names.add(i)).to_string_lossy();
+            let v = *values.add(i);
+            let value = (!v.is_null()).then(|| std::ffi::CStr::from_ptr(v).to_string_lossy().into_owned());
+            out.push((name.trim_start_matches('-').to_string(), value));
+        }
+        check(ffi::PetscOptionsLeftRestore(std::ptr::null_mut(), &mut n, &mut names, &mut values))?;
+    }
+    Ok(out)
+}
