@@ -22,3 +22,5 @@ pub mod fields;
 pub mod solid;
 pub mod points;
 pub mod scene;
+#[doc(hidden)]
+pub mod fuzz;

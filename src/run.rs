@@ -161,7 +161,7 @@ pub fn run(world: &SimpleCommunicator, case: &Case, progress: bool) -> Result<Ru
         scratch,
         failure: None,
     };
-    let stepper = Stepper::new(&dm, &jac, driver, &settings)?;
+    let stepper = Stepper::new(&dm, &jac, driver, &settings).map_err(|e| option_error(case, e))?;
     // Every solver object has read its options now: one that nothing read is a typo or belongs
     // to a solver this run does not use. Refused before anything is written.
     let unused = unused_options(case)?;
@@ -280,6 +280,19 @@ pub fn run(world: &SimpleCommunicator, case: &Case, progress: bool) -> Result<Ru
     }
     drop(d);
     Ok(RunReport { complete, reason, out_dir, summary })
+}
+
+/// A PETSc error while the solver objects are created from their options is bad input (nothing
+/// else happens there): a value of the wrong type or out of range, an unknown solver type, a
+/// solver package that cannot do what was asked. Names the case-file entry when it is one.
+fn option_error(case: &Case, e: petsc::PetscError) -> Error {
+    let msg = e.message.trim().trim_end_matches('.').to_string();
+    let culprit = case.petsc.0.iter().find(|(_, v)| !v.is_empty() && msg.contains(v.as_str()));
+    let source = match culprit {
+        Some((k, v)) => format!("petsc.{} = {v} in the case file", k.trim_start_matches('-')),
+        None => "the PETSc options (case file `petsc:` section or command line)".to_string(),
+    };
+    Error::Input(format!("{source}: PETSc refused it: {msg}; see rmt-petsc CASE -help for each option's allowed values"))
 }
 
 /// PETSc options that no solver object read, as messages naming the option, where it came from
