@@ -571,6 +571,13 @@ pub struct Background {
     /// and `viscosity` may be 0 (the velocity outside the solid would be undetermined).
     #[serde(default = "default_background_viscosity")]
     pub viscosity: f64,
+    /// Bulk viscosity λ_b, in Pa·s: the background resists compression with the stress
+    /// `(1 − H) λ_b (∇·v) I`, integrated with the one-point rule (as the solid's κ(J − 1), to
+    /// avoid locking). A background that compresses freely is squeezed between a solid and a
+    /// wall instead of flowing out, and the interface inherits its compressed reference map.
+    /// Default 0 (off); finite and >= 0.
+    #[serde(default)]
+    pub bulk_viscosity: f64,
 }
 
 impl Default for Background {
@@ -579,6 +586,7 @@ impl Default for Background {
         Background {
             density: 0.0,
             viscosity: DEFAULT_BACKGROUND_VISCOSITY,
+            bulk_viscosity: 0.0,
         }
     }
 }
@@ -588,6 +596,7 @@ impl Background {
     pub fn validate(&self, key: &str) -> Result<(), CaseError> {
         check_non_negative(&format!("{key}.density"), self.density)?;
         check_non_negative(&format!("{key}.viscosity"), self.viscosity)?;
+        check_non_negative(&format!("{key}.bulk_viscosity"), self.bulk_viscosity)?;
         if self.density == 0.0 && self.viscosity == 0.0 {
             return Err(CaseError::new(
                 key,
@@ -3229,7 +3238,7 @@ time: {t_end: 2, dt: 0.01}
             c.material,
             Some(Material { shear: 1e4, bulk: 1e6, density: 1000.0 })
         );
-        assert_eq!(c.background, Background { density: 1.0, viscosity: 2e-3 });
+        assert_eq!(c.background, Background { density: 1.0, viscosity: 2e-3, bulk_viscosity: 0.0 });
         assert_eq!(c.background_density(), Some(1.0));
         assert_eq!(c.background_viscosity(), Some(2e-3));
         assert_eq!(c.gravity, Some([0.0, -9.81]));
@@ -3286,7 +3295,7 @@ time: {t_end: 2, dt: 0.01}
         assert_eq!(c.phase_field.heaviside.kind, HeavisideKind::Rescaled);
         assert_eq!((c.phase_field.heaviside.center, c.phase_field.heaviside.width), (0.5, 0.1));
         assert_eq!(c.epsilon(), None);
-        assert_eq!(c.background, Background { density: 1.0, viscosity: 1e-3 });
+        assert_eq!(c.background, Background { density: 1.0, viscosity: 1e-3, bulk_viscosity: 0.0 });
         assert_eq!(c.gravity, None);
         assert!(c.drives.is_empty() && c.points.is_empty());
         assert_eq!(c.solver, Solver::default());
@@ -3311,7 +3320,7 @@ time: {t_end: 2, dt: 0.01}
         let h = c.cell_size()[0].min(c.cell_size()[1]);
         let tau = h / ((m.bulk + 4.0 * m.shear / 3.0) / m.density).sqrt();
         assert!((c.drives[0].relaxation_time - tau).abs() <= 1e-15 * tau);
-        assert_eq!(c.background, Background { density: 1.0, viscosity: 0.0 });
+        assert_eq!(c.background, Background { density: 1.0, viscosity: 0.0, bulk_viscosity: 0.0 });
         assert_eq!(c.epsilon(), Some(2.5e-3));
         assert_eq!(c.phase_field.relaxation.as_ref().unwrap().mobility, 1.0);
         assert_eq!(c.phase_field.heaviside, Heaviside::default());
@@ -3564,7 +3573,7 @@ time: {t_end: 2, dt: 0.01}
         assert!(parse(MECH, "m", &s(&["background={viscosity: 0}"])).is_ok());
         // Built in code, too.
         let mut c = parse(MECH, "m", &[]).unwrap();
-        c.background = Background { density: 0.0, viscosity: 0.0 };
+        c.background = Background { density: 0.0, viscosity: 0.0, bulk_viscosity: 0.0 };
         assert!(c.validate().unwrap_err().to_string().starts_with("background: density 0 and viscosity 0"));
         c.background.viscosity = 1e-3;
         c.material.as_mut().unwrap().bulk = f64::NAN;
@@ -3593,7 +3602,7 @@ time: {t_end: 2, dt: 0.01}
         assert_eq!(
             err(MECH, &["background.viscocity=1"]),
             "background.viscocity: unknown key `viscocity`; did you mean `viscosity`? allowed: \
-             density, viscosity"
+             density, viscosity, bulk_viscosity"
         );
         assert_eq!(
             err(MECH, &["phase_field.heavyside.center=0.4"]),

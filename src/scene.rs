@@ -6,7 +6,7 @@ use crate::mesh::FieldLayout;
 use crate::physics::{neohookean::NeoHookean, phasefield};
 use crate::problem::{Boundary, Term};
 use crate::solid::{
-    BackgroundMapDiffusion, BackgroundViscosity, Convection, Density, DensityProjection, Drive, Gravity, Inertia, PhaseRelaxation, Solid, SolidPressure,
+    BackgroundBulkViscosity, BackgroundMapDiffusion, BackgroundViscosity, Convection, Density, DensityProjection, Drive, Gravity, Inertia, PhaseRelaxation, Solid, SolidPressure,
     SolidStress, StressPart,
 };
 use crate::transport::{PhaseTransport, PrescribedVelocity, ReferenceMapTransport, VelocityField};
@@ -123,6 +123,11 @@ impl Scene {
         if mu_b > 0.0 {
             terms.push(Term::Full(Box::new(BackgroundViscosity { viscosity: mu_b, heaviside: hv })));
             effects.push(format!("background viscosity ({mu_b:e} Pa s)"));
+        }
+        let lambda_b = case.background.bulk_viscosity;
+        if lambda_b > 0.0 {
+            terms.push(Term::Reduced(Box::new(BackgroundBulkViscosity { bulk_viscosity: lambda_b, heaviside: hv })));
+            effects.push(format!("background bulk viscosity ({lambda_b:e} Pa s, one-point rule)"));
         }
         if density_field {
             terms.push(Term::Full(Box::new(DensityProjection { solid, background: rho_b })));

@@ -269,6 +269,36 @@ impl Pointwise for BackgroundViscosity {
     }
 }
 
+/// `∫ (1 − H) λ_b (∇·v) (∇·w)`: the background's bulk viscosity (one-point rule), which makes it
+/// resist compression so that it flows out of a closing gap instead of being squeezed.
+pub struct BackgroundBulkViscosity {
+    pub bulk_viscosity: f64,
+    pub heaviside: phasefield::Heaviside,
+}
+
+impl Pointwise for BackgroundBulkViscosity {
+    fn residual(&self, p: &Point, _f0: &mut [f64], f1: &mut [[f64; 2]]) -> Result<(), DomainError> {
+        let m = (1.0 - self.heaviside.value(p.u[PHI])) * self.bulk_viscosity;
+        let div = p.grad[V][0] + p.grad[V + 1][1];
+        for i in 0..2 {
+            f1[V + i][i] += m * div;
+        }
+        Ok(())
+    }
+    fn jacobian(&self, p: &Point, _shift: f64, j: &mut PointJacobian) -> Result<(), DomainError> {
+        let m = (1.0 - self.heaviside.value(p.u[PHI])) * self.bulk_viscosity;
+        let dm = -self.heaviside.deriv(p.u[PHI]) * self.bulk_viscosity;
+        let div = p.grad[V][0] + p.grad[V + 1][1];
+        for i in 0..2 {
+            j.add_g2(V + i, i, PHI, dm * div);
+            for k in 0..2 {
+                j.add_g3(V + i, i, V + k, k, m);
+            }
+        }
+        Ok(())
+    }
+}
+
 /// `−∫ w·(H ρ_s / J) b`: gravity on the solid's mass only (§4.4).
 pub struct Gravity {
     pub solid: Solid,
@@ -578,6 +608,7 @@ mod tests {
             ("inertia", Box::new(Inertia(dens))),
             ("convection", Box::new(Convection { density: dens, heaviside: hv })),
             ("viscosity", Box::new(BackgroundViscosity { viscosity: 0.7, heaviside: hv })),
+            ("bulk viscosity", Box::new(BackgroundBulkViscosity { bulk_viscosity: 3.0, heaviside: hv })),
             ("gravity", Box::new(Gravity { solid: s, g: [0.3, -9.81] })),
             ("drive", Box::new(drive)),
             ("relaxation", Box::new(PhaseRelaxation { mobility: 1.5, epsilon: 0.2 })),
