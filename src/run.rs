@@ -81,6 +81,7 @@ pub fn run(world: &SimpleCommunicator, case: &Case, progress: bool) -> Result<Ru
     // Initial state: φ₀ from the bodies' signed distance (formulation §3), v = v_p (or 0), ξ = x,
     // ρ the mixture density of the undeformed state.
     let w = case.interface_width();
+    let mms = crate::mms::Manufactured::from_case(case);
     let dm = asm.dm().share()?;
     let mut u = dm.create_global_vector()?;
     u.set_name("solution")?;
@@ -105,6 +106,11 @@ pub fn run(world: &SimpleCommunicator, case: &Case, progress: bool) -> Result<Ru
                 a[o + comp::V + 1] = vp[1];
                 a[o + comp::XI] = x[0];
                 a[o + comp::XI + 1] = x[1];
+                // a manufactured solution starts from its exact fields (crate::mms)
+                if let Some(m) = &mms {
+                    let nc = asm.disc.per_node();
+                    a[o..o + nc].copy_from_slice(&m.exact(*x, 0.0).u[..nc]);
+                }
             }
         }
         dm.local_to_global_insert(local.raw(), u.as_raw())?;
@@ -223,7 +229,28 @@ pub fn run(world: &SimpleCommunicator, case: &Case, progress: bool) -> Result<Ru
             w.write_xdmf().map_err(|e| Error::Io(format!("fields.xmf: {e}")))?;
         }
     }
+    // Manufactured solution: error norms of every field at the final time (crate::mms).
+    let mms_errors = match &mms {
+        Some(m) => {
+            let local = dm.get_local_vector()?;
+            d.asm.to_local(VecRef(u.as_raw()), local.as_ref(), outcome.time, false)?;
+            let lr = local.as_ref();
+            let a = lr.read()?;
+            let errs = crate::mms::errors(world, &d.asm, &a, outcome.time, m);
+            if rank == 0 {
+                println!("  manufactured solution `{}` at t = {:.6e}: errors (4x4 Gauss)", m.name(), outcome.time);
+                for e in &errs {
+                    println!("    {:4}  L2 {:.6e}  H1 {:.6e}  (|u*|_L2 {:.3e}, |grad u*|_L2 {:.3e})", e.name, e.l2, e.h1, e.exact_l2, e.exact_h1);
+                }
+            }
+            Some(crate::mms::errors_json(m, outcome.time, &errs))
+        }
+        None => None,
+    };
     let mut summary = base_summary;
+    if let Some(e) = mms_errors {
+        summary["mms"] = e;
+    }
     summary["complete"] = complete.into();
     summary["reason"] = reason.clone().into();
     summary["steps"] = outcome.steps.into();

@@ -166,11 +166,21 @@ impl Scene {
             effects.push("background reference-map diffusion".into());
         }
         let (names, components) = if density_field { (vec!["phi", "v", "xi", "rho"], vec![1, 2, 2, 1]) } else { (vec!["phi", "v", "xi"], vec![1, 2, 2]) };
+        let mut layout = FieldLayout { names, components, dirichlet: vec![1] };
+        let mut boundary: Box<dyn Boundary> = Box::new(Walls);
+        // Manufactured solution (formulation §9, issue 4): its source is the last term, and the
+        // Dirichlet values are the exact fields (see crate::mms).
+        if let Some(m) = crate::mms::Manufactured::from_case(case) {
+            terms.push(Term::Full(Box::new(crate::mms::MmsSource(m))));
+            effects.push(format!("manufactured solution `{}` (source terms, exact boundary values)", m.name()));
+            layout.dirichlet = m.dirichlet_fields();
+            boundary = Box::new(crate::mms::MmsBoundary(m));
+        }
         Scene {
             physics: Physics::Solid { solid, background_density: rho_b, gravity: case.gravity, drives, density_field },
-            layout: FieldLayout { names, components, dirichlet: vec![1] },
+            layout,
             terms,
-            boundary: Box::new(Walls),
+            boundary,
             effects,
             epsilon,
         }
