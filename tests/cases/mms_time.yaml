@@ -20,5 +20,6 @@ output: {fields: false}
 petsc:
   ksp_type: preonly
   pc_type: lu
+  pc_factor_mat_solver_type: mumps
   snes_rtol: 1.0e-13
   snes_atol: 1.0e-13

@@ -1,0 +1,169 @@
+//! Convergence of the full coupled system to manufactured solutions (formulation §9
+//! "Convergence"; issue 4), on the real binary.
+//!
+//! The observed orders (log₂ of the error ratio of the two finest runs) are compared with the
+//! stored reference values in `tests/reference/convergence.json` within its `tolerance`; the
+//! references themselves must lie within the same tolerance of the theory (Q1: 2 in L2, 1 in
+//! H1; BDF2: 2), and the finest errors must match the stored ones within `error_rtol`. A first-
+//! order time integrator must fail the same comparison.
+mod common;
+use common::*;
+use serde_json::Value;
+
+const FIELDS: [&str; 3] = ["phi", "v", "xi"];
+
+fn reference() -> Value {
+    read_json(&repo().join("tests").join("reference").join("convergence.json"))
+}
+
+/// The `mms` object of each run's summary.json.
+fn errors(name: &str, ranks: u32, case: &str, runs: &[Vec<String>]) -> Vec<Value> {
+    runs.iter()
+        .enumerate()
+        .map(|(i, extra)| {
+            let args: Vec<&str> = extra.iter().map(String::as_str).collect();
+            let run = Run::new(&format!("{name}-{i}"), ranks, &test_case(case), &args);
+            run.assert_success();
+            let s = run.summary();
+            assert_eq!(s["complete"], true, "{name}-{i}: {}", run.proc.dump());
+            s["mms"].clone()
+        })
+        .collect()
+}
+
+/// Observed orders per field and norm: log₂(e_{k}/e_{k+1}) for each pair of consecutive runs
+/// (each halves h or dt).
+fn orders(errs: &[Value], fields: &[&str]) -> Vec<(String, &'static str, Vec<f64>, f64)> {
+    let mut out = Vec::new();
+    for f in fields {
+        for n in ["l2", "h1"] {
+            let e: Vec<f64> = errs.iter().map(|m| m[f][n].as_f64().unwrap_or_else(|| panic!("no mms.{f}.{n} in {m}"))).collect();
+            let o: Vec<f64> = e.windows(2).map(|w| (w[0] / w[1]).log2()).collect();
+            out.push((f.to_string(), n, o, *e.last().unwrap()));
+        }
+    }
+    out
+}
+
+/// The comparison with the stored reference `study`: every observed order (finest pair) within
+/// `tolerance` of the reference, and every finest error within `error_rtol` of the stored one.
+/// Returns the failures (empty: the comparison passes).
+fn compare(study: &str, observed: &[(String, &'static str, Vec<f64>, f64)]) -> Vec<String> {
+    let r = reference();
+    let tol = r["tolerance"].as_f64().unwrap();
+    let rtol = r["error_rtol"].as_f64().unwrap();
+    let mut fails = Vec::new();
+    for (f, n, o, e) in observed {
+        let want = r[study][f.as_str()][*n]["order"].as_f64().unwrap_or_else(|| panic!("no {study}.{f}.{n}.order in the reference"));
+        let want_e = r[study][f.as_str()][*n]["error"].as_f64().unwrap();
+        let got = *o.last().unwrap();
+        eprintln!("[{study}] {f:4} {n}: orders {o:.3?} (reference {want}), finest error {e:.4e} (reference {want_e:.4e})");
+        if (got - want).abs() > tol {
+            fails.push(format!("{f} {n}: order {got:.3}, reference {want} ± {tol}"));
+        }
+        if ((e - want_e) / want_e).abs() > rtol {
+            fails.push(format!("{f} {n}: error {e:.4e}, reference {want_e:.4e} ± {:.0} %", 100.0 * rtol));
+        }
+    }
+    fails
+}
+
+/// The stored reference orders of `study` agree with the theory within the tolerance.
+fn reference_matches_theory(study: &str, fields: &[&str], l2: f64, h1: f64) {
+    let r = reference();
+    let tol = r["tolerance"].as_f64().unwrap();
+    for f in fields {
+        for (n, theory) in [("l2", l2), ("h1", h1)] {
+            let o = r[study][f][n]["order"].as_f64().unwrap();
+            assert!((o - theory).abs() <= tol, "reference {study}.{f}.{n} = {o} is not the theoretical order {theory} ± {tol}");
+        }
+    }
+}
+
+/// The `bump` family on 8², 16², 32² cells with dt ∝ h (0.02, 0.01, 0.005): BDF2's O(dt²)
+/// is then O(h²), which leaves the L2 order 2 and lies below the O(h) H1 error.
+fn space_runs(extra: &[&str]) -> Vec<Vec<String>> {
+    [(8, 0.02), (16, 0.01), (32, 0.005)]
+        .iter()
+        .map(|(n, dt)| {
+            let mut a = vec!["--set".to_string(), format!("mesh.cells=[{n},{n}]"), "--set".to_string(), format!("time.dt={dt}")];
+            a.extend(extra.iter().map(|s| s.to_string()));
+            a
+        })
+        .collect()
+}
+
+/// Q1 in space: order 2 in L2 and 1 in H1 for φ, v and ξ (pointwise mixture density).
+#[test]
+fn space_convergence_pointwise_density() {
+    let errs = errors("mms-space-pointwise", 1, "mms_space.yaml", &space_runs(&[]));
+    reference_matches_theory("space_pointwise", &FIELDS, 2.0, 1.0);
+    let fails = compare("space_pointwise", &orders(&errs, &FIELDS));
+    assert!(fails.is_empty(), "space convergence (pointwise density) off the reference:\n{}", fails.join("\n"));
+}
+
+/// The same with ρ as a field (paper Eq. 22): ρ converges at the same orders.
+#[test]
+fn space_convergence_density_field() {
+    let fields = ["phi", "v", "xi", "rho"];
+    let errs = errors("mms-space-field", 1, "mms_space.yaml", &space_runs(&["--set", "solver.density=field"]));
+    reference_matches_theory("space_field", &fields, 2.0, 1.0);
+    let fails = compare("space_field", &orders(&errs, &fields));
+    assert!(fails.is_empty(), "space convergence (density field) off the reference:\n{}", fails.join("\n"));
+}
+
+/// The `affine` family (Q1-exact in space) with fixed steps dt = 0.0125, 0.00625, 0.003125.
+fn time_runs(extra: &[&str]) -> Vec<Vec<String>> {
+    [0.0125, 0.00625, 0.003125]
+        .iter()
+        .map(|dt| {
+            let mut a = vec!["--set".to_string(), format!("time.dt={dt}")];
+            a.extend(extra.iter().map(|s| s.to_string()));
+            a
+        })
+        .collect()
+}
+
+/// BDF2 in time: order 2 in both norms for every field (there is no spatial error).
+#[test]
+fn time_convergence_bdf2() {
+    let errs = errors("mms-time-bdf2", 1, "mms_time.yaml", &time_runs(&[]));
+    reference_matches_theory("time_bdf2", &FIELDS, 2.0, 2.0);
+    let fails = compare("time_bdf2", &orders(&errs, &FIELDS));
+    assert!(fails.is_empty(), "BDF2 time convergence off the reference:\n{}", fails.join("\n"));
+}
+
+/// Negative control: the same study with first-order BDF must fail the comparison above, and
+/// show its own known order 1.
+#[test]
+fn first_order_time_stepping_fails_the_comparison() {
+    let errs = errors("mms-time-bdf1", 1, "mms_time.yaml", &time_runs(&["-ts_bdf_order", "1"]));
+    let observed = orders(&errs, &FIELDS);
+    let fails = compare("time_bdf2", &observed);
+    // every order is off, not only one
+    let order_fails = fails.iter().filter(|f| f.contains("order")).count();
+    assert_eq!(order_fails, 2 * FIELDS.len(), "BDF1 passed (part of) the BDF2 comparison: {fails:?}");
+    let tol = reference()["tolerance"].as_f64().unwrap();
+    for (f, n, o, _) in &observed {
+        let got = *o.last().unwrap();
+        assert!((got - 1.0).abs() <= tol, "BDF1 {f} {n}: order {got:.3}, expected 1 ± {tol}");
+    }
+}
+
+/// The error norms are sums over the cells of all ranks: 1 and 2 ranks agree to solver tolerance.
+#[test]
+fn error_norms_same_on_1_and_2_ranks() {
+    let extra = vec!["--set".to_string(), "solver.density=field".to_string()];
+    let mut two_args = extra.clone();
+    // PETSc's own LU is serial
+    two_args.extend(["-pc_factor_mat_solver_type".to_string(), "mumps".to_string()]);
+    let one = errors("mms-ranks-1", 1, "mms_space.yaml", &[extra]);
+    let two = errors("mms-ranks-2", 2, "mms_space.yaml", &[two_args]);
+    for f in ["phi", "v", "xi", "rho"] {
+        for n in ["l2", "h1", "exact_l2", "exact_h1"] {
+            let (a, b) = (one[0][f][n].as_f64().unwrap(), two[0][f][n].as_f64().unwrap());
+            // measured: ≤ 2e-4 relative (the solver tolerance on the 8² mesh; the exact norms to 1e-15)
+            assert!(close(a, b, 1e-3, 0.0), "{f} {n}: {a} on 1 rank, {b} on 2");
+        }
+    }
+}
