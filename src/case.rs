@@ -2799,7 +2799,7 @@ time: {t_end: 2, dt: 0.01}
 
     /// The top-level keys, as listed by unknown-key errors.
     const TOP: &str = "name, domain, mesh, bodies, phase_field, velocity, material, background, \
-                       gravity, time, drives, points, solver, output, petsc";
+                       gravity, time, drives, points, solver, mms, output, petsc";
 
     fn s(v: &[&str]) -> Vec<String> {
         v.iter().map(|x| x.to_string()).collect()
@@ -4011,5 +4011,77 @@ time: {t_end: 2, dt: 0.01}
         }
         assert!(ok > 0 && failed > 0, "ok {ok}, failed {failed}");
         assert!(ok_mech > 0, "no mutated mechanics case parsed");
+    }
+}
+
+#[cfg(test)]
+mod mms_tests {
+    //! The `mms:` section: defaults, round trip and clear errors (key, value, what is allowed).
+    use super::*;
+
+    const CASE: &str = "\
+domain: {lower: [0, 0], upper: [1, 1]}
+mesh: {cells: [8, 8]}
+bodies: []
+phase_field: {width: 0.1, heaviside: {width: 0.25}}
+material: {shear: 1, bulk: 10, density: 1}
+time: {t_end: 0.1, dt: 0.01}
+mms: {solution: bump}
+";
+
+    fn err(sets: &[&str]) -> String {
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        match parse(CASE, "mms", &sets) {
+            Ok(c) => panic!("expected an error, got {c:?}"),
+            Err(e) => e.to_string(),
+        }
+    }
+
+    #[test]
+    fn defaults_and_round_trip() {
+        let c = parse(CASE, "mms", &[]).unwrap();
+        let m = c.mms.as_ref().unwrap();
+        assert_eq!(m.solution, MmsSolution::Bump);
+        assert_eq!((m.phase_amplitude, m.displacement_amplitude, m.velocity_amplitude), (0.3, 0.05, 0.1));
+        assert!((m.frequency - 2.0 * std::f64::consts::PI).abs() < 1e-15);
+        let again = parse(&c.to_yaml(), "mms", &[]).unwrap();
+        assert_eq!(again, c);
+        // absent or null: off, and not written
+        let off = parse(CASE, "mms", &["mms=null".to_string()]).unwrap();
+        assert!(off.mms.is_none() && !off.to_yaml().contains("mms"));
+    }
+
+    #[test]
+    fn bad_values_are_named() {
+        let e = err(&["mms.solution=wave"]);
+        assert!(e.starts_with("mms.solution:") && e.contains("wave") && e.contains("bump") && e.contains("affine"), "{e}");
+        let e = err(&["mms.phase_amplitude=0.5"]);
+        assert!(e.starts_with("mms.phase_amplitude:") && e.contains("0.5"), "{e}");
+        // with the default Heaviside width 0.1, φ = 0.2 gives H = 2.4e-3 < 2 × 2e-3
+        let e = err(&["phase_field.heaviside.width=0.1", "phase_field.solid_threshold=2e-3"]);
+        assert!(e.starts_with("mms.phase_amplitude:") && e.contains("solid_threshold"), "{e}");
+        let e = err(&["mms.displacement_amplitude=0.2"]);
+        assert!(e.starts_with("mms.displacement_amplitude:") && e.contains("0.2") && e.contains("det"), "{e}");
+        let e = err(&["mms.frequency=-1"]);
+        assert!(e.starts_with("mms.frequency:") && e.contains("-1"), "{e}");
+        let e = err(&["mms.amplitude=1"]);
+        assert!(e.starts_with("mms") && e.contains("amplitude"), "{e}");
+        let e = err(&["mms={}"]);
+        assert!(e.contains("solution"), "{e}");
+        let e = err(&["solver.background_map=diffuse"]);
+        assert!(e.starts_with("mms:") && e.contains("diffuse"), "{e}");
+        let e = err(&["drives=[{region: {lower: [0, 0], upper: [1, 1]}, velocity: [0, 0]}]", "bodies=[{disc: {center: [0.5, 0.5], radius: 0.2}}]"]);
+        assert!(e.starts_with("mms:") && e.contains("drives"), "{e}");
+    }
+
+    #[test]
+    fn transport_cases_have_no_mms() {
+        let yaml = "domain: {lower: [0, 0], upper: [1, 1]}\nmesh: {cells: [8, 8]}\nbodies: [{disc: {center: [0.5, 0.5], radius: 0.2}}]\n\
+                    velocity: {uniform: [1, 0]}\ntime: {t_end: 1, dt: 0.1}\nmms: {solution: bump}\n";
+        let e = parse(yaml, "t", &[]).unwrap_err().to_string();
+        assert!(e.starts_with("mms:") && e.contains("solid-mechanics"), "{e}");
+        // without mms, an empty body list is still an error
+        let e = parse(CASE, "mms", &["mms=null".to_string()]).unwrap_err().to_string();
+        assert!(e.starts_with("bodies:"), "{e}");
     }
 }

@@ -162,8 +162,8 @@ fn error_norms_same_on_1_and_2_ranks() {
     for f in ["phi", "v", "xi", "rho"] {
         for n in ["l2", "h1", "exact_l2", "exact_h1"] {
             let (a, b) = (one[0][f][n].as_f64().unwrap(), two[0][f][n].as_f64().unwrap());
-            // measured: ≤ 2e-4 relative (the solver tolerance on the 8² mesh; the exact norms to 1e-15)
-            assert!(close(a, b, 1e-3, 0.0), "{f} {n}: {a} on 1 rank, {b} on 2");
+            // measured: 3e-15 relative (PETSc LU on 1 rank, MUMPS on 2, snes_rtol 1e-12)
+            assert!(close(a, b, 1e-9, 0.0), "{f} {n}: {a} on 1 rank, {b} on 2");
         }
     }
 }
