@@ -4047,8 +4047,8 @@ mms: {solution: bump}
         let again = parse(&c.to_yaml(), "mms", &[]).unwrap();
         assert_eq!(again, c);
         // absent or null: off, and not written
-        let off = parse(CASE, "mms", &["mms=null".to_string()]).unwrap();
-        assert!(off.mms.is_none() && !off.to_yaml().contains("mms"));
+        let off = parse(CASE, "mms", &["mms=null".to_string(), "bodies=[{disc: {center: [0.5, 0.5], radius: 0.2}}]".to_string()]).unwrap();
+        assert!(off.mms.is_none() && !off.to_yaml().contains("\nmms:"));
     }
 
     #[test]
