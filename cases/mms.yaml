@@ -5,7 +5,7 @@
 # 0.2 m/s that vanishes on the walls; every effect of the solid residual is on. The sources
 # come from scripts/mms_generate.py (sympy). At the end the L2 and H1 errors of every field are
 # printed and written to summary.json ("mms"). Refine with --set mesh.cells=[64,64] (and halve
-# time.dt): the L2 errors drop by 4, the H1 errors by 2.
+# time.dt): the L2 errors drop by 4, the H1 errors by 2. About 30 s with `mpirun -n 1`.
 name: mms
 domain: {lower: [0.0, 0.0], upper: [1.0, 1.0]}
 mesh: {cells: [32, 32]}
@@ -19,8 +19,8 @@ background: {density: 0.5, viscosity: 0.05}
 gravity: [0.0, -1.0]
 solver: {density: field}
 mms: {solution: bump, phase_amplitude: 0.3, displacement_amplitude: 0.08, velocity_amplitude: 0.2, frequency: 6.283185307179586}
-time: {t_end: 0.5, dt: 0.005, adaptive: false}
-output: {interval: 0.1}
+time: {t_end: 0.25, dt: 0.005, adaptive: false}
+output: {interval: 0.05}
 petsc:
   ksp_type: preonly
   pc_type: lu

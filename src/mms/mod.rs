@@ -318,7 +318,8 @@ mod tests {
                 for (x, t) in [([0.3, 0.1], 0.2), ([1.1, 0.7], 0.9), ([0.7, -0.1], 0.0)] {
                     let (r, scale) = strong_residual(&scene, &m, x, t, nc);
                     let worst = r.iter().map(|v| v.abs()).fold(0.0, f64::max);
-                    // measured ≤ 1e-9 relative (central differences of f1)
+                    eprintln!("{solution} {extra:?} at {x:?}, t = {t}: |residual| / scale = {:.1e}", worst / scale);
+                    // measured ≤ 4e-10 relative (the central differences of f1)
                     assert!(worst < 1e-7 * scale, "{solution} {extra:?} at {x:?}, t = {t}: residual {r:?} (scale {scale})");
                     assert!(scale > 1e-2, "{solution}: nothing was checked");
                 }
