@@ -24,3 +24,4 @@ pub mod points;
 pub mod scene;
 #[doc(hidden)]
 pub mod fuzz;
+pub mod mms;
