@@ -1,0 +1,23 @@
+# Hard scene (tests/hard.rs): a bar pulled from both ends to three times its length (λ = 3 in
+# its middle at 1.6 s; λ ≥ 2.5 from about 1.2 s), far past the paper's stretches.
+name: hard-big-stretch
+domain: {lower: [0.0, 0.0], upper: [2.0, 0.6]}
+mesh: {cells: [60, 18]}
+bodies:
+  - rectangle: {lower: [0.75, 0.2], upper: [1.25, 0.4]}
+phase_field: {width_cells: 1.5}
+material: {shear: 1.0e4, bulk: 1.0e6, density: 1000.0}
+background: {viscosity: 1.0}
+drives:
+  - region: {lower: [0.7, 0.1], upper: [0.82, 0.5]}
+    velocity: [-0.25, 0.0]
+  - region: {lower: [1.18, 0.1], upper: [1.3, 0.5]}
+    velocity: [0.25, 0.0]
+points:
+  - {name: left, at: [0.8, 0.3]}
+  - {name: right, at: [1.2, 0.3]}
+time: {t_end: 1.6, dt: 1.0e-3, rtol: 1.0e-3, atol: 1.0e-3}
+output: {fields: false}
+petsc:
+  pc_type: lu
+  snes_rtol: 1.0e-8

@@ -1,0 +1,32 @@
+# Hard scene (tests/hard.rs): the stretch-and-release disc with the paper's Allen–Cahn
+# relaxation, L = 1 and the unresolved ε = 1e-4 m (the mesh has h = 0.031 m).
+name: hard-epsilon
+domain: {lower: [0.0, 0.0], upper: [1.0, 1.0]}
+mesh: {cells: [32, 32]}
+bodies:
+  - disc: {center: [0.5, 0.5], radius: 0.2}
+phase_field: {width_cells: 1.5, relaxation: {mobility: 1.0, epsilon: 1.0e-4}}
+material: {shear: 1.0e4, bulk: 1.0e6, density: 1000.0}
+# μ_b = 1 Pa·s: μ_b/G = 1e-4 s, far below the disc's period; smaller values let the interface
+# layer, sheared by the background flow, go unstable (see ball_bounce.yaml).
+background: {viscosity: 1.0}
+drives:
+  - region: {lower: [0.25, 0.3], upper: [0.36, 0.7]}
+    velocity: [-0.1, 0.0]
+    release: 0.2
+  - region: {lower: [0.64, 0.3], upper: [0.75, 0.7]}
+    velocity: [0.1, 0.0]
+    release: 0.2
+points:
+  - {name: left, at: [0.32, 0.5]}
+  - {name: right, at: [0.68, 0.5]}
+  - {name: top, at: [0.5, 0.68]}
+time: {t_end: 0.45, dt: 1.0e-3, rtol: 1.0e-3, atol: 1.0e-4}
+output: {fields: false}
+petsc:
+  ksp_type: gmres
+  pc_type: lu
+  snes_lag_preconditioner: 4
+  snes_lag_preconditioner_persists: true
+  pc_factor_mat_solver_type: mumps
+  snes_rtol: 1.0e-8
