@@ -94,6 +94,7 @@ pub const SECTIONS: &[&str] = &[
     "mesh",
     "bodies",
     "phase_field",
+    "stabilization",
     "velocity",
     "material",
     "background",
@@ -211,6 +212,10 @@ pub struct Case {
     /// Phase-field parameters. Optional section; every key has a default.
     #[serde(default)]
     pub phase_field: PhaseField,
+    /// Stabilization of the φ and ξ transport equations (formulation §6), both problems:
+    /// `supg` (default) or `none` (plain Galerkin). Optional.
+    #[serde(default)]
+    pub stabilization: Stabilization,
     /// The prescribed velocity field: given for the transport problem, absent (or null) for
     /// the solid-mechanics problem. Exactly one of `velocity` and `material` must be given.
     #[serde(default)]
@@ -262,6 +267,7 @@ impl Serialize for Case {
         map.serialize_entry("mesh", &self.mesh)?;
         map.serialize_entry("bodies", &self.bodies)?;
         map.serialize_entry("phase_field", &self.phase_field)?;
+        map.serialize_entry("stabilization", &self.stabilization)?;
         if let Some(v) = &self.velocity {
             map.serialize_entry("velocity", v)?;
         }
@@ -708,6 +714,20 @@ pub enum BackgroundMap {
     /// the solid stress is not evaluated there (`phase_field.solid_threshold`), so it does no harm.
     #[default]
     Transport,
+}
+
+/// Stabilization of the φ and ξ transport equations (formulation §6; `src/stabilization.rs`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Stabilization {
+    /// `supg` (default, both problems): test functions `w + τ v·∇w` on the strong transport
+    /// residuals, `τ = ((2/t_end)² + (2|v|/h)² + (4 L ε²/h²)²)^{-1/2}`. Transport has no physical
+    /// diffusion, so plain Galerkin rings at any resolved speed; SUPG vanishes at rest and
+    /// fades where the Allen–Cahn diffusion dominates.
+    #[default]
+    Supg,
+    /// `none`: plain Galerkin (the paper's scheme).
+    None,
 }
 
 /// Discretisation choices of the solid-mechanics problem.
@@ -2677,8 +2697,8 @@ time: {t_end: 2, dt: 0.01}
 ";
 
     /// The top-level keys, as listed by unknown-key errors.
-    const TOP: &str = "name, domain, mesh, bodies, phase_field, velocity, material, background, \
-                       gravity, time, drives, points, solver, output, petsc";
+    const TOP: &str = "name, domain, mesh, bodies, phase_field, stabilization, velocity, material, \
+                       background, gravity, time, drives, points, solver, output, petsc";
 
     fn s(v: &[&str]) -> Vec<String> {
         v.iter().map(|x| x.to_string()).collect()

@@ -9,6 +9,7 @@ use crate::solid::{
     BackgroundMapDiffusion, BackgroundViscosity, Convection, Density, DensityProjection, Drive, Gravity, Inertia, PhaseRelaxation, Solid, SolidPressure,
     SolidStress, StressPart,
 };
+use crate::stabilization::{PhaseSupg, ReferenceMapSupg};
 use crate::transport::{PhaseTransport, PrescribedVelocity, ReferenceMapTransport, VelocityField};
 
 /// The physics a scene solves.
@@ -78,6 +79,16 @@ impl Scene {
             effects.push(format!("phase-field relaxation (L = {}, epsilon = {eps:.3e} m, {how})", r.mobility));
             (eps, how)
         });
+        if case.stabilization == case::Stabilization::Supg {
+            // τ's time scale is the run's, not the step's (src/stabilization.rs says why)
+            let (t, mobility) = (case.time.t_end, case.phase_field.relaxation.as_ref().map_or(0.0, |r| r.mobility));
+            let epsilon = epsilon.map_or(0.0, |e| e.0);
+            terms.push(Term::Full(Box::new(PhaseSupg { time_scale: t, mobility, epsilon })));
+            terms.push(Term::Full(Box::new(ReferenceMapSupg { time_scale: t })));
+            let tau = "tau = ((2/T)^2 + (2|v|/h)^2 + (4 L eps^2/h^2)^2)^-1/2";
+            effects.push(format!("SUPG on phase transport ({tau}, T = t_end = {t:e} s)"));
+            effects.push("SUPG on reference-map transport".into());
+        }
         let Some(material) = case.material.as_ref() else {
             let velocity = match case.velocity.as_ref() {
                 Some(case::Velocity::Uniform(c)) => VelocityField::Uniform(*c),
