@@ -299,7 +299,8 @@ fn compare_ranks(a: &Diagnostics, b: &Diagnostics) {
 // ------------------------------------------------------------------------------------------------
 
 /// ξ = x − c t is exact for Q1 in space and BDF2 in time: xi_error_max < 1e-9 at every accepted
-/// step (measured: ≤ 2.3e-15 on 1 rank, ≤ 7.7e-15 on 2 ranks).
+/// step (measured with SUPG, the default: ≤ 2.3e-15 on 1 rank, ≤ 8.1e-15 on 2 ranks; SUPG keeps
+/// it exact because its strong residual vanishes for the exact solution).
 fn check_translation_exact(run: &Run) {
     let d = run.diagnostics();
     check_diagnostics(&d, TR_T_END);
@@ -314,10 +315,14 @@ fn check_translation_exact(run: &Run) {
     let (v0, v1) = (d.first("phase_volume"), d.last("phase_volume"));
     let exact = disc_phase_volume(TR_DISC.0, TR_DISC.1, TR_W, 2000);
     assert!(((v0 - exact) / exact).abs() < 1e-3, "phase_volume(0) = {v0}, ∫φ₀ = {exact}");
-    // ∫φ is not conserved exactly (the φ tail flows through the boundary, Galerkin transport
-    // smears the profile): measured relative change by t_end −3.2e-3 → tolerance 8e-3
+    // ∫φ is not conserved exactly: the φ tail flows through the boundary (exactly +1.8e-3 by
+    // t_end), and at the inflow side x = 0 φ has no boundary condition, so its values there
+    // drift (formulation §5 assumes v·n = 0 on ∂Ω). Measured relative change by t_end −8.8e-3
+    // with SUPG (the default; −3.2e-3 with `stabilization: none`), almost all of it from the
+    // inflow boundary: |φ − φ_exact| ≤ 0.047 on x = 0 (Galerkin 0.022), ≤ 0.016 inside
+    // (Galerkin 0.018) → tolerance 1.5e-2
     eprintln!("translation: phase_volume(0) = {v0:.6e} (∫φ₀ = {exact:.6e}), relative change by t_end {:.3e}", (v1 - v0) / v0);
-    assert!(((v1 - v0) / v0).abs() < 8e-3, "phase volume {v0} → {v1}");
+    assert!(((v1 - v0) / v0).abs() < 1.5e-2, "phase volume {v0} → {v1}");
     check_summary(run, TR_T_END, "test-translate");
 }
 
@@ -367,12 +372,15 @@ fn translation_fields_h5_and_xdmf() {
 /// One full turn of a rigid rotation on the 32 × 32 mesh (h = 1/32): the solution must return
 /// to the initial one.
 ///
-/// Measured (1 and 2 ranks agree to 1e-10): 89 steps, no rejected step;
-/// |phase_volume(1) − phase_volume(0)| / phase_volume(0) = 4.96e-3 → tolerance 1.2e-2;
-/// xi_error_max(t_end) = 5.71e-3 = 0.18 h → tolerance 0.4 h;
-/// max over all steps of xi_error_max = 6.76e-3 = 0.22 h → tolerance 0.5 h;
-/// φ in [-0.101, 0.936] over all steps (Galerkin ringing and numerical diffusion) → checked
-/// within [-0.2, 1.2].
+/// Measured with SUPG, the default (1 and 2 ranks agree to 1e-10): 84 steps, no rejected step;
+/// |phase_volume(1) − phase_volume(0)| / phase_volume(0) = 1.21e-2 → tolerance 2.5e-2 (the
+/// volume swings with the quarter turn, up to 1.9e-2 during the turn, as the φ tail passes the
+/// parts of ∂Ω where the rotation flows in and φ has no boundary condition; with
+/// `stabilization: none`: 4.96e-3 at t_end, up to 1.30e-2 during the turn);
+/// xi_error_max(t_end) = 6.40e-3 = 0.21 h → tolerance 0.4 h (Galerkin 0.18 h);
+/// max over all steps of xi_error_max = 7.53e-3 = 0.24 h → tolerance 0.5 h (Galerkin 0.22 h);
+/// φ in [-0.103, 0.936] over all steps, the minimum at the corners of Ω (Galerkin
+/// [-0.101, 0.936]) → checked within [-0.2, 1.2].
 fn check_rotation(run: &Run) {
     let d = run.diagnostics();
     check_diagnostics(&d, ROT_T_END);
@@ -389,9 +397,9 @@ fn check_rotation(run: &Run) {
         xi_end / ROT_H,
         xi_max / ROT_H
     );
-    assert!(drift < 1.2e-2, "phase volume drift {drift:e} over one turn (measured 4.96e-3, tolerance 1.2e-2)");
-    assert!(xi_end < 0.4 * ROT_H, "xi_error_max at t_end {xi_end:e} >= 0.4 h (measured 0.18 h)");
-    assert!(xi_max < 0.5 * ROT_H, "xi_error_max {xi_max:e} >= 0.5 h at some step (measured 0.22 h)");
+    assert!(drift < 2.5e-2, "phase volume drift {drift:e} over one turn (measured 1.21e-2, tolerance 2.5e-2)");
+    assert!(xi_end < 0.4 * ROT_H, "xi_error_max at t_end {xi_end:e} >= 0.4 h (measured 0.21 h)");
+    assert!(xi_max < 0.5 * ROT_H, "xi_error_max {xi_max:e} >= 0.5 h at some step (measured 0.24 h)");
     assert!(phi_lo >= -0.2 && phi_hi <= 1.2, "phi in [{phi_lo}, {phi_hi}]");
     // phase_volume(0) = ∫φ₀ (measured relative difference 8.6e-5; tolerance 1e-3)
     let exact = disc_phase_volume(ROT_DISC.0, ROT_DISC.1, ROT_W, 2000);
