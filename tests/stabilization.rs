@@ -37,10 +37,10 @@ fn worst_jacobian_error(name: &str, ranks: u32, case: &str, extra: &[&str]) -> f
 fn assembled_jacobian_with_supg_matches_finite_differences() {
     for ranks in [1, 2] {
         // the transport problem is linear in U: forward differences are exact up to rounding
-        // (measured 1.2e-9 .. 1.3e-9)
+        // (measured 1.6e-9)
         let e = worst_jacobian_error(&format!("supg-jacobian-transport-{ranks}"), ranks, "supg_jacobian.yaml", &[]);
         assert!(e < 1e-7, "transport with SUPG on {ranks} ranks: ||J - Jfd||/||J|| = {e:e}");
-        // measured 1.3e-7, as without SUPG: the noise of forward differences on the nonlinear
+        // measured 1.33e-7, as without SUPG: the noise of forward differences on the nonlinear
         // solid (tests/solid.rs)
         let e = worst_jacobian_error(&format!("supg-jacobian-solid-{ranks}"), ranks, "jacobian.yaml", &["--set", "stabilization=supg"]);
         assert!(e < 1e-6, "solid with SUPG on {ranks} ranks: ||J - Jfd||/||J|| = {e:e}");
@@ -97,10 +97,11 @@ fn rotate(stabilization: &str) -> Ranges {
 }
 
 /// A sharp disc (w = 1 cell) carried once around (40 cells). Plain Galerkin rings: measured φ
-/// in [−0.0625, 1.0661] on the disc's path (and down to −0.20 near the corners, where the
-/// rotation flows in through ∂Ω and the unconstrained boundary values drift). With SUPG φ stays
-/// in [−0.0228, 1.0169] on the path and in [−0.0228, 1.0169] over all of Ω at every step.
-/// Measured phase-volume drift: 3.7e-3 with SUPG, 2.6e-2 without.
+/// in [−0.0625, 1.0661] on the disc's path at the output times, and in [−0.343, 1.071] over Ω
+/// and all steps (the minimum near the corners, where the rotation flows in through ∂Ω and the
+/// boundary values, which have no boundary condition, drift). With SUPG φ stays in
+/// [−0.0228, 1.0169] on the path and in [−0.0233, 1.0278] over Ω at every step. Phase-volume
+/// drift by t_end: 1.15e-3 with SUPG, 1.59e-2 without. ~20 s per run.
 #[test]
 fn supg_keeps_a_sharp_rotating_disc_within_bounds() {
     let (lo, hi) = (-0.05, 1.05);
