@@ -3911,4 +3911,22 @@ time: {t_end: 2, dt: 0.01}
         assert!(ok > 0 && failed > 0, "ok {ok}, failed {failed}");
         assert!(ok_mech > 0, "no mutated mechanics case parsed");
     }
+
+    #[test]
+    fn stabilization_key_in_both_problems() {
+        // default supg in both problems, written in the resolved case, `none` accepted in both
+        for text in [VALID, MECH_MINIMAL] {
+            let c = parse(text, "t", &[]).unwrap();
+            assert_eq!(c.stabilization, Stabilization::Supg);
+            assert!(c.to_yaml().contains("\nstabilization: supg\n"), "{}", c.to_yaml());
+            let c = parse(text, "t", &s(&["stabilization=none"])).unwrap();
+            assert_eq!(c.stabilization, Stabilization::None);
+            assert_eq!(parse(&c.to_yaml(), "t", &[]).unwrap(), c);
+        }
+        assert_eq!(
+            err(VALID, &["stabilization=sugp"]),
+            "stabilization: unknown value `sugp`; did you mean `supg`? allowed: supg, none"
+        );
+        assert!(err(MECH, &["stabilization=true"]).starts_with("stabilization: invalid type: boolean `true`, expected one of `supg`, `none`"));
+    }
 }
