@@ -420,7 +420,10 @@ fn rotation_one_turn_2_ranks() {
 /// The fields of the rotation run on 1 rank: readable and consistent; v is the rigid rotation
 /// at every vertex; the φ-weighted centroid of the disc (weights max(φ, 0) at the vertices)
 /// follows the rotation of its initial position: after a quarter turn, half a turn, three
-/// quarters and a full turn it is within 0.25 h of the exact position (measured ≤ 0.12 h).
+/// quarters and a full turn it is within 0.25 h of the exact position (measured ≤ 0.22 h with
+/// SUPG, the default, ≤ 0.12 h with `stabilization: none`; the difference is the positive φ
+/// that drifts in at the corners of Ω, where the rotation flows in and φ has no boundary
+/// condition: weighting only vertices within 0.4 of the centre, both give 0.15 h).
 #[test]
 fn rotation_fields_follow_the_rotation() {
     let run = rotate(1);
