@@ -95,6 +95,7 @@ pub const SECTIONS: &[&str] = &[
     "mesh",
     "bodies",
     "phase_field",
+    "stabilization",
     "velocity",
     "material",
     "background",
@@ -213,6 +214,10 @@ pub struct Case {
     /// Phase-field parameters. Optional section; every key has a default.
     #[serde(default)]
     pub phase_field: PhaseField,
+    /// Stabilization of the φ and ξ transport equations (formulation §6), both problems:
+    /// `supg` (default) or `none` (plain Galerkin). Optional.
+    #[serde(default)]
+    pub stabilization: Stabilization,
     /// The prescribed velocity field: given for the transport problem, absent (or null) for
     /// the solid-mechanics problem. Exactly one of `velocity` and `material` must be given.
     #[serde(default)]
@@ -268,6 +273,7 @@ impl Serialize for Case {
         map.serialize_entry("mesh", &self.mesh)?;
         map.serialize_entry("bodies", &self.bodies)?;
         map.serialize_entry("phase_field", &self.phase_field)?;
+        map.serialize_entry("stabilization", &self.stabilization)?;
         if let Some(v) = &self.velocity {
             map.serialize_entry("velocity", v)?;
         }
@@ -726,6 +732,20 @@ pub enum BackgroundMap {
     /// the solid stress is not evaluated there (`phase_field.solid_threshold`), so it does no harm.
     #[default]
     Transport,
+}
+
+/// Stabilization of the φ and ξ transport equations (formulation §6; `src/stabilization.rs`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Stabilization {
+    /// `supg` (default, both problems): test functions `w + τ v·∇w` on the strong transport
+    /// residuals, `τ = ((2/t_end)² + (2|v|/h)² + (4 L ε²/h²)²)^{-1/2}`. Transport has no physical
+    /// diffusion, so plain Galerkin rings at any resolved speed; SUPG vanishes at rest and
+    /// fades where the Allen–Cahn diffusion dominates.
+    #[default]
+    Supg,
+    /// `none`: plain Galerkin (the paper's scheme).
+    None,
 }
 
 /// Discretisation choices of the solid-mechanics problem.
@@ -1557,6 +1577,15 @@ impl Case {
         self.solver.validate("solver")?;
         if let Some(m) = &self.mms {
             m.validate("mms", self)?;
+            if self.stabilization == Stabilization::Supg {
+                // SUPG's strong residual does not contain the manufactured source, so the exact
+                // fields would not solve the stabilized equations.
+                return Err(CaseError::new(
+                    "stabilization",
+                    "supg is not allowed with `mms:` (the manufactured source is not part of SUPG's \
+                     strong residual); set `stabilization: none`",
+                ));
+            }
         }
         self.output.validate("output")?;
         self.petsc.validate("petsc")?;
@@ -2809,8 +2838,8 @@ time: {t_end: 2, dt: 0.01}
 ";
 
     /// The top-level keys, as listed by unknown-key errors.
-    const TOP: &str = "name, domain, mesh, bodies, phase_field, velocity, material, background, \
-                       gravity, time, drives, points, solver, mms, output, petsc";
+    const TOP: &str = "name, domain, mesh, bodies, phase_field, stabilization, velocity, material, \
+                       background, gravity, time, drives, points, solver, mms, output, petsc";
 
     fn s(v: &[&str]) -> Vec<String> {
         v.iter().map(|x| x.to_string()).collect()
@@ -3936,6 +3965,24 @@ time: {t_end: 2, dt: 0.01}
         assert!(ok > 0 && failed > 0, "ok {ok}, failed {failed}");
         assert!(ok_mech > 0, "no mutated mechanics case parsed");
     }
+
+    #[test]
+    fn stabilization_key_in_both_problems() {
+        // default supg in both problems, written in the resolved case, `none` accepted in both
+        for text in [VALID, MECH_MINIMAL] {
+            let c = parse(text, "t", &[]).unwrap();
+            assert_eq!(c.stabilization, Stabilization::Supg);
+            assert!(c.to_yaml().contains("\nstabilization: supg\n"), "{}", c.to_yaml());
+            let c = parse(text, "t", &s(&["stabilization=none"])).unwrap();
+            assert_eq!(c.stabilization, Stabilization::None);
+            assert_eq!(parse(&c.to_yaml(), "t", &[]).unwrap(), c);
+        }
+        assert_eq!(
+            err(VALID, &["stabilization=sugp"]),
+            "stabilization: unknown value `sugp`; did you mean `supg`? allowed: supg, none"
+        );
+        assert!(err(MECH, &["stabilization=true"]).starts_with("stabilization: invalid type: boolean `true`, expected one of `supg`, `none`"));
+    }
 }
 
 #[cfg(test)]
@@ -3950,6 +3997,7 @@ bodies: []
 phase_field: {width: 0.1, heaviside: {width: 0.25}}
 material: {shear: 1, bulk: 10, density: 1}
 time: {t_end: 0.1, dt: 0.01}
+stabilization: none
 mms: {solution: bump}
 ";
 
@@ -3986,6 +4034,7 @@ mms: {solution: bump}
         assert!(e.starts_with("mms.phase_amplitude:") && e.contains("solid_threshold"), "{e}");
         let e = err(&["mms.displacement_amplitude=0.2"]);
         assert!(e.starts_with("mms.displacement_amplitude:") && e.contains("0.2") && e.contains("det"), "{e}");
+        assert!(err(&["stabilization=supg"]).starts_with("stabilization: supg is not allowed with `mms:`"));
         let e = err(&["mms.frequency=-1"]);
         assert!(e.starts_with("mms.frequency:") && e.contains("-1"), "{e}");
         let e = err(&["mms.amplitude=1"]);

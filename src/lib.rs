@@ -25,3 +25,4 @@ pub mod scene;
 #[doc(hidden)]
 pub mod fuzz;
 pub mod mms;
+pub mod stabilization;

@@ -262,7 +262,7 @@ mod tests {
             "domain: {{lower: [0.1, -0.2], upper: [1.3, 0.8]}}\nmesh: {{cells: [8, 8]}}\nbodies: []\n\
              phase_field: {{width: 0.1, heaviside: {{width: 0.25}}, relaxation: {{mobility: 0.7, epsilon: 0.2}}}}\n\
              material: {{shear: 2.0, bulk: 30.0, density: 1.5}}\nbackground: {{density: 0.4, viscosity: 0.3}}\n\
-             gravity: [0.2, -1.0]\ntime: {{t_end: 1.0, dt: 0.1}}\n\
+             gravity: [0.2, -1.0]\ntime: {{t_end: 1.0, dt: 0.1}}\nstabilization: none\n\
              mms: {{solution: {solution}, phase_amplitude: 0.3, displacement_amplitude: 0.1, velocity_amplitude: 0.4, frequency: 3.0}}\n"
         );
         let sets: Vec<String> = extra.iter().map(|s| s.to_string()).collect();

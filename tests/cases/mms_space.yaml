@@ -14,6 +14,8 @@ phase_field:
 material: {shear: 1.0, bulk: 10.0, density: 1.0}
 background: {density: 0.5, viscosity: 0.05}
 gravity: [0.0, -1.0]
+# SUPG is off: the manufactured source is not part of its strong residual.
+stabilization: none
 mms: {solution: bump, phase_amplitude: 0.3, displacement_amplitude: 0.08, velocity_amplitude: 0.2, frequency: 6.283185307179586}
 time: {t_end: 0.1, dt: 0.02, adaptive: false}
 output: {fields: false}
