@@ -710,6 +710,19 @@ pub enum BackgroundMap {
     Transport,
 }
 
+/// Which solver runs a solid-mechanics case.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Method {
+    /// `eulerian`: phase field + reference map on the fixed box (the method of this code).
+    #[default]
+    Eulerian,
+    /// `lagrangian`: total-Lagrangian reference solver on a mesh of the (single) body in its
+    /// reference configuration, same kernels, drives, gravity and time integrator
+    /// (`src/lagrangian/`); for comparisons. No contact with the walls.
+    Lagrangian,
+}
+
 /// Discretisation choices of the solid-mechanics problem.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -731,6 +744,10 @@ pub struct Solver {
     /// `background_map: diffuse`; 0 turns the diffusion off). Default: 1.0; finite and >= 0.
     #[serde(default = "default_background_map_diffusion")]
     pub background_map_diffusion: f64,
+    /// `eulerian` (default) or `lagrangian` (the total-Lagrangian reference solver; its default
+    /// `output.dir` is `out/<name>-lagrangian`).
+    #[serde(default)]
+    pub method: Method,
 }
 
 impl Default for Solver {
@@ -741,6 +758,7 @@ impl Default for Solver {
             density: DensityMode::Pointwise,
             background_map: BackgroundMap::Transport,
             background_map_diffusion: DEFAULT_BACKGROUND_MAP_DIFFUSION,
+            method: Method::Eulerian,
         }
     }
 }
@@ -1873,6 +1891,13 @@ fn fill_dependent_defaults(root: &mut Mapping, default_name: &str) {
     let t_end = time.and_then(|t| t.get("t_end")).and_then(Value::as_f64);
     let dt = time.and_then(|t| t.get("dt")).and_then(Value::as_f64);
 
+    // the Lagrangian reference run must not overwrite the Eulerian run's results
+    let lagrangian = root
+        .get("solver")
+        .and_then(Value::as_mapping)
+        .and_then(|m| m.get("method"))
+        .and_then(Value::as_str)
+        == Some("lagrangian");
     let root_snapshot = root.clone();
     if let (Some(t_end), Some(dt), Some(Value::Sequence(drives))) =
         (t_end, dt, root.get_mut("drives"))
@@ -1905,7 +1930,8 @@ fn fill_dependent_defaults(root: &mut Mapping, default_name: &str) {
     if let Some(Value::Mapping(out)) = root.get_mut("output") {
         if missing_or_null(out, "dir") {
             if let Some(name) = &name {
-                out.insert("dir".into(), Value::String(format!("out/{name}")));
+                let suffix = if lagrangian { "-lagrangian" } else { "" };
+                out.insert("dir".into(), Value::String(format!("out/{name}{suffix}")));
             }
         }
         if missing_or_null(out, "interval") {
@@ -3271,6 +3297,7 @@ time: {t_end: 2, dt: 0.01}
                 density: DensityMode::Pointwise,
                 background_map: BackgroundMap::Transport,
                 background_map_diffusion: 1.0,
+                method: Method::Eulerian,
             }
         );
         let h = c.phase_field.heaviside.to_physics();
@@ -3633,7 +3660,7 @@ time: {t_end: 2, dt: 0.01}
         assert_eq!(
             err(MECH, &["solver.volumetrc=full"]),
             "solver.volumetrc: unknown key `volumetrc`; did you mean `volumetric`? allowed: \
-             volumetric, convection, density, background_map, background_map_diffusion"
+             volumetric, convection, density, background_map, background_map_diffusion, method"
         );
         assert_eq!(
             err(MECH, &["solver.density=fields"]),

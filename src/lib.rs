@@ -22,3 +22,4 @@ pub mod fields;
 pub mod solid;
 pub mod points;
 pub mod scene;
+pub mod lagrangian;

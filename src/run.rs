@@ -46,7 +46,7 @@ pub fn load_case(opts: &RunOptions) -> Result<Case, Error> {
 }
 
 /// True on every rank iff `ok` on every rank (so that all ranks fail together, never hang).
-fn all_ok(world: &SimpleCommunicator, ok: bool) -> bool {
+pub(crate) fn all_ok(world: &SimpleCommunicator, ok: bool) -> bool {
     let mut g = 0i32;
     world.all_reduce_into(&(ok as i32), &mut g, SystemOperation::min());
     g == 1
@@ -55,6 +55,9 @@ fn all_ok(world: &SimpleCommunicator, ok: bool) -> bool {
 /// Runs a case to its end. Call after [`petsc::Runtime::init`], with the case-file PETSc
 /// options not yet applied.
 pub fn run(world: &SimpleCommunicator, case: &Case, progress: bool) -> Result<RunReport, Error> {
+    if case.solver.method == case::Method::Lagrangian {
+        return crate::lagrangian::run(world, case, progress);
+    }
     let t0 = Instant::now();
     let rank = world.rank();
     for (k, v) in &case.petsc.0 {
@@ -263,7 +266,7 @@ fn j_stats(h: f64, det: f64, jmin: &mut f64, jmax: &mut f64, jdev: &mut f64, bad
     }
 }
 
-fn prepare_dir(dir: &Path) -> Result<(), String> {
+pub(crate) fn prepare_dir(dir: &Path) -> Result<(), String> {
     std::fs::create_dir_all(dir).map_err(|e| format!("output.dir: cannot create {}: {e}", dir.display()))?;
     let probe = dir.join(".rmt-petsc-write-test");
     std::fs::write(&probe, b"").map_err(|e| format!("output.dir: {} is not writable: {e}", dir.display()))?;
@@ -275,7 +278,7 @@ fn prepare_dir(dir: &Path) -> Result<(), String> {
     Ok(())
 }
 
-fn write_json(path: &Path, v: &serde_json::Value) -> Result<(), Error> {
+pub(crate) fn write_json(path: &Path, v: &serde_json::Value) -> Result<(), Error> {
     let text = serde_json::to_string_pretty(v).map_err(|e| Error::Io(e.to_string()))?;
     write_atomically(path, text.as_bytes()).map_err(|e| Error::Io(format!("{}: {e}", path.display())))
 }

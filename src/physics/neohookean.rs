@@ -9,7 +9,7 @@
 
 use nalgebra::{Matrix2, Matrix3};
 
-use super::kinematics::{kinematics, unit, DomainError, Kinematics};
+use super::kinematics::{cofactor, kinematics, unit, DomainError, Kinematics};
 
 /// Derivative of a 2×2 stress with respect to `∇ξ`: `t[k][l] = ∂σ/∂(∇ξ)_{kl}`.
 pub type Tangent = [[Matrix2<f64>; 2]; 2];
@@ -21,6 +21,21 @@ pub struct NeoHookean {
     pub shear: f64,
     /// Bulk modulus `κ`.
     pub bulk: f64,
+}
+
+/// `J = det F` and `F⁻ᵀ` of a deformation gradient (total-Lagrangian form). A non-positive or
+/// non-finite `J` is the same domain error as a folded reference map (`det ∇ξ = 1/J`).
+pub fn deformation(f: &Matrix2<f64>) -> Result<(f64, Matrix2<f64>), DomainError> {
+    let j = f.determinant();
+    let err = DomainError { det_grad_xi: if j != 0.0 { 1.0 / j } else { f64::NAN } };
+    if !(j.is_finite() && j > 0.0) || f.iter().any(|v| !v.is_finite()) {
+        return Err(err);
+    }
+    let finv_t = cofactor(f) / j;
+    if finv_t.iter().any(|v| !v.is_finite()) {
+        return Err(err);
+    }
+    Ok((j, finv_t))
 }
 
 /// `tr B₃` and the in-plane `dev B` (3D trace) of a plane-strain `B₂ₓ₂`.
@@ -172,6 +187,56 @@ impl NeoHookean {
         Ok(self.strain_energy_deviatoric(grad_xi)? + self.strain_energy_volumetric(grad_xi)?)
     }
 
+    /// `P_dev = G J^{-2/3} (F − (tr B₃/3) F⁻ᵀ)` and its exact tangent `t[k][l] = ∂P_dev/∂F_kl`:
+    /// the deviatoric first Piola–Kirchhoff stress of the total-Lagrangian form, `J σ_dev F⁻ᵀ`
+    /// with `σ_dev = G J^{-5/3} dev B` (§2 pulled back; `∂/∂F` of `G/2 (J^{-2/3} tr B₃ − 3)`).
+    ///
+    /// `dP[E] = c [E − ⅔(F⁻ᵀ:E)(F − ⅓ tr B₃ F⁻ᵀ) − ⅔(F:E) F⁻ᵀ + ⅓ tr B₃ F⁻ᵀ Eᵀ F⁻ᵀ]`,
+    /// `c = G J^{-2/3}` (from `dJ = J F⁻ᵀ:E`, `d tr B₃ = 2 F:E`, `dF⁻ᵀ = −F⁻ᵀ Eᵀ F⁻ᵀ`).
+    pub fn piola_deviatoric_tangent(&self, f: &Matrix2<f64>) -> Result<(Matrix2<f64>, Tangent), DomainError> {
+        let (j, finv_t) = deformation(f)?;
+        let tr = (f * f.transpose()).trace() + 1.0;
+        let c = self.shear * j.powf(-2.0 / 3.0);
+        let core = f - finv_t * (tr / 3.0);
+        let mut t: Tangent = [[Matrix2::zeros(); 2]; 2];
+        for (k, row) in t.iter_mut().enumerate() {
+            for (l, entry) in row.iter_mut().enumerate() {
+                let e = unit(k, l);
+                let dlogj = finv_t[(k, l)];
+                let dtr = 2.0 * f[(k, l)];
+                *entry = (e - core * (2.0 / 3.0 * dlogj) - finv_t * (dtr / 3.0) + finv_t * e.transpose() * finv_t * (tr / 3.0)) * c;
+            }
+        }
+        Ok((core * c, t))
+    }
+
+    /// `P_vol = κ (J − 1) cof F` (`cof F = J F⁻ᵀ`) and its exact tangent
+    /// `dP[E] = κ (cof F : E) cof F + κ (J − 1) cof E`: the volumetric first Piola–Kirchhoff
+    /// stress `J κ (J − 1) F⁻ᵀ` (§2 pulled back, integrated at one point under SRI, §4.5).
+    pub fn piola_volumetric_tangent(&self, f: &Matrix2<f64>) -> Result<(Matrix2<f64>, Tangent), DomainError> {
+        let (j, _) = deformation(f)?;
+        let cof = cofactor(f);
+        let mut t: Tangent = [[Matrix2::zeros(); 2]; 2];
+        for (k, row) in t.iter_mut().enumerate() {
+            for (l, entry) in row.iter_mut().enumerate() {
+                *entry = (cof * cof[(k, l)] + cofactor(&unit(k, l)) * (j - 1.0)) * self.bulk;
+            }
+        }
+        Ok((cof * (self.bulk * (j - 1.0)), t))
+    }
+
+    /// The whole first Piola–Kirchhoff stress `P = J σ_s F⁻ᵀ = ∂W_s/∂F` and its exact tangent.
+    pub fn piola_tangent(&self, f: &Matrix2<f64>) -> Result<(Matrix2<f64>, Tangent), DomainError> {
+        let (pd, mut t) = self.piola_deviatoric_tangent(f)?;
+        let (pv, tv) = self.piola_volumetric_tangent(f)?;
+        for k in 0..2 {
+            for l in 0..2 {
+                t[k][l] += tv[k][l];
+            }
+        }
+        Ok((pd + pv, t))
+    }
+
     /// Energy per current volume `W_s / J = W_s det ∇ξ` (§8: elastic energy `∫ H W_s / J`).
     pub fn energy_density_current(&self, grad_xi: &Matrix2<f64>) -> Result<f64, DomainError> {
         let k = kinematics(grad_xi)?;
@@ -306,6 +371,85 @@ mod tests {
                     }
                 }
             }
+        }
+    }
+
+    /// `P(F)` with central differences in `F` (total-Lagrangian tangents).
+    fn fd_tangent_f(p: impl Fn(&Matrix2<f64>) -> Matrix2<f64>, f: &Matrix2<f64>) -> Tangent {
+        let h = 1e-6;
+        let mut t: Tangent = [[Matrix2::zeros(); 2]; 2];
+        for (k, row) in t.iter_mut().enumerate() {
+            for (l, entry) in row.iter_mut().enumerate() {
+                let e = unit(k, l) * h;
+                *entry = (p(&(f + e)) - p(&(f - e))) / (2.0 * h);
+            }
+        }
+        t
+    }
+
+    #[test]
+    fn piola_is_the_pulled_back_cauchy_stress() {
+        // P = J σ(F⁻¹) F⁻ᵀ, part by part, with σ from the Eulerian kernels (which take ∇ξ = F⁻¹)
+        let mut rng = Lcg(77);
+        for mat in [MAT, NeoHookean::new(3.0, 7.0)] {
+            for _ in 0..20 {
+                let f = rng.near_identity(0.5);
+                let g = f.try_inverse().expect("invertible");
+                let (j, finv_t) = deformation(&f).unwrap();
+                assert!((j - f.determinant()).abs() < 1e-14 && max_abs_diff(&finv_t, &g.transpose()) < 1e-12);
+                let scale = mat.cauchy(&g).unwrap().abs().max().max(1.0);
+                let (pd, _) = mat.piola_deviatoric_tangent(&f).unwrap();
+                let (pv, _) = mat.piola_volumetric_tangent(&f).unwrap();
+                let (p, _) = mat.piola_tangent(&f).unwrap();
+                let sd = mat.cauchy_deviatoric(&g).unwrap();
+                let sv = mat.cauchy_volumetric(&g).unwrap();
+                assert!(max_abs_diff(&pd, &(sd * finv_t * j)) < 1e-12 * scale);
+                assert!(max_abs_diff(&pv, &(finv_t * (sv * j))) < 1e-12 * scale);
+                assert!(max_abs_diff(&p, &(mat.cauchy(&g).unwrap() * finv_t * j)) < 1e-12 * scale);
+            }
+        }
+        // no stress in the reference state or under a rigid rotation
+        for f in [Matrix2::identity(), rotation(0.7), rotation(-2.2)] {
+            assert!(MAT.piola_tangent(&f).unwrap().0.abs().max() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn piola_tangents_match_central_fd() {
+        let mut rng = Lcg(123);
+        for mat in [MAT, NeoHookean::new(3.0, 7.0)] {
+            for _ in 0..8 {
+                let f = rng.near_identity(0.45);
+                let cases: [(&dyn Fn(&Matrix2<f64>) -> (Matrix2<f64>, Tangent), &str); 3] = [
+                    (&|x| mat.piola_deviatoric_tangent(x).unwrap(), "deviatoric"),
+                    (&|x| mat.piola_volumetric_tangent(x).unwrap(), "volumetric"),
+                    (&|x| mat.piola_tangent(x).unwrap(), "full"),
+                ];
+                for (pt, name) in cases {
+                    let (_, t) = pt(&f);
+                    let fd = fd_tangent_f(|x| pt(x).0, &f);
+                    assert!(tangent_close(&fd, &t, 1e-6), "{name} Piola tangent at {f}");
+                }
+                // P is the derivative of the energy W_s(F) = strain_energy(F⁻¹)
+                let (p, _) = mat.piola_tangent(&f).unwrap();
+                let w = |x: &Matrix2<f64>| mat.strain_energy(&x.try_inverse().unwrap()).unwrap();
+                for k in 0..2 {
+                    for l in 0..2 {
+                        let e = unit(k, l) * 1e-6;
+                        let fd = (w(&(f + e)) - w(&(f - e))) / 2e-6;
+                        assert!((fd - p[(k, l)]).abs() < 1e-6 * p.abs().max().max(1.0));
+                    }
+                }
+            }
+        }
+        // a wrong (transposed) tangent is detected
+        let f = Matrix2::new(1.1, 0.3, -0.2, 0.9);
+        let (_, t) = MAT.piola_tangent(&f).unwrap();
+        let wrong: Tangent = [[t[0][0], t[1][0]], [t[0][1], t[1][1]]];
+        assert!(!tangent_close(&fd_tangent_f(|x| MAT.piola_tangent(x).unwrap().0, &f), &wrong, 1e-6));
+        // an inverted or degenerate F is a domain error
+        for f in [Matrix2::new(1.0, 0.0, 0.0, -1.0), Matrix2::zeros(), Matrix2::new(f64::NAN, 0.0, 0.0, 1.0)] {
+            assert!(MAT.piola_tangent(&f).is_err() && deformation(&f).is_err());
         }
     }
 

@@ -1,0 +1,266 @@
+//! The Lagrangian solver's mesh: the case's single body in its reference configuration, the part
+//! of it inside the Eulerian box, with the nodes on a wall clamped; and material points located
+//! once in that mesh (reference coordinates never move).
+use crate::case::{Body, Case};
+use crate::error::Error;
+use crate::fem::ElementKind;
+use crate::mesh::Mesh;
+use crate::petsc::{self, Dm};
+use mpi::collective::{CommunicatorCollectives, SystemOperation};
+use mpi::topology::{Communicator, SimpleCommunicator};
+
+/// What was meshed, for the run log and summary.json.
+#[derive(Debug, Clone)]
+pub struct BodyInfo {
+    pub description: String,
+    pub json: serde_json::Value,
+}
+
+/// Meshes `bodies[0]` with cells of about the Eulerian (finest) cell size. A rectangle is
+/// clipped to the box: a body extending past a wall (a clamped bar) is meshed up to the wall,
+/// and its nodes on the wall get `u = v = 0` (`Mesh::on_boundary` marks exactly those). A disc
+/// must lie inside the box and gets an O-grid of quadrilaterals (no degenerate corner cells).
+pub fn mesh_body(case: &Case, kind: ElementKind) -> Result<(Mesh, BodyInfo), Error> {
+    if case.bodies.len() != 1 {
+        return Err(Error::Input(format!(
+            "bodies: {} bodies given; solver.method: lagrangian meshes exactly one body (use the eulerian method for several)",
+            case.bodies.len()
+        )));
+    }
+    let (dl, du) = (case.domain.lower, case.domain.upper);
+    let h = case.cell_size();
+    let hmin = h[0].min(h[1]);
+    match case.bodies[0] {
+        Body::Rectangle { lower, upper } => {
+            let lo = [lower[0].max(dl[0]), lower[1].max(dl[1])];
+            let hi = [upper[0].min(du[0]), upper[1].min(du[1])];
+            if !(hi[0] > lo[0] && hi[1] > lo[1]) {
+                return Err(Error::Input("bodies[0].rectangle: no part of it lies inside the domain; nothing to mesh".into()));
+            }
+            let cells = [0, 1].map(|k| (((hi[k] - lo[k]) / h[k]).round() as usize).max(1));
+            let mut mesh = Mesh::boxed(kind, cells, lo, hi, 0)?;
+            // clamp only where the body reaches a wall (Mesh::boxed marks its own whole boundary)
+            let tol = 1e-9 * (du[0] - dl[0]).max(du[1] - dl[1]);
+            mesh.on_boundary = mesh.coords.iter().map(|x| (0..2).any(|k| (x[k] - dl[k]).abs() < tol || (x[k] - du[k]).abs() < tol)).collect();
+            let walls: Vec<&str> = [(lo[0] <= dl[0], "x_min"), (hi[0] >= du[0], "x_max"), (lo[1] <= dl[1], "y_min"), (hi[1] >= du[1], "y_max")]
+                .iter()
+                .filter(|w| w.0)
+                .map(|w| w.1)
+                .collect();
+            let description = format!(
+                "rectangle [{}, {}] x [{}, {}] m, {} x {} cells, clamped at walls: {}",
+                lo[0],
+                hi[0],
+                lo[1],
+                hi[1],
+                cells[0],
+                cells[1],
+                if walls.is_empty() { "none".to_string() } else { walls.join(", ") }
+            );
+            let json = serde_json::json!({"shape": "rectangle", "lower": lo, "upper": hi, "cells": cells, "clamped_walls": walls});
+            Ok((mesh, BodyInfo { description, json }))
+        }
+        Body::Disc { center, radius } => {
+            if (0..2).any(|k| center[k] - radius < dl[k] || center[k] + radius > du[k]) {
+                return Err(Error::Input(format!(
+                    "bodies[0].disc: the disc (centre ({}, {}), radius {radius}) crosses a wall; solver.method: lagrangian meshes a disc only when it lies inside the domain",
+                    center[0], center[1]
+                )));
+            }
+            if kind != ElementKind::Quad4 {
+                return Err(Error::Input("mesh.element: tri is not available for a disc with solver.method: lagrangian; use quad".into()));
+            }
+            let (n, m) = o_grid_counts(radius, hmin);
+            let comm = petsc::comm_world();
+            let world = SimpleCommunicator::world();
+            let (cells, coords) = if world.rank() == 0 { o_grid(center, radius, n, m) } else { (vec![], vec![]) };
+            let dm = Dm::plex_from_cells(comm, 4, &cells, &coords)?.distribute()?;
+            dm.set_name("mesh")?;
+            let mut mesh = Mesh::from_dm(dm, kind, [center[0] - radius, center[1] - radius], [center[0] + radius, center[1] + radius])?;
+            // a free body: nothing is clamped
+            mesh.on_boundary = vec![false; mesh.coords.len()];
+            let description = format!("disc centre ({}, {}) radius {radius} m, O-grid of {} cells ({n} x {n} core, {m} rings of {})", center[0], center[1], n * n + 4 * n * m, 4 * n);
+            let json = serde_json::json!({"shape": "disc", "center": center, "radius": radius, "cells": n * n + 4 * n * m, "clamped_walls": []});
+            Ok((mesh, BodyInfo { description, json }))
+        }
+    }
+}
+
+/// Cells of the O-grid: an `n × n` core square of half-side `r/2` and `m` rings, so that the
+/// cells are about `h` (the rim cells `π r/(2n)` ≈ 1.6 h wide).
+fn o_grid_counts(radius: f64, h: f64) -> (usize, usize) {
+    let n = ((radius / h).round() as usize).max(2);
+    // the rings span 0.29 r (at the core's corners) to 0.5 r (at its edge midpoints)
+    let m = ((0.4 * radius / h).round() as usize).max(1);
+    (n, m)
+}
+
+/// The O-grid of a disc: a core square `[−r/2, r/2]²` (`n × n` cells) and `m` rings blending its
+/// boundary into the circle along rays. Returns the quads (counter-clockwise) and coordinates.
+pub fn o_grid(center: [f64; 2], radius: f64, n: usize, m: usize) -> (Vec<i32>, Vec<f64>) {
+    let a = 0.5 * radius;
+    let mut coords = Vec::new();
+    let push = |x: f64, y: f64, coords: &mut Vec<f64>| {
+        coords.push(center[0] + x);
+        coords.push(center[1] + y);
+        (coords.len() / 2 - 1) as i32
+    };
+    let core = |i: usize, j: usize| (j * (n + 1) + i) as i32;
+    for j in 0..=n {
+        for i in 0..=n {
+            let s = |k: usize| -a + 2.0 * a * k as f64 / n as f64;
+            push(s(i), s(j), &mut coords);
+        }
+    }
+    // the core's boundary, counter-clockwise from the lower-left corner (4n vertices)
+    let mut ring0 = Vec::with_capacity(4 * n);
+    ring0.extend((0..n).map(|i| core(i, 0)));
+    ring0.extend((0..n).map(|j| core(n, j)));
+    ring0.extend((0..n).map(|i| core(n - i, n)));
+    ring0.extend((0..n).map(|j| core(0, n - j)));
+    let mut rings = vec![ring0.clone()];
+    for k in 1..=m {
+        let s = k as f64 / m as f64;
+        let ring: Vec<i32> = ring0
+            .iter()
+            .map(|&v| {
+                let (x, y) = (coords[2 * v as usize] - center[0], coords[2 * v as usize + 1] - center[1]);
+                let rho = x.hypot(y);
+                let (cx, cy) = (radius * x / rho, radius * y / rho);
+                push((1.0 - s) * x + s * cx, (1.0 - s) * y + s * cy, &mut coords)
+            })
+            .collect();
+        rings.push(ring);
+    }
+    let mut quads = Vec::with_capacity(4 * (n * n + 4 * n * m));
+    for j in 0..n {
+        for i in 0..n {
+            quads.extend([core(i, j), core(i + 1, j), core(i + 1, j + 1), core(i, j + 1)]);
+        }
+    }
+    let nb = 4 * n;
+    for k in 0..m {
+        for t in 0..nb {
+            let t1 = (t + 1) % nb;
+            quads.extend([rings[k][t], rings[k + 1][t], rings[k + 1][t1], rings[k][t1]]);
+        }
+    }
+    (quads, coords)
+}
+
+/// Where a material point sits in the reference mesh: local cell and reference coordinates.
+#[derive(Debug, Clone, Copy)]
+pub struct Probe {
+    pub cell: usize,
+    pub r: [f64; 2],
+}
+
+/// Finds `target` in this rank's cells (Newton on the isoparametric map).
+pub fn locate_local(mesh: &Mesh, target: [f64; 2]) -> Option<Probe> {
+    let kind = mesh.kind;
+    let nn = kind.nodes();
+    let (mut n, mut dn) = ([0.0; 4], [[0.0; 2]; 4]);
+    let mut xe = [[0.0; 2]; 4];
+    for c in 0..mesh.local_cells() {
+        mesh.cell_coords(c, &mut xe[..nn]);
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for x in &xe[..nn] {
+            for k in 0..2 {
+                lo[k] = lo[k].min(x[k]);
+                hi[k] = hi[k].max(x[k]);
+            }
+        }
+        let pad = 1e-9 * (hi[0] - lo[0]).max(hi[1] - lo[1]);
+        if (0..2).any(|k| target[k] < lo[k] - pad || target[k] > hi[k] + pad) {
+            continue;
+        }
+        let mut r = match kind {
+            ElementKind::Quad4 => [0.0, 0.0],
+            ElementKind::Tri3 => [1.0 / 3.0, 1.0 / 3.0],
+        };
+        let mut ok = false;
+        for _ in 0..20 {
+            kind.shape(r, &mut n, &mut dn);
+            let mut res = [-target[0], -target[1]];
+            let mut jac = [[0.0; 2]; 2];
+            for a in 0..nn {
+                for k in 0..2 {
+                    res[k] += n[a] * xe[a][k];
+                    for j in 0..2 {
+                        jac[k][j] += dn[a][j] * xe[a][k];
+                    }
+                }
+            }
+            let det = jac[0][0] * jac[1][1] - jac[0][1] * jac[1][0];
+            if det.abs() < 1e-300 {
+                break;
+            }
+            let dr = [(jac[1][1] * res[0] - jac[0][1] * res[1]) / det, (-jac[1][0] * res[0] + jac[0][0] * res[1]) / det];
+            r = [r[0] - dr[0], r[1] - dr[1]];
+            if dr[0].abs().max(dr[1].abs()) < 1e-13 {
+                ok = true;
+                break;
+            }
+        }
+        let tol = 1e-8;
+        let inside = match kind {
+            ElementKind::Quad4 => r.iter().all(|v| v.abs() <= 1.0 + tol),
+            ElementKind::Tri3 => r[0] >= -tol && r[1] >= -tol && r[0] + r[1] <= 1.0 + tol,
+        };
+        if ok && inside {
+            return Some(Probe { cell: c, r });
+        }
+    }
+    None
+}
+
+/// Locates every point on every rank; returns this rank's probes and, per point, how many ranks
+/// hold it (a point on a partition edge is held by several: their values are averaged). Errors
+/// when a point is on no rank (outside the meshed part of the body).
+pub fn locate_all(world: &SimpleCommunicator, mesh: &Mesh, points: &[(String, [f64; 2])]) -> Result<(Vec<Option<Probe>>, Vec<f64>), Error> {
+    let probes: Vec<Option<Probe>> = points.iter().map(|p| locate_local(mesh, p.1)).collect();
+    let mine: Vec<f64> = probes.iter().map(|p| p.is_some() as i32 as f64).collect();
+    let mut count = vec![0.0; mine.len()];
+    if !mine.is_empty() {
+        world.all_reduce_into(&mine[..], &mut count[..], SystemOperation::sum());
+    }
+    if let Some(i) = count.iter().position(|c| *c == 0.0) {
+        return Err(Error::Input(format!(
+            "points[{i}].at: ({}, {}) is not in the meshed body (solver.method: lagrangian meshes the part of bodies[0] inside the domain)",
+            points[i].1[0], points[i].1[1]
+        )));
+    }
+    Ok((probes, count))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fem::basis::polygon_area;
+
+    #[test]
+    fn o_grid_cells_are_convex_counter_clockwise_and_fill_the_disc() {
+        let (r, c) = (0.2, [0.5, 0.4]);
+        let (n, m) = o_grid_counts(r, 0.02);
+        let (quads, coords) = o_grid(c, r, n, m);
+        let at = |v: i32| [coords[2 * v as usize], coords[2 * v as usize + 1]];
+        let mut area = 0.0;
+        for q in quads.chunks(4) {
+            let xe: Vec<[f64; 2]> = q.iter().map(|&v| at(v)).collect();
+            // every corner turns left: convex and counter-clockwise
+            for k in 0..4 {
+                let (a, b, d) = (xe[k], xe[(k + 1) % 4], xe[(k + 2) % 4]);
+                let cross = (b[0] - a[0]) * (d[1] - b[1]) - (b[1] - a[1]) * (d[0] - b[0]);
+                assert!(cross > 0.0, "cell {q:?} not convex/ccw");
+            }
+            area += polygon_area(&xe);
+        }
+        // the cells tile the polygon of the rim vertices (the last 4n, counter-clockwise) ...
+        let rim: Vec<[f64; 2]> = (coords.len() / 2 - 4 * n..coords.len() / 2).map(|v| at(v as i32)).collect();
+        let rim_area = polygon_area(&rim);
+        assert!((area - rim_area).abs() < 1e-12, "{area} vs {rim_area}");
+        // ... which lie on the circle
+        assert!(rim.iter().all(|x| ((x[0] - c[0]).hypot(x[1] - c[1]) - r).abs() < 1e-14));
+        assert!((area / (std::f64::consts::PI * r * r) - 1.0).abs() < 0.01);
+    }
+}
