@@ -1,0 +1,181 @@
+//! The total-Lagrangian reference solver (`solver.method: lagrangian`, src/lagrangian/) through
+//! the real binary: its assembled Jacobian, and the agreement of the Eulerian material points
+//! with the Lagrangian ones on the stretched bar and the clamped beam, which must improve under
+//! refinement.
+mod common;
+use common::*;
+
+/// `||J − J_fd||_F / ||J||_F` values printed by `-snes_test_jacobian`.
+fn jacobian_errors(out: &str) -> Vec<f64> {
+    out.lines()
+        .filter_map(|l| l.split("||J - Jfd||_F/||J||_F = ").nth(1))
+        .filter_map(|r| r.split(',').next()?.trim().parse::<f64>().ok())
+        .collect()
+}
+
+const LAG: &[&str] = &["--set", "solver.method=lagrangian"];
+
+fn args<'a>(base: &[&'a str], extra: &[&'a str]) -> Vec<&'a str> {
+    base.iter().chain(extra).copied().collect()
+}
+
+/// `-snes_test_jacobian` on the assembled Lagrangian problem (stress with SRI, drive, clamps;
+/// and gravity with full integration), at every Newton iterate of two steps, on 1 and 2 ranks.
+#[test]
+fn lagrangian_jacobian_matches_finite_differences() {
+    for (ranks, case, extra) in [
+        (1, "bar.yaml", vec![]),
+        (2, "bar.yaml", vec![]),
+        (2, "beam.yaml", vec!["--set", "solver.volumetric=full", "--set", "mesh.cells=[50,15]"]),
+    ] {
+        let name = format!("lag-jacobian-{ranks}-{case}");
+        let a = args(LAG, &extra);
+        let a = args(&a, &["-ts_max_steps", "2", "-snes_test_jacobian"]);
+        let run = Run::new(&name, ranks, &test_case(case), &a);
+        let text = format!("{}{}", run.proc.stdout, run.proc.stderr);
+        let errs = jacobian_errors(&text);
+        assert!(errs.len() >= 2, "expected a Jacobian test per Newton iterate:\n{}", run.proc.dump());
+        let worst = errs.iter().cloned().fold(0.0, f64::max);
+        // measured ≤ 2e-8 (forward differences; the element Jacobians agree with central
+        // differences to 1e-9 in the unit tests)
+        assert!(worst < 1e-6, "{name}: ||J - Jfd||/||J|| = {worst:e}");
+    }
+}
+
+/// Largest distance between the Eulerian and the Lagrangian positions of the material points
+/// `names` over the Eulerian run's steps (the Lagrangian series interpolated linearly in time),
+/// and the largest displacement of those points (the scale of the answer).
+fn gap(e: &Diagnostics, l: &Diagnostics, names: &[&str], x0: &[[f64; 2]]) -> (f64, f64) {
+    let (te, tl) = (e.col("t"), l.col("t"));
+    let (mut worst, mut scale) = (0.0f64, 0.0f64);
+    for (p, name) in names.iter().enumerate() {
+        let (ex, ey) = (e.col(&format!("{name}_x")), e.col(&format!("{name}_y")));
+        let (lx, ly) = (l.col(&format!("{name}_x")), l.col(&format!("{name}_y")));
+        for (i, &t) in te.iter().enumerate() {
+            let k = tl.partition_point(|&s| s < t).clamp(1, tl.len() - 1);
+            let w = ((t - tl[k - 1]) / (tl[k] - tl[k - 1])).clamp(0.0, 1.0);
+            let at = |c: &[f64]| c[k - 1] + w * (c[k] - c[k - 1]);
+            worst = worst.max((ex[i] - at(&lx)).hypot(ey[i] - at(&ly)));
+            scale = scale.max((ex[i] - x0[p][0]).hypot(ey[i] - x0[p][1]));
+        }
+    }
+    (worst, scale)
+}
+
+/// Runs `case` with both methods at `cells`, returns (gap, scale) of the points.
+fn compare(tag: &str, case: &str, cells: &str, extra: &[&str], names: &[&str], x0: &[[f64; 2]]) -> (f64, f64) {
+    let set = format!("mesh.cells={cells}");
+    let base = args(&["--set", &set], extra);
+    let eul = Run::new(&format!("{tag}-eulerian-{cells}"), 2, &test_case(case), &base);
+    let lag = Run::new(&format!("{tag}-lagrangian-{cells}"), 2, &test_case(case), &args(&base, LAG));
+    eul.assert_success();
+    lag.assert_success();
+    let (e, l) = (eul.diagnostics(), lag.diagnostics());
+    // the Lagrangian run's own bookkeeping: gravity's and the drive's work are all in the
+    // kinetic and elastic energy up to BDF2's dissipation; mass is exact
+    let (en, w) = (l.last("kinetic_energy") + l.last("elastic_energy"), l.last("external_work"));
+    assert!((en - w).abs() < 0.02 * w.abs().max(1e-12), "{tag} {cells}: Lagrangian energy {en} vs work {w}");
+    assert!(l.col("mass_drift").iter().all(|m| *m < 1e-12));
+    let (g, s) = gap(&e, &l, names, x0);
+    eprintln!("[{tag} {cells}] Eulerian–Lagrangian gap {g:.3e} m, largest displacement {s:.3e} m, ratio {:.3}", g / s);
+    (g, s)
+}
+
+/// The stretched, clamped bar of tests/cases/bar.yaml up to t = 0.3 s (λ₁ ≈ 1.06): the Eulerian
+/// material points follow the Lagrangian ones, and closer on the finer mesh.
+/// Measured (2 ranks): gap/displacement 0.0?? at 35×10 cells, 0.0?? at 70×20.
+#[test]
+fn bar_eulerian_points_converge_to_lagrangian() {
+    let names = ["a", "b", "top", "bottom"];
+    let x0 = [[0.3, 0.2], [0.6, 0.2], [0.45, 0.225], [0.45, 0.175]];
+    let extra = ["--set", "time.t_end=0.3"];
+    let (g1, s1) = compare("bar", "bar.yaml", "[35,10]", &extra, &names, &x0);
+    let (g2, s2) = compare("bar", "bar.yaml", "[70,20]", &extra, &names, &x0);
+    assert!(s1 > 0.03 && s2 > 0.03, "the bar was not stretched: {s1}, {s2}");
+    assert!(g2 < 0.8 * g1, "the gap does not shrink under refinement: {g1:e} → {g2:e}");
+    assert!(g2 < 0.05 * s2, "fine-mesh gap {g2:e} m above 5 % of the displacement {s2:e} m");
+}
+
+/// The clamped beam of tests/cases/beam.yaml under gravity up to its first maximum
+/// (t = 0.056 s): the Eulerian mid-span follows the Lagrangian one, and closer on the finer
+/// mesh (6 → 12 cells through the thickness).
+/// Measured (2 ranks): gap/deflection 0.0?? at 50×15 cells, 0.0?? at 100×30.
+#[test]
+fn beam_eulerian_points_converge_to_lagrangian() {
+    let names = ["mid"];
+    let x0 = [[0.5, 0.15]];
+    let (g1, s1) = compare("beam", "beam.yaml", "[50,15]", &[], &names, &x0);
+    let (g2, s2) = compare("beam", "beam.yaml", "[100,30]", &[], &names, &x0);
+    assert!(s1 > 5e-3 && s2 > 5e-3, "the beam did not sag: {s1}, {s2}");
+    assert!(g2 < 0.8 * g1, "the gap does not shrink under refinement: {g1:e} → {g2:e}");
+    assert!(g2 < 0.1 * s2, "fine-mesh gap {g2:e} m above 10 % of the deflection {s2:e} m");
+}
+
+/// The Lagrangian run is the same on 1 and 2 ranks to solver tolerance, and its beam sags to
+/// the clamped-beam deflection: first maximum 2δ (formulation §9) within 5 %.
+#[test]
+fn lagrangian_same_on_1_and_2_ranks_and_beam_deflection() {
+    let tight = ["-snes_rtol", "1e-12", "-snes_atol", "1e-13"];
+    let a = args(LAG, &tight);
+    let one = Run::new("lag-1", 1, &test_case("beam.yaml"), &a);
+    let two = Run::new("lag-2", 2, &test_case("beam.yaml"), &a);
+    one.assert_success();
+    two.assert_success();
+    let (p, q) = (one.diagnostics(), two.diagnostics());
+    for col in ["t", "mid_x", "mid_y", "J_min", "J_max", "kinetic_energy", "elastic_energy", "external_work"] {
+        let (x, y) = (p.col(col), q.col(col));
+        assert_eq!(x.len(), y.len(), "{col}: step counts differ");
+        for (i, (a, b)) in x.iter().zip(&y).enumerate() {
+            assert!(close(*a, *b, 1e-7, 1e-10), "{col} at row {i}: {a} (1 rank) vs {b} (2 ranks)");
+        }
+    }
+    // δ of formulation §9 for L = 1, t = 0.12, G = 2e6, κ = 2e8, ρ = 1000 (tests/cases/beam.yaml)
+    let (g, k, t) = (2.0e6f64, 2.0e8f64, 0.12f64);
+    let e = 9.0 * k * g / (3.0 * k + g);
+    let nu = (3.0 * k - 2.0 * g) / (2.0 * (3.0 * k + g));
+    let q = 1000.0 * 9.81 * t;
+    let delta = q / (384.0 * e / (1.0 - nu * nu) * t.powi(3) / 12.0) + q / (8.0 * 5.0 / 6.0 * g * t);
+    let y = q_col(&p, "mid_y");
+    let peak = y.iter().map(|v| 0.15 - v).fold(f64::NEG_INFINITY, f64::max);
+    eprintln!("[lag beam] first maximum {peak:.4e} m, 2δ = {:.4e} m, ratio {:.4}", 2.0 * delta, peak / (2.0 * delta));
+    assert!((peak / (2.0 * delta) - 1.0).abs() < 0.05, "first maximum / 2δ = {}", peak / (2.0 * delta));
+}
+
+fn q_col(d: &Diagnostics, name: &str) -> Vec<f64> {
+    d.col(name)
+}
+
+/// Bad or unsupported input is a clear error (exit 2, one `error:` line naming the key), and
+/// the Lagrangian run's default output directory differs from the Eulerian one.
+#[test]
+fn unsupported_scenes_are_rejected_and_output_dirs_differ() {
+    let dir = scratch("lag-errors");
+    let ball = repo().join("cases").join("ball_bounce.yaml");
+    let p = run_direct(&[ball.to_str().unwrap(), "--set", "solver.method=lagrangian", "--out", dir.join("out").to_str().unwrap()], &dir);
+    assert_eq!(p.code, Some(2), "{}", p.dump());
+    let e = p.error_lines().join("\n");
+    assert!(e.contains("solver.method") && e.contains("contact") && e.contains("ball"), "{e}");
+    assert!(!dir.join("out").join("summary.json").exists());
+    let bad = run_direct(&[test_case("beam.yaml").to_str().unwrap(), "--set", "solver.method=lagrange"], &dir);
+    assert_eq!(bad.code, Some(2));
+    assert!(bad.error_lines().join("\n").contains("allowed: eulerian, lagrangian"), "{}", bad.dump());
+    let check = |extra: &[&str]| {
+        let mut a = vec!["check", test_case("beam.yaml").to_str().unwrap().to_string()];
+        a.extend(extra.iter().map(|s| s.to_string()));
+        let a: Vec<&str> = a.iter().map(|s| s.as_str()).collect();
+        run_direct(&a, &dir).stdout
+    };
+    assert!(check(LAG).contains("dir: out/beam-lagrangian"));
+    assert!(check(&[]).contains("dir: out/beam\n"));
+}
+
+/// A free disc (O-grid mesh, no clamps) pulled by two drives: runs, and the drives stretch it.
+#[test]
+fn lagrangian_disc_is_stretched_by_its_drives() {
+    let run = Run::new("lag-disc", 2, &test_case("disc.yaml"), &args(LAG, &["--set", "time.t_end=0.05"]));
+    run.assert_success();
+    let d = run.diagnostics();
+    let width: Vec<f64> = d.col("right_x").iter().zip(d.col("left_x")).map(|(r, l)| r - l).collect();
+    assert!(width[width.len() - 1] > width[0] * 1.005, "not stretched: {:?}", (width[0], width[width.len() - 1]));
+    assert!(run.summary()["body"]["shape"] == "disc");
+}
