@@ -62,87 +62,92 @@ fn gap(e: &Diagnostics, l: &Diagnostics, names: &[&str], x0: &[[f64; 2]]) -> (f6
     (worst, scale)
 }
 
-/// Runs `case` with both methods at `cells`, returns (gap, scale) of the points.
-fn compare(tag: &str, case: &str, cells: &str, extra: &[&str], names: &[&str], x0: &[[f64; 2]]) -> (f64, f64) {
+/// Runs `case` with both methods at `cells` on 2 ranks; returns (gap, scale) of the points and
+/// the Lagrangian diagnostics.
+fn compare(tag: &str, case: &str, cells: &str, extra: &[&str], names: &[&str], x0: &[[f64; 2]]) -> (f64, f64, Diagnostics) {
     let set = format!("mesh.cells={cells}");
     let base = args(&["--set", &set], extra);
     let eul = Run::new(&format!("{tag}-eulerian-{cells}"), 2, &test_case(case), &base);
     let lag = Run::new(&format!("{tag}-lagrangian-{cells}"), 2, &test_case(case), &args(&base, LAG));
     eul.assert_success();
     lag.assert_success();
+    assert_eq!(lag.summary()["complete"], true);
     let (e, l) = (eul.diagnostics(), lag.diagnostics());
-    // the Lagrangian run's own bookkeeping: gravity's and the drive's work are all in the
-    // kinetic and elastic energy up to BDF2's dissipation; mass is exact
+    // the Lagrangian run's own bookkeeping: the work of gravity and drives is in the kinetic
+    // and elastic energy up to BDF2's dissipation (measured ≤ 0.4 %); mass is exact
     let (en, w) = (l.last("kinetic_energy") + l.last("elastic_energy"), l.last("external_work"));
     assert!((en - w).abs() < 0.02 * w.abs().max(1e-12), "{tag} {cells}: Lagrangian energy {en} vs work {w}");
     assert!(l.col("mass_drift").iter().all(|m| *m < 1e-12));
     let (g, s) = gap(&e, &l, names, x0);
-    eprintln!("[{tag} {cells}] Eulerian–Lagrangian gap {g:.3e} m, largest displacement {s:.3e} m, ratio {:.3}", g / s);
-    (g, s)
+    eprintln!("[{tag} {cells}] Eulerian–Lagrangian gap {g:.3e} m, largest displacement {s:.3e} m, ratio {:.4}", g / s);
+    (g, s, l)
 }
 
-/// The stretched, clamped bar of tests/cases/bar.yaml up to t = 0.3 s (λ₁ ≈ 1.06): the Eulerian
+/// The stretched, clamped bar of tests/cases/bar.yaml up to t = 0.2 s (λ₁ ≈ 1.04): the Eulerian
 /// material points follow the Lagrangian ones, and closer on the finer mesh.
-/// Measured (2 ranks): gap/displacement 0.0?? at 35×10 cells, 0.0?? at 70×20.
+/// Measured (2 ranks): gap/displacement 0.0?? at 28×5 cells (h = 0.04), 0.0?? at 55×10 (h = 0.02).
 #[test]
 fn bar_eulerian_points_converge_to_lagrangian() {
     let names = ["a", "b", "top", "bottom"];
     let x0 = [[0.3, 0.2], [0.6, 0.2], [0.45, 0.225], [0.45, 0.175]];
-    let extra = ["--set", "time.t_end=0.3"];
-    let (g1, s1) = compare("bar", "bar.yaml", "[35,10]", &extra, &names, &x0);
-    let (g2, s2) = compare("bar", "bar.yaml", "[70,20]", &extra, &names, &x0);
-    assert!(s1 > 0.03 && s2 > 0.03, "the bar was not stretched: {s1}, {s2}");
+    // a box just large enough for the stretched bar, to keep the Eulerian runs small
+    let extra = ["--set", "time.t_end=0.2", "--set", "domain={lower: [0.0, 0.1], upper: [1.1, 0.3]}"];
+    let (g1, s1, _) = compare("bar", "bar.yaml", "[28,5]", &extra, &names, &x0);
+    let (g2, s2, _) = compare("bar", "bar.yaml", "[55,10]", &extra, &names, &x0);
+    assert!(s1 > 0.02 && s2 > 0.02, "the bar was not stretched: {s1}, {s2}");
     assert!(g2 < 0.8 * g1, "the gap does not shrink under refinement: {g1:e} → {g2:e}");
     assert!(g2 < 0.05 * s2, "fine-mesh gap {g2:e} m above 5 % of the displacement {s2:e} m");
 }
 
+/// δ of formulation §9 (Euler–Bernoulli + Timoshenko, plane strain) for tests/cases/beam.yaml:
+/// L = 1, t = 0.12, G = 2e6, κ = 2e8, ρ = 1000, g = 9.81.
+fn beam_delta() -> f64 {
+    let (g, k, t) = (2.0e6f64, 2.0e8f64, 0.12f64);
+    let e = 9.0 * k * g / (3.0 * k + g);
+    let nu = (3.0 * k - 2.0 * g) / (2.0 * (3.0 * k + g));
+    let q = 1000.0 * 9.81 * t;
+    q / (384.0 * e / (1.0 - nu * nu) * t.powi(3) / 12.0) + q / (8.0 * 5.0 / 6.0 * g * t)
+}
+
 /// The clamped beam of tests/cases/beam.yaml under gravity up to its first maximum
 /// (t = 0.056 s): the Eulerian mid-span follows the Lagrangian one, and closer on the finer
-/// mesh (6 → 12 cells through the thickness).
-/// Measured (2 ranks): gap/deflection 0.0?? at 50×15 cells, 0.0?? at 100×30.
+/// mesh. The Lagrangian first maximum is 2δ (formulation §9) within 5 %.
+/// Measured (2 ranks): gap/deflection 0.0?? at 40×8 cells (4.8 through the thickness), 0.0?? at
+/// 80×16 (9.6).
 #[test]
 fn beam_eulerian_points_converge_to_lagrangian() {
     let names = ["mid"];
     let x0 = [[0.5, 0.15]];
-    let (g1, s1) = compare("beam", "beam.yaml", "[50,15]", &[], &names, &x0);
-    let (g2, s2) = compare("beam", "beam.yaml", "[100,30]", &[], &names, &x0);
+    // 0.04 m of background above and below the beam instead of 0.09 m: smaller Eulerian runs
+    let extra = ["--set", "domain={lower: [0.0, 0.05], upper: [1.0, 0.25]}"];
+    let (g1, s1, _) = compare("beam", "beam.yaml", "[40,8]", &extra, &names, &x0);
+    let (g2, s2, l) = compare("beam", "beam.yaml", "[80,16]", &extra, &names, &x0);
     assert!(s1 > 5e-3 && s2 > 5e-3, "the beam did not sag: {s1}, {s2}");
     assert!(g2 < 0.8 * g1, "the gap does not shrink under refinement: {g1:e} → {g2:e}");
     assert!(g2 < 0.1 * s2, "fine-mesh gap {g2:e} m above 10 % of the deflection {s2:e} m");
+    let peak = l.col("mid_y").iter().map(|v| 0.15 - v).fold(f64::NEG_INFINITY, f64::max);
+    let ratio = peak / (2.0 * beam_delta());
+    // measured 0.971 (50×6 Lagrangian cells), 0.974 (100×12)
+    eprintln!("[lagrangian beam] first maximum {peak:.4e} m = {ratio:.4} × 2δ");
+    assert!((ratio - 1.0).abs() < 0.05, "first maximum / 2δ = {ratio}");
 }
 
-/// The Lagrangian run is the same on 1 and 2 ranks to solver tolerance, and its beam sags to
-/// the clamped-beam deflection: first maximum 2δ (formulation §9) within 5 %.
+/// The Lagrangian run gives the same diagnostics on 1 and 2 ranks to solver tolerance.
 #[test]
-fn lagrangian_same_on_1_and_2_ranks_and_beam_deflection() {
-    let tight = ["-snes_rtol", "1e-12", "-snes_atol", "1e-13"];
-    let a = args(LAG, &tight);
-    let one = Run::new("lag-1", 1, &test_case("beam.yaml"), &a);
-    let two = Run::new("lag-2", 2, &test_case("beam.yaml"), &a);
+fn lagrangian_same_on_1_and_2_ranks() {
+    let a = args(LAG, &["--set", "time.t_end=0.3", "-snes_rtol", "1e-12", "-snes_atol", "1e-13"]);
+    let one = Run::new("lag-1", 1, &test_case("bar.yaml"), &a);
+    let two = Run::new("lag-2", 2, &test_case("bar.yaml"), &a);
     one.assert_success();
     two.assert_success();
     let (p, q) = (one.diagnostics(), two.diagnostics());
-    for col in ["t", "mid_x", "mid_y", "J_min", "J_max", "kinetic_energy", "elastic_energy", "external_work"] {
+    for col in ["t", "a_x", "b_x", "top_y", "bottom_y", "J_min", "J_max", "kinetic_energy", "elastic_energy", "external_work"] {
         let (x, y) = (p.col(col), q.col(col));
         assert_eq!(x.len(), y.len(), "{col}: step counts differ");
         for (i, (a, b)) in x.iter().zip(&y).enumerate() {
             assert!(close(*a, *b, 1e-7, 1e-10), "{col} at row {i}: {a} (1 rank) vs {b} (2 ranks)");
         }
     }
-    // δ of formulation §9 for L = 1, t = 0.12, G = 2e6, κ = 2e8, ρ = 1000 (tests/cases/beam.yaml)
-    let (g, k, t) = (2.0e6f64, 2.0e8f64, 0.12f64);
-    let e = 9.0 * k * g / (3.0 * k + g);
-    let nu = (3.0 * k - 2.0 * g) / (2.0 * (3.0 * k + g));
-    let q = 1000.0 * 9.81 * t;
-    let delta = q / (384.0 * e / (1.0 - nu * nu) * t.powi(3) / 12.0) + q / (8.0 * 5.0 / 6.0 * g * t);
-    let y = q_col(&p, "mid_y");
-    let peak = y.iter().map(|v| 0.15 - v).fold(f64::NEG_INFINITY, f64::max);
-    eprintln!("[lag beam] first maximum {peak:.4e} m, 2δ = {:.4e} m, ratio {:.4}", 2.0 * delta, peak / (2.0 * delta));
-    assert!((peak / (2.0 * delta) - 1.0).abs() < 0.05, "first maximum / 2δ = {}", peak / (2.0 * delta));
-}
-
-fn q_col(d: &Diagnostics, name: &str) -> Vec<f64> {
-    d.col(name)
 }
 
 /// Bad or unsupported input is a clear error (exit 2, one `error:` line naming the key), and
@@ -160,7 +165,7 @@ fn unsupported_scenes_are_rejected_and_output_dirs_differ() {
     assert_eq!(bad.code, Some(2));
     assert!(bad.error_lines().join("\n").contains("allowed: eulerian, lagrangian"), "{}", bad.dump());
     let check = |extra: &[&str]| {
-        let mut a = vec!["check", test_case("beam.yaml").to_str().unwrap().to_string()];
+        let mut a = vec!["check".to_string(), test_case("beam.yaml").to_str().unwrap().to_string()];
         a.extend(extra.iter().map(|s| s.to_string()));
         let a: Vec<&str> = a.iter().map(|s| s.as_str()).collect();
         run_direct(&a, &dir).stdout
