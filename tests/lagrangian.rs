@@ -85,15 +85,20 @@ fn compare(tag: &str, case: &str, cells: &str, extra: &[&str], names: &[&str], x
 
 /// The stretched, clamped bar of tests/cases/bar.yaml up to t = 0.2 s (λ₁ ≈ 1.04): the Eulerian
 /// material points follow the Lagrangian ones, and closer on the finer mesh.
-/// Measured (2 ranks): gap/displacement 0.0?? at 28×5 cells (h = 0.04), 0.0?? at 55×10 (h = 0.02).
+/// Measured: gap 8.30e-5 m = 0.30 % of the largest displacement (2.76e-2 m) at 30×8 cells
+/// (h = 0.04), 4.32e-5 m = 0.15 % at 60×16 (h = 0.02): first order in h, as the diffuse
+/// interface. Eulerian runs 49 s and 177 s, Lagrangian 5 s and 10 s (2 ranks, loaded machine).
 #[test]
 fn bar_eulerian_points_converge_to_lagrangian() {
     let names = ["a", "b", "top", "bottom"];
     let x0 = [[0.3, 0.2], [0.6, 0.2], [0.45, 0.225], [0.45, 0.175]];
-    // a box just large enough for the stretched bar, to keep the Eulerian runs small
-    let extra = ["--set", "time.t_end=0.2", "--set", "domain={lower: [0.0, 0.1], upper: [1.1, 0.3]}"];
-    let (g1, s1, _) = compare("bar", "bar.yaml", "[28,5]", &extra, &names, &x0);
-    let (g2, s2, _) = compare("bar", "bar.yaml", "[55,10]", &extra, &names, &x0);
+    // A smaller box than bar.yaml's, to keep the Eulerian runs small, but with 4 coarse cells
+    // between the bar and the walls it does not reach: with 1.5 cells (a box [0, 1.1] × [0.1,
+    // 0.3]) the no-slip walls catch the diffuse interface and hold the Eulerian bar (measured
+    // gap 40 % of the displacement at h = 0.04).
+    let extra = ["--set", "time.t_end=0.2", "--set", "domain={lower: [0.0, 0.05], upper: [1.2, 0.35]}"];
+    let (g1, s1, _) = compare("bar", "bar.yaml", "[30,8]", &extra, &names, &x0);
+    let (g2, s2, _) = compare("bar", "bar.yaml", "[60,16]", &extra, &names, &x0);
     assert!(s1 > 0.02 && s2 > 0.02, "the bar was not stretched: {s1}, {s2}");
     assert!(g2 < 0.8 * g1, "the gap does not shrink under refinement: {g1:e} → {g2:e}");
     assert!(g2 < 0.05 * s2, "fine-mesh gap {g2:e} m above 5 % of the displacement {s2:e} m");
@@ -112,16 +117,14 @@ fn beam_delta() -> f64 {
 /// The clamped beam of tests/cases/beam.yaml under gravity up to its first maximum
 /// (t = 0.056 s): the Eulerian mid-span follows the Lagrangian one, and closer on the finer
 /// mesh. The Lagrangian first maximum is 2δ (formulation §9) within 5 %.
-/// Measured (2 ranks): gap/deflection 0.0?? at 40×8 cells (4.8 through the thickness), 0.0?? at
-/// 80×16 (9.6).
+/// Measured (2 ranks): gap/deflection 0.0?? at 40×12 cells (4.8 through the thickness), 0.0?? at
+/// 80×24 (9.6).
 #[test]
 fn beam_eulerian_points_converge_to_lagrangian() {
     let names = ["mid"];
     let x0 = [[0.5, 0.15]];
-    // 0.04 m of background above and below the beam instead of 0.09 m: smaller Eulerian runs
-    let extra = ["--set", "domain={lower: [0.0, 0.05], upper: [1.0, 0.25]}"];
-    let (g1, s1, _) = compare("beam", "beam.yaml", "[40,8]", &extra, &names, &x0);
-    let (g2, s2, l) = compare("beam", "beam.yaml", "[80,16]", &extra, &names, &x0);
+    let (g1, s1, _) = compare("beam", "beam.yaml", "[40,12]", &[], &names, &x0);
+    let (g2, s2, l) = compare("beam", "beam.yaml", "[80,24]", &[], &names, &x0);
     assert!(s1 > 5e-3 && s2 > 5e-3, "the beam did not sag: {s1}, {s2}");
     assert!(g2 < 0.8 * g1, "the gap does not shrink under refinement: {g1:e} → {g2:e}");
     assert!(g2 < 0.1 * s2, "fine-mesh gap {g2:e} m above 10 % of the deflection {s2:e} m");
