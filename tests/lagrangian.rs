@@ -114,25 +114,40 @@ fn beam_delta() -> f64 {
     q / (384.0 * e / (1.0 - nu * nu) * t.powi(3) / 12.0) + q / (8.0 * 5.0 / 6.0 * g * t)
 }
 
-/// The clamped beam of tests/cases/beam.yaml under gravity up to its first maximum
-/// (t = 0.056 s): the Eulerian mid-span follows the Lagrangian one, and closer on the finer
-/// mesh. The Lagrangian first maximum is 2δ (formulation §9) within 5 %.
-/// Measured (2 ranks): gap/deflection 0.0?? at 40×12 cells (4.8 through the thickness), 0.0?? at
-/// 80×24 (9.6).
+/// The clamped beam of tests/cases/beam.yaml sagging under gravity, up to t = 0.03 s (the
+/// mid-span at about 0.6 of its first maximum, 2δ at t ≈ 0.05 s): the Eulerian mid-span follows
+/// the Lagrangian one, and closer on the finer mesh.
+/// Measured: gap 1.14e-4 m = 2.9 % of the deflection (3.85e-3 m) at 40×12 cells (4.8 through the
+/// thickness), 2.52e-5 m = 0.60 % at 80×24 (9.6). To the first maximum (t = 0.056) at 40×12 the
+/// gap is 7.6e-4 m = 12.5 % (the coarse Eulerian beam is too stiff: first maximum 0.92 × 2δ at
+/// 50×15). The fine Eulerian run takes small steps (dt ≈ 5e-5 s): about 300 s on 2 ranks on
+/// the loaded development machine (the coarse one 60–250 s), the Lagrangian runs 5–10 s.
 #[test]
 fn beam_eulerian_points_converge_to_lagrangian() {
     let names = ["mid"];
     let x0 = [[0.5, 0.15]];
-    let (g1, s1, _) = compare("beam", "beam.yaml", "[40,12]", &[], &names, &x0);
-    let (g2, s2, l) = compare("beam", "beam.yaml", "[80,24]", &[], &names, &x0);
-    assert!(s1 > 5e-3 && s2 > 5e-3, "the beam did not sag: {s1}, {s2}");
-    assert!(g2 < 0.8 * g1, "the gap does not shrink under refinement: {g1:e} → {g2:e}");
-    assert!(g2 < 0.1 * s2, "fine-mesh gap {g2:e} m above 10 % of the deflection {s2:e} m");
+    let extra = ["--set", "time.t_end=0.03"];
+    let (g1, s1, _) = compare("beam", "beam.yaml", "[40,12]", &extra, &names, &x0);
+    let (g2, s2, _) = compare("beam", "beam.yaml", "[80,24]", &extra, &names, &x0);
+    assert!(s1 > 3e-3 && s2 > 3e-3, "the beam did not sag: {s1}, {s2}");
+    assert!(g2 < 0.5 * g1, "the gap does not shrink under refinement: {g1:e} → {g2:e}");
+    assert!(g2 < 0.02 * s2, "fine-mesh gap {g2:e} m above 2 % of the deflection {s2:e} m");
+}
+
+/// The Lagrangian beam (no diffuse interface) reaches 2δ (formulation §9) within 5 % at its
+/// first maximum. Measured 0.971 × 2δ at 50×15 (50×6 Lagrangian cells), 0.974 at 100×30
+/// (100×12); 5–25 s.
+#[test]
+fn lagrangian_beam_first_maximum_is_twice_the_static_deflection() {
+    let run = Run::new("lag-beam", 2, &test_case("beam.yaml"), &args(LAG, &["--set", "mesh.cells=[50,15]"]));
+    run.assert_success();
+    let l = run.diagnostics();
     let peak = l.col("mid_y").iter().map(|v| 0.15 - v).fold(f64::NEG_INFINITY, f64::max);
     let ratio = peak / (2.0 * beam_delta());
-    // measured 0.971 (50×6 Lagrangian cells), 0.974 (100×12)
     eprintln!("[lagrangian beam] first maximum {peak:.4e} m = {ratio:.4} × 2δ");
     assert!((ratio - 1.0).abs() < 0.05, "first maximum / 2δ = {ratio}");
+    let (en, w) = (l.last("kinetic_energy") + l.last("elastic_energy"), l.last("external_work"));
+    assert!((en - w).abs() < 0.01 * w, "energy {en} vs work of gravity {w}");
 }
 
 /// The Lagrangian run gives the same diagnostics on 1 and 2 ranks to solver tolerance.
