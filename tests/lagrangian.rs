@@ -36,8 +36,9 @@ fn lagrangian_jacobian_matches_finite_differences() {
         let errs = jacobian_errors(&text);
         assert!(errs.len() >= 2, "expected a Jacobian test per Newton iterate:\n{}", run.proc.dump());
         let worst = errs.iter().cloned().fold(0.0, f64::max);
-        // measured ≤ 2e-8 (forward differences; the element Jacobians agree with central
-        // differences to 1e-9 in the unit tests)
+        // measured ≤ 4.7e-7 (bar) and 3.2e-7 (beam, full integration): the noise of PETSc's
+        // forward differences; the element Jacobians pass central differences at 1e-7 in the
+        // unit tests (src/lagrangian/terms.rs)
         assert!(worst < 1e-6, "{name}: ||J - Jfd||/||J|| = {worst:e}");
     }
 }

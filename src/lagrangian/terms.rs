@@ -227,7 +227,7 @@ mod tests {
             for (name, t) in terms.iter().map(|(n, t)| (*n, vec![t.as_ref()])).chain([("all", all)]) {
                 for seed in [3, 17, 29] {
                     let err = max_jacobian_error(kind, &xe, &t, COUNT, &state(&xe, seed), &state(&xe, seed + 100), 150.0, 0.1);
-                    // measured ≤ 3e-9 (central differences)
+                    // the threshold of the Eulerian terms' check (src/solid.rs)
                     assert!(err < 1e-7, "{name} on {kind:?}, seed {seed}: Jacobian error {err}");
                 }
             }
