@@ -26,3 +26,4 @@ pub mod scene;
 pub mod fuzz;
 pub mod mms;
 pub mod stabilization;
+pub mod lagrangian;
