@@ -28,6 +28,8 @@ pub struct Cli {
 pub enum Command {
     /// Validate a case and print it fully resolved (defaults filled in), without running.
     Check(CaseArgs),
+    /// Convergence / work–precision study: ladders of runs, errors, orders (see `study --help`).
+    Study(crate::study::StudyArgs),
 }
 
 #[derive(Args, Debug, Clone)]
@@ -127,6 +129,9 @@ pub fn main(args: Vec<String>) -> i32 {
         // PT-Scotch can deadlock in DMPlexDistribute with its own threads.
         std::env::set_var("SCOTCH_PTHREAD_NUMBER", "1");
     }
+    if args.get(1).map(String::as_str) == Some("study") {
+        return crate::study::main(&args);
+    }
     let (mine, petsc_args) = split_args(&args);
     let cli = match Cli::try_parse_from(&mine) {
         Ok(c) => c,
@@ -136,6 +141,9 @@ pub fn main(args: Vec<String>) -> i32 {
             return code;
         }
     };
+    if let Some(Command::Study(_)) = cli.command {
+        unreachable!("`study` is dispatched before the argument split");
+    }
     if let Some(Command::Check(c)) = cli.command {
         let opts = RunOptions { case_path: c.case, sets: c.sets, ..Default::default() };
         return match load_case(&opts) {

@@ -15,6 +15,7 @@ pub mod cli;
 pub mod diagnostics;
 pub mod error;
 pub mod run;
+pub mod study;
 
 pub use error::Error;
 pub use run::{run, RunOptions, RunReport};
