@@ -737,7 +737,7 @@ fn run_study(a: &StudyArgs) -> Result<i32, Failure> {
         if !columns.contains(&q.column) {
             let allowed: Vec<&str> = columns.iter().map(String::as_str).collect();
             let hint = case::suggest(&q.column, &allowed).map(|h| format!("did you mean `{h}`? ")).unwrap_or_default();
-            return Err(input(format!("quantity `{}`: `{}` is not a diagnostics.csv column of this case; {hint}allowed: {}", q.label(), q.column, allowed.join(", "))));
+            return Err(input(format!("quantity `{}`: not a diagnostics.csv column of this case; {hint}allowed: {}", q.column, allowed.join(", "))));
         }
     }
     let ref_diag = match &study.reference {
