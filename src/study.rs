@@ -908,6 +908,12 @@ fn run_one(study: &Study, exe: &Path, dir: &Path, sets: &[String], k: usize, h: 
                 Err(e) => break Err(format!("waiting for the run: {e}")),
             }
             if study.timeout_s.is_some_and(|t| t0.elapsed().as_secs_f64() > t) {
+                // SIGTERM first, so that mpirun can stop its ranks; SIGKILL after 5 s.
+                let _ = Command::new("kill").arg("-TERM").arg(child.id().to_string()).status();
+                let grace = Instant::now();
+                while grace.elapsed() < Duration::from_secs(5) && matches!(child.try_wait(), Ok(None)) {
+                    std::thread::sleep(Duration::from_millis(50));
+                }
                 let _ = child.kill();
                 let _ = child.wait();
                 break Err(format!("timed out after {} s (--timeout)", study.timeout_s.unwrap_or(0.0)));
