@@ -390,6 +390,75 @@ mod tests {
         assert_eq!(crc32(b"IEND"), 0xAE42_6082);
     }
 
+    /// A DEFLATE decoder for one fixed-Huffman block (what [`deflate_fixed`] writes).
+    fn inflate_fixed(z: &[u8]) -> Vec<u8> {
+        let mut pos = 0usize;
+        let mut bit = || {
+            let b = (z[pos / 8] >> (pos % 8)) & 1;
+            pos += 1;
+            b as u32
+        };
+        let mut bits = |n: u32, bit: &mut dyn FnMut() -> u32| (0..n).fold(0, |acc, i| acc | (bit() << i));
+        assert_eq!(bit(), 1, "final block");
+        assert_eq!(bits(2, &mut bit), 1, "fixed Huffman");
+        let mut out: Vec<u8> = Vec::new();
+        loop {
+            let mut code = 0u32;
+            for _ in 0..7 {
+                code = (code << 1) | bit();
+            }
+            let sym = if code <= 0x17 {
+                256 + code
+            } else {
+                code = (code << 1) | bit();
+                if (0x30..=0xBF).contains(&code) {
+                    code - 0x30
+                } else if (0xC0..=0xC7).contains(&code) {
+                    280 + code - 0xC0
+                } else {
+                    code = (code << 1) | bit();
+                    assert!((0x190..=0x1FF).contains(&code), "bad code {code:#x}");
+                    144 + code - 0x190
+                }
+            };
+            match sym {
+                0..=255 => out.push(sym as u8),
+                256 => return out,
+                _ => {
+                    let li = (sym - 257) as usize;
+                    let len = LEN_BASE[li] as usize + bits(LEN_EXTRA[li] as u32, &mut bit) as usize;
+                    let mut dc = 0u32;
+                    for _ in 0..5 {
+                        dc = (dc << 1) | bit();
+                    }
+                    let di = dc as usize;
+                    let dist = DIST_BASE[di] as usize + bits(DIST_EXTRA[di] as u32, &mut bit) as usize;
+                    for _ in 0..len {
+                        out.push(out[out.len() - dist]);
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn deflate_round_trips() {
+        // literals of every value, runs of every length up to > 258, row repeats
+        let mut data: Vec<u8> = (0..=255u8).collect();
+        let mut x = 12345u32;
+        for run in 1..300usize {
+            x = x.wrapping_mul(1103515245).wrapping_add(12345);
+            let v = (x >> 16) as u8;
+            data.extend(std::iter::repeat(v).take(run * 3));
+            data.extend_from_slice(&[v, v.wrapping_add(1), 7]);
+        }
+        let row: Vec<u8> = data[..1000].to_vec();
+        data.extend_from_slice(&row);
+        assert_eq!(inflate_fixed(&deflate_fixed(&data, &[3, 1000])), data);
+        assert_eq!(inflate_fixed(&deflate_fixed(&[], &[3])), Vec::<u8>::new());
+        assert_eq!(adler32(b"Wikipedia"), 0x11E6_0398);
+    }
+
     #[test]
     fn plot_is_a_png() {
         let c = vec![Curve { label: "refine: phase_volume_final".into(), points: vec![(0.5, 1e-2), (1.0, 3e-3), (4.0, 7e-4)] }];
@@ -397,5 +466,11 @@ mod tests {
         assert_eq!(&p[..8], b"\x89PNG\r\n\x1a\n");
         assert_eq!(&p[12..16], b"IHDR");
         assert!(p.len() < W * H / 4, "{} bytes", p.len());
+        // the image data inflates to the filtered rows
+        let n = u32::from_be_bytes(p[33..37].try_into().unwrap()) as usize;
+        assert_eq!(&p[37..41], b"IDAT");
+        let raw = inflate_fixed(&p[43..41 + n - 4]);
+        assert_eq!(raw.len(), (W * 3 + 1) * H);
+        assert_eq!(adler32(&raw).to_be_bytes(), p[41 + n - 4..41 + n]);
     }
 }
