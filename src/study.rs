@@ -29,7 +29,8 @@ pub struct StudyArgs {
     pub case: Option<PathBuf>,
     /// A ladder: `[NAME:]KEY[+KEY...]=V1,V2,...` (values are YAML, coarse to fine, split at
     /// commas outside brackets). Shorthand keys: refine, cells, dt, rtol, atol,
-    /// tol (= time.rtol+time.atol), width_cells. Repeatable.
+    /// tol (= time.rtol+time.atol), width_cells; cells values may be multiples of the case's
+    /// cells: cells=x1,x2,x4. Repeatable.
     #[arg(long = "ladder", value_name = "[NAME:]KEY=V1,V2,...")]
     pub ladders: Vec<String>,
     /// A quantity: `COLUMN[:STAT|@T][=EXACT]`, STAT one of final (default), initial, max, min,
@@ -519,7 +520,7 @@ impl Study {
                 "reference" => self.reference = Reference::parse(as_str(file, "reference", v)?),
                 "mpirun" => self.mpirun = Some(as_str(file, "mpirun", v)?.split_whitespace().map(String::from).collect()),
                 "ranks" => {
-                    self.ranks = v.as_u64().filter(|&n| n >= 1 && n <= 1 << 20).ok_or_else(|| ferr(file, "ranks", format!("`{}` is not allowed; must be a whole number >= 1", yaml_text(v))))? as u32
+                    self.ranks = v.as_u64().filter(|n| (1..=1 << 20).contains(n)).ok_or_else(|| ferr(file, "ranks", format!("`{}` is not allowed; must be a whole number >= 1", yaml_text(v))))? as u32
                 }
                 "timeout_s" => {
                     self.timeout_s = Some(v.as_f64().filter(|t| t.is_finite() && *t > 0.0).ok_or_else(|| ferr(file, "timeout_s", format!("`{}` is not allowed; must be a number of seconds > 0", yaml_text(v))))?)
@@ -727,10 +728,24 @@ fn plan(study: &Study, l: &Ladder) -> Result<Vec<(Vec<String>, Case)>, Failure> 
 }
 
 fn run_study(a: &StudyArgs) -> Result<i32, Failure> {
-    let study = Study::from_args(a).map_err(input)?;
+    let mut study = Study::from_args(a).map_err(input)?;
     // Validate everything before running anything: every run's case, the quantities' columns,
     // the reference directory.
     let base = case::load(&study.case, &study.sets).map_err(|e| input(e.to_string()))?;
+    // `mesh.cells` values `xF`: F times the base case's cells (rounded).
+    for l in &mut study.ladders {
+        if l.keys.iter().all(|k| k == "mesh.cells") {
+            for v in &mut l.values {
+                if let Some(f) = v.strip_prefix('x') {
+                    let f: f64 = f.parse().ok().filter(|f: &f64| f.is_finite() && *f > 0.0).ok_or_else(|| {
+                        input(format!("ladder `{}`: value `{v}` is not allowed; mesh.cells values are [nx, ny] or xF, a factor F > 0 of the case's cells {:?}", l.name, base.mesh.cells))
+                    })?;
+                    let c = base.mesh.cells.map(|n| ((n as f64 * f).round() as u64).max(1));
+                    *v = format!("[{}, {}]", c[0], c[1]);
+                }
+            }
+        }
+    }
     let plans: Vec<_> = study.ladders.iter().map(|l| plan(&study, l)).collect::<Result<_, _>>()?;
     let columns = diagnostics_columns(&base);
     for q in &study.quantities {
@@ -798,8 +813,8 @@ fn run_study(a: &StudyArgs) -> Result<i32, Failure> {
         }
         // errors
         let last = recs.len() - 1;
-        for qi in 0..study.quantities.len() {
-            let reference = match ref_values[qi] {
+        for (qi, given) in ref_values.iter().enumerate() {
+            let reference = match *given {
                 Some(r) => Some(r),
                 None => if recs[last].ok { recs[last].values[qi].clone().ok() } else { None },
             };
@@ -933,7 +948,7 @@ fn run_one(study: &Study, exe: &Path, dir: &Path, sets: &[String], k: usize, h: 
     } else {
         rec.wall_s = rec.elapsed_s;
     }
-    let last_error = || std::fs::read_to_string(&log_path).ok().and_then(|t| t.lines().filter(|l| l.starts_with("error:")).last().map(|l| l.trim_start_matches("error:").trim().to_string()));
+    let last_error = || std::fs::read_to_string(&log_path).ok().and_then(|t| t.lines().rfind(|l| l.starts_with("error:")).map(|l| l.trim_start_matches("error:").trim().to_string()));
     match status {
         Err(e) => rec.reason = e,
         Ok(st) => {

@@ -167,6 +167,7 @@ fn bad_input_is_rejected_before_any_run() {
     let c = case.as_str();
     bad("study-bad-ladder-key", &["--case", c, "--ladder", "mesh.refien=0,1", "--quantity", "phase_volume"], None, &["ladder `refien`", "mesh.refien", "did you mean `refine`?"]);
     bad("study-bad-ladder-value", &["--case", c, "--ladder", "refine=0,9", "--quantity", "phase_volume"], None, &["mesh.refine", "9"]);
+    bad("study-bad-cells-factor", &["--case", c, "--ladder", "cells=x1,xq", "--quantity", "phase_volume"], None, &["ladder `cells`", "`xq`", "factor"]);
     bad("study-one-value", &["--case", c, "--ladder", "refine=1", "--quantity", "phase_volume"], None, &["at least 2"]);
     bad("study-bad-column", &["--case", c, "--ladder", "refine=0,1", "--quantity", "phase_volum"], None, &["quantity `phase_volum`:", "did you mean `phase_volume`?", "xi_error_max"]);
     bad("study-bad-stat", &["--case", c, "--ladder", "refine=0,1", "--quantity", "phase_volume:maxx"], None, &["`maxx`", "did you mean `max`?", "first_max"]);

@@ -398,7 +398,7 @@ mod tests {
             pos += 1;
             b as u32
         };
-        let mut bits = |n: u32, bit: &mut dyn FnMut() -> u32| (0..n).fold(0, |acc, i| acc | (bit() << i));
+        let bits = |n: u32, bit: &mut dyn FnMut() -> u32| (0..n).fold(0, |acc, i| acc | (bit() << i));
         assert_eq!(bit(), 1, "final block");
         assert_eq!(bits(2, &mut bit), 1, "fixed Huffman");
         let mut out: Vec<u8> = Vec::new();
