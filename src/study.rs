@@ -621,7 +621,8 @@ fn quantity_from_yaml(file: &Path, i: usize, v: &Value) -> Result<Quantity, Stri
     Ok(Quantity { column: q.column, stat, exact })
 }
 
-/// The diagnostics.csv columns a run of `case` writes (see `run.rs`).
+/// The diagnostics.csv columns a run of `case` writes (see `run.rs`; keep the two in step: a
+/// study warns when a run's header differs, and tests/study.rs fails on that warning).
 pub fn diagnostics_columns(case: &Case) -> Vec<String> {
     let mut c: Vec<String> = ["step", "t", "dt", "snes_its", "ksp_its", "phi_min", "phi_max"].iter().map(|s| s.to_string()).collect();
     if case.is_mechanics() {
@@ -973,10 +974,11 @@ fn run_one(study: &Study, exe: &Path, dir: &Path, sets: &[String], k: usize, h: 
 fn measure(mut rec: RunRecord, qs: &[Quantity], known: &[String]) -> RunRecord {
     let diag = Diagnostics::read(&rec.dir.join("diagnostics.csv"));
     if let Ok(d) = &diag {
-        for c in known {
-            if !d.header.contains(c) {
-                eprintln!("warning: {}: diagnostics.csv has no column `{c}`", rec.dir.display());
-            }
+        // `diagnostics_columns` must list exactly what run.rs writes (tests/study.rs checks)
+        let missing: Vec<&String> = known.iter().filter(|c| !d.header.contains(c)).collect();
+        let extra: Vec<&String> = d.header.iter().filter(|c| !known.contains(c)).collect();
+        if !missing.is_empty() || !extra.is_empty() {
+            eprintln!("warning: {}: diagnostics.csv columns differ from study::diagnostics_columns (missing {missing:?}, extra {extra:?}); update src/study.rs", rec.dir.display());
         }
     }
     rec.values = qs

@@ -55,6 +55,7 @@ fn refinement_ladder_converges_at_second_order() {
     let p = run_direct(&args, &dir);
     eprintln!("{}", p.stdout);
     assert_eq!(p.code, Some(0), "{}", p.dump());
+    assert!(!p.stderr.contains("warning:"), "no warnings (a column list out of date?): {}", p.dump());
     for f in ["study.csv", "study.md", "study.png"] {
         assert!(out.join(f).is_file(), "no {f}: {}", p.dump());
     }
