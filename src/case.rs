@@ -215,7 +215,8 @@ pub struct Case {
     #[serde(default)]
     pub phase_field: PhaseField,
     /// Stabilization of the φ and ξ transport equations (formulation §6), both problems:
-    /// `supg` (default) or `none` (plain Galerkin). Optional.
+    /// `supg` or `none` (plain Galerkin). Default: `supg` for the transport problem, `none` for
+    /// the solid-mechanics problem. Optional.
     #[serde(default)]
     pub stabilization: Stabilization,
     /// The prescribed velocity field: given for the transport problem, absent (or null) for
@@ -738,13 +739,16 @@ pub enum BackgroundMap {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Stabilization {
-    /// `supg` (default, both problems): test functions `w + τ v·∇w` on the strong transport
-    /// residuals, `τ = ((2/t_end)² + (2|v|/h)² + (4 L ε²/h²)²)^{-1/2}`. Transport has no physical
-    /// diffusion, so plain Galerkin rings at any resolved speed; SUPG vanishes at rest and
-    /// fades where the Allen–Cahn diffusion dominates.
+    /// `supg` (default of the transport problem): test functions `w + τ v·∇w` on the strong
+    /// transport residuals, `τ = ((2/t_end)² + (2|v|/h)² + (4 L ε²/h²)²)^{-1/2}`. Transport has
+    /// no physical diffusion, so plain Galerkin rings with a sharp profile (a 1-cell disc carried
+    /// once around: φ ∈ [−0.343, 1.071] without, [−0.023, 1.028] with); SUPG vanishes at rest
+    /// and fades where the Allen–Cahn diffusion dominates.
     #[default]
     Supg,
-    /// `none`: plain Galerkin (the paper's scheme).
+    /// `none` (default of the solid-mechanics problem): plain Galerkin, the paper's scheme. In
+    /// the measured solid scenes φ stayed within [−0.05, 1.05] without SUPG, and the solid mass
+    /// drifted less (disc 1.6e-3 vs 2.5e-3; a disc carried at 1 m/s 4e-3 vs 2e-2).
     None,
 }
 
@@ -2017,6 +2021,13 @@ fn check_problem(root: &Mapping) -> Result<(), CaseError> {
 /// `points` and `solver`. Leaves anything of the wrong type alone (deserialisation reports it).
 fn fill_dependent_defaults(root: &mut Mapping, default_name: &str) {
     let mechanics = missing_or_null(root, "velocity") && root.contains_key("material");
+    if missing_or_null(root, "stabilization") {
+        // SUPG where it is needed: the transport problem carries sharp profiles at any speed;
+        // in the measured solid scenes plain Galerkin stayed in bounds and conserved mass better
+        // (see the `Stabilization` docs), and SUPG stiffened the background cushion of the ball.
+        let s = if mechanics { "none" } else { "supg" };
+        root.insert("stabilization".into(), s.into());
+    }
     if mechanics {
         for (section, empty) in [
             ("background", Value::Mapping(Mapping::new())),
@@ -3995,15 +4006,17 @@ time: {t_end: 2, dt: 0.01}
 
     #[test]
     fn stabilization_key_in_both_problems() {
-        // default supg in both problems, written in the resolved case, `none` accepted in both
-        for text in [VALID, MECH_MINIMAL] {
+        // default supg for transport, none for mechanics, written in the resolved case; both
+        // values accepted in both problems
+        for (text, default, other) in [(VALID, "supg", "none"), (MECH_MINIMAL, "none", "supg")] {
             let c = parse(text, "t", &[]).unwrap();
-            assert_eq!(c.stabilization, Stabilization::Supg);
-            assert!(c.to_yaml().contains("\nstabilization: supg\n"), "{}", c.to_yaml());
-            let c = parse(text, "t", &s(&["stabilization=none"])).unwrap();
-            assert_eq!(c.stabilization, Stabilization::None);
-            assert_eq!(parse(&c.to_yaml(), "t", &[]).unwrap(), c);
+            assert!(c.to_yaml().contains(&format!("\nstabilization: {default}\n")), "{}", c.to_yaml());
+            let c2 = parse(text, "t", &s(&[&format!("stabilization={other}")])).unwrap();
+            assert_ne!(c2.stabilization, c.stabilization);
+            assert_eq!(parse(&c2.to_yaml(), "t", &[]).unwrap(), c2);
         }
+        assert_eq!(parse(VALID, "t", &[]).unwrap().stabilization, Stabilization::Supg);
+        assert_eq!(parse(MECH_MINIMAL, "t", &[]).unwrap().stabilization, Stabilization::None);
         assert_eq!(
             err(VALID, &["stabilization=sugp"]),
             "stabilization: unknown value `sugp`; did you mean `supg`? allowed: supg, none"

@@ -21,8 +21,9 @@ struct Measured {
     j: (f64, f64),
     j_dev: f64,
     mass_drift: f64,
-    /// max over steps of (E(t) − E(0) − W(t)) / max_{τ≤t} W(τ): energy created, relative to the
-    /// energy put in so far.
+    /// max over steps of (E(t) − E(0) − W(t)) / max_τ |W(τ)|: energy created, relative to the
+    /// largest energy put in during the run (early steps, where W is still tiny, would otherwise
+    /// compare round-off with round-off).
     energy_excess: f64,
     t_final: f64,
 }
@@ -40,14 +41,9 @@ fn measure(r: &Run) -> Measured {
         assert!(d.col(c).iter().all(|v| v.is_finite()), "[{}] column {c} has a non-finite value", r.out.display());
     }
     let (e, w) = (d.col("total_energy"), d.col("external_work"));
-    let mut w_max: f64 = 0.0;
-    let mut excess: f64 = 0.0;
-    for k in 0..e.len() {
-        w_max = w_max.max(w[k].abs());
-        if w_max > 0.0 {
-            excess = excess.max((e[k] - e[0] - w[k]) / w_max);
-        }
-    }
+    let w_max = w.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    assert!(w_max > 0.0, "[{}] no energy was put in", r.out.display());
+    let excess = (0..e.len()).map(|k| (e[k] - e[0] - w[k]) / w_max).fold(f64::NEG_INFINITY, f64::max);
     Measured {
         phi: (min(&d.col("phi_min")), max(&d.col("phi_max"))),
         j: (min(&d.col("J_min")), max(&d.col("J_max"))),
@@ -96,4 +92,72 @@ fn assert_stable(name: &str, case: &str, b: &Bounds) -> Measured {
     let (m, v) = hard(name, case, &[], b);
     assert!(v.is_empty(), "[{name}] {v:?}\n{m:?}");
     m
+}
+
+/// The stretch-and-release disc pulled ten times faster than the paper (1 m/s). Measured (2
+/// ranks): φ ∈ [0, 0.998], J ∈ [0.9945, 1.031], mass drift 1.5e-3, energy excess 0.12 %.
+#[test]
+fn fast_stretch() {
+    assert_stable("hard-fast", "hard_fast_stretch.yaml", &Bounds { j_dev: 0.05, mass_drift: 0.01 });
+}
+
+/// Negative control of the background viscosity, which stabilizes the interface layer sheared
+/// by the background flow: the same fast stretch with μ_b = 1e-3 Pa·s instead of 1 Pa·s folds
+/// the map at the interface (measured at t = 0.048 s) and cannot complete.
+#[test]
+fn fast_stretch_without_background_viscosity_fails() {
+    let b = Bounds { j_dev: 0.05, mass_drift: 0.01 };
+    let r = Run::new("hard-fast-mu", 2, &test_case("hard_fast_stretch.yaml"), &["--set", "background.viscosity=1e-3"]);
+    let m = measure(&r);
+    let v = violations(&r, &m, &b);
+    assert!(v.iter().any(|s| s.starts_with("did not complete")), "μ_b = 1e-3 should break the fast stretch: {m:?} {v:?}");
+    assert!(r.summary()["reason"].as_str().unwrap().contains("det ∇ξ"), "{}", r.summary()["reason"]);
+}
+
+/// A bar pulled from both ends to λ ≥ 2.5. NOT YET STABLE, so ignored (issue 5 stays open):
+/// measured with plain Galerkin, λ = 2.44 at t = 1.24 s, then the map folds at the interface
+/// (φ ∈ [−0.11, 1.075], mass drift 2.7 %); with SUPG, λ = 2.61 at t = 1.40 s, then the same
+/// (φ up to 1.10). Run with `cargo test --release --test hard -- --ignored`.
+#[test]
+#[ignore]
+fn big_stretch() {
+    let m = assert_stable("hard-big", "hard_big_stretch.yaml", &Bounds { j_dev: 0.05, mass_drift: 0.02 });
+    assert!(m.t_final >= 1.6 - 1e-9);
+}
+
+/// The test-size ball dropped from twice the height (gap 0.3 m below it). NOT YET STABLE, so
+/// ignored (issue 3 and 5 stay open): already from a gap of 0.15 m (32², plain Galerkin) the
+/// ball bounces off the compressed background between it and the wall; the "elastic energy" of
+/// that cushion reaches 2.9× the work of gravity (energy excess 194 %) and the mass drifts by
+/// 1.7 % while it is squeezed. With SUPG (gap 0.1 m) it rebounds above its start (excess 84 %).
+#[test]
+#[ignore]
+fn ball_from_twice_the_height() {
+    assert_stable("hard-ball", "hard_ball_high.yaml", &Bounds { j_dev: 0.02, mass_drift: 0.01 });
+}
+
+/// κ/G = 1e4: J stays within 0.5 % of 1 in the solid.
+#[test]
+fn nearly_incompressible() {
+    assert_stable("hard-incompressible", "hard_incompressible.yaml", &Bounds { j_dev: 0.005, mass_drift: 0.01 });
+}
+
+/// The clamped beam with 3 cells through its thickness.
+#[test]
+fn thin_beam() {
+    assert_stable("hard-thin-beam", "hard_thin_beam.yaml", &Bounds { j_dev: 0.02, mass_drift: 0.01 });
+}
+
+/// About ten periods of the released disc on a coarse mesh.
+#[test]
+fn long_run() {
+    assert_stable("hard-long", "hard_long.yaml", &Bounds { j_dev: 0.02, mass_drift: 0.01 });
+}
+
+/// The paper's Allen–Cahn relaxation with its unresolved ε = 1e-4 m (h = 0.031 m). With L = 1
+/// the double well acts on a 1 s time scale, so over this scene it barely sharpens the
+/// interface: measured φ ∈ [0, 0.999] with or without SUPG, mass drift 5e-3, excess 0.4 %.
+#[test]
+fn unresolved_epsilon() {
+    assert_stable("hard-epsilon", "hard_epsilon.yaml", &Bounds { j_dev: 0.02, mass_drift: 0.02 });
 }

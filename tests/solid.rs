@@ -163,3 +163,30 @@ fn released_disc_oscillates_about_its_initial_shape() {
     assert!(elast >= 0.9 * e0, "energy decayed too fast: {elast} from {e0}");
     assert!(d.col("mass_drift").iter().all(|m| *m < 1e-2));
 }
+
+/// The ball bounces (issue 3): its centre's vertical velocity changes sign after contact, the
+/// solid mass drift stays below 1 % and `J_dev_max` below 2 % (κ/G = 100). NOT YET MET, so
+/// ignored (issue 3 stays open). Measured on tests/cases/ball.yaml (1 rank, plain Galerkin):
+/// the centre falls from 0.300 to 0.160 m and comes back to 0.290 m (the velocity changes sign),
+/// J_dev_max 0.35 %, but the mass drifts by 1.71 % while the ball is squeezed against the wall
+/// (it returns to 0.01 % after the bounce): the no-slip wall nodes keep φ = 0, so the solid never
+/// reaches them, and the compressed background between ball and wall acts as a cushion whose
+/// elastic energy is counted (E reaches 2.9× the work of gravity). Run with
+/// `cargo test --release --test solid -- --ignored`.
+#[test]
+#[ignore]
+fn ball_bounces_and_keeps_its_mass() {
+    let r = Run::new("ball", 1, &test_case("ball.yaml"), &[]);
+    r.assert_success();
+    let d = r.diagnostics();
+    let (t, y) = (d.col("t"), d.col("center_y"));
+    let k_low = (0..y.len()).min_by(|&a, &b| y[a].total_cmp(&y[b])).unwrap();
+    assert!(k_low > 0 && k_low + 1 < y.len(), "no lowest point inside the run");
+    let v_before = (y[k_low] - y[k_low / 2]) / (t[k_low] - t[k_low / 2]);
+    let v_after = (y[y.len() - 1] - y[k_low]) / (t[t.len() - 1] - t[k_low]);
+    assert!(v_before < 0.0 && v_after > 0.0, "the centre's velocity must change sign: {v_before} then {v_after}");
+    let drift = d.col("mass_drift").into_iter().fold(0.0f64, f64::max);
+    let jdev = d.col("J_dev_max").into_iter().fold(0.0f64, f64::max);
+    assert!(jdev < 0.02, "J_dev_max {jdev}");
+    assert!(drift < 0.01, "mass drift {drift}");
+}

@@ -1,5 +1,7 @@
 # Hard scene (tests/hard.rs): a bar pulled from both ends to three times its length (λ = 3 in
-# its middle at 1.6 s; λ ≥ 2.5 from about 1.2 s), far past the paper's stretches.
+# its middle at 1.6 s; λ ≥ 2.5 from about 1.2 s), far past the paper's stretches. The drives'
+# relaxation time is 10x shorter than the default h/c_p: at the default, the stretched bar's
+# tension makes the small driven ends slip (λ = 1.6 at 1.6 s).
 name: hard-big-stretch
 domain: {lower: [0.0, 0.0], upper: [2.0, 0.6]}
 mesh: {cells: [60, 18]}
@@ -11,8 +13,10 @@ background: {viscosity: 1.0}
 drives:
   - region: {lower: [0.7, 0.1], upper: [0.82, 0.5]}
     velocity: [-0.25, 0.0]
+    relaxation_time: 1.0e-4
   - region: {lower: [1.18, 0.1], upper: [1.3, 0.5]}
     velocity: [0.25, 0.0]
+    relaxation_time: 1.0e-4
 points:
   - {name: left, at: [0.8, 0.3]}
   - {name: right, at: [1.2, 0.3]}

@@ -16,4 +16,7 @@ drives:
     velocity: [0.0, -3.0]
 time: {t_end: 0.3, dt: 1.0e-3, dt_min: 1.0e-5}
 output: {fields: true, interval: 0.05}
+# Plain Galerkin transport: with SUPG (the default) the same tear completes, so this case pins
+# the scheme under which it is known to fail.
+stabilization: none
 petsc: {pc_type: lu}
