@@ -330,9 +330,12 @@ fn option_error(case: &Case, e: petsc::PetscError) -> Error {
 /// at PetscFinalize) are not judged here.
 fn unused_options(case: &Case) -> Result<Vec<String>, Error> {
     // Families read after set-up: solver packages' options at MatGetFactor, sub-solvers at
-    // PCSetUp, viewers at the end of a solve, and PETSc's own at PetscFinalize.
-    const LATE_PREFIXES: [&str; 12] =
-        ["mat_mumps_", "mat_superlu", "mat_umfpack_", "mat_cholmod_", "mat_klu_", "mat_strumpack_", "sub_", "fieldsplit_", "mg_levels_", "mg_coarse_", "redundant_", "options_"];
+    // PCSetUp, Jacobian tests and colorings at the first Jacobian, viewers at the end of a
+    // solve, and PETSc's own at PetscFinalize.
+    const LATE_PREFIXES: [&str; 16] = [
+        "mat_mumps_", "mat_superlu", "mat_umfpack_", "mat_cholmod_", "mat_klu_", "mat_strumpack_", "sub_", "fieldsplit_", "mg_levels_", "mg_coarse_", "redundant_", "options_",
+        "snes_test_", "mat_fd_", "mat_coloring_", "ksp_compute_",
+    ];
     const LATE_NAMES: [&str; 6] = ["malloc_dump", "malloc_view", "objects_dump", "log_view", "memory_view", "help"];
     let from_case: Vec<String> = case.petsc.0.iter().map(|(k, _)| k.trim_start_matches('-').to_string()).collect();
     let mut msgs = Vec::new();

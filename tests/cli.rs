@@ -269,6 +269,6 @@ fn unused_petsc_option_is_bad_input() {
     bad_input("unused-petsc-case", "name:", "name:", &["--set", "petsc.ksp_tpye=gmres"], &["petsc.ksp_tpye in the case file", "gmres"]);
     let dir = scratch("late-petsc-options");
     let case = test_case("translate.yaml");
-    let p = run_direct(&[case.to_str().unwrap(), "--out", "o", "-q", "-ts_view", "-mat_mumps_icntl_14", "40", "-snes_rtol", "1e-9"], &dir);
+    let p = run_direct(&[case.to_str().unwrap(), "--out", "o", "-q", "-ts_view", "-mat_mumps_icntl_14", "40", "-snes_rtol", "1e-9", "-snes_test_jacobian"], &dir);
     assert_eq!(p.code, Some(0), "{}", p.dump());
 }
