@@ -98,3 +98,37 @@ impl Default for Partial {
         Self::new()
     }
 }
+
+/// The end of a step's monitor, shared by the Eulerian and the Lagrangian drivers: append `row`
+/// to diagnostics.csv (with the header before the first row; rank 0 only has the file), and
+/// print the progress line when asked. `field` names the column shown as a range (`phi` or
+/// `J`). Stops the run on a non-finite state, before anything non-finite is written.
+pub fn record_step(
+    csv: Option<&mut std::fs::File>,
+    first: bool,
+    row: &Row,
+    progress: Option<(&str, i32, i32, f64)>,
+) -> Result<(), String> {
+    use std::io::Write;
+    let (step, t, dt, wall) = (row.get("step").unwrap_or(0.0), row.get("t").unwrap_or(0.0), row.get("dt").unwrap_or(0.0), row.get("wall_s").unwrap_or(0.0));
+    if row.get("nonfinite") == Some(1.0) {
+        return Err(format!("non-finite values in the state at t = {t:.6e}, step {step}"));
+    }
+    if let Some(f) = csv {
+        let io = |e: std::io::Error| format!("diagnostics.csv: {e}");
+        if first {
+            writeln!(f, "{}", row.header()).map_err(io)?;
+        }
+        writeln!(f, "{}", row.line()).map_err(io)?;
+        f.flush().map_err(io)?;
+    }
+    if let Some((field, newton, linear, t_end)) = progress {
+        let eta = if t > 0.0 { wall / t * (t_end - t).max(0.0) } else { f64::NAN };
+        let (lo, hi) = (row.get(&format!("{field}_min")).unwrap_or(f64::NAN), row.get(&format!("{field}_max")).unwrap_or(f64::NAN));
+        println!(
+            "step {:6}  t {t:.4e}  dt {dt:.3e}  newton {newton:3}  ksp {linear:5}  {field} [{lo:+.4}, {hi:.4}]  wall {wall:7.2}s  eta {eta:7.1}s",
+            step as i64
+        );
+    }
+    Ok(())
+}

@@ -13,7 +13,6 @@ use crate::scene::{Physics, Scene};
 use crate::solid::grad_xi;
 use mpi::collective::{CommunicatorCollectives, SystemOperation};
 use mpi::topology::{Communicator, SimpleCommunicator};
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -679,27 +678,10 @@ impl Implicit for Driver {
             }
         }
         row.push("wall_s", wall);
-        if row.get("nonfinite") == Some(1.0) {
-            self.failure = Some(format!("non-finite values in the state at t = {t:.6e}, step {step}"));
-            return Err(CallbackError::Fatal(self.failure.clone().unwrap_or_default()));
-        }
-        if let Some(f) = self.csv.as_mut() {
-            let io = |e: std::io::Error| CallbackError::Fatal(format!("diagnostics.csv: {e}"));
-            if self.first.is_none() {
-                writeln!(f, "{}", row.header()).map_err(io)?;
-            }
-            writeln!(f, "{}", row.line()).map_err(io)?;
-            f.flush().map_err(io)?;
-        }
-        if self.progress {
-            let eta = if t > 0.0 { wall / t * (self.t_end - t).max(0.0) } else { f64::NAN };
-            println!(
-                "step {step:6}  t {t:.4e}  dt {dt:.3e}  newton {:3}  ksp {:5}  phi [{:+.3}, {:.3}]  wall {wall:7.2}s  eta {eta:7.1}s",
-                newton - self.prev_its.0,
-                linear - self.prev_its.1,
-                row.get("phi_min").unwrap_or(f64::NAN),
-                row.get("phi_max").unwrap_or(f64::NAN),
-            );
+        let progress = self.progress.then_some(("phi", newton - self.prev_its.0, linear - self.prev_its.1, self.t_end));
+        if let Err(e) = crate::diagnostics::record_step(self.csv.as_mut(), self.first.is_none(), &row, progress) {
+            self.failure = Some(e.clone());
+            return Err(CallbackError::Fatal(e));
         }
         self.prev_t = t;
         self.prev_its = (newton, linear);

@@ -41,7 +41,6 @@ use body::Probe;
 use mpi::collective::{CommunicatorCollectives, SystemOperation};
 use mpi::topology::{Communicator, SimpleCommunicator};
 use nalgebra::Matrix2;
-use std::io::Write;
 use std::time::Instant;
 use terms::{Gravity, Inertia, Kinematic, LagrangianDrive, Part, PiolaStress, U, V};
 
@@ -536,27 +535,10 @@ impl Implicit for Driver {
             row.push(format!("{}_y", p.0), x[1]);
         }
         row.push("wall_s", wall);
-        if row.get("nonfinite") == Some(1.0) {
-            self.failure = Some(format!("non-finite values in the state at t = {t:.6e}, step {step}"));
-            return Err(CallbackError::Fatal(self.failure.clone().unwrap_or_default()));
-        }
-        if let Some(f) = self.csv.as_mut() {
-            let io = |e: std::io::Error| CallbackError::Fatal(format!("diagnostics.csv: {e}"));
-            if self.first.is_none() {
-                writeln!(f, "{}", row.header()).map_err(io)?;
-            }
-            writeln!(f, "{}", row.line()).map_err(io)?;
-            f.flush().map_err(io)?;
-        }
-        if self.progress {
-            let eta = if t > 0.0 { wall / t * (self.t_end - t).max(0.0) } else { f64::NAN };
-            println!(
-                "step {step:6}  t {t:.4e}  dt {dt:.3e}  newton {:3}  ksp {:5}  J [{:.4}, {:.4}]  wall {wall:7.2}s  eta {eta:7.1}s",
-                newton - self.prev_its.0,
-                linear - self.prev_its.1,
-                row.get("J_min").unwrap_or(f64::NAN),
-                row.get("J_max").unwrap_or(f64::NAN),
-            );
+        let progress = self.progress.then_some(("J", newton - self.prev_its.0, linear - self.prev_its.1, self.t_end));
+        if let Err(e) = crate::diagnostics::record_step(self.csv.as_mut(), self.first.is_none(), &row, progress) {
+            self.failure = Some(e.clone());
+            return Err(CallbackError::Fatal(e));
         }
         self.prev_t = t;
         self.prev_its = (newton, linear);
