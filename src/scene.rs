@@ -55,6 +55,27 @@ impl Boundary for Walls {
     }
 }
 
+/// The case's drives as residual terms (formulation §4.6): `β = ρ_s / τ_drive`, the indicator
+/// smoothed over `smoothing` cells of the finest mesh, released over `τ_drive`. Shared by the
+/// Eulerian scene and the Lagrangian reference, so that both apply the same forces.
+pub fn drives(case: &Case, density: f64, hv: phasefield::Heaviside) -> Vec<Drive> {
+    let h = case.cell_size();
+    let hmin = h[0].min(h[1]);
+    case.drives
+        .iter()
+        .map(|d| Drive {
+            heaviside: hv,
+            lower: d.region.lower,
+            upper: d.region.upper,
+            velocity: d.velocity,
+            beta: density / d.relaxation_time,
+            width: d.smoothing * hmin,
+            release: d.release,
+            ramp: d.relaxation_time,
+        })
+        .collect()
+}
+
 pub fn heaviside(case: &Case) -> phasefield::Heaviside {
     let h = &case.phase_field.heaviside;
     let kind = match h.kind {
@@ -150,20 +171,7 @@ impl Scene {
         }
         let h = case.cell_size();
         let hmin = h[0].min(h[1]);
-        let drives: Vec<Drive> = case
-            .drives
-            .iter()
-            .map(|d| Drive {
-                heaviside: hv,
-                lower: d.region.lower,
-                upper: d.region.upper,
-                velocity: d.velocity,
-                beta: material.density / d.relaxation_time,
-                width: d.smoothing * hmin,
-                release: d.release,
-                ramp: d.relaxation_time,
-            })
-            .collect();
+        let drives = drives(case, material.density, hv);
         for (i, d) in drives.iter().enumerate() {
             terms.push(Term::Full(Box::new(*d)));
             effects.push(format!(

@@ -36,7 +36,6 @@ use crate::petsc::{self, ffi, MatRef, VecRef, Vector};
 use crate::physics::neohookean::{deformation, NeoHookean};
 use crate::problem::{Assembler, Boundary, Term};
 use crate::run::{all_ok, prepare_dir, write_json, RunReport};
-use crate::solid::Drive;
 use body::Probe;
 use mpi::collective::{CommunicatorCollectives, SystemOperation};
 use mpi::topology::{Communicator, SimpleCommunicator};
@@ -105,25 +104,8 @@ pub fn run(world: &SimpleCommunicator, case: &Case, progress: bool) -> Result<Ru
 
     // physics: the same constants as the Eulerian scene (src/scene.rs)
     let nm = NeoHookean::new(material.shear, material.bulk);
-    let h = case.cell_size();
-    let hmin = h[0].min(h[1]);
     let hv = crate::scene::heaviside(case);
-    let drives: Vec<LagrangianDrive> = case
-        .drives
-        .iter()
-        .map(|d| {
-            LagrangianDrive(Drive {
-                heaviside: hv,
-                lower: d.region.lower,
-                upper: d.region.upper,
-                velocity: d.velocity,
-                beta: material.density / d.relaxation_time,
-                width: d.smoothing * hmin,
-                release: d.release,
-                ramp: d.relaxation_time,
-            })
-        })
-        .collect();
+    let drives: Vec<LagrangianDrive> = crate::scene::drives(case, material.density, hv).into_iter().map(LagrangianDrive).collect();
     let reduced = case.solver.volumetric == case::Volumetric::Reduced;
     let mut terms = vec![Term::Full(Box::new(Kinematic)), Term::Full(Box::new(Inertia(material.density)))];
     let mut effects = vec![
