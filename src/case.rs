@@ -1903,7 +1903,8 @@ fn emit_block(v: &Value, indent: usize, out: &mut String) {
     }
 }
 
-fn kind_of(v: &Value) -> &'static str {
+/// What kind of YAML value `v` is, for error messages ("a list", "a number", ...).
+pub(crate) fn kind_of(v: &Value) -> &'static str {
     match v {
         Value::Null => "null",
         Value::Bool(_) => "a boolean",

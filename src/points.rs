@@ -1,5 +1,4 @@
 //! Material points: where the material that started at `X` is now, found by inverting ξ.
-use crate::fem::ElementKind;
 use crate::fields::comp::{PHI, XI};
 use crate::mesh::{Discretization, Mesh};
 use mpi::collective::{CommunicatorCollectives, SystemOperation};
@@ -20,54 +19,12 @@ pub fn locate_local(mesh: &Mesh, disc: &Discretization, u: &[f64], target: [f64;
         if phi_mean < 0.5 {
             continue;
         }
-        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-        for a in 0..nn {
-            for k in 0..2 {
-                lo[k] = lo[k].min(at(a, XI + k));
-                hi[k] = hi[k].max(at(a, XI + k));
-            }
+        let mut xi = [[0.0; 2]; 4];
+        for (a, y) in xi.iter_mut().enumerate().take(nn) {
+            *y = [at(a, XI), at(a, XI + 1)];
         }
-        let pad = 1e-9 * (hi[0] - lo[0]).abs().max((hi[1] - lo[1]).abs());
-        if (0..2).any(|k| target[k] < lo[k] - pad || target[k] > hi[k] + pad) {
-            continue;
-        }
-        // Newton on the reference coordinates r: Σ N_a(r) ξ_a = X
-        let mut r = match kind {
-            ElementKind::Quad4 => [0.0, 0.0],
-            ElementKind::Tri3 => [1.0 / 3.0, 1.0 / 3.0],
-        };
-        let mut ok = false;
-        for _ in 0..20 {
-            kind.shape(r, &mut n, &mut dn);
-            let mut res = [-target[0], -target[1]];
-            let mut jac = [[0.0; 2]; 2];
-            for a in 0..nn {
-                for k in 0..2 {
-                    res[k] += n[a] * at(a, XI + k);
-                    for j in 0..2 {
-                        jac[k][j] += dn[a][j] * at(a, XI + k);
-                    }
-                }
-            }
-            let det = jac[0][0] * jac[1][1] - jac[0][1] * jac[1][0];
-            if det.abs() < 1e-300 {
-                break;
-            }
-            let dr = [(jac[1][1] * res[0] - jac[0][1] * res[1]) / det, (-jac[1][0] * res[0] + jac[0][0] * res[1]) / det];
-            r = [r[0] - dr[0], r[1] - dr[1]];
-            if dr[0].abs().max(dr[1].abs()) < 1e-13 {
-                ok = true;
-                break;
-            }
-        }
-        let tol = 1e-8;
-        let inside = match kind {
-            ElementKind::Quad4 => r.iter().all(|v| v.abs() <= 1.0 + tol),
-            ElementKind::Tri3 => r[0] >= -tol && r[1] >= -tol && r[0] + r[1] <= 1.0 + tol,
-        };
-        if !ok || !inside {
-            continue;
-        }
+        // the reference coordinates r with Σ N_a(r) ξ_a = X
+        let Some(r) = kind.invert(&xi[..nn], target) else { continue };
         kind.shape(r, &mut n, &mut dn);
         let mut x = [0.0; 2];
         let mut phi = 0.0;

@@ -241,15 +241,12 @@ pub fn run(world: &SimpleCommunicator, case: &Case, progress: bool) -> Result<Ru
     drop(d);
     // The last accepted state (TS keeps it in `u`) as a final output frame, so that a failed
     // run can be inspected where it stopped.
-    let mut last_state_written = None;
+    let frame_at = |w: &FieldWriter, t: f64| w.times().last().is_some_and(|&tw| (tw - t).abs() <= 1e-12 * t.abs().max(1e-300));
     if !complete && solved.is_ok() {
         let mut d = stepper.problem_mut();
-        let t_last = outcome.time;
-        let already = d.writer.as_ref().map(|w| w.times().last().is_some_and(|&tw| (tw - t_last).abs() <= 1e-12 * t_last.abs().max(1e-300))).unwrap_or(true);
-        if !already {
+        if d.writer.as_ref().is_some_and(|w| !frame_at(w, outcome.time)) {
             let k = d.next_output;
-            d.write_fields(k, t_last, VecRef(u.as_raw()))?;
-            last_state_written = Some(t_last);
+            d.write_fields(k, outcome.time, VecRef(u.as_raw()))?;
         }
     }
     let d = stepper.problem();
@@ -291,7 +288,7 @@ pub fn run(world: &SimpleCommunicator, case: &Case, progress: bool) -> Result<Ru
     if !complete {
         summary["last_good_state"] = serde_json::json!({
             "t": json_number(outcome.time),
-            "written_to_fields": last_state_written.is_some() || d.writer.as_ref().is_some_and(|w| w.times().last().is_some_and(|&tw| (tw - outcome.time).abs() <= 1e-12 * outcome.time.abs().max(1e-300))),
+            "written_to_fields": d.writer.as_ref().is_some_and(|w| frame_at(w, outcome.time)),
             "diagnostics_step": d.last.as_ref().and_then(|r| r.get("step")).map(json_number),
         });
     }

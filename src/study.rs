@@ -7,7 +7,7 @@
 //! exact value, or another run's output directory) and writes `study.csv`, `study.md` (tables
 //! and observed orders) and `study.png` (error against wall time, log–log) into the study
 //! directory. See README.md ("Studies") for the interface.
-use crate::case::{self, Case};
+use crate::case::{self, kind_of, Case};
 use clap::{Args, Parser};
 use serde_yaml::Value;
 use std::fmt::Write as _;
@@ -387,20 +387,8 @@ fn yaml_set_value(v: &Value) -> String {
     }
 }
 
-fn kind(v: &Value) -> &'static str {
-    match v {
-        Value::Null => "null",
-        Value::Bool(_) => "a boolean",
-        Value::Number(_) => "a number",
-        Value::String(_) => "a string",
-        Value::Sequence(_) => "a list",
-        Value::Mapping(_) => "a mapping",
-        Value::Tagged(_) => "a tagged value",
-    }
-}
-
 fn as_str<'a>(file: &Path, key: &str, v: &'a Value) -> Result<&'a str, String> {
-    v.as_str().ok_or_else(|| ferr(file, key, format!("expected a string, found {} `{}`", kind(v), yaml_text(v))))
+    v.as_str().ok_or_else(|| ferr(file, key, format!("expected a string, found {} `{}`", kind_of(v), yaml_text(v))))
 }
 
 /// Strings or a list of strings.
@@ -408,13 +396,13 @@ fn str_list(file: &Path, key: &str, v: &Value) -> Result<Vec<String>, String> {
     match v {
         Value::String(s) => Ok(vec![s.clone()]),
         Value::Sequence(items) => items.iter().enumerate().map(|(i, x)| as_str(file, &format!("{key}[{i}]"), x).map(str::to_string)).collect(),
-        other => Err(ferr(file, key, format!("expected a string or a list of strings, found {} `{}`", kind(other), yaml_text(other)))),
+        other => Err(ferr(file, key, format!("expected a string or a list of strings, found {} `{}`", kind_of(other), yaml_text(other)))),
     }
 }
 
 fn map_entries<'a>(file: &Path, key: &str, v: &'a Value, allowed: &[&str]) -> Result<Vec<(String, &'a Value)>, String> {
     let Value::Mapping(m) = v else {
-        return Err(ferr(file, key, format!("expected a mapping with keys {}, found {} `{}`", allowed.join(", "), kind(v), yaml_text(v))));
+        return Err(ferr(file, key, format!("expected a mapping with keys {}, found {} `{}`", allowed.join(", "), kind_of(v), yaml_text(v))));
     };
     let mut out = Vec::new();
     for (k, x) in m {
@@ -539,13 +527,13 @@ impl Study {
                 }
                 "ladders" => {
                     let Value::Sequence(items) = v else {
-                        return Err(ferr(file, "ladders", format!("expected a list of ladders ({{key: KEY, values: [...]}} or \"KEY=V1,V2\"), found {}", kind(v))));
+                        return Err(ferr(file, "ladders", format!("expected a list of ladders ({{key: KEY, values: [...]}} or \"KEY=V1,V2\"), found {}", kind_of(v))));
                     };
                     self.ladders = items.iter().enumerate().map(|(i, l)| ladder_from_yaml(file, i, l)).collect::<Result<_, _>>()?;
                 }
                 "quantities" => {
                     let Value::Sequence(items) = v else {
-                        return Err(ferr(file, "quantities", format!("expected a list of quantities, found {}", kind(v))));
+                        return Err(ferr(file, "quantities", format!("expected a list of quantities, found {}", kind_of(v))));
                     };
                     self.quantities = items.iter().enumerate().map(|(i, q)| quantity_from_yaml(file, i, q)).collect::<Result<_, _>>()?;
                 }
@@ -568,7 +556,7 @@ fn ladder_from_yaml(file: &Path, i: usize, v: &Value) -> Result<Ladder, String> 
             "key" => keys = Some(str_list(file, &format!("{key}.key"), x)?),
             "values" => {
                 let Value::Sequence(vs) = x else {
-                    return Err(ferr(file, &format!("{key}.values"), format!("expected a list of values, found {} `{}`", kind(x), yaml_text(x))));
+                    return Err(ferr(file, &format!("{key}.values"), format!("expected a list of values, found {} `{}`", kind_of(x), yaml_text(x))));
                 };
                 values = Some(vs.iter().map(yaml_set_value).collect::<Vec<_>>());
             }

@@ -21,6 +21,8 @@ struct Measured {
     j: (f64, f64),
     j_dev: f64,
     mass_drift: f64,
+    /// 1 if the map was folded in the solid at any step.
+    folded: f64,
     /// max over steps of (E(t) − E(0) − W(t)) / max_τ |W(τ)|: energy created, relative to the
     /// largest energy put in during the run (early steps, where W is still tiny, would otherwise
     /// compare round-off with round-off).
@@ -49,6 +51,7 @@ fn measure(r: &Run) -> Measured {
         j: (min(&d.col("J_min")), max(&d.col("J_max"))),
         j_dev: max(&d.col("J_dev_max")),
         mass_drift: max(&d.col("mass_drift")),
+        folded: max(&d.col("folded")),
         energy_excess: excess,
         t_final: d.last("t"),
     }
@@ -64,7 +67,7 @@ fn violations(r: &Run, m: &Measured, b: &Bounds) -> Vec<String> {
     if m.phi.0 < -0.05 || m.phi.1 > 1.05 {
         v.push(format!("phi left [-0.05, 1.05]: {:?}", m.phi));
     }
-    if !(m.j.0 > 0.0) || max(&r.diagnostics().col("folded")) > 0.0 {
+    if !(m.j.0 > 0.0) || m.folded > 0.0 {
         v.push(format!("J not > 0 in the solid: J_min {}", m.j.0));
     }
     if m.j_dev > b.j_dev {

@@ -55,6 +55,59 @@ impl ElementKind {
         }
     }
 
+    /// Inverts the isoparametric map `Σ_a N_a(r) y_a = target` of one cell with nodal values
+    /// `y` (vertex positions, or nodal ξ): the reference point `r`, if it lies in the reference
+    /// cell (tolerance 1e-8). A bounding-box test skips far cells; Newton from the centroid.
+    pub fn invert(self, y: &[[f64; 2]], target: [f64; 2]) -> Option<[f64; 2]> {
+        let nn = self.nodes();
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for ya in &y[..nn] {
+            for k in 0..2 {
+                lo[k] = lo[k].min(ya[k]);
+                hi[k] = hi[k].max(ya[k]);
+            }
+        }
+        let pad = 1e-9 * (hi[0] - lo[0]).max(hi[1] - lo[1]);
+        if (0..2).any(|k| target[k] < lo[k] - pad || target[k] > hi[k] + pad) {
+            return None;
+        }
+        let (mut n, mut dn) = ([0.0; 4], [[0.0; 2]; 4]);
+        let mut r = match self {
+            ElementKind::Quad4 => [0.0, 0.0],
+            ElementKind::Tri3 => [1.0 / 3.0, 1.0 / 3.0],
+        };
+        let mut converged = false;
+        for _ in 0..20 {
+            self.shape(r, &mut n, &mut dn);
+            let mut res = [-target[0], -target[1]];
+            let mut jac = [[0.0; 2]; 2];
+            for a in 0..nn {
+                for k in 0..2 {
+                    res[k] += n[a] * y[a][k];
+                    for j in 0..2 {
+                        jac[k][j] += dn[a][j] * y[a][k];
+                    }
+                }
+            }
+            let det = jac[0][0] * jac[1][1] - jac[0][1] * jac[1][0];
+            if det.abs() < 1e-300 {
+                break;
+            }
+            let dr = [(jac[1][1] * res[0] - jac[0][1] * res[1]) / det, (-jac[1][0] * res[0] + jac[0][0] * res[1]) / det];
+            r = [r[0] - dr[0], r[1] - dr[1]];
+            if dr[0].abs().max(dr[1].abs()) < 1e-13 {
+                converged = true;
+                break;
+            }
+        }
+        let tol = 1e-8;
+        let inside = match self {
+            ElementKind::Quad4 => r.iter().all(|v| v.abs() <= 1.0 + tol),
+            ElementKind::Tri3 => r[0] >= -tol && r[1] >= -tol && r[0] + r[1] <= 1.0 + tol,
+        };
+        (converged && inside).then_some(r)
+    }
+
     /// Full rule: exact for the mass matrix of Q1 (2×2 Gauss) / degree 2 on triangles.
     pub fn quadrature(self) -> Quadrature {
         match self {
@@ -246,6 +299,23 @@ mod tests {
                 assert!((g[0] - 1.7).abs() < 1e-13 && (g[1] + 0.4).abs() < 1e-13);
             }
         }
+    }
+
+    #[test]
+    fn invert_recovers_reference_points() {
+        // a skewed quad and a triangle: map known reference points forward, then back
+        let quad = [[0.0, 0.0], [2.0, 0.2], [2.3, 1.5], [-0.2, 1.1]];
+        let tri = [[0.1, 0.0], [1.0, 0.3], [0.2, 0.9]];
+        for (kind, y, r0) in [(ElementKind::Quad4, &quad[..], [0.3, -0.6]), (ElementKind::Tri3, &tri[..], [0.2, 0.5])] {
+            let (mut n, mut dn) = ([0.0; 4], [[0.0; 2]; 4]);
+            kind.shape(r0, &mut n, &mut dn);
+            let x = (0..kind.nodes()).fold([0.0, 0.0], |x, a| [x[0] + n[a] * y[a][0], x[1] + n[a] * y[a][1]]);
+            let r = kind.invert(y, x).expect("inside");
+            assert!((r[0] - r0[0]).abs() < 1e-12 && (r[1] - r0[1]).abs() < 1e-12, "{kind:?}: {r:?} vs {r0:?}");
+            assert_eq!(kind.invert(y, [5.0, 5.0]), None, "{kind:?}: far outside");
+        }
+        // inside the bounding box but outside the triangle
+        assert_eq!(ElementKind::Tri3.invert(&tri, [0.95, 0.85]), None);
     }
 
     #[test]

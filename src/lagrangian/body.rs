@@ -159,55 +159,10 @@ pub struct Probe {
 pub fn locate_local(mesh: &Mesh, target: [f64; 2]) -> Option<Probe> {
     let kind = mesh.kind;
     let nn = kind.nodes();
-    let (mut n, mut dn) = ([0.0; 4], [[0.0; 2]; 4]);
     let mut xe = [[0.0; 2]; 4];
     for c in 0..mesh.local_cells() {
         mesh.cell_coords(c, &mut xe[..nn]);
-        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-        for x in &xe[..nn] {
-            for k in 0..2 {
-                lo[k] = lo[k].min(x[k]);
-                hi[k] = hi[k].max(x[k]);
-            }
-        }
-        let pad = 1e-9 * (hi[0] - lo[0]).max(hi[1] - lo[1]);
-        if (0..2).any(|k| target[k] < lo[k] - pad || target[k] > hi[k] + pad) {
-            continue;
-        }
-        let mut r = match kind {
-            ElementKind::Quad4 => [0.0, 0.0],
-            ElementKind::Tri3 => [1.0 / 3.0, 1.0 / 3.0],
-        };
-        let mut ok = false;
-        for _ in 0..20 {
-            kind.shape(r, &mut n, &mut dn);
-            let mut res = [-target[0], -target[1]];
-            let mut jac = [[0.0; 2]; 2];
-            for a in 0..nn {
-                for k in 0..2 {
-                    res[k] += n[a] * xe[a][k];
-                    for j in 0..2 {
-                        jac[k][j] += dn[a][j] * xe[a][k];
-                    }
-                }
-            }
-            let det = jac[0][0] * jac[1][1] - jac[0][1] * jac[1][0];
-            if det.abs() < 1e-300 {
-                break;
-            }
-            let dr = [(jac[1][1] * res[0] - jac[0][1] * res[1]) / det, (-jac[1][0] * res[0] + jac[0][0] * res[1]) / det];
-            r = [r[0] - dr[0], r[1] - dr[1]];
-            if dr[0].abs().max(dr[1].abs()) < 1e-13 {
-                ok = true;
-                break;
-            }
-        }
-        let tol = 1e-8;
-        let inside = match kind {
-            ElementKind::Quad4 => r.iter().all(|v| v.abs() <= 1.0 + tol),
-            ElementKind::Tri3 => r[0] >= -tol && r[1] >= -tol && r[0] + r[1] <= 1.0 + tol,
-        };
-        if ok && inside {
+        if let Some(r) = kind.invert(&xe[..nn], target) {
             return Some(Probe { cell: c, r });
         }
     }
