@@ -3,19 +3,22 @@
 # contact, the solid mass is conserved (drift < 1 %) and J stays close to 1 (κ/G = 100).
 name: ball-bounce
 domain: {lower: [0.0, 0.0], upper: [1.0, 1.0]}
-mesh: {cells: [64, 64]}
+mesh: {cells: [48, 48]}
 bodies:
-  - disc: {center: [0.5, 0.45], radius: 0.15}
-phase_field: {width_cells: 1.5}
+  - disc: {center: [0.5, 0.3], radius: 0.15}
+# w = 0.047 m (2.25 cells): contact squeezes the interface into the last cell above the wall,
+# and the mass drift while squeezed is a resolution error of that interface (at this width:
+# 1.71 % at 32², 0.99 % at 48²; with 1.5 cells at 48², 1.8 %).
+phase_field: {width: 0.047}
 material: {shear: 1.0e5, bulk: 1.0e7, density: 1000.0}
 # μ_b = 1 Pa·s (glycerol-like; μ_b/G = 1e-5 s, far below the ball's time scales). With 1e-2 the
 # interface layer, sheared by the background flow, becomes unstable near t = 0.1 s at 40².
 background: {viscosity: 1.0}
 gravity: [0.0, -9.81]
 points:
-  - {name: center, at: [0.5, 0.45]}
-  - {name: bottom, at: [0.5, 0.32]}
-time: {t_end: 0.8, dt: 1.0e-3, rtol: 1.0e-3, atol: 1.0e-3}
+  - {name: center, at: [0.5, 0.3]}
+  - {name: bottom, at: [0.5, 0.17]}
+time: {t_end: 0.4, dt: 1.0e-3, rtol: 1.0e-3, atol: 1.0e-3}
 output: {interval: 0.01}
 petsc:
   ksp_type: gmres

@@ -9,7 +9,9 @@ bodies:
   - rectangle: {lower: [-0.1, 0.2], upper: [1.0, 0.4]}
 phase_field: {width_cells: 1.5}
 material: {shear: 1.0e4, bulk: 1.0e6, density: 1000.0}
-background: {viscosity: 1.0e-2}
+# μ_b = 1 Pa·s (as the ball): with 1e-2 a single-node velocity mode grows in the nearly empty
+# interface tail under the clamped corner (0.3 m/s by t = 1.28 s) until the map folds there.
+background: {viscosity: 1.0}
 drives:
   - region: {lower: [0.85, 0.1], upper: [1.1, 0.5]}
     velocity: [0.1, 0.0]

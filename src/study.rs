@@ -33,10 +33,11 @@ pub struct StudyArgs {
     /// cells: cells=x1,x2,x4. Repeatable.
     #[arg(long = "ladder", value_name = "[NAME:]KEY=V1,V2,...")]
     pub ladders: Vec<String>,
-    /// A quantity: `COLUMN[:STAT|@T][=EXACT]`, STAT one of final (default), initial, max, min,
-    /// max_abs, first_max; `@T` the value at time T (linear interpolation); `=EXACT` measures
-    /// the error against an exact value. Repeatable.
-    #[arg(long = "quantity", value_name = "COLUMN[:STAT|@T][=EXACT]")]
+    /// A quantity: `COLUMN[:STAT|@T][=EXACT][/SCALE]`, STAT one of final (default), initial,
+    /// max, min, max_abs, first_max; `@T` the value at time T (linear interpolation); `=EXACT`
+    /// measures the error against an exact value; `/SCALE` (a number > 0 or `change`) adds the
+    /// relative error and the 1 % / 0.1 % recommendation. Repeatable.
+    #[arg(long = "quantity", value_name = "COLUMN[:STAT|@T][=EXACT][/SCALE]")]
     pub quantities: Vec<String>,
     /// The reference of quantities without an exact value: `finest` (the last run of each
     /// ladder; default) or a results directory (its diagnostics.csv).
@@ -120,19 +121,47 @@ impl Stat {
     }
 }
 
+/// What a quantity's error is made relative to, for the 1 % / 0.1 % recommendations.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Scale {
+    /// A fixed positive number, in the column's unit (`/0.15`; `/1` for a column that is
+    /// already a fraction, like `mass_drift`).
+    Value(f64),
+    /// `|reference − the column's initial value|`: the change the quantity measures (a beam's
+    /// deflection, a bar's elongation), from the reference run (or the finest run).
+    Change,
+}
+
 /// One measured quantity.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Quantity {
     pub column: String,
     pub stat: Stat,
     pub exact: Option<f64>,
+    /// Relative errors (and the recommendation) are reported only when set.
+    pub scale: Option<Scale>,
+}
+
+fn parse_scale(s: &str) -> Result<Scale, String> {
+    let s = s.trim();
+    if s == "change" {
+        return Ok(Scale::Change);
+    }
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(Scale::Value(v)),
+        _ => Err(format!("scale `{s}` is not allowed; give a finite number > 0 or `change`")),
+    }
 }
 
 impl Quantity {
-    /// `COLUMN[:STAT|@T][=EXACT]`.
+    /// `COLUMN[:STAT|@T][=EXACT][/SCALE]`, SCALE a number > 0 or `change`.
     pub fn parse(spec: &str) -> Result<Quantity, String> {
-        let bad = |what: String| format!("quantity `{spec}`: {what}; expected COLUMN[:STAT|@T][=EXACT] with STAT one of {}", STATS.join(", "));
-        let (body, exact) = match spec.split_once('=') {
+        let bad = |what: String| format!("quantity `{spec}`: {what}; expected COLUMN[:STAT|@T][=EXACT][/SCALE] with STAT one of {} and SCALE a number > 0 or `change`", STATS.join(", "));
+        let (spec_body, scale) = match spec.rsplit_once('/') {
+            Some((b, sc)) => (b, Some(parse_scale(sc).map_err(bad)?)),
+            None => (spec, None),
+        };
+        let (body, exact) = match spec_body.split_once('=') {
             Some((b, e)) => {
                 let v: f64 = e.trim().parse().map_err(|_| bad(format!("exact value `{e}` is not a number")))?;
                 if !v.is_finite() {
@@ -140,7 +169,7 @@ impl Quantity {
                 }
                 (b, Some(v))
             }
-            None => (spec, None),
+            None => (spec_body, None),
         };
         let (column, stat) = if let Some((c, s)) = body.split_once(':') {
             let stat = Stat::parse(s.trim()).ok_or_else(|| {
@@ -161,7 +190,7 @@ impl Quantity {
         if column.is_empty() || !column.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
             return Err(bad(format!("`{column}` is not a column name")));
         }
-        Ok(Quantity { column: column.to_string(), stat, exact })
+        Ok(Quantity { column: column.to_string(), stat, exact, scale })
     }
 
     /// The quantity's name in study.csv and study.md, e.g. `phase_volume_final`.
@@ -359,7 +388,7 @@ pub struct Study {
 
 const STUDY_KEYS: &[&str] = &["case", "set", "ladders", "quantities", "reference", "out", "ranks", "mpirun", "timeout_s", "petsc"];
 const LADDER_KEYS: &[&str] = &["name", "key", "values"];
-const QUANTITY_KEYS: &[&str] = &["column", "stat", "at", "exact"];
+const QUANTITY_KEYS: &[&str] = &["column", "stat", "at", "exact", "scale"];
 
 /// A study-file error: `<file>: <key>: <message>`.
 fn ferr(file: &Path, key: &str, msg: impl std::fmt::Display) -> String {
@@ -488,7 +517,7 @@ impl Study {
             return Err("no ladder given: pass --ladder KEY=V1,V2,... (e.g. --ladder refine=0,1,2) or `ladders:` in the study file".into());
         }
         if s.quantities.is_empty() {
-            return Err("no quantity given: pass --quantity COLUMN[:STAT][=EXACT] (e.g. --quantity phase_volume:final) or `quantities:` in the study file".into());
+            return Err("no quantity given: pass --quantity COLUMN[:STAT][=EXACT][/SCALE] (e.g. --quantity phase_volume:final) or `quantities:` in the study file".into());
         }
         let mut names: Vec<&str> = s.ladders.iter().map(|l| l.name.as_str()).collect();
         names.sort();
@@ -575,7 +604,7 @@ fn quantity_from_yaml(file: &Path, i: usize, v: &Value) -> Result<Quantity, Stri
     if let Value::String(s) = v {
         return Quantity::parse(s).map_err(|e| ferr(file, &key, e));
     }
-    let (mut column, mut stat, mut at, mut exact) = (None, None, None, None);
+    let (mut column, mut stat, mut at, mut exact, mut scale) = (None, None, None, None, None);
     for (k, x) in map_entries(file, &key, v, QUANTITY_KEYS)? {
         let kk = format!("{key}.{k}");
         match k.as_str() {
@@ -586,6 +615,13 @@ fn quantity_from_yaml(file: &Path, i: usize, v: &Value) -> Result<Quantity, Stri
                     let hint = case::suggest(s, STATS).map(|h| format!("did you mean `{h}`? ")).unwrap_or_default();
                     ferr(file, &kk, format!("`{s}` is not allowed; {hint}allowed: {} (or `at: T`)", STATS.join(", ")))
                 })?);
+            }
+            "scale" => {
+                let text = match x {
+                    Value::String(t) => t.clone(),
+                    _ => yaml_text(x),
+                };
+                scale = Some(parse_scale(&text).map_err(|e| ferr(file, &kk, e))?);
             }
             "at" | "exact" => {
                 let n = x.as_f64().filter(|t| t.is_finite()).ok_or_else(|| ferr(file, &kk, format!("`{}` is not allowed; must be a finite number", yaml_text(x))))?;
@@ -606,7 +642,7 @@ fn quantity_from_yaml(file: &Path, i: usize, v: &Value) -> Result<Quantity, Stri
         (None, None) => Stat::Final,
     };
     let q = Quantity::parse(&column).map_err(|e| ferr(file, &format!("{key}.column"), e))?;
-    Ok(Quantity { column: q.column, stat, exact })
+    Ok(Quantity { column: q.column, stat, exact, scale })
 }
 
 /// The diagnostics.csv columns a run of `case` writes (see `run.rs`; keep the two in step: a
@@ -675,6 +711,10 @@ struct RunRecord {
     values: Vec<Result<f64, String>>,
     errors: Vec<Option<f64>>,
     refs: Vec<Option<f64>>,
+    /// Per quantity: the column's first value in this run (for `Scale::Change`).
+    initials: Vec<Option<f64>>,
+    /// Per quantity: what the error is divided by for the relative error (None: not asked).
+    scales: Vec<Option<f64>>,
 }
 
 /// Exit code and message.
@@ -763,6 +803,11 @@ fn run_study(a: &StudyArgs) -> Result<i32, Failure> {
         }
     };
     let mut ref_values = Vec::new();
+    let ref_initials: Vec<Option<f64>> = study
+        .quantities
+        .iter()
+        .map(|q| ref_diag.as_ref().and_then(|d| Quantity { stat: Stat::Initial, ..q.clone() }.eval(d).ok()))
+        .collect();
     for q in &study.quantities {
         ref_values.push(match (&q.exact, &ref_diag) {
             (Some(e), _) => Some(*e),
@@ -807,7 +852,20 @@ fn run_study(a: &StudyArgs) -> Result<i32, Failure> {
                 Some(r) => Some(r),
                 None => if recs[last].ok { recs[last].values[qi].clone().ok() } else { None },
             };
+            let q = &study.quantities[qi];
+            let scale = match q.scale {
+                None => None,
+                Some(Scale::Value(v)) => Some(v),
+                Some(Scale::Change) => match (reference, ref_initials[qi].or(recs[last].initials[qi])) {
+                    (Some(r), Some(i)) if (r - i).abs() > 0.0 => Some((r - i).abs()),
+                    _ => {
+                        eprintln!("warning: quantity `{}`: scale `change` is undefined (no reference or no change); no relative error", q.label());
+                        None
+                    }
+                },
+            };
             for r in recs.iter_mut() {
+                r.scales[qi] = scale;
                 r.refs[qi] = reference;
                 r.errors[qi] = match (&r.values[qi], reference, r.ok) {
                     (Ok(v), Some(rv), true) => Some((v - rv).abs()),
@@ -862,6 +920,8 @@ fn run_one(study: &Study, exe: &Path, dir: &Path, sets: &[String], k: usize, h: 
         values: vec![],
         errors: vec![None; study.quantities.len()],
         refs: vec![None; study.quantities.len()],
+        initials: vec![None; study.quantities.len()],
+        scales: vec![None; study.quantities.len()],
     };
     if let Err(e) = std::fs::create_dir_all(dir) {
         rec.reason = format!("cannot create {}: {e}", dir.display());
@@ -977,6 +1037,9 @@ fn measure(mut rec: RunRecord, qs: &[Quantity], known: &[String]) -> RunRecord {
             (Err(e), true) => Err(e.clone()),
         })
         .collect();
+    if let Ok(d) = &diag {
+        rec.initials = qs.iter().map(|q| Quantity { stat: Stat::Initial, ..q.clone() }.eval(d).ok()).collect();
+    }
     if rec.ok {
         if let Some(e) = rec.values.iter().find_map(|v| v.as_ref().err()) {
             rec.reason = format!("quantity: {e}");
@@ -1004,7 +1067,7 @@ fn write_csv(study: &Study, results: &[Vec<RunRecord>]) -> String {
     let mut s = String::from("ladder,k,key,value,h,status,reason,run_dir,dofs,cells,wall_s,elapsed_s,steps,newton_its");
     for q in &study.quantities {
         let l = q.label();
-        let _ = write!(s, ",{l},{l}_ref,{l}_error");
+        let _ = write!(s, ",{l},{l}_ref,{l}_error,{l}_rel_error");
     }
     s.push('\n');
     for (l, recs) in study.ladders.iter().zip(results) {
@@ -1028,7 +1091,8 @@ fn write_csv(study: &Study, results: &[Vec<RunRecord>]) -> String {
                 r.newton.map(|x| x.to_string()).unwrap_or_default()
             );
             for qi in 0..study.quantities.len() {
-                let _ = write!(s, ",{},{},{}", num(r.values[qi].clone().ok()), num(r.refs[qi]), num(r.errors[qi]));
+                let rel = r.errors[qi].zip(r.scales[qi]).map(|(e, sc)| e / sc);
+                let _ = write!(s, ",{},{},{},{}", num(r.values[qi].clone().ok()), num(r.refs[qi]), num(r.errors[qi]), num(rel));
             }
             s.push('\n');
         }
@@ -1073,6 +1137,46 @@ fn f2(v: Option<f64>) -> String {
     match v {
         Some(x) if x.is_finite() => format!("{x:.2}"),
         _ => "–".into(),
+    }
+}
+
+/// The cheapest settings that reach a relative error of 1 % and 0.1 % (for each quantity with a
+/// scale): the cheapest measured run if one does, else an extrapolation along the fitted
+/// error ∝ x^p and error ∝ wall^w from the most accurate measured run, marked as not run.
+fn recommend(s: &mut String, l: &Ladder, recs: &[RunRecord], qs: &[Quantity], xs: Option<&[f64]>, wrt: &str) {
+    for (qi, q) in qs.iter().enumerate() {
+        let Some(scale) = recs.iter().find_map(|r| r.scales[qi]) else { continue };
+        // runs with a measured error (the reference run itself has none worth the name)
+        let runs: Vec<(usize, f64)> = recs.iter().enumerate().filter_map(|(i, r)| r.errors[qi].filter(|e| *e > 0.0).map(|e| (i, e / scale))).collect();
+        let _ = writeln!(s, "Cheapest settings of ladder `{}` for `{}` (relative error = error / {}):\n", l.name, q.label(), g(Some(scale), 3));
+        let fit = xs.and_then(|x| loglog_slope(&runs.iter().map(|&(i, e)| (x[i], e)).collect::<Vec<_>>()));
+        let work = loglog_slope(&runs.iter().map(|&(i, e)| (recs[i].wall_s, e)).collect::<Vec<_>>());
+        for target in [1e-2, 1e-3] {
+            let pct = if target >= 1e-2 { "1 %" } else { "0.1 %" };
+            let hit = runs.iter().filter(|(_, e)| *e <= target).min_by(|a, b| recs[a.0].wall_s.total_cmp(&recs[b.0].wall_s));
+            let line = if let Some(&(i, e)) = hit {
+                format!("{} = {} (run {}, measured): {:.3} %, {} s", l.keys.join("+"), l.value_label(i), i, 100.0 * e, f2(Some(recs[i].wall_s)))
+            } else if let (Some(&(j, ej)), Some(p), Some(x)) = (runs.iter().min_by(|a, b| a.1.total_cmp(&b.1)), fit.filter(|p| *p > 0.0), xs) {
+                let xt = x[j] * (target / ej).powf(1.0 / p);
+                let wall = work.filter(|w| *w < 0.0).map(|w| recs[j].wall_s * (target / ej).powf(1.0 / w));
+                let what = if wrt == "h" {
+                    // a mesh.cells ladder: the cells that give that h
+                    let cells = (l.keys == ["mesh.cells"])
+                        .then(|| serde_yaml::from_str::<[f64; 2]>(&l.value_label(j)).ok())
+                        .flatten()
+                        .map(|c| format!(", mesh.cells ≈ [{:.0}, {:.0}]", (c[0] * x[j] / xt).ceil(), (c[1] * x[j] / xt).ceil()))
+                        .unwrap_or_default();
+                    format!("h ≈ {} ({:.1}× finer than run {j}{cells})", g(Some(xt), 2), x[j] / xt)
+                } else {
+                    format!("{} ≈ {}", l.keys.join("+"), g(Some(xt), 2))
+                };
+                format!("not reached; extrapolated (not run) from run {j} ({:.3} %) with p = {:.2}: {what}, wall ≈ {} s", 100.0 * ej, p, wall.map(|w| format!("{w:.3e}")).unwrap_or_else(|| "?".into()))
+            } else {
+                "not reached, and the errors show no convergent trend to extrapolate".to_string()
+            };
+            let _ = writeln!(s, "- {pct}: {line}");
+        }
+        s.push('\n');
     }
 }
 
@@ -1146,6 +1250,7 @@ fn write_md(study: &Study, base: &Case, results: &[Vec<RunRecord>]) -> String {
             );
         }
         s.push('\n');
+        recommend(&mut s, l, recs, &study.quantities, xs.as_deref(), wrt);
     }
     s.push_str("Order column: log(e_{k-1}/e_k) / log(x_{k-1}/x_k), x = h (the finest cell size) when the ladder changes the mesh, else the ladder's value; the reference run itself has error 0 and no order.\n");
     s
@@ -1157,12 +1262,58 @@ mod tests {
 
     #[test]
     fn quantity_specs() {
-        assert_eq!(Quantity::parse("phase_volume").unwrap(), Quantity { column: "phase_volume".into(), stat: Stat::Final, exact: None });
-        assert_eq!(Quantity::parse("tip_y:first_max=-0.2").unwrap(), Quantity { column: "tip_y".into(), stat: Stat::FirstMax, exact: Some(-0.2) });
+        assert_eq!(Quantity::parse("phase_volume").unwrap(), Quantity { column: "phase_volume".into(), stat: Stat::Final, exact: None, scale: None });
+        assert_eq!(Quantity::parse("tip_y:first_max=-0.2").unwrap(), Quantity { column: "tip_y".into(), stat: Stat::FirstMax, exact: Some(-0.2), scale: None });
         assert_eq!(Quantity::parse("xi_error_max@0.5").unwrap().stat, Stat::At(0.5));
         let e = Quantity::parse("phase_volume:maxx").unwrap_err();
         assert!(e.contains("`maxx`") && e.contains("did you mean `max`?"), "{e}");
         assert!(Quantity::parse("a:max=x").unwrap_err().contains("not a number"));
+    }
+
+    #[test]
+    fn scales() {
+        assert_eq!(Quantity::parse("mid_y:min/change").unwrap().scale, Some(Scale::Change));
+        let q = Quantity::parse("mass_drift:max=0/1").unwrap();
+        assert_eq!((q.exact, q.scale), (Some(0.0), Some(Scale::Value(1.0))));
+        assert_eq!(Quantity::parse("right_x@0.3/0.5").unwrap().stat, Stat::At(0.3));
+        assert!(Quantity::parse("a:max/-1").unwrap_err().contains("scale `-1` is not allowed"));
+    }
+
+    fn record(k: usize, h: f64, wall_s: f64, error: f64) -> RunRecord {
+        RunRecord {
+            k,
+            dir: PathBuf::new(),
+            h,
+            ok: true,
+            reason: String::new(),
+            dofs: None,
+            cells: None,
+            wall_s,
+            elapsed_s: wall_s,
+            steps: None,
+            newton: None,
+            values: vec![Ok(0.0)],
+            errors: vec![Some(error)],
+            refs: vec![Some(0.0)],
+            initials: vec![None],
+            scales: vec![Some(2.0)],
+        }
+    }
+
+    /// Second order in h, wall ∝ h^-3 (relative errors 4 %, 1 %, 0.25 %): 1 % is measured at
+    /// run 1; 0.1 % is extrapolated from run 2 to h = 0.025 / √2.5 and wall = 64 s · 2.5^{1.5}.
+    #[test]
+    fn recommendations() {
+        let l = Ladder::parse("cells=[10,10],[20,20],[40,40]").unwrap();
+        let recs = vec![record(0, 0.1, 1.0, 0.08), record(1, 0.05, 8.0, 0.02), record(2, 0.025, 64.0, 0.005)];
+        let q = Quantity::parse("x:final/2").unwrap();
+        let mut s = String::new();
+        recommend(&mut s, &l, &recs, &[q], Some(&[0.1, 0.05, 0.025]), "h");
+        assert!(s.contains("- 1 %: mesh.cells = [20,20] (run 1, measured): 1.000 %"), "{s}");
+        let h = 0.025 / (0.0025f64 / 0.001).sqrt();
+        let wall = 64.0 * (0.0025f64 / 0.001).powf(1.5);
+        assert!(s.contains(&format!("h ≈ {h:.2e}")) && s.contains(&format!("wall ≈ {wall:.3e} s")), "{s}");
+        assert!(s.contains("mesh.cells ≈ [64, 64]"), "40 · √2.5 = 63.2 cells: {s}");
     }
 
     #[test]

@@ -49,7 +49,8 @@ fn refinement_ladder_converges_at_second_order() {
     let out = dir.join("study");
     let area = std::f64::consts::PI * 0.15 * 0.15;
     let case = translate_disc();
-    let (q_exact, out_s) = (format!("phase_volume:final={area}"), out.to_str().unwrap().to_string());
+    // relative to the area itself: the recommendation section must follow from the errors
+    let (q_exact, out_s) = (format!("phase_volume:final={area}/{area}"), out.to_str().unwrap().to_string());
     let mut args = vec!["study", "--case", &case, "--ladder", "refine=0,1,2", "--quantity", &q_exact, "--quantity", "phase_volume:max", "--out", &out_s];
     args.extend_from_slice(&SMALL);
     let p = run_direct(&args, &dir);
@@ -91,6 +92,18 @@ fn refinement_ladder_converges_at_second_order() {
     let p_fit: f64 = fit_line.split("p = ").nth(1).unwrap().split(';').next().unwrap().parse().unwrap();
     assert!((1.6..=2.4).contains(&p_fit), "{fit_line}");
     assert!(fit_line.contains("error ∝ wall^-"), "error must fall with wall time: {fit_line}");
+    // the 1 % / 0.1 % recommendation names the cheapest run whose relative error is below
+    let rel: Vec<f64> = rows.iter().map(|r| num(&h, r, "phase_volume_final_rel_error")).collect();
+    for (k, r) in rel.iter().enumerate() {
+        assert!(close(*r, e[k] / area, 1e-9, 0.0), "{rel:?}");
+    }
+    for (target, label) in [(1e-2, "- 1 %: "), (1e-3, "- 0.1 %: ")] {
+        let line = md.lines().find(|l| l.starts_with(label)).unwrap_or_else(|| panic!("no `{label}` line: {md}"));
+        match rel.iter().position(|r| *r <= target) {
+            Some(k) => assert!(line.contains(&format!("(run {k}, measured)")), "{line} vs {rel:?}"),
+            None => assert!(line.contains("extrapolated (not run)"), "{line} vs {rel:?}"),
+        }
+    }
 }
 
 /// A study file: a results directory as reference, quantities in both forms, a ladder whose

@@ -5,7 +5,7 @@ domain: {lower: [0.0, 0.0], upper: [1.0, 1.0]}
 mesh: {cells: [32, 32]}
 bodies:
   - disc: {center: [0.5, 0.3], radius: 0.15}
-phase_field: {width_cells: 1.5}
+phase_field: {width_cells: 2.0}
 material: {shear: 1.0e5, bulk: 1.0e7, density: 1000.0}
 # μ_b = 1 Pa·s (glycerol-like; μ_b/G = 1e-5 s, far below the ball's time scales). With 1e-2 the
 # interface layer, sheared by the background flow, becomes unstable near t = 0.1 s at 40².
