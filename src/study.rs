@@ -57,6 +57,11 @@ pub struct StudyArgs {
     /// $RMT_STUDY_MPIRUN, else `mpirun`).
     #[arg(long, value_name = "CMD")]
     pub mpirun: Option<String>,
+    /// Reuse a run whose directory holds a complete run made by the identical command line (the
+    /// first line of its run.log), instead of running it again: to resume a study or to
+    /// re-measure with other quantities. It cannot tell whether the binary was rebuilt since.
+    #[arg(long)]
+    pub reuse: bool,
     /// Stop a run after this many seconds (it is then recorded as failed). Default: no limit.
     #[arg(long = "timeout", value_name = "SECONDS")]
     pub timeout_s: Option<f64>,
@@ -384,6 +389,7 @@ pub struct Study {
     pub mpirun: Option<Vec<String>>,
     pub timeout_s: Option<f64>,
     pub petsc: Vec<String>,
+    pub reuse: bool,
 }
 
 const STUDY_KEYS: &[&str] = &["case", "set", "ladders", "quantities", "reference", "out", "ranks", "mpirun", "timeout_s", "petsc"];
@@ -458,6 +464,7 @@ impl Study {
             mpirun: None,
             timeout_s: None,
             petsc: vec![],
+            reuse: a.reuse,
         };
         if let Some(file) = &a.study {
             s.read_file(file)?;
@@ -948,6 +955,28 @@ fn run_one(study: &Study, exe: &Path, dir: &Path, sets: &[String], k: usize, h: 
         cmd.arg("--").args(&study.petsc);
     }
     let log_path = dir.join("run.log");
+    let header = format!("# {:?}", cmd);
+    let summary_of = |rec: &mut RunRecord| -> Option<serde_json::Value> {
+        let summary: Option<serde_json::Value> = std::fs::read_to_string(dir.join("summary.json")).ok().and_then(|s| serde_json::from_str(&s).ok());
+        if let Some(s) = &summary {
+            rec.dofs = s["dofs"].as_u64();
+            rec.cells = s["cells"].as_u64();
+            rec.steps = s["steps"].as_u64();
+            rec.newton = s["newton_iterations"].as_u64();
+            rec.wall_s = s["timings"]["total_s"].as_f64().unwrap_or(rec.elapsed_s);
+        } else {
+            rec.wall_s = rec.elapsed_s;
+        }
+        summary
+    };
+    if study.reuse && std::fs::read_to_string(&log_path).is_ok_and(|t| t.lines().next() == Some(header.as_str())) {
+        if let Some(s) = summary_of(&mut rec).filter(|s| s["complete"] == serde_json::Value::Bool(true)) {
+            rec.ok = true;
+            rec.elapsed_s = rec.wall_s;
+            rec.reason = format!("reused ({})", s["reason"].as_str().unwrap_or(""));
+            return rec;
+        }
+    }
     let log = match std::fs::File::create(&log_path) {
         Ok(f) => f,
         Err(e) => {
@@ -960,7 +989,7 @@ fn run_one(study: &Study, exe: &Path, dir: &Path, sets: &[String], k: usize, h: 
     {
         use std::io::Write;
         let mut l = &log;
-        let _ = writeln!(l, "# {:?}", cmd);
+        let _ = writeln!(l, "{header}");
     }
     cmd.stdin(Stdio::null()).stdout(log.try_clone().map(Stdio::from).unwrap_or(Stdio::null())).stderr(Stdio::from(log));
     let t0 = Instant::now();
@@ -987,16 +1016,7 @@ fn run_one(study: &Study, exe: &Path, dir: &Path, sets: &[String], k: usize, h: 
         Err(e) => Err(format!("cannot start `{}`: {e}", launcher.as_ref().map(|m| m[0].clone()).unwrap_or_else(|| exe.display().to_string()))),
     };
     rec.elapsed_s = t0.elapsed().as_secs_f64();
-    let summary: Option<serde_json::Value> = std::fs::read_to_string(dir.join("summary.json")).ok().and_then(|s| serde_json::from_str(&s).ok());
-    if let Some(s) = &summary {
-        rec.dofs = s["dofs"].as_u64();
-        rec.cells = s["cells"].as_u64();
-        rec.steps = s["steps"].as_u64();
-        rec.newton = s["newton_iterations"].as_u64();
-        rec.wall_s = s["timings"]["total_s"].as_f64().unwrap_or(rec.elapsed_s);
-    } else {
-        rec.wall_s = rec.elapsed_s;
-    }
+    let summary = summary_of(&mut rec);
     let last_error = || std::fs::read_to_string(&log_path).ok().and_then(|t| t.lines().rfind(|l| l.starts_with("error:")).map(|l| l.trim_start_matches("error:").trim().to_string()));
     match status {
         Err(e) => rec.reason = e,
@@ -1143,6 +1163,9 @@ fn f2(v: Option<f64>) -> String {
 /// The cheapest settings that reach a relative error of 1 % and 0.1 % (for each quantity with a
 /// scale): the cheapest measured run if one does, else an extrapolation along the fitted
 /// error ∝ x^p and error ∝ wall^w from the most accurate measured run, marked as not run.
+/// Below this fitted order a ladder is not extrapolated: its error is dominated by another.
+const MIN_ORDER: f64 = 0.5;
+
 fn recommend(s: &mut String, l: &Ladder, recs: &[RunRecord], qs: &[Quantity], xs: Option<&[f64]>, wrt: &str) {
     for (qi, q) in qs.iter().enumerate() {
         let Some(scale) = recs.iter().find_map(|r| r.scales[qi]) else { continue };
@@ -1156,7 +1179,9 @@ fn recommend(s: &mut String, l: &Ladder, recs: &[RunRecord], qs: &[Quantity], xs
             let hit = runs.iter().filter(|(_, e)| *e <= target).min_by(|a, b| recs[a.0].wall_s.total_cmp(&recs[b.0].wall_s));
             let line = if let Some(&(i, e)) = hit {
                 format!("{} = {} (run {}, measured): {:.3} %, {} s", l.keys.join("+"), l.value_label(i), i, 100.0 * e, f2(Some(recs[i].wall_s)))
-            } else if let (Some(&(j, ej)), Some(p), Some(x)) = (runs.iter().min_by(|a, b| a.1.total_cmp(&b.1)), fit.filter(|p| *p > 0.0), xs) {
+            } else if let Some(p) = fit.filter(|p| *p < MIN_ORDER) {
+                format!("not reached; the error barely falls along this ladder (p = {p:.2} < {MIN_ORDER}): another error dominates, so refining this parameter alone will not reach it")
+            } else if let (Some(&(j, ej)), Some(p), Some(x)) = (runs.iter().min_by(|a, b| a.1.total_cmp(&b.1)), fit, xs) {
                 let xt = x[j] * (target / ej).powf(1.0 / p);
                 let wall = work.filter(|w| *w < 0.0).map(|w| recs[j].wall_s * (target / ej).powf(1.0 / w));
                 let what = if wrt == "h" {
@@ -1314,6 +1339,12 @@ mod tests {
         let wall = 64.0 * (0.0025f64 / 0.001).powf(1.5);
         assert!(s.contains(&format!("h ≈ {h:.2e}")) && s.contains(&format!("wall ≈ {wall:.3e} s")), "{s}");
         assert!(s.contains("mesh.cells ≈ [64, 64]"), "40 · √2.5 = 63.2 cells: {s}");
+        // a ladder along which the error hardly falls is not extrapolated
+        let l = Ladder::parse("tol=1e-2,1e-3,1e-4").unwrap();
+        let recs = vec![record(0, 0.1, 1.0, 0.08), record(1, 0.1, 2.0, 0.075), record(2, 0.1, 4.0, 0.072)];
+        let mut s = String::new();
+        recommend(&mut s, &l, &recs, &[Quantity::parse("x:final/2").unwrap()], Some(&[1e-2, 1e-3, 1e-4]), "value");
+        assert!(s.contains("- 1 %: not reached; the error barely falls along this ladder (p = 0.02 < 0.5)"), "{s}");
     }
 
     #[test]

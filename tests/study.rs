@@ -104,6 +104,18 @@ fn refinement_ladder_converges_at_second_order() {
             None => assert!(line.contains("extrapolated (not run)"), "{line} vs {rel:?}"),
         }
     }
+
+    // --reuse: the same command lines are not run again; the values are those of the runs
+    let mut again = args.clone();
+    again.push("--reuse");
+    let p2 = run_direct(&again, &dir);
+    assert_eq!(p2.code, Some(0), "{}", p2.dump());
+    let (h2, rows2) = read_csv(&out.join("study.csv"));
+    for (r, r2) in rows.iter().zip(&rows2) {
+        assert!(field(&h2, r2, "reason").starts_with("reused"), "{r2:?}");
+        assert_eq!(field(&h, r, "phase_volume_final"), field(&h2, r2, "phase_volume_final"));
+        assert_eq!(field(&h, r, "wall_s"), field(&h2, r2, "wall_s"));
+    }
 }
 
 /// A study file: a results directory as reference, quantities in both forms, a ladder whose
