@@ -120,7 +120,12 @@ fn fast_stretch_without_background_viscosity_fails() {
 /// A bar pulled from both ends to λ ≥ 2.5. NOT YET STABLE, so ignored (issue 5 stays open):
 /// measured with plain Galerkin, λ = 2.44 at t = 1.24 s, then the map folds at the interface
 /// (φ ∈ [−0.11, 1.075], mass drift 2.7 %); with SUPG, λ = 2.61 at t = 1.40 s, then the same
-/// (φ up to 1.10). Run with `cargo test --release --test hard -- --ignored`.
+/// (φ up to 1.10). Finer meshes do not help: at 120×36 (Galerkin, 8 min) λ = 2.62 at t = 1.43 s
+/// (mass drift 3.0 %, energy excess 2.4 %); a bar 0.3 m thick at 80×24 with SUPG reaches
+/// λ = 2.47 (t = 1.3 s, φ ≤ 1.011, drift 1.1 %, excess 1.5 %) but at 100×30 folds at λ = 2.40.
+/// The folds sit in the interface tail at the shoulders of the neck, where background flows in
+/// behind the thinning bar (formulation §4.3). Allen–Cahn relaxation (ε = w) dissolves the thin
+/// bar (drift 52 %). Run with `cargo test --release --test hard -- --ignored`.
 #[test]
 #[ignore]
 fn big_stretch() {
@@ -129,10 +134,13 @@ fn big_stretch() {
 }
 
 /// The test-size ball dropped from twice the height (gap 0.3 m below it). NOT YET STABLE, so
-/// ignored (issue 3 and 5 stay open): already from a gap of 0.15 m (32², plain Galerkin) the
-/// ball bounces off the compressed background between it and the wall; the "elastic energy" of
-/// that cushion reaches 2.9× the work of gravity (energy excess 194 %) and the mass drifts by
-/// 1.7 % while it is squeezed. With SUPG (gap 0.1 m) it rebounds above its start (excess 84 %).
+/// ignored (issue 5 stays open). The interface squeezed into the last cell above the no-slip
+/// wall is crushed (J ≈ 0.25 there), and its H-weighted elastic energy grows as φ moves into
+/// material that was already crushed: kinetic plus elastic energy exceeds the work of gravity.
+/// Measured (32², 2 ranks): with the 1.5-cell interface of this case the excess is 194 % and the
+/// mass drift 1.7 % already from the test bounce's 0.15 m; from 0.3 m with a 2-cell interface
+/// the run completes but the drift is 3.6 %, φ ≥ −0.10 and the excess 151 %. With SUPG (gap
+/// 0.1 m) it rebounds above its start (excess 84 %).
 #[test]
 #[ignore]
 fn ball_from_twice_the_height() {
