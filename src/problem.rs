@@ -193,11 +193,6 @@ impl Assembler {
         self.collective(bad)
     }
 
-    /// Whether any term is integrated with the one-point rule (selective reduced integration).
-    pub fn has_reduced_terms(&self) -> bool {
-        !self.reduced.is_empty()
-    }
-
     /// Calls `f(x, u, grad_u, jxw)` at every full-rule quadrature point of the local cells
     /// (each cell belongs to exactly one rank: sums over ranks are integrals over Ω).
     pub fn for_each_point(&mut self, u: &[f64], f: impl FnMut([f64; 2], &[f64], &[[f64; 2]], f64)) {

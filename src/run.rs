@@ -460,14 +460,15 @@ impl Driver {
                 p.add("phase_volume", vol, Reduce::Sum);
                 p.add("xi_error_max", xi_err, Reduce::Max);
             }
-            Physics::Solid { solid, background_density, gravity, drives, density_field } => {
+            Physics::Solid { solid, background_density, reduced_volumetric, gravity, drives, density_field } => {
                 let (mut mass, mut ke, mut ee, mut power) = (0.0, 0.0, 0.0, 0.0);
                 let (mut jmin, mut jmax, mut jdev) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64);
                 let mut bad = 0.0f64;
                 let (s, rho_b, g, drives, field) = (*solid, *background_density, *gravity, drives.clone(), *density_field);
                 // The volumetric energy and J are measured with the rule the volumetric stress is
                 // integrated with: at 2×2 points they would see the modes SRI leaves free.
-                let sri = self.asm.has_reduced_terms();
+                // (not `has_reduced_terms`: the background's bulk viscosity is a one-point term too)
+                let sri = *reduced_volumetric;
                 self.asm.for_each_point(&a, |x, uq, gq, jxw| {
                     let phi = uq[comp::PHI];
                     let h = s.heaviside.value(phi);

@@ -17,7 +17,15 @@ pub enum Physics {
     /// φ and ξ carried by a prescribed velocity.
     Transport { velocity: VelocityField },
     /// The phase-field / reference-map / momentum system.
-    Solid { solid: Solid, background_density: f64, gravity: Option<[f64; 2]>, drives: Vec<Drive>, density_field: bool },
+    Solid {
+        solid: Solid,
+        background_density: f64,
+        /// Whether κ (J − 1) is integrated at one point (selective reduced integration).
+        reduced_volumetric: bool,
+        gravity: Option<[f64; 2]>,
+        drives: Vec<Drive>,
+        density_field: bool,
+    },
 }
 
 pub struct Scene {
@@ -201,7 +209,14 @@ impl Scene {
             boundary = Box::new(crate::mms::MmsBoundary(m));
         }
         Scene {
-            physics: Physics::Solid { solid, background_density: rho_b, gravity: case.gravity, drives, density_field },
+            physics: Physics::Solid {
+                solid,
+                background_density: rho_b,
+                reduced_volumetric: case.solver.volumetric == case::Volumetric::Reduced,
+                gravity: case.gravity,
+                drives,
+                density_field,
+            },
             layout,
             terms,
             boundary,
