@@ -467,7 +467,8 @@ impl Driver {
                 let (s, rho_b, g, drives, field) = (*solid, *background_density, *gravity, drives.clone(), *density_field);
                 // The volumetric energy and J are measured with the rule the volumetric stress is
                 // integrated with: at 2×2 points they would see the modes SRI leaves free.
-                // (not `has_reduced_terms`: the background's bulk viscosity is a one-point term too)
+                // (the solver's choice, not "some term is one-point": the background's bulk
+                // viscosity is one too)
                 let sri = *reduced_volumetric;
                 self.asm.for_each_point(&a, |x, uq, gq, jxw| {
                     let phi = uq[comp::PHI];

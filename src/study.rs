@@ -203,6 +203,11 @@ impl Quantity {
         format!("{}_{}", self.column, self.stat.label())
     }
 
+    /// The column's first value (what `Scale::Change` measures the change from).
+    fn initial(&self, d: &Diagnostics) -> Option<f64> {
+        Quantity { stat: Stat::Initial, ..self.clone() }.eval(d).ok()
+    }
+
     /// The quantity from a diagnostics table, or why it cannot be had.
     pub fn eval(&self, d: &Diagnostics) -> Result<f64, String> {
         let i = d.header.iter().position(|h| *h == self.column).ok_or_else(|| format!("no column `{}` in diagnostics.csv", self.column))?;
@@ -813,7 +818,7 @@ fn run_study(a: &StudyArgs) -> Result<i32, Failure> {
     let ref_initials: Vec<Option<f64>> = study
         .quantities
         .iter()
-        .map(|q| ref_diag.as_ref().and_then(|d| Quantity { stat: Stat::Initial, ..q.clone() }.eval(d).ok()))
+        .map(|q| ref_diag.as_ref().and_then(|d| q.initial(d)))
         .collect();
     for q in &study.quantities {
         ref_values.push(match (&q.exact, &ref_diag) {
@@ -1058,7 +1063,7 @@ fn measure(mut rec: RunRecord, qs: &[Quantity], known: &[String]) -> RunRecord {
         })
         .collect();
     if let Ok(d) = &diag {
-        rec.initials = qs.iter().map(|q| Quantity { stat: Stat::Initial, ..q.clone() }.eval(d).ok()).collect();
+        rec.initials = qs.iter().map(|q| q.initial(d)).collect();
     }
     if rec.ok {
         if let Some(e) = rec.values.iter().find_map(|v| v.as_ref().err()) {
