@@ -99,9 +99,12 @@ fn assert_stable(name: &str, case: &str, b: &Bounds) -> Measured {
 
 /// The stretch-and-release disc pulled ten times faster than the paper (1 m/s). Measured (2
 /// ranks): φ ∈ [0, 0.998], J ∈ [0.9945, 1.031], mass drift 1.5e-3, energy excess 0.12 %.
+/// The fast stretch's bounds, shared with its negative control.
+const FAST_STRETCH: Bounds = Bounds { j_dev: 0.05, mass_drift: 0.01 };
+
 #[test]
 fn fast_stretch() {
-    assert_stable("hard-fast", "hard_fast_stretch.yaml", &Bounds { j_dev: 0.05, mass_drift: 0.01 });
+    assert_stable("hard-fast", "hard_fast_stretch.yaml", &FAST_STRETCH);
 }
 
 /// Negative control of the background viscosity, which stabilizes the interface layer sheared
@@ -109,7 +112,7 @@ fn fast_stretch() {
 /// the map at the interface (measured at t = 0.048 s) and cannot complete.
 #[test]
 fn fast_stretch_without_background_viscosity_fails() {
-    let b = Bounds { j_dev: 0.05, mass_drift: 0.01 };
+    let b = FAST_STRETCH;
     let r = Run::new("hard-fast-mu", 2, &test_case("hard_fast_stretch.yaml"), &["--set", "background.viscosity=1e-3"]);
     let m = measure(&r);
     let v = violations(&r, &m, &b);
@@ -121,9 +124,11 @@ fn fast_stretch_without_background_viscosity_fails() {
 /// 1.012], J_dev_max 3.4 %, mass drift 3.0 %, energy excess 0.6 %). The drift bound is 4 %: at
 /// λ = 2.5 the interface across the bar is compressed to about 0.6 cells (it is carried with the
 /// material, λ₂ ≈ 1/λ), and the drift grows to 3 % by λ = 2.1 and then stays there.
+const BIG_STRETCH: Bounds = Bounds { j_dev: 0.05, mass_drift: 0.04 };
+
 #[test]
 fn big_stretch() {
-    let m = assert_stable("hard-big", "hard_big_stretch.yaml", &Bounds { j_dev: 0.05, mass_drift: 0.04 });
+    let m = assert_stable("hard-big", "hard_big_stretch.yaml", &BIG_STRETCH);
     assert!(m.t_final >= 1.35 - 1e-9);
 }
 
@@ -134,7 +139,7 @@ fn big_stretch() {
 /// relaxation (ε = w) dissolves the thin bar (drift 52 %).
 #[test]
 fn big_stretch_without_enough_background_viscosity_fails() {
-    let (m, v) = hard("hard-big-mu1", "hard_big_stretch.yaml", &["--set", "background.viscosity=1.0"], &Bounds { j_dev: 0.05, mass_drift: 0.04 });
+    let (m, v) = hard("hard-big-mu1", "hard_big_stretch.yaml", &["--set", "background.viscosity=1.0"], &BIG_STRETCH);
     assert!(v.iter().any(|s| s.starts_with("did not complete")), "μ_b = 1 should break the big stretch: {m:?} {v:?}");
 }
 
