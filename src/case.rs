@@ -100,6 +100,7 @@ pub const SECTIONS: &[&str] = &[
     "material",
     "background",
     "gravity",
+    "contact",
     "time",
     "drives",
     "points",
@@ -111,7 +112,7 @@ pub const SECTIONS: &[&str] = &[
 
 /// The top-level sections that belong to the solid-mechanics problem only (besides `material`,
 /// which selects it): not allowed in a transport case.
-pub const MECHANICS_ONLY: &[&str] = &["background", "gravity", "drives", "points", "solver", "mms"];
+pub const MECHANICS_ONLY: &[&str] = &["background", "gravity", "contact", "drives", "points", "solver", "mms"];
 
 fn default_true() -> bool {
     true
@@ -236,6 +237,12 @@ pub struct Case {
     /// absent or null: no gravity (the effect is off).
     #[serde(default)]
     pub gravity: Option<[f64; 2]>,
+    /// Solid–wall contact: the walls repel the solid's material within a short range
+    /// (`src/physics/contact.rs`). Solid-mechanics problem only; optional; absent or null: off
+    /// (a solid may then press into the last cell above a wall, where the diffuse interface is
+    /// crushed and creates energy).
+    #[serde(default)]
+    pub contact: Option<Contact>,
     /// Time integration. Required (`t_end` and `dt` have no default).
     pub time: Time,
     /// Material drives (formulation §4.6). Solid-mechanics problem only; optional; default:
@@ -286,6 +293,9 @@ impl Serialize for Case {
         }
         if mech || self.gravity.is_some() {
             map.serialize_entry("gravity", &self.gravity)?;
+        }
+        if let Some(c) = &self.contact {
+            map.serialize_entry("contact", c)?;
         }
         map.serialize_entry("time", &self.time)?;
         if mech || !self.drives.is_empty() {
@@ -765,6 +775,115 @@ pub enum Method {
     Lagrangian,
 }
 
+/// A wall of the box, for [`Contact::walls`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Wall {
+    /// `x = domain.lower[0]`.
+    Left,
+    /// `x = domain.upper[0]`.
+    Right,
+    /// `y = domain.lower[1]`.
+    Bottom,
+    /// `y = domain.upper[1]`.
+    Top,
+}
+
+fn all_walls() -> Vec<Wall> {
+    vec![Wall::Left, Wall::Right, Wall::Bottom, Wall::Top]
+}
+
+/// Solid–wall contact: a body force `(H ρ_s / J) k (d_c − d)₊ n` on the solid's mass within the
+/// distance `d_c` of each listed wall (`d` the distance from the wall, `n` its inward normal).
+/// It derives from the potential `½ k (d_c − d)₊²` per unit mass, which the diagnostics count
+/// as `contact_energy`. Material arriving at speed v stops `v / √k` inside the range, so choose
+/// `k ≥ (v / (d_c/2))²` for the fastest impact.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Contact {
+    /// Range d_c of the repulsion, in m. Required; > 0 and less than half the box in each
+    /// direction normal to a listed wall. About 2 interface widths keeps the diffuse interface
+    /// off the last cell.
+    pub distance: f64,
+    /// Stiffness k, in 1/s² (an acceleration per metre of penetration). Required; > 0.
+    pub stiffness: f64,
+    /// The walls that repel: any of `left`, `right`, `bottom`, `top`, each at most once.
+    /// Optional; default: all four.
+    #[serde(default = "all_walls")]
+    pub walls: Vec<Wall>,
+}
+
+impl Contact {
+    /// Checks `distance` > 0 and below half the box normal to each wall, `stiffness` > 0, and
+    /// `walls` non-empty without repeats. `key` is `contact`.
+    pub fn validate(&self, key: &str, domain: &Domain) -> Result<(), CaseError> {
+        check_positive(&format!("{key}.distance"), self.distance)?;
+        check_positive(&format!("{key}.stiffness"), self.stiffness)?;
+        if self.walls.is_empty() {
+            return Err(CaseError::new(
+                format!("{key}.walls"),
+                "an empty list is not allowed; give at least one of left, right, bottom, top, or \
+                 leave `walls` out for all four",
+            ));
+        }
+        for (i, w) in self.walls.iter().enumerate() {
+            if self.walls[..i].contains(w) {
+                return Err(CaseError::new(
+                    format!("{key}.walls[{i}]"),
+                    format!("{} is not allowed; it is listed twice; each wall at most once", wall_name(*w)),
+                ));
+            }
+            let d = match w {
+                Wall::Left | Wall::Right => 0,
+                Wall::Bottom | Wall::Top => 1,
+            };
+            let half = 0.5 * (domain.upper[d] - domain.lower[d]);
+            if self.distance >= half {
+                return Err(CaseError::new(
+                    format!("{key}.distance"),
+                    format!(
+                        "{} is not allowed; the {} wall's range must stay below half the box, {}",
+                        fmt_num(self.distance),
+                        wall_name(*w),
+                        fmt_num(half)
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The repulsion this section asks for, in the box `domain`.
+    pub fn repulsion(&self, domain: &Domain) -> crate::physics::contact::WallRepulsion {
+        use crate::physics::contact::Wall as W;
+        crate::physics::contact::WallRepulsion {
+            lower: domain.lower,
+            upper: domain.upper,
+            distance: self.distance,
+            stiffness: self.stiffness,
+            walls: self
+                .walls
+                .iter()
+                .map(|w| match w {
+                    Wall::Left => W::Left,
+                    Wall::Right => W::Right,
+                    Wall::Bottom => W::Bottom,
+                    Wall::Top => W::Top,
+                })
+                .collect(),
+        }
+    }
+}
+
+fn wall_name(w: Wall) -> &'static str {
+    match w {
+        Wall::Left => "left",
+        Wall::Right => "right",
+        Wall::Bottom => "bottom",
+        Wall::Top => "top",
+    }
+}
+
 /// Discretisation choices of the solid-mechanics problem.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -778,8 +897,8 @@ pub struct Solver {
     /// Mixture density `pointwise` (default) or as the L2-projected `field` ρ (paper Eq. 22).
     #[serde(default)]
     pub density: DensityMode,
-    /// How ξ is kept well defined in the background: `diffuse` (default) or `transport`
-    /// (formulation §4.3).
+    /// How ξ is kept well defined in the background: `transport` (default) or `diffuse`
+    /// (experimental) (formulation §4.3).
     #[serde(default)]
     pub background_map: BackgroundMap,
     /// Dimensionless coefficient c of the background ξ diffusion D = c h |v| (used with
@@ -790,6 +909,27 @@ pub struct Solver {
     /// `output.dir` is `out/<name>-lagrangian`).
     #[serde(default)]
     pub method: Method,
+    /// φ and ξ on the no-slip walls: `galerkin` (default) or `exact`. See [`WallValues`].
+    #[serde(default)]
+    pub wall_values: WallValues,
+}
+
+/// φ and ξ at the nodes of the no-slip walls.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum WallValues {
+    /// `galerkin` (default, the paper's scheme): the wall nodes keep their Galerkin transport
+    /// equations. Their consistent mass couples them to the moving neighbours, so an interface
+    /// that passes along the wall leaves an under- or overshoot there that no velocity can carry
+    /// away (the high ball with a 0.094 m contact range: φ = −0.086 on the wall after the
+    /// bounce; with 0.125 m, −0.018).
+    #[default]
+    Galerkin,
+    /// `exact`: where `v = 0` the characteristics of φ_t + v·∇φ = 0 and ξ_t + (∇ξ) v = 0 stand
+    /// still, so the exact solution on the wall is φ = φ₀, ξ = x; these are imposed as Dirichlet
+    /// values (a characteristic boundary: nothing flows in or out). Measured on the same ball:
+    /// φ ≥ −0.028 instead of −0.086.
+    Exact,
 }
 
 impl Default for Solver {
@@ -801,6 +941,7 @@ impl Default for Solver {
             background_map: BackgroundMap::Transport,
             background_map_diffusion: DEFAULT_BACKGROUND_MAP_DIFFUSION,
             method: Method::Eulerian,
+            wall_values: WallValues::Galerkin,
         }
     }
 }
@@ -1561,6 +1702,7 @@ impl Case {
                 let given = [
                     ("background", self.background != Background::default()),
                     ("gravity", self.gravity.is_some()),
+                    ("contact", self.contact.is_some()),
                     ("drives", !self.drives.is_empty()),
                     ("points", !self.points.is_empty()),
                     ("solver", self.solver != Solver::default()),
@@ -1575,6 +1717,9 @@ impl Case {
                 self.background.validate("background")?;
                 if let Some(g) = self.gravity {
                     check_finite_pt("gravity", g)?;
+                }
+                if let Some(c) = &self.contact {
+                    c.validate("contact", &self.domain)?;
                 }
             }
         }
@@ -2877,7 +3022,7 @@ time: {t_end: 2, dt: 0.01}
 
     /// The top-level keys, as listed by unknown-key errors.
     const TOP: &str = "name, domain, mesh, bodies, phase_field, stabilization, velocity, material, \
-                       background, gravity, time, drives, points, solver, mms, output, petsc";
+                       background, gravity, contact, time, drives, points, solver, mms, output, petsc";
 
     fn s(v: &[&str]) -> Vec<String> {
         v.iter().map(|x| x.to_string()).collect()
@@ -3471,6 +3616,7 @@ time: {t_end: 2, dt: 0.01}
                 background_map: BackgroundMap::Transport,
                 background_map_diffusion: 1.0,
                 method: Method::Eulerian,
+                wall_values: WallValues::Galerkin,
             }
         );
         let h = c.phase_field.heaviside.to_physics();
@@ -3833,7 +3979,8 @@ time: {t_end: 2, dt: 0.01}
         assert_eq!(
             err(MECH, &["solver.volumetrc=full"]),
             "solver.volumetrc: unknown key `volumetrc`; did you mean `volumetric`? allowed: \
-             volumetric, convection, density, background_map, background_map_diffusion, method"
+             volumetric, convection, density, background_map, background_map_diffusion, method, \
+             wall_values"
         );
         assert_eq!(
             err(MECH, &["solver.density=fields"]),
@@ -3854,6 +4001,55 @@ time: {t_end: 2, dt: 0.01}
         assert_eq!(
             err(&format!("{MECH}gravty: [0, -1]\n"), &[]),
             format!("gravty: unknown key `gravty`; did you mean `gravity`? allowed: {TOP}")
+        );
+    }
+
+    #[test]
+    fn contact_parses_with_all_walls_by_default() {
+        let c = parse(MECH_MINIMAL, "c", &s(&["contact={distance: 0.1, stiffness: 1e5}"])).unwrap();
+        let k = c.contact.as_ref().unwrap();
+        assert_eq!((k.distance, k.stiffness), (0.1, 1e5));
+        assert_eq!(k.walls, vec![Wall::Left, Wall::Right, Wall::Bottom, Wall::Top]);
+        let r = k.repulsion(&c.domain);
+        // on the bottom wall of the unit box: k d_c upwards
+        assert_eq!(r.acceleration([0.5, 0.0]), [0.0, 1e4]);
+        let c = parse(MECH_MINIMAL, "c", &s(&["contact={distance: 0.1, stiffness: 1e5, walls: [bottom]}"])).unwrap();
+        assert_eq!(c.contact.as_ref().unwrap().walls, vec![Wall::Bottom]);
+        assert!(c.to_yaml().contains("contact:"), "{}", c.to_yaml());
+        assert_eq!(parse(MECH_MINIMAL, "c", &[]).unwrap().contact, None);
+        assert_eq!(parse(MECH_MINIMAL, "c", &[]).unwrap().solver.wall_values, WallValues::Galerkin);
+        let c = parse(MECH_MINIMAL, "c", &s(&["solver.wall_values=exact"])).unwrap();
+        assert_eq!(c.solver.wall_values, WallValues::Exact);
+    }
+
+    #[test]
+    fn bad_contact_is_refused_with_the_key_and_what_is_allowed() {
+        let e = |set: &str| err(MECH_MINIMAL, &[set]);
+        assert_eq!(e("contact={distance: 0, stiffness: 1e5}"), "contact.distance: 0 is not allowed; must be > 0");
+        assert_eq!(e("contact={distance: 0.1, stiffness: -1}"), "contact.stiffness: -1 is not allowed; must be > 0");
+        assert_eq!(
+            e("contact={distance: 0.5, stiffness: 1e5, walls: [left]}"),
+            "contact.distance: 0.5 is not allowed; the left wall's range must stay below half the box, 0.5"
+        );
+        assert_eq!(
+            e("contact={distance: 0.1, stiffness: 1e5, walls: [bottom, bottom]}"),
+            "contact.walls[1]: bottom is not allowed; it is listed twice; each wall at most once"
+        );
+        assert!(e("contact={distance: 0.1, stiffness: 1e5, walls: []}").starts_with("contact.walls: an empty list is not allowed"));
+        assert_eq!(
+            e("contact={distance: 0.1, stiffness: 1e5, walls: [floor]}"),
+            "contact.walls[0]: unknown value `floor`; allowed: left, right, bottom, top"
+        );
+        assert_eq!(e("contact={distance: 0.1}"), "contact.stiffness: required key is missing");
+        assert!(e("contact.range=0.1").starts_with("contact.range: unknown key `range`"), "{}", e("contact.range=0.1"));
+        assert_eq!(
+            e("solver.wall_values=free"),
+            "solver.wall_values: unknown value `free`; allowed: galerkin, exact"
+        );
+        assert!(
+            err(VALID, &["contact={distance: 0.1, stiffness: 1e5}"]).starts_with("contact: only for the solid-mechanics problem"),
+            "{}",
+            err(VALID, &["contact={distance: 0.1, stiffness: 1e5}"])
         );
     }
 

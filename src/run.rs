@@ -460,11 +460,12 @@ impl Driver {
                 p.add("phase_volume", vol, Reduce::Sum);
                 p.add("xi_error_max", xi_err, Reduce::Max);
             }
-            Physics::Solid { solid, background_density, reduced_volumetric, gravity, drives, density_field } => {
-                let (mut mass, mut ke, mut ee, mut power) = (0.0, 0.0, 0.0, 0.0);
+            Physics::Solid { solid, background_density, reduced_volumetric, gravity, contact, drives, density_field } => {
+                let (mut mass, mut ke, mut ee, mut power, mut ce) = (0.0, 0.0, 0.0, 0.0, 0.0);
                 let (mut jmin, mut jmax, mut jdev) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64);
                 let mut bad = 0.0f64;
                 let (s, rho_b, g, drives, field) = (*solid, *background_density, *gravity, drives.clone(), *density_field);
+                let contact = contact.clone();
                 // The volumetric energy and J are measured with the rule the volumetric stress is
                 // integrated with: at 2×2 points they would see the modes SRI leaves free.
                 // (the solver's choice, not "some term is one-point": the background's bulk
@@ -496,6 +497,10 @@ impl Driver {
                     if let Some(g) = g {
                         power += m * (g[0] * uq[comp::V] + g[1] * uq[comp::V + 1]) * jxw;
                     }
+                    if let Some(c) = &contact {
+                        // on the mass the repulsion acts on (solid::WallContact)
+                        ce += s.stress_weight(phi).0 * s.density * det * c.potential(x) * jxw;
+                    }
                     for d in &drives {
                         let f = d.force(&pt);
                         power += (f[0] * uq[comp::V] + f[1] * uq[comp::V + 1]) * jxw;
@@ -524,6 +529,9 @@ impl Driver {
                 p.add("J_dev_max", jdev, Reduce::Max);
                 p.add("kinetic_energy", ke, Reduce::Sum);
                 p.add("elastic_energy", ee, Reduce::Sum);
+                if contact.is_some() {
+                    p.add("contact_energy", ce, Reduce::Sum);
+                }
                 p.add("external_power", power, Reduce::Sum);
                 p.add("folded", bad, Reduce::Max);
             }
@@ -661,7 +669,8 @@ impl Implicit for Driver {
             }
             self.prev_power = Some(power);
             row.push("external_work", self.work);
-            let e = reduced.get("kinetic_energy").unwrap_or(0.0) + reduced.get("elastic_energy").unwrap_or(0.0);
+            // the walls' repulsion is conservative: its potential is energy, not external work
+            let e = ["kinetic_energy", "elastic_energy", "contact_energy"].iter().map(|c| reduced.get(c).unwrap_or(0.0)).sum::<f64>();
             row.push("total_energy", e);
         }
         if !self.points.is_empty() {

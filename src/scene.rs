@@ -3,11 +3,12 @@
 use crate::case::{self, Case};
 use crate::fields::comp;
 use crate::mesh::FieldLayout;
+use crate::physics::contact::WallRepulsion;
 use crate::physics::{neohookean::NeoHookean, phasefield};
 use crate::problem::{Boundary, Term};
 use crate::solid::{
     BackgroundBulkViscosity, BackgroundMapDiffusion, BackgroundViscosity, Convection, Density, DensityProjection, Drive, Gravity, Inertia, PhaseRelaxation, Solid, SolidPressure,
-    SolidStress, StressPart,
+    SolidStress, StressPart, WallContact,
 };
 use crate::stabilization::{PhaseSupg, ReferenceMapSupg};
 use crate::transport::{PhaseTransport, PrescribedVelocity, ReferenceMapTransport, VelocityField};
@@ -23,6 +24,8 @@ pub enum Physics {
         /// Whether κ (J − 1) is integrated at one point (selective reduced integration).
         reduced_volumetric: bool,
         gravity: Option<[f64; 2]>,
+        /// The walls' repulsion (`contact`), whose potential the diagnostics count.
+        contact: Option<WallRepulsion>,
         drives: Vec<Drive>,
         density_field: bool,
     },
@@ -51,12 +54,21 @@ impl Boundary for PrescribedBoundary {
     }
 }
 
-/// No-slip walls: `v = 0` on ∂Ω (formulation §5).
-struct Walls;
+/// No-slip walls: `v = 0` on ∂Ω (formulation §5); with `solver.wall_values: exact` also the
+/// exact φ = φ₀ and ξ = x of the standing characteristics there.
+struct Walls {
+    /// The case, for φ₀ (its bodies and interface width).
+    case: Box<Case>,
+}
 
 impl Boundary for Walls {
-    fn value(&self, _x: [f64; 2], _t: f64, _c: usize) -> f64 {
-        0.0
+    fn value(&self, x: [f64; 2], _t: f64, c: usize) -> f64 {
+        match c {
+            comp::PHI => self.case.initial_phase(x),
+            comp::XI => x[0],
+            c if c == comp::XI + 1 => x[1],
+            _ => 0.0,
+        }
     }
     fn rate(&self, _x: [f64; 2], _t: f64, _c: usize) -> f64 {
         0.0
@@ -177,6 +189,11 @@ impl Scene {
             terms.push(Term::Full(Box::new(Gravity { solid, g })));
             effects.push(format!("gravity ({}, {}) m/s^2", g[0], g[1]));
         }
+        let contact = case.contact.as_ref().map(|c| c.repulsion(&case.domain));
+        if let Some(walls) = &contact {
+            terms.push(Term::Full(Box::new(WallContact { solid, walls: walls.clone() })));
+            effects.push(format!("wall contact (d_c = {:e} m, k = {:e} 1/s^2, {} walls)", walls.distance, walls.stiffness, walls.walls.len()));
+        }
         let h = case.cell_size();
         let hmin = h[0].min(h[1]);
         let drives = drives(case, material.density, hv);
@@ -198,8 +215,16 @@ impl Scene {
             effects.push("background reference-map diffusion".into());
         }
         let (names, components) = if density_field { (vec!["phi", "v", "xi", "rho"], vec![1, 2, 2, 1]) } else { (vec!["phi", "v", "xi"], vec![1, 2, 2]) };
-        let mut layout = FieldLayout { names, components, dirichlet: vec![1] };
-        let mut boundary: Box<dyn Boundary> = Box::new(Walls);
+        // fields 0, 1, 2 are φ, v, ξ
+        let dirichlet = match case.solver.wall_values {
+            case::WallValues::Exact if case.mms.is_none() => {
+                effects.push("exact phi and xi on the no-slip walls".into());
+                vec![0, 1, 2]
+            }
+            _ => vec![1],
+        };
+        let mut layout = FieldLayout { names, components, dirichlet };
+        let mut boundary: Box<dyn Boundary> = Box::new(Walls { case: Box::new(case.clone()) });
         // Manufactured solution (formulation §9, issue 4): its source is the last term, and the
         // Dirichlet values are the exact fields (see crate::mms).
         if let Some(m) = crate::mms::Manufactured::from_case(case) {
@@ -214,6 +239,7 @@ impl Scene {
                 background_density: rho_b,
                 reduced_volumetric: case.solver.volumetric == case::Volumetric::Reduced,
                 gravity: case.gravity,
+                contact,
                 drives,
                 density_field,
             },

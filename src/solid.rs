@@ -4,6 +4,7 @@
 //! Notation: `G = ∇ξ` with `G_kd = ∂ξ_k/∂x_d`; `(∇v)_id = ∂v_i/∂x_d`; `H = H(φ)`.
 use crate::fem::assemble::{DomainError, Point, PointJacobian, Pointwise};
 use crate::fields::comp::{PHI, RHO, V, XI};
+use crate::physics::contact::WallRepulsion;
 use crate::physics::{kinematics, mixture, neohookean::NeoHookean, phasefield};
 use nalgebra::Matrix2;
 
@@ -299,6 +300,49 @@ impl Pointwise for BackgroundBulkViscosity {
     }
 }
 
+/// Whose mass a body force acts on.
+#[derive(Clone, Copy)]
+enum Mass {
+    /// `H ρ_s / J` (§4.4).
+    Solid,
+    /// `H c(H) ρ_s / J`, the solid where its stress is evaluated ([`Solid::stress_weight`]):
+    /// non-negative, and zero where the background's map may be folded.
+    Gated,
+}
+
+impl Mass {
+    fn weight(self, solid: &Solid, phi: f64) -> (f64, f64) {
+        match self {
+            Mass::Solid => solid.h(phi),
+            Mass::Gated => solid.stress_weight(phi),
+        }
+    }
+}
+
+/// `−∫ w·(H ρ_s / J) b(x)`, the residual of a body force on the solid's mass only (§4.4).
+fn solid_body_force_residual(solid: &Solid, mass: Mass, p: &Point, b: [f64; 2], f0: &mut [f64]) {
+    let (h, dh) = mass.weight(solid, p.u[PHI]);
+    let m = mixture::solid_mass_density(h, dh, solid.density, &grad_xi(p)).value;
+    for i in 0..2 {
+        f0[V + i] -= m * b[i];
+    }
+}
+
+/// The Jacobian of [`solid_body_force_residual`]: `b` depends on `x` only, so through `H(φ)`
+/// and `1/J = det ∇ξ`.
+fn solid_body_force_jacobian(solid: &Solid, mass: Mass, p: &Point, b: [f64; 2], j: &mut PointJacobian) {
+    let (h, dh) = mass.weight(solid, p.u[PHI]);
+    let m = mixture::solid_mass_density(h, dh, solid.density, &grad_xi(p));
+    for i in 0..2 {
+        j.add_g0(V + i, PHI, -m.d_phi * b[i]);
+        for k in 0..2 {
+            for l in 0..2 {
+                j.add_g1(V + i, XI + k, l, -m.d_grad_xi[(k, l)] * b[i]);
+            }
+        }
+    }
+}
+
 /// `−∫ w·(H ρ_s / J) b`: gravity on the solid's mass only (§4.4).
 pub struct Gravity {
     pub solid: Solid,
@@ -307,23 +351,36 @@ pub struct Gravity {
 
 impl Pointwise for Gravity {
     fn residual(&self, p: &Point, f0: &mut [f64], _f1: &mut [[f64; 2]]) -> Result<(), DomainError> {
-        let (h, dh) = self.solid.h(p.u[PHI]);
-        let m = mixture::solid_mass_density(h, dh, self.solid.density, &grad_xi(p)).value;
-        for i in 0..2 {
-            f0[V + i] -= m * self.g[i];
+        solid_body_force_residual(&self.solid, Mass::Solid, p, self.g, f0);
+        Ok(())
+    }
+    fn jacobian(&self, p: &Point, _shift: f64, j: &mut PointJacobian) -> Result<(), DomainError> {
+        solid_body_force_jacobian(&self.solid, Mass::Solid, p, self.g, j);
+        Ok(())
+    }
+}
+
+/// `−∫ w·(H c(H) ρ_s / J) a(x)`, `a = Σ_w k (d_c − d_w)₊ n_w`: the walls repel the solid's mass
+/// (the `contact` effect, `physics::contact`). Gated like the stress: with the plain `H`, the
+/// slightly negative rescaled `H` of φ < 0 and a folded background map (`1/J < 0`) near the
+/// wall were pulled into it (measured: a negative contact energy, −14 J against 160 J put in).
+pub struct WallContact {
+    pub solid: Solid,
+    pub walls: WallRepulsion,
+}
+
+impl Pointwise for WallContact {
+    fn residual(&self, p: &Point, f0: &mut [f64], _f1: &mut [[f64; 2]]) -> Result<(), DomainError> {
+        let a = self.walls.acceleration(p.x);
+        if a != [0.0, 0.0] {
+            solid_body_force_residual(&self.solid, Mass::Gated, p, a, f0);
         }
         Ok(())
     }
     fn jacobian(&self, p: &Point, _shift: f64, j: &mut PointJacobian) -> Result<(), DomainError> {
-        let (h, dh) = self.solid.h(p.u[PHI]);
-        let m = mixture::solid_mass_density(h, dh, self.solid.density, &grad_xi(p));
-        for i in 0..2 {
-            j.add_g0(V + i, PHI, -m.d_phi * self.g[i]);
-            for k in 0..2 {
-                for l in 0..2 {
-                    j.add_g1(V + i, XI + k, l, -m.d_grad_xi[(k, l)] * self.g[i]);
-                }
-            }
+        let a = self.walls.acceleration(p.x);
+        if a != [0.0, 0.0] {
+            solid_body_force_jacobian(&self.solid, Mass::Gated, p, a, j);
         }
         Ok(())
     }
@@ -610,6 +667,7 @@ mod tests {
             ("viscosity", Box::new(BackgroundViscosity { viscosity: 0.7, heaviside: hv })),
             ("bulk viscosity", Box::new(BackgroundBulkViscosity { bulk_viscosity: 3.0, heaviside: hv })),
             ("gravity", Box::new(Gravity { solid: s, g: [0.3, -9.81] })),
+            ("contact", Box::new(WallContact { solid: s, walls: contact_walls() })),
             ("drive", Box::new(drive)),
             ("relaxation", Box::new(PhaseRelaxation { mobility: 1.5, epsilon: 0.2 })),
             ("background map", Box::new(BackgroundMapDiffusion { coefficient: 0.8, heaviside: hv, speed_floor: 0.1 })),
@@ -623,6 +681,12 @@ mod tests {
         }
         let all: Vec<&dyn Pointwise> = terms.iter().map(|(_, t)| t.as_ref()).collect();
         check(&all, comp::COUNT);
+    }
+
+    /// Walls of the unit box whose ranges cover the checked element, two of them overlapping.
+    fn contact_walls() -> WallRepulsion {
+        use crate::physics::contact::Wall;
+        WallRepulsion { lower: [-0.2, -0.1], upper: [1.3, 1.2], distance: 0.6, stiffness: 50.0, walls: Wall::ALL.to_vec() }
     }
 
     #[test]

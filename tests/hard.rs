@@ -143,18 +143,40 @@ fn big_stretch_without_enough_background_viscosity_fails() {
     assert!(v.iter().any(|s| s.starts_with("did not complete")), "μ_b = 1 should break the big stretch: {m:?} {v:?}");
 }
 
-/// The test-size ball dropped from twice the height (gap 0.3 m below it). NOT YET STABLE, so
-/// ignored (issue 5 stays open). The interface squeezed into the last cell above the no-slip
-/// wall is crushed (J ≈ 0.25 there), and its H-weighted elastic energy grows as φ moves into
-/// material that was already crushed: kinetic plus elastic energy exceeds the work of gravity.
-/// Measured (32², 2 ranks): with the 1.5-cell interface of this case the excess is 194 % and the
-/// mass drift 1.7 % already from the test bounce's 0.15 m; from 0.3 m with a 2-cell interface
-/// the run completes but the drift is 3.6 %, φ ≥ −0.10 and the excess 151 %. With SUPG (gap
-/// 0.1 m) it rebounds above its start (excess 84 %).
+/// The test-size ball dropped from twice the height (gap 0.3 m below it, impact at 2.4 m/s),
+/// with wall contact (tests/cases/hard_ball_high.yaml). Measured (32², 2 ranks): φ ∈ [−0.018,
+/// 0.962], J ∈ [0.9961, 1.0009], J_dev_max 0.39 %, mass drift 0.13 %, energy never above the
+/// work of gravity (the background's viscosity takes 2.6 % of it before impact); the centre
+/// falls from 0.450 to 0.241 m and comes back to 0.440 m.
+const BALL_HIGH: Bounds = Bounds { j_dev: 0.01, mass_drift: 0.005 };
+
+/// The centre's lowest point, and how far it rises after it as a fraction of the fall.
+fn rebound(r: &Run) -> (f64, f64) {
+    let y = r.diagnostics().col("center_y");
+    let k = (0..y.len()).fold(0, |k, i| if y[i] < y[k] { i } else { k });
+    (y[k], (max(&y[k..]) - y[k]) / (y[0] - y[k]))
+}
+
 #[test]
-#[ignore]
 fn ball_from_twice_the_height() {
-    assert_stable("hard-ball", "hard_ball_high.yaml", &Bounds { j_dev: 0.02, mass_drift: 0.01 });
+    let r = Run::new("hard-ball", 2, &test_case("hard_ball_high.yaml"), &[]);
+    let m = measure(&r);
+    let v = violations(&r, &m, &BALL_HIGH);
+    eprintln!("[hard-ball] {m:?} violations: {v:?}");
+    assert!(v.is_empty(), "[hard-ball] {v:?}\n{m:?}");
+    // it hits the wall's range (centre below R + d_c = 0.275 m) and bounces back up
+    let (lowest, back) = rebound(&r);
+    assert!(lowest < 0.26, "the ball never reached the wall: lowest centre {lowest}");
+    assert!(back > 0.8, "the ball did not bounce: it rose back {:.0} % of its fall", 100.0 * back);
+}
+
+/// The negative control: without contact the ball presses its interface into the last cell
+/// above the wall, whose crushed map (J ≈ 0.25) creates energy as φ moves into it. Measured
+/// (2 ranks): energy excess 151 %, mass drift 3.6 %, φ ≥ −0.10.
+#[test]
+fn ball_from_twice_the_height_without_contact_fails() {
+    let (m, v) = hard("hard-ball-nocontact", "hard_ball_high.yaml", &["--set", "contact=null"], &BALL_HIGH);
+    assert!(v.iter().any(|s| s.starts_with("energy exceeds")), "without contact the high ball should create energy: {m:?} {v:?}");
 }
 
 /// κ/G = 1e4: J stays within 0.5 % of 1 in the solid.

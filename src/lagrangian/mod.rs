@@ -75,6 +75,11 @@ pub fn run(world: &SimpleCommunicator, case: &Case, progress: bool) -> Result<Ru
             "solver.method: `lagrangian` solves the solid-mechanics problem, but this is a transport case (it has `velocity:`); use `eulerian`".into(),
         ));
     };
+    if case.contact.is_some() {
+        return Err(Error::Input(
+            "contact: not modelled by solver.method: lagrangian (its mesh is the body, which cannot come near a wall it does not touch); remove `contact` or use the eulerian method".into(),
+        ));
+    }
     for (k, v) in &case.petsc.0 {
         petsc::options_set_default(k, v)?;
     }

@@ -8,7 +8,9 @@
 //! - [`neohookean`]: compressible neo-Hookean stress, split, tangents and energy (§2, §8).
 //! - [`phasefield`]: double well, smooth Heaviside, initial profile and signed distances (§3).
 //! - [`mixture`]: solid/background mixture density and stress (§4.1, §4.4).
+//! - [`contact`]: short-range repulsion of the solid by the walls (the `contact` effect).
 
+pub mod contact;
 pub mod kinematics;
 pub mod mixture;
 pub mod neohookean;
