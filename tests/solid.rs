@@ -10,14 +10,14 @@ fn jacobian_errors(out: &str) -> Vec<f64> {
         .collect()
 }
 
-/// The assembled Jacobian of every term at once (incl. the density-field variant) agrees with
-/// PETSc's finite differences at every Newton iterate of two time steps, on 1 and 2 ranks.
+/// The assembled Jacobian of every term at once (incl. the density-field variant and the exact
+/// wall values) agrees with PETSc's finite differences at every Newton iterate of two time
+/// steps, on 1 and 2 ranks.
 #[test]
 fn assembled_jacobian_matches_finite_differences() {
-    for (ranks, density) in [(1, "pointwise"), (2, "pointwise"), (1, "field")] {
-        let name = format!("jacobian-{ranks}-{density}");
-        let set = format!("solver.density={density}");
-        let run = Run::new(&name, ranks, &test_case("jacobian.yaml"), &["--set", &set, "-ts_max_steps", "2", "-snes_test_jacobian"]);
+    for (ranks, set) in [(1, "solver.density=pointwise"), (2, "solver.density=pointwise"), (1, "solver.density=field"), (1, "solver.wall_values=exact")] {
+        let name = format!("jacobian-{ranks}-{}", set.rsplit('=').next().unwrap());
+        let run = Run::new(&name, ranks, &test_case("jacobian.yaml"), &["--set", set, "-ts_max_steps", "2", "-snes_test_jacobian"]);
         let text = format!("{}{}", run.proc.stdout, run.proc.stderr);
         let errs = jacobian_errors(&text);
         assert!(errs.len() >= 4, "expected a Jacobian test per Newton iterate:\n{}", run.proc.dump());
