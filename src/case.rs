@@ -796,8 +796,10 @@ fn all_walls() -> Vec<Wall> {
 /// Solid–wall contact: a body force `(H ρ_s / J) k (d_c − d)₊ n` on the solid's mass within the
 /// distance `d_c` of each listed wall (`d` the distance from the wall, `n` its inward normal).
 /// It derives from the potential `½ k (d_c − d)₊²` per unit mass, which the diagnostics count
-/// as `contact_energy`. Material arriving at speed v stops `v / √k` inside the range, so choose
-/// `k ≥ (v / (d_c/2))²` for the fastest impact.
+/// as `contact_energy`. A material point arriving at speed v stops `v / √k` inside the range; a
+/// body of mass M per unit depth arriving over a contact width b stops at a depth of about
+/// `(3 M v² / (ρ_s k b))^{1/3}` (the high ball of tests/cases: 0.035 m estimated, 0.034 m
+/// measured), which should stay well inside `d_c`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Contact {

@@ -172,10 +172,11 @@ fn ball_from_twice_the_height() {
 
 /// The negative control: without contact the ball presses its interface into the last cell
 /// above the wall, whose crushed map (J ≈ 0.25) creates energy as φ moves into it. Measured
-/// (2 ranks): energy excess 151 %, mass drift 3.6 %, φ ≥ −0.10.
+/// (2 ranks, to t = 0.5 s): energy excess 151 %, mass drift 3.6 %, φ ≥ −0.10. The excess passes
+/// 1 % at t = 0.204 s, in the first contact, so the control stops at 0.25 s.
 #[test]
 fn ball_from_twice_the_height_without_contact_fails() {
-    let (m, v) = hard("hard-ball-nocontact", "hard_ball_high.yaml", &["--set", "contact=null"], &BALL_HIGH);
+    let (m, v) = hard("hard-ball-nocontact", "hard_ball_high.yaml", &["--set", "contact=null", "--set", "time.t_end=0.25"], &BALL_HIGH);
     assert!(v.iter().any(|s| s.starts_with("energy exceeds")), "without contact the high ball should create energy: {m:?} {v:?}");
 }
 

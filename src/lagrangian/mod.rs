@@ -77,7 +77,7 @@ pub fn run(world: &SimpleCommunicator, case: &Case, progress: bool) -> Result<Ru
     };
     if case.contact.is_some() {
         return Err(Error::Input(
-            "contact: not modelled by solver.method: lagrangian (its mesh is the body, which cannot come near a wall it does not touch); remove `contact` or use the eulerian method".into(),
+            "contact: not modelled by solver.method: lagrangian (its mesh is the body, which it does not bring near a wall, so a bouncing ball is not supported); remove `contact` or use the eulerian method".into(),
         ));
     }
     for (k, v) in &case.petsc.0 {
