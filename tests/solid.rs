@@ -81,7 +81,7 @@ fn mechanics_same_on_1_and_2_ranks() {
     one.assert_success();
     two.assert_success();
     let (a, b) = (one.diagnostics(), two.diagnostics());
-    for col in ["t", "mass", "phase_volume", "J_min", "J_max", "kinetic_energy", "elastic_energy", "external_work", "phi_min", "phi_max"] {
+    for col in ["t", "mass", "phase_volume", "J_min", "J_max", "kinetic_energy", "elastic_energy", "contact_energy", "external_work", "phi_min", "phi_max"] {
         let (x, y) = (a.col(col), b.col(col));
         assert_eq!(x.len(), y.len(), "{col}: step counts differ");
         for (i, (p, q)) in x.iter().zip(&y).enumerate() {
