@@ -272,3 +272,20 @@ fn unused_petsc_option_is_bad_input() {
     let p = run_direct(&[case.to_str().unwrap(), "--out", "o", "-q", "-ts_view", "-mat_mumps_icntl_14", "40", "-snes_rtol", "1e-9", "-snes_test_jacobian"], &dir);
     assert_eq!(p.code, Some(0), "{}", p.dump());
 }
+
+/// A bad `contact` section is refused like any other key, before any output: exit 2, one line
+/// with the key, the value and the range.
+#[test]
+fn bad_contact_names_key_and_value() {
+    let dir = scratch("bad-contact");
+    let case = test_case("hard_ball_high.yaml");
+    for (set, line) in [
+        ("contact.stiffness=0", "error: contact.stiffness: 0 is not allowed; must be > 0"),
+        ("contact.walls=[bottom, floor]", "error: contact.walls[1]: unknown value `floor`; allowed: left, right, bottom, top"),
+    ] {
+        let p = run_direct(&[case.to_str().unwrap(), "--out", "o", "--set", set], &dir);
+        check_bad_input(&p, &[]);
+        assert_eq!(p.stderr.trim_end(), line, "{}", p.dump());
+        assert!(listing(&dir).is_empty(), "{:?}", listing(&dir));
+    }
+}
