@@ -662,7 +662,13 @@ fn quantity_from_yaml(file: &Path, i: usize, v: &Value) -> Result<Quantity, Stri
 pub fn diagnostics_columns(case: &Case) -> Vec<String> {
     let mut c: Vec<String> = ["step", "t", "dt", "snes_its", "ksp_its", "phi_min", "phi_max"].iter().map(|s| s.to_string()).collect();
     if case.is_mechanics() {
-        for s in ["mass", "phase_volume", "J_min", "J_max", "J_dev_max", "kinetic_energy", "elastic_energy", "external_power", "folded", "nonfinite", "mass_drift", "external_work", "total_energy"] {
+        for s in ["mass", "phase_volume", "J_min", "J_max", "J_dev_max", "kinetic_energy", "elastic_energy"] {
+            c.push(s.into());
+        }
+        if case.contact.is_some() {
+            c.push("contact_energy".into());
+        }
+        for s in ["external_power", "folded", "nonfinite", "mass_drift", "external_work", "total_energy"] {
             c.push(s.into());
         }
         for p in &case.points {
