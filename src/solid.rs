@@ -319,7 +319,8 @@ impl Mass {
     }
 }
 
-/// `−∫ w·(H ρ_s / J) b(x)`, the residual of a body force on the solid's mass only (§4.4).
+/// `−∫ w·(m(φ) ρ_s / J) b(x)`, the residual of a body force on the solid's mass only (§4.4);
+/// `m` is `H` or the gated `H c(H)`, as `mass` says.
 fn solid_body_force_residual(solid: &Solid, mass: Mass, p: &Point, b: [f64; 2], f0: &mut [f64]) {
     let (h, dh) = mass.weight(solid, p.u[PHI]);
     let m = mixture::solid_mass_density(h, dh, solid.density, &grad_xi(p)).value;
@@ -328,7 +329,7 @@ fn solid_body_force_residual(solid: &Solid, mass: Mass, p: &Point, b: [f64; 2], 
     }
 }
 
-/// The Jacobian of [`solid_body_force_residual`]: `b` depends on `x` only, so through `H(φ)`
+/// The Jacobian of [`solid_body_force_residual`]: `b` depends on `x` only, so through `m(φ)`
 /// and `1/J = det ∇ξ`.
 fn solid_body_force_jacobian(solid: &Solid, mass: Mass, p: &Point, b: [f64; 2], j: &mut PointJacobian) {
     let (h, dh) = mass.weight(solid, p.u[PHI]);
