@@ -816,9 +816,10 @@ pub struct Contact {
 }
 
 impl Contact {
-    /// Checks `distance` > 0 and below half the box normal to each wall, `stiffness` > 0, and
-    /// `walls` non-empty without repeats. `key` is `contact`.
-    pub fn validate(&self, key: &str, domain: &Domain) -> Result<(), CaseError> {
+    /// Checks `distance` > 0 and below half the box normal to each wall, `stiffness` > 0,
+    /// `walls` non-empty without repeats, and that no body starts inside a listed wall's range
+    /// (it would be pushed from the first step). `key` is `contact`.
+    pub fn validate(&self, key: &str, domain: &Domain, bodies: &[Body]) -> Result<(), CaseError> {
         check_positive(&format!("{key}.distance"), self.distance)?;
         check_positive(&format!("{key}.stiffness"), self.stiffness)?;
         if self.walls.is_empty() {
@@ -850,6 +851,26 @@ impl Contact {
                         fmt_num(half)
                     ),
                 ));
+            }
+            for (b, body) in bodies.iter().enumerate() {
+                let (lo, hi) = body.bounding_box();
+                let gap = match w {
+                    Wall::Left => lo[0] - domain.lower[0],
+                    Wall::Right => domain.upper[0] - hi[0],
+                    Wall::Bottom => lo[1] - domain.lower[1],
+                    Wall::Top => domain.upper[1] - hi[1],
+                };
+                // a body that ends exactly where the range begins is allowed (round-off aside)
+                if gap < self.distance * (1.0 - 1e-9) {
+                    let (wall, d) = (wall_name(*w), fmt_num(self.distance));
+                    let why = if gap <= 0.0 {
+                        format!("{d} is not allowed; bodies[{b}] reaches the {wall} wall, so the repulsion would push it from the first step; leave the {wall} wall out of `{key}.walls`")
+                    } else {
+                        let g = fmt_num(gap);
+                        format!("{d} is not allowed; bodies[{b}] starts {g} from the {wall} wall, inside its range, and would be pushed from the first step; list only the walls the solid will meet in `{key}.walls`, or give a range below {g}")
+                    };
+                    return Err(CaseError::new(format!("{key}.distance"), why));
+                }
             }
         }
         Ok(())
@@ -1721,7 +1742,7 @@ impl Case {
                     check_finite_pt("gravity", g)?;
                 }
                 if let Some(c) = &self.contact {
-                    c.validate("contact", &self.domain)?;
+                    c.validate("contact", &self.domain, &self.bodies)?;
                 }
             }
         }
@@ -4038,6 +4059,17 @@ time: {t_end: 2, dt: 0.01}
             "contact.walls[1]: bottom is not allowed; it is listed twice; each wall at most once"
         );
         assert!(e("contact={distance: 0.1, stiffness: 1e5, walls: []}").starts_with("contact.walls: an empty list is not allowed"));
+        // the disc of MECH_MINIMAL spans [0.3, 0.7]²: 0.3 from every wall
+        assert_eq!(
+            e("contact={distance: 0.35, stiffness: 1e5, walls: [bottom, top]}"),
+            "contact.distance: 0.35 is not allowed; bodies[0] starts 0.3 from the bottom wall, inside its range, and would be pushed from the first step; list only the walls the solid will meet in `contact.walls`, or give a range below 0.3"
+        );
+        assert!(parse(MECH_MINIMAL, "c", &s(&["contact={distance: 0.29, stiffness: 1e5}"])).is_ok());
+        // MECH's bar spans x ∈ [0.2, 1.0] of a 1.2 m box; a body reaching a wall is named so
+        assert_eq!(
+            err(MECH, &["bodies.0.rectangle.lower=[0.0, 0.4]", "contact={distance: 0.05, stiffness: 1e5, walls: [left]}"]),
+            "contact.distance: 0.05 is not allowed; bodies[0] reaches the left wall, so the repulsion would push it from the first step; leave the left wall out of `contact.walls`"
+        );
         assert_eq!(
             e("contact={distance: 0.1, stiffness: 1e5, walls: [floor]}"),
             "contact.walls[0]: unknown value `floor`; allowed: left, right, bottom, top"

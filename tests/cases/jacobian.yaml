@@ -11,8 +11,8 @@ phase_field:
 material: {shear: 1.0, bulk: 10.0, density: 1.0}
 background: {density: 0.1, viscosity: 0.05}
 gravity: [0.3, -1.0]
-# a range that reaches into the disc's interface from every wall
-contact: {distance: 0.3, stiffness: 2.0}
+# a range that ends at the disc's edge (0.2 m from every wall), so its diffuse interface reaches in
+contact: {distance: 0.2, stiffness: 2.0}
 drives:
   - region: {lower: [0.6, 0.3], upper: [0.9, 0.7]}
     velocity: [0.2, 0.1]
