@@ -1171,12 +1171,12 @@ fn f2(v: Option<f64>) -> String {
     }
 }
 
-/// The cheapest settings that reach a relative error of 1 % and 0.1 % (for each quantity with a
-/// scale): the cheapest measured run if one does, else an extrapolation along the fitted
-/// error ∝ x^p and error ∝ wall^w from the most accurate measured run, marked as not run.
 /// Below this fitted order a ladder is not extrapolated: its error is dominated by another.
 const MIN_ORDER: f64 = 0.5;
 
+/// The cheapest settings that reach a relative error of 1 % and 0.1 % (for each quantity with a
+/// scale): the cheapest measured run if one does, else an extrapolation along the fitted
+/// error ∝ x^p and error ∝ wall^w from the most accurate measured run, marked as not run.
 fn recommend(s: &mut String, l: &Ladder, recs: &[RunRecord], qs: &[Quantity], xs: Option<&[f64]>, wrt: &str) {
     for (qi, q) in qs.iter().enumerate() {
         let Some(scale) = recs.iter().find_map(|r| r.scales[qi]) else { continue };
