@@ -2,12 +2,9 @@
 use std::{env, path::PathBuf};
 
 fn main() {
-    let petsc = pkg_config::Config::new()
-        .atleast_version("3.18")
-        .probe("PETSc")
-        .unwrap_or_else(|e| {
-            panic!("PETSc not found by pkg-config ({e}); install it with `apt-get install petsc-dev`")
-        });
+    let petsc = pkg_config::Config::new().atleast_version("3.18").probe("PETSc").unwrap_or_else(|e| {
+        panic!("PETSc not found by pkg-config ({e}); install it with `apt-get install petsc-dev`")
+    });
     // PETSc's headers include mpi.h and (with HDF5) hdf5.h: find them, but do not link them here
     // (mpi-sys links MPI; PETSc itself links HDF5).
     let mut includes = petsc.include_paths.clone();
@@ -23,7 +20,6 @@ fn main() {
         .parse_callbacks(Box::new(bindgen::CargoCallbacks::new()))
         .allowlist_function("(Petsc|Vec|Mat|IS|DM|DMPlex|SNES|KSP|PC|TS)[A-Za-z0-9_]*")
         .allowlist_var("(PETSC|petsc)_[A-Za-z0-9_]*")
-        
         .allowlist_type("(Petsc|Vec|Mat|IS|DM|SNES|KSP|PC|TS|Insert|Scatter)[A-Za-z0-9_]*")
         // MPI types come from mpi-sys so that communicators are rsmpi's.
         .blocklist_type("MPI_.*")
@@ -53,8 +49,16 @@ fn check_configuration(include_paths: &[PathBuf]) {
         .expect("petscconf.h not found in PETSc's include paths");
     let text = std::fs::read_to_string(&conf).expect("could not read petscconf.h");
     let defined = |m: &str| text.lines().any(|l| l.trim_start().starts_with(&format!("#define {m} ")));
-    assert!(!defined("PETSC_USE_64BIT_INDICES"), "PETSc at {} uses 64-bit indices; rmt-petsc needs 32-bit PetscInt", conf.display());
-    assert!(!defined("PETSC_USE_COMPLEX"), "PETSc at {} uses complex scalars; rmt-petsc needs real", conf.display());
+    assert!(
+        !defined("PETSC_USE_64BIT_INDICES"),
+        "PETSc at {} uses 64-bit indices; rmt-petsc needs 32-bit PetscInt",
+        conf.display()
+    );
+    assert!(
+        !defined("PETSC_USE_COMPLEX"),
+        "PETSc at {} uses complex scalars; rmt-petsc needs real",
+        conf.display()
+    );
     assert!(defined("PETSC_USE_REAL_DOUBLE"), "PETSc at {} is not double precision", conf.display());
     println!("cargo:rerun-if-changed={}", conf.display());
 }

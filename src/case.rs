@@ -112,7 +112,8 @@ pub const SECTIONS: &[&str] = &[
 
 /// The top-level sections that belong to the solid-mechanics problem only (besides `material`,
 /// which selects it): not allowed in a transport case.
-pub const MECHANICS_ONLY: &[&str] = &["background", "gravity", "contact", "drives", "points", "solver", "mms"];
+pub const MECHANICS_ONLY: &[&str] =
+    &["background", "gravity", "contact", "drives", "points", "solver", "mms"];
 
 fn default_true() -> bool {
     true
@@ -163,10 +164,7 @@ pub struct CaseError {
 impl CaseError {
     /// An error about the key `key`.
     pub fn new(key: impl Into<String>, message: impl Into<String>) -> Self {
-        CaseError {
-            key: key.into(),
-            message: message.into(),
-        }
+        CaseError { key: key.into(), message: message.into() }
     }
 
     /// A file-level error (no key).
@@ -511,9 +509,7 @@ impl<'de> Deserialize<'de> for Epsilon {
                 if v == "auto" {
                     Ok(Epsilon::Auto)
                 } else {
-                    Err(E::custom(format!(
-                        "`{v}` is not allowed; give a length in m (> 0) or `auto`"
-                    )))
+                    Err(E::custom(format!("`{v}` is not allowed; give a length in m (> 0) or `auto`")))
                 }
             }
         }
@@ -537,10 +533,7 @@ pub struct Relaxation {
 
 impl Default for Relaxation {
     fn default() -> Self {
-        Relaxation {
-            mobility: DEFAULT_MOBILITY,
-            epsilon: Epsilon::Auto,
-        }
+        Relaxation { mobility: DEFAULT_MOBILITY, epsilon: Epsilon::Auto }
     }
 }
 
@@ -608,11 +601,7 @@ pub struct Background {
 impl Default for Background {
     /// Placeholder density 0 (resolved while parsing from `material.density`), viscosity 1e-3.
     fn default() -> Self {
-        Background {
-            density: 0.0,
-            viscosity: DEFAULT_BACKGROUND_VISCOSITY,
-            bulk_viscosity: 0.0,
-        }
+        Background { density: 0.0, viscosity: DEFAULT_BACKGROUND_VISCOSITY, bulk_viscosity: 0.0 }
     }
 }
 
@@ -972,10 +961,7 @@ impl Default for Solver {
 impl Solver {
     /// Checks `background_map_diffusion` >= 0. `key` is `solver`.
     pub fn validate(&self, key: &str) -> Result<(), CaseError> {
-        check_non_negative(
-            &format!("{key}.background_map_diffusion"),
-            self.background_map_diffusion,
-        )
+        check_non_negative(&format!("{key}.background_map_diffusion"), self.background_map_diffusion)
     }
 }
 
@@ -1077,7 +1063,8 @@ impl Mms {
                 "drives are not part of the manufactured solutions; remove `drives` or `mms`",
             ));
         }
-        if case.solver.background_map == BackgroundMap::Diffuse && case.solver.background_map_diffusion > 0.0 {
+        if case.solver.background_map == BackgroundMap::Diffuse && case.solver.background_map_diffusion > 0.0
+        {
             return Err(CaseError::new(
                 key,
                 "solver.background_map: diffuse is not part of the manufactured solutions; use \
@@ -1154,11 +1141,7 @@ pub struct Output {
 impl Default for Output {
     /// Placeholders for `dir` and `interval` (resolved while parsing), `fields: true`.
     fn default() -> Self {
-        Output {
-            dir: PathBuf::new(),
-            interval: 0.0,
-            fields: true,
-        }
+        Output { dir: PathBuf::new(), interval: 0.0, fields: true }
     }
 }
 
@@ -1185,10 +1168,7 @@ impl PetscOptions {
     /// The value of option `key` (with or without leading `-`), if set ("" for a flag).
     pub fn get(&self, key: &str) -> Option<&str> {
         let key = normalise_petsc_key(key);
-        self.0
-            .iter()
-            .find(|(k, _)| *k == key)
-            .map(|(_, v)| v.as_str())
+        self.0.iter().find(|(k, _)| *k == key).map(|(_, v)| v.as_str())
     }
 
     /// Sets option `key` (with or without leading `-`), replacing an earlier value in place.
@@ -1290,10 +1270,7 @@ impl<'de> Deserialize<'de> for PetscValue {
                     // Debug is the shortest representation that reads back exactly (1e-8, 0.5).
                     Ok(PetscValue(format!("{v:?}")))
                 } else {
-                    Err(E::custom(format!(
-                        "{} is not allowed; numbers must be finite",
-                        fmt_num(v)
-                    )))
+                    Err(E::custom(format!("{} is not allowed; numbers must be finite", fmt_num(v))))
                 }
             }
             fn visit_str<E: de::Error>(self, v: &str) -> Result<PetscValue, E> {
@@ -1366,17 +1343,18 @@ impl Body {
     pub fn shape(&self) -> phasefield::Shape {
         match *self {
             Body::Disc { center, radius } => phasefield::Shape::Disc { center: center.into(), radius },
-            Body::Rectangle { lower, upper } => phasefield::Shape::Rectangle { lower: lower.into(), upper: upper.into() },
+            Body::Rectangle { lower, upper } => {
+                phasefield::Shape::Rectangle { lower: lower.into(), upper: upper.into() }
+            }
         }
     }
 
     /// Axis-aligned bounding box `(lower, upper)` of the body, in m.
     pub fn bounding_box(&self) -> ([f64; 2], [f64; 2]) {
         match *self {
-            Body::Disc { center, radius } => (
-                [center[0] - radius, center[1] - radius],
-                [center[0] + radius, center[1] + radius],
-            ),
+            Body::Disc { center, radius } => {
+                ([center[0] - radius, center[1] - radius], [center[0] + radius, center[1] + radius])
+            }
             Body::Rectangle { lower, upper } => (lower, upper),
         }
     }
@@ -1391,10 +1369,7 @@ impl Body {
                 ];
                 (center[0] - q[0]).hypot(center[1] - q[1]) < radius
             }
-            Body::Rectangle {
-                lower: bl,
-                upper: bu,
-            } => (0..2).all(|k| bl[k] < upper[k] && bu[k] > lower[k]),
+            Body::Rectangle { lower: bl, upper: bu } => (0..2).all(|k| bl[k] < upper[k] && bu[k] > lower[k]),
         }
     }
 
@@ -1414,16 +1389,12 @@ impl Body {
         }
         if !self.overlaps_box(domain.lower, domain.upper) {
             let what = match *self {
-                Body::Disc { center, radius } => format!(
-                    "disc with center {} and radius {}",
-                    fmt_pt(center),
-                    fmt_num(radius)
-                ),
-                Body::Rectangle { lower, upper } => format!(
-                    "rectangle from {} to {}",
-                    fmt_pt(lower),
-                    fmt_pt(upper)
-                ),
+                Body::Disc { center, radius } => {
+                    format!("disc with center {} and radius {}", fmt_pt(center), fmt_num(radius))
+                }
+                Body::Rectangle { lower, upper } => {
+                    format!("rectangle from {} to {}", fmt_pt(lower), fmt_pt(upper))
+                }
             };
             return Err(CaseError::new(
                 key,
@@ -1444,9 +1415,7 @@ impl Velocity {
     pub fn at(&self, x: [f64; 2]) -> [f64; 2] {
         match *self {
             Velocity::Uniform(v) => v,
-            Velocity::Rotation { center, omega } => {
-                [-omega * (x[1] - center[1]), omega * (x[0] - center[0])]
-            }
+            Velocity::Rotation { center, omega } => [-omega * (x[1] - center[1]), omega * (x[0] - center[0])],
         }
     }
 
@@ -1479,20 +1448,12 @@ impl Domain {
     pub fn validate(&self, key: &str) -> Result<(), CaseError> {
         check_finite_pt(&format!("{key}.lower"), self.lower)?;
         check_finite_pt(&format!("{key}.upper"), self.upper)?;
-        check_above(
-            &format!("{key}.upper"),
-            self.upper,
-            &format!("{key}.lower"),
-            self.lower,
-        )
+        check_above(&format!("{key}.upper"), self.upper, &format!("{key}.lower"), self.lower)
     }
 
     /// Box size `upper - lower`, in m.
     pub fn size(&self) -> [f64; 2] {
-        [
-            self.upper[0] - self.lower[0],
-            self.upper[1] - self.lower[1],
-        ]
+        [self.upper[0] - self.lower[0], self.upper[1] - self.lower[1]]
     }
 }
 
@@ -1539,10 +1500,9 @@ impl PhaseField {
                 "both `width` and `width_cells` are given; give exactly one (width in m, or \
                  width_cells in cells of the finest mesh)",
             )),
-            (None, None) => Err(CaseError::new(
-                key,
-                "neither `width` nor `width_cells` is given; give exactly one",
-            )),
+            (None, None) => {
+                Err(CaseError::new(key, "neither `width` nor `width_cells` is given; give exactly one"))
+            }
             (Some(w), None) => check_positive(&format!("{key}.width"), w),
             (None, Some(c)) => check_positive(&format!("{key}.width_cells"), c),
         }?;
@@ -1558,9 +1518,7 @@ impl Point {
     /// Checks the name's characters and that `at` lies inside a body and the domain. `key` is
     /// e.g. `points[0]`. (Uniqueness of names is checked by [`Case::validate`].)
     pub fn validate(&self, key: &str, bodies: &[Body], domain: &Domain) -> Result<(), CaseError> {
-        if self.name.is_empty()
-            || !self.name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
-        {
+        if self.name.is_empty() || !self.name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
             return Err(CaseError::new(
                 format!("{key}.name"),
                 format!(
@@ -1572,10 +1530,7 @@ impl Point {
         }
         let k = format!("{key}.at");
         check_finite_pt(&k, self.at)?;
-        let d = bodies
-            .iter()
-            .map(|b| b.signed_distance(self.at))
-            .fold(f64::INFINITY, f64::min);
+        let d = bodies.iter().map(|b| b.signed_distance(self.at)).fold(f64::INFINITY, f64::min);
         if d >= 0.0 || d.is_nan() {
             return Err(CaseError::new(
                 k,
@@ -1847,10 +1802,7 @@ impl Case {
 
     /// Signed distance to the solid (union of the bodies), in m, negative inside.
     pub fn signed_distance(&self, x: [f64; 2]) -> f64 {
-        self.bodies
-            .iter()
-            .map(|b| b.signed_distance(x))
-            .fold(f64::INFINITY, f64::min)
+        self.bodies.iter().map(|b| b.signed_distance(x)).fold(f64::INFINITY, f64::min)
     }
 
     /// Initial phase field φ₀(x) = ½[1 − tanh(d(x) / (√2 w))].
@@ -1866,9 +1818,8 @@ impl Case {
 /// Reads the case file at `path` (errors name the path), applies the `--set key.path=value`
 /// overrides, parses, fills the defaults (the default name is the file stem) and validates.
 pub fn load(path: &Path, sets: &[String]) -> Result<Case, CaseError> {
-    let text = std::fs::read_to_string(path).map_err(|e| {
-        CaseError::file(format!("cannot read case file `{}`: {e}", path.display()))
-    })?;
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| CaseError::file(format!("cannot read case file `{}`: {e}", path.display())))?;
     let stem = path
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
@@ -1883,12 +1834,7 @@ pub fn parse(yaml: &str, default_name: &str, sets: &[String]) -> Result<Case, Ca
     parse_from(yaml, default_name, &format!("case `{default_name}`"), sets)
 }
 
-fn parse_from(
-    yaml: &str,
-    default_name: &str,
-    origin: &str,
-    sets: &[String],
-) -> Result<Case, CaseError> {
+fn parse_from(yaml: &str, default_name: &str, origin: &str, sets: &[String]) -> Result<Case, CaseError> {
     let root: Value = serde_yaml::from_str(yaml).map_err(|e| yaml_error(origin, &e))?;
     let mut root = match untag(root) {
         Value::Mapping(m) => Value::Mapping(m),
@@ -1911,15 +1857,12 @@ fn parse_from(
         apply_set(&mut root, set)?;
     }
     let Value::Mapping(mut map) = root else {
-        return Err(CaseError::file(format!(
-            "{origin}: a case file must be a mapping of sections"
-        )));
+        return Err(CaseError::file(format!("{origin}: a case file must be a mapping of sections")));
     };
     // A null section is an empty one (every key at its default).
-    for section in [
-        "domain", "mesh", "phase_field", "material", "background", "time", "solver", "output",
-        "petsc",
-    ] {
+    for section in
+        ["domain", "mesh", "phase_field", "material", "background", "time", "solver", "output", "petsc"]
+    {
         if let Some(v) = map.get_mut(section) {
             if v.is_null() {
                 *v = Value::Mapping(Mapping::new());
@@ -2120,11 +2063,7 @@ fn check_tree(v: &Value, path: &mut String) -> Result<(), CaseError> {
                 let Value::String(k) = k else {
                     return Err(CaseError::new(
                         path.clone(),
-                        format!(
-                            "key {} ({}) is not allowed; keys must be names",
-                            short(k),
-                            kind_of(k)
-                        ),
+                        format!("key {} ({}) is not allowed; keys must be names", short(k), kind_of(k)),
                     ));
                 };
                 let len = path.len();
@@ -2147,7 +2086,8 @@ fn check_tree(v: &Value, path: &mut String) -> Result<(), CaseError> {
 fn drive_relaxation_default(root: &Mapping) -> Option<f64> {
     let num = |v: Option<&Value>| v.and_then(Value::as_f64);
     let material = root.get("material")?.as_mapping()?;
-    let (g, k, rho) = (num(material.get("shear"))?, num(material.get("bulk"))?, num(material.get("density"))?);
+    let (g, k, rho) =
+        (num(material.get("shear"))?, num(material.get("bulk"))?, num(material.get("density"))?);
     let domain = root.get("domain")?.as_mapping()?;
     let pair = |v: Option<&Value>| -> Option<[f64; 2]> {
         let s = v?.as_sequence()?;
@@ -2216,10 +2156,7 @@ fn fill_dependent_defaults(root: &mut Mapping, default_name: &str) {
             .and_then(Value::as_f64);
         if let (Some(rho_s), Some(Value::Mapping(bg))) = (rho_s, root.get_mut("background")) {
             if missing_or_null(bg, "density") {
-                bg.insert(
-                    "density".into(),
-                    (DEFAULT_BACKGROUND_DENSITY_FRACTION * rho_s).into(),
-                );
+                bg.insert("density".into(), (DEFAULT_BACKGROUND_DENSITY_FRACTION * rho_s).into());
             }
         }
     }
@@ -2233,17 +2170,14 @@ fn fill_dependent_defaults(root: &mut Mapping, default_name: &str) {
     let dt = time.and_then(|t| t.get("dt")).and_then(Value::as_f64);
 
     // the Lagrangian reference run must not overwrite the Eulerian run's results
-    let lagrangian = root
-        .get("solver")
-        .and_then(Value::as_mapping)
-        .and_then(|m| m.get("method"))
-        .and_then(Value::as_str)
-        == Some("lagrangian");
+    let lagrangian =
+        root.get("solver").and_then(Value::as_mapping).and_then(|m| m.get("method")).and_then(Value::as_str)
+            == Some("lagrangian");
     let root_snapshot = root.clone();
-    if let (Some(t_end), Some(dt), Some(Value::Sequence(drives))) =
-        (t_end, dt, root.get_mut("drives"))
-    {
-        let tau = drive_relaxation_default(&root_snapshot).unwrap_or_else(|| (DRIVE_RELAXATION_DT_FACTOR * dt).min(DRIVE_RELAXATION_T_END_FRACTION * t_end));
+    if let (Some(t_end), Some(dt), Some(Value::Sequence(drives))) = (t_end, dt, root.get_mut("drives")) {
+        let tau = drive_relaxation_default(&root_snapshot).unwrap_or_else(|| {
+            (DRIVE_RELAXATION_DT_FACTOR * dt).min(DRIVE_RELAXATION_T_END_FRACTION * t_end)
+        });
         for drive in drives.iter_mut() {
             if let Value::Mapping(d) = drive {
                 if missing_or_null(d, "relaxation_time") {
@@ -2409,10 +2343,7 @@ impl<'de> Deserializer<'de> for ValueDe {
                     Err(de::Error::invalid_length(len, &"fewer elements in the list"))
                 }
             }
-            Value::Mapping(m) => visitor.visit_map(MapDe {
-                iter: m.into_iter(),
-                value: None,
-            }),
+            Value::Mapping(m) => visitor.visit_map(MapDe { iter: m.into_iter(), value: None }),
             Value::Tagged(t) => {
                 let mut m = Mapping::new();
                 m.insert(Value::String(tag_name(&t)), t.value);
@@ -2442,22 +2373,12 @@ impl<'de> Deserializer<'de> for ValueDe {
         variants: &'static [&'static str],
         visitor: V,
     ) -> Result<V::Value, DeError> {
-        let one_of = || {
-            variants
-                .iter()
-                .map(|v| format!("`{v}`"))
-                .collect::<Vec<_>>()
-                .join(", ")
-        };
+        let one_of = || variants.iter().map(|v| format!("`{v}`")).collect::<Vec<_>>().join(", ");
         match self.0 {
-            Value::String(s) => visitor.visit_enum(EnumDe {
-                variant: Value::String(s),
-                value: None,
-            }),
-            Value::Tagged(t) => visitor.visit_enum(EnumDe {
-                variant: Value::String(tag_name(&t)),
-                value: Some(t.value),
-            }),
+            Value::String(s) => visitor.visit_enum(EnumDe { variant: Value::String(s), value: None }),
+            Value::Tagged(t) => {
+                visitor.visit_enum(EnumDe { variant: Value::String(tag_name(&t)), value: Some(t.value) })
+            }
             Value::Mapping(m) => {
                 if m.len() != 1 {
                     let keys: Vec<String> = m.keys().map(short_key).collect();
@@ -2473,17 +2394,13 @@ impl<'de> Deserializer<'de> for ValueDe {
                 }
                 let mut it = m.into_iter();
                 match it.next() {
-                    Some((k, v)) => visitor.visit_enum(EnumDe {
-                        variant: k,
-                        value: Some(v),
-                    }),
+                    Some((k, v)) => visitor.visit_enum(EnumDe { variant: k, value: Some(v) }),
                     None => Err(de::Error::custom("found an empty mapping")),
                 }
             }
-            Value::Null => Err(de::Error::custom(format!(
-                "a value is missing (null); give one of {}",
-                one_of()
-            ))),
+            Value::Null => {
+                Err(de::Error::custom(format!("a value is missing (null); give one of {}", one_of())))
+            }
             other => Err(de::Error::custom(format!(
                 "invalid type: {}, expected one of {} (e.g. `{}: ...`)",
                 unexpected(&other),
@@ -2495,10 +2412,9 @@ impl<'de> Deserializer<'de> for ValueDe {
 
     fn deserialize_tuple<V: Visitor<'de>>(self, len: usize, visitor: V) -> Result<V::Value, DeError> {
         match &self.0 {
-            Value::Sequence(s) if s.len() != len => Err(de::Error::invalid_length(
-                s.len(),
-                &format!("a list of {len} entries").as_str(),
-            )),
+            Value::Sequence(s) if s.len() != len => {
+                Err(de::Error::invalid_length(s.len(), &format!("a list of {len} entries").as_str()))
+            }
             _ => self.deserialize_any(visitor),
         }
     }
@@ -2541,10 +2457,7 @@ struct MapDe {
 
 impl<'de> MapAccess<'de> for MapDe {
     type Error = DeError;
-    fn next_key_seed<K: de::DeserializeSeed<'de>>(
-        &mut self,
-        seed: K,
-    ) -> Result<Option<K::Value>, DeError> {
+    fn next_key_seed<K: de::DeserializeSeed<'de>>(&mut self, seed: K) -> Result<Option<K::Value>, DeError> {
         match self.iter.next() {
             Some((k, v)) => {
                 self.value = Some(v);
@@ -2569,10 +2482,7 @@ struct EnumDe {
 impl<'de> de::EnumAccess<'de> for EnumDe {
     type Error = DeError;
     type Variant = VariantDe;
-    fn variant_seed<S: de::DeserializeSeed<'de>>(
-        self,
-        seed: S,
-    ) -> Result<(S::Value, VariantDe), DeError> {
+    fn variant_seed<S: de::DeserializeSeed<'de>>(self, seed: S) -> Result<(S::Value, VariantDe), DeError> {
         let v = seed.deserialize(ValueDe(self.variant))?;
         Ok((v, VariantDe(self.value)))
     }
@@ -2648,10 +2558,7 @@ fn describe(path: String, parent: String, last: Option<String>, msg: &str) -> Ca
             Some(g) => (parent, g),
             None => (path.clone(), rest.split('`').next().unwrap_or(rest).to_string()),
         };
-        let tail = rest
-            .strip_prefix(given.as_str())
-            .and_then(|t| t.strip_prefix("`, "))
-            .unwrap_or(rest);
+        let tail = rest.strip_prefix(given.as_str()).and_then(|t| t.strip_prefix("`, ")).unwrap_or(rest);
         let allowed = backticked(tail);
         let hint = match suggest(&given, &allowed) {
             Some(s) => format!("; did you mean `{s}`?"),
@@ -2685,11 +2592,7 @@ fn describe(path: String, parent: String, last: Option<String>, msg: &str) -> Ca
     if let Some(rest) = msg.strip_prefix("missing field `") {
         let field = rest.split('`').next().unwrap_or(rest);
         let key = join_key(&path, field);
-        let m = if path.is_empty() {
-            "required section is missing"
-        } else {
-            "required key is missing"
-        };
+        let m = if path.is_empty() { "required section is missing" } else { "required key is missing" };
         return CaseError::new(key, m);
     }
     if let Some(rest) = msg.strip_prefix("invalid type: string \"") {
@@ -2734,22 +2637,14 @@ pub fn apply_set(root: &mut Value, set: &str) -> Result<(), CaseError> {
             ),
         ));
     }
-    let value: Value = serde_yaml::from_str(raw).map_err(|e| {
-        CaseError::new(
-            path,
-            format!("--set value `{raw}` is not valid YAML: {e}"),
-        )
-    })?;
+    let value: Value = serde_yaml::from_str(raw)
+        .map_err(|e| CaseError::new(path, format!("--set value `{raw}` is not valid YAML: {e}")))?;
     let value = untag(value);
 
     let mut node: &mut Value = root;
     for (i, seg) in segs.iter().enumerate() {
         let last = i + 1 == segs.len();
-        let here = if i == 0 {
-            "the case".to_string()
-        } else {
-            format!("`{}`", segs[..i].join("."))
-        };
+        let here = if i == 0 { "the case".to_string() } else { format!("`{}`", segs[..i].join(".")) };
         let is_index = seg.bytes().all(|b| b.is_ascii_digit());
         if node.is_null() && !is_index {
             *node = Value::Mapping(Mapping::new());
@@ -2765,9 +2660,8 @@ pub fn apply_set(root: &mut Value, set: &str) -> Result<(), CaseError> {
                 let mut key = Value::String(seg.to_string());
                 if i == 1 && segs[0] == "petsc" {
                     let want = normalise_petsc_key(seg);
-                    if let Some(k) = m
-                        .keys()
-                        .find(|k| k.as_str().map(normalise_petsc_key).as_deref() == Some(&want))
+                    if let Some(k) =
+                        m.keys().find(|k| k.as_str().map(normalise_petsc_key).as_deref() == Some(&want))
                     {
                         key = k.clone();
                     }
@@ -2847,10 +2741,7 @@ fn check_finite(key: &str, v: f64) -> Result<(), CaseError> {
     if v.is_finite() {
         Ok(())
     } else {
-        Err(CaseError::new(
-            key,
-            format!("{} is not allowed; must be a finite number", fmt_num(v)),
-        ))
+        Err(CaseError::new(key, format!("{} is not allowed; must be a finite number", fmt_num(v))))
     }
 }
 
@@ -2866,10 +2757,7 @@ fn check_positive(key: &str, v: f64) -> Result<(), CaseError> {
     if v > 0.0 {
         Ok(())
     } else {
-        Err(CaseError::new(
-            key,
-            format!("{} is not allowed; must be > 0", fmt_num(v)),
-        ))
+        Err(CaseError::new(key, format!("{} is not allowed; must be > 0", fmt_num(v))))
     }
 }
 
@@ -2878,10 +2766,7 @@ fn check_non_negative(key: &str, v: f64) -> Result<(), CaseError> {
     if v >= 0.0 {
         Ok(())
     } else {
-        Err(CaseError::new(
-            key,
-            format!("{} is not allowed; must be >= 0", fmt_num(v)),
-        ))
+        Err(CaseError::new(key, format!("{} is not allowed; must be >= 0", fmt_num(v))))
     }
 }
 
@@ -2912,19 +2797,11 @@ fn both_problems_error() -> CaseError {
 }
 
 fn mechanics_only_error(key: &str) -> CaseError {
-    CaseError::new(
-        key,
-        "only for the solid-mechanics problem (remove `velocity:` to solve it)",
-    )
+    CaseError::new(key, "only for the solid-mechanics problem (remove `velocity:` to solve it)")
 }
 
 /// `upper[i] > lower[i]` for each component.
-fn check_above(
-    key: &str,
-    upper: [f64; 2],
-    lower_key: &str,
-    lower: [f64; 2],
-) -> Result<(), CaseError> {
+fn check_above(key: &str, upper: [f64; 2], lower_key: &str, lower: [f64; 2]) -> Result<(), CaseError> {
     for i in 0..2 {
         if upper[i] <= lower[i] || upper[i].is_nan() || lower[i].is_nan() {
             return Err(CaseError::new(
@@ -3067,13 +2944,7 @@ time: {t_end: 2, dt: 0.01}
         assert_eq!(c.mesh.element, Element::Quad);
         assert_eq!(c.mesh.refine, 1);
         assert_eq!(c.bodies.len(), 2);
-        assert_eq!(
-            c.bodies[0],
-            Body::Disc {
-                center: [0.3, 0.5],
-                radius: 0.15
-            }
-        );
+        assert_eq!(c.bodies[0], Body::Disc { center: [0.3, 0.5], radius: 0.15 });
         assert_eq!(c.phase_field.width_cells, Some(1.5));
         assert_eq!(c.phase_field.width, None);
         assert_eq!(c.velocity, Some(Velocity::Uniform([0.2, 0.0])));
@@ -3126,7 +2997,7 @@ time: {t_end: 2, dt: 0.01}
         assert!((c.interface_width() - 0.1).abs() < 1e-15);
         let v = c.velocity.as_ref().unwrap().at([1.0, 1.5]);
         assert_eq!(v, [-1.0, 0.0]); // counter-clockwise
-        // Width in metres instead.
+                                    // Width in metres instead.
         let c = parse(MINIMAL, "spin", &s(&["phase_field.width=0.03"])).unwrap();
         assert_eq!(c.phase_field.width, Some(0.03));
         assert_eq!(c.phase_field.width_cells, None);
@@ -3231,8 +3102,23 @@ time: {t_end: 2, dt: 0.01}
     #[test]
     fn round_trip_awkward_strings() {
         let names = [
-            "a: b # c", "x\ny", "- dash", "null", "true", "1.5", "'q'", "\"dq\"", "é ü 漢",
-            "[x]", "{y}", "!tag", "&anchor", "*alias", "  padded  ", "tab\there", "%percent",
+            "a: b # c",
+            "x\ny",
+            "- dash",
+            "null",
+            "true",
+            "1.5",
+            "'q'",
+            "\"dq\"",
+            "é ü 漢",
+            "[x]",
+            "{y}",
+            "!tag",
+            "&anchor",
+            "*alias",
+            "  padded  ",
+            "tab\there",
+            "%percent",
             "a long name with many words that a YAML emitter might want to fold over several \
              lines because it is longer than eighty characters",
         ];
@@ -3269,7 +3155,13 @@ time: {t_end: 2, dt: 0.01}
             err(&VALID.replace("radius: 0.15", "radius: 1e400"), &[]),
             "bodies[0].disc.radius: 1e400 is not allowed; numbers must be finite (|x| < 1.8e308)"
         );
-        let e = err(&VALID.replace("  uniform: [0.2, 0.0]", "  uniform: [0.2, 0.0]\n  rotation: {center: [0, 0], omega: 1}"), &[]);
+        let e = err(
+            &VALID.replace(
+                "  uniform: [0.2, 0.0]",
+                "  uniform: [0.2, 0.0]\n  rotation: {center: [0, 0], omega: 1}",
+            ),
+            &[],
+        );
         assert!(e.starts_with("velocity: ") && e.contains("exactly one"), "{e}");
         let e = err(&VALID.replace("snes_max_it: 20", "snes_max_it: [1, 2]"), &[]);
         assert!(e.starts_with("petsc.snes_max_it: invalid type: sequence"), "{e}");
@@ -3290,10 +3182,7 @@ time: {t_end: 2, dt: 0.01}
             err(&MINIMAL.replace("time: {t_end: 2, dt: 0.1}\n", ""), &[]),
             "time: required section is missing"
         );
-        assert_eq!(
-            err(&MINIMAL.replace("t_end: 2, ", ""), &[]),
-            "time.t_end: required key is missing"
-        );
+        assert_eq!(err(&MINIMAL.replace("t_end: 2, ", ""), &[]), "time.t_end: required key is missing");
         assert!(err("", &[]).contains("is empty"));
         assert!(err("- a\n- b\n", &[]).contains("must be a mapping of sections"));
     }
@@ -3334,10 +3223,7 @@ time: {t_end: 2, dt: 0.01}
             err(VALID, &["mesh.cells.1=5000"]),
             "mesh.cells[1]: 5000 is not allowed; must be in 1..=4096"
         );
-        assert_eq!(
-            err(VALID, &["mesh.refine=7"]),
-            "mesh.refine: 7 is not allowed; must be in 0..=6"
-        );
+        assert_eq!(err(VALID, &["mesh.refine=7"]), "mesh.refine: 7 is not allowed; must be in 0..=6");
         assert_eq!(
             err(VALID, &["bodies.1.rectangle.upper=[0.05, 0.3]"]),
             "bodies[1].rectangle.upper[0]: 0.05 is not allowed; must be > bodies[1].rectangle.lower[0] = 0.1"
@@ -3346,7 +3232,10 @@ time: {t_end: 2, dt: 0.01}
             err(VALID, &["bodies.0.disc.radius=0"]),
             "bodies[0].disc.radius: 0 is not allowed; must be > 0"
         );
-        assert_eq!(err(VALID, &["bodies=[]"]), "bodies: an empty list is not allowed; give at least one body (disc or rectangle)");
+        assert_eq!(
+            err(VALID, &["bodies=[]"]),
+            "bodies: an empty list is not allowed; give at least one body (disc or rectangle)"
+        );
         assert_eq!(
             err(VALID, &["phase_field.width=0.02"]),
             "phase_field: both `width` and `width_cells` are given; give exactly one (width in m, \
@@ -3356,20 +3245,14 @@ time: {t_end: 2, dt: 0.01}
             err(VALID, &["phase_field.width_cells=-1"]),
             "phase_field.width_cells: -1 is not allowed; must be > 0"
         );
+        assert_eq!(err(VALID, &["output.interval=0"]), "output.interval: 0 is not allowed; must be > 0");
         assert_eq!(
-            err(VALID, &["output.interval=0"]),
-            "output.interval: 0 is not allowed; must be > 0"
+            err(VALID, &["output.dir=''"]),
+            "output.dir: an empty path is not allowed; must name a directory"
         );
-        assert_eq!(err(VALID, &["output.dir=''"]), "output.dir: an empty path is not allowed; must name a directory");
         assert_eq!(err(VALID, &["name=' '"]), "name: \" \" is not allowed; must be a non-empty name");
-        assert_eq!(
-            err(VALID, &["time.rtol=0"]),
-            "time.rtol: 0 is not allowed; must be > 0"
-        );
-        assert_eq!(
-            err(VALID, &["time.max_steps=0"]),
-            "time.max_steps: 0 is not allowed; must be >= 1"
-        );
+        assert_eq!(err(VALID, &["time.rtol=0"]), "time.rtol: 0 is not allowed; must be > 0");
+        assert_eq!(err(VALID, &["time.max_steps=0"]), "time.max_steps: 0 is not allowed; must be >= 1");
         let e = err(VALID, &["petsc.ksp type=gmres"]);
         assert!(e.starts_with("petsc.-ksp type: option name \"-ksp type\" is not allowed"), "{e}");
         let e = err(VALID, &["petsc.--x=1"]);
@@ -3382,8 +3265,7 @@ time: {t_end: 2, dt: 0.01}
         let e = load(p, &[]).unwrap_err();
         assert_eq!(e.key, "");
         assert!(
-            e.to_string()
-                .starts_with("cannot read case file `/nonexistent/dir/no-such-case.yaml`: "),
+            e.to_string().starts_with("cannot read case file `/nonexistent/dir/no-such-case.yaml`: "),
             "{e}"
         );
     }
@@ -3399,8 +3281,7 @@ time: {t_end: 2, dt: 0.01}
         assert_eq!(c.output.dir, PathBuf::from("out/my-disc"));
         assert_eq!(c.mesh.refine, 0);
         let bad = dir.join("bad.yaml");
-        std::fs::write(&bad, "domain:\n  lower: [0, 0\n  upper: [1, 1]\nmesh: {cells: [1, 1]}\n")
-            .unwrap();
+        std::fs::write(&bad, "domain:\n  lower: [0, 0\n  upper: [1, 1]\nmesh: {cells: [1, 1]}\n").unwrap();
         let e = load(&bad, &[]).unwrap_err().to_string();
         assert!(e.starts_with(&format!("{}: malformed YAML at line ", bad.display())), "{e}");
         assert!(e.contains("column"), "{e}");
@@ -3441,20 +3322,8 @@ time: {t_end: 2, dt: 0.01}
         .unwrap();
         assert_eq!(c.time.dt, 0.005);
         assert_eq!(c.mesh.cells, [64, 48]);
-        assert_eq!(
-            c.bodies[0],
-            Body::Disc {
-                center: [0.3, 0.5],
-                radius: 0.2
-            }
-        );
-        assert_eq!(
-            c.bodies[1],
-            Body::Rectangle {
-                lower: [0.1, 0.05],
-                upper: [0.4, 0.3]
-            }
-        );
+        assert_eq!(c.bodies[0], Body::Disc { center: [0.3, 0.5], radius: 0.2 });
+        assert_eq!(c.bodies[1], Body::Rectangle { lower: [0.1, 0.05], upper: [0.4, 0.3] });
         assert!(!c.time.adaptive);
         // -pc_type replaced in place (file had `-pc_type`), new options appended.
         assert_eq!(c.petsc.0[1], ("-pc_type".to_string(), "ilu".to_string()));
@@ -3508,11 +3377,10 @@ time: {t_end: 2, dt: 0.01}
             err(VALID, &["bodies.first=1"]),
             "bodies.first: --set: `bodies` is a list; index it with a number (0..2), not `first`"
         );
-        assert!(err(VALID, &["mesh.cells=[1,"]).starts_with("mesh.cells: --set value `[1,` is not valid YAML"));
-        assert_eq!(
-            err(VALID, &["time.dt=abc"]),
-            "time.dt: invalid type: string \"abc\", expected f64"
+        assert!(
+            err(VALID, &["mesh.cells=[1,"]).starts_with("mesh.cells: --set value `[1,` is not valid YAML")
         );
+        assert_eq!(err(VALID, &["time.dt=abc"]), "time.dt: invalid type: string \"abc\", expected f64");
         assert_eq!(
             err(VALID, &["bodies.99999999999999999999999=1"]),
             "bodies.99999999999999999999999: --set: index 99999999999999999999999 is out of range; `bodies` has 2 entries"
@@ -3590,19 +3458,13 @@ time: {t_end: 2, dt: 0.01}
         let c = parse(MECH, "ignored", &[]).unwrap();
         assert!(c.is_mechanics());
         assert_eq!(c.velocity, None);
-        assert_eq!(
-            c.material,
-            Some(Material { shear: 1e4, bulk: 1e6, density: 1000.0 })
-        );
+        assert_eq!(c.material, Some(Material { shear: 1e4, bulk: 1e6, density: 1000.0 }));
         assert_eq!(c.background, Background { density: 1.0, viscosity: 2e-3, bulk_viscosity: 0.0 });
         assert_eq!(c.background_density(), Some(1.0));
         assert_eq!(c.background_viscosity(), Some(2e-3));
         assert_eq!(c.gravity, Some([0.0, -9.81]));
         assert_eq!(c.phase_field.heaviside, Heaviside::default());
-        assert_eq!(
-            c.phase_field.relaxation,
-            Some(Relaxation { mobility: 2.0, epsilon: Epsilon::Auto })
-        );
+        assert_eq!(c.phase_field.relaxation, Some(Relaxation { mobility: 2.0, epsilon: Epsilon::Auto }));
         assert_eq!(c.epsilon(), Some(c.interface_width()));
         assert!((c.interface_width() - 1.5 * 0.025).abs() < 1e-15);
         assert_eq!(c.phase_field.solid_threshold, 1e-3);
@@ -3703,10 +3565,7 @@ time: {t_end: 2, dt: 0.01}
         let both = "velocity: `velocity` and `material` are both given; give exactly one: \
                     `velocity:` for the transport problem (a prescribed velocity) or `material:` \
                     for the solid-mechanics problem";
-        assert_eq!(
-            err(VALID, &["material={shear: 1, bulk: 100, density: 1}"]),
-            both
-        );
+        assert_eq!(err(VALID, &["material={shear: 1, bulk: 100, density: 1}"]), both);
         assert_eq!(err(MECH, &["velocity.uniform=[1, 0]"]), both);
         assert_eq!(err(VALID, &["material=null"]), both);
         // Also for a case built in code.
@@ -3716,7 +3575,10 @@ time: {t_end: 2, dt: 0.01}
         let neither = "velocity: neither `velocity` nor `material` is given; give exactly one: \
                        `velocity:` for the transport problem (a prescribed velocity) or \
                        `material:` for the solid-mechanics problem";
-        assert_eq!(err(&MINIMAL.replace("velocity: {rotation: {center: [1, 0.5], omega: 1}}\n", ""), &[]), neither);
+        assert_eq!(
+            err(&MINIMAL.replace("velocity: {rotation: {center: [1, 0.5], omega: 1}}\n", ""), &[]),
+            neither
+        );
         assert_eq!(err(VALID, &["velocity=null"]), neither);
         c.material = None;
         c.velocity = None;
@@ -3751,8 +3613,7 @@ time: {t_end: 2, dt: 0.01}
             "solver: only for the solid-mechanics problem (remove `velocity:` to solve it)"
         );
         // Phase-field relaxation is valid for transport too.
-        let c = parse(VALID, "t", &s(&["phase_field.relaxation={mobility: 0.5, epsilon: 1e-4}"]))
-            .unwrap();
+        let c = parse(VALID, "t", &s(&["phase_field.relaxation={mobility: 0.5, epsilon: 1e-4}"])).unwrap();
         assert_eq!(c.epsilon(), Some(1e-4));
         let c = parse(VALID, "t", &s(&["phase_field.relaxation={}"])).unwrap();
         assert_eq!(c.phase_field.relaxation, Some(Relaxation::default()));
@@ -3781,10 +3642,7 @@ time: {t_end: 2, dt: 0.01}
                  the solid (formulation §4.1); give a positive density or viscosity",
             ),
             (&["background.density=-1"], "background.density: -1 is not allowed; must be >= 0"),
-            (
-                &["background.viscosity=-0.5"],
-                "background.viscosity: -0.5 is not allowed; must be >= 0",
-            ),
+            (&["background.viscosity=-0.5"], "background.viscosity: -0.5 is not allowed; must be >= 0"),
             (
                 &["phase_field.relaxation.epsilon=0"],
                 "phase_field.relaxation.epsilon: 0 is not allowed; must be > 0 (a length in m) \
@@ -3855,10 +3713,7 @@ time: {t_end: 2, dt: 0.01}
                  drives[1].region.lower[0] = 0.2",
             ),
             (&["drives.0.release=0"], "drives[0].release: 0 is not allowed; must be > 0"),
-            (
-                &["drives.1.relaxation_time=-1"],
-                "drives[1].relaxation_time: -1 is not allowed; must be > 0",
-            ),
+            (&["drives.1.relaxation_time=-1"], "drives[1].relaxation_time: -1 is not allowed; must be > 0"),
             (&["drives.0.smoothing=0"], "drives[0].smoothing: 0 is not allowed; must be > 0"),
             (
                 &["drives.0.velocity=[1, .nan]"],
@@ -3923,8 +3778,7 @@ time: {t_end: 2, dt: 0.01}
              (points[1] and points[2]); names must be unique"
         );
         // A drive region needs only to overlap some body, possibly partly.
-        let c = parse(MECH, "m", &s(&["drives.0.region={lower: [0.95, 0.0], upper: [2, 0.45]}"]))
-            .unwrap();
+        let c = parse(MECH, "m", &s(&["drives.0.region={lower: [0.95, 0.0], upper: [2, 0.45]}"])).unwrap();
         assert_eq!(c.drives[0].region.upper, [2.0, 0.45]);
         // Either ρ_b or μ_b may be 0 alone.
         assert!(parse(MECH, "m", &s(&["background={density: 0}"])).is_ok());
@@ -4036,7 +3890,8 @@ time: {t_end: 2, dt: 0.01}
         let r = k.repulsion(&c.domain);
         // on the bottom wall of the unit box: k d_c upwards
         assert_eq!(r.acceleration([0.5, 0.0]), [0.0, 1e4]);
-        let c = parse(MECH_MINIMAL, "c", &s(&["contact={distance: 0.1, stiffness: 1e5, walls: [bottom]}"])).unwrap();
+        let c = parse(MECH_MINIMAL, "c", &s(&["contact={distance: 0.1, stiffness: 1e5, walls: [bottom]}"]))
+            .unwrap();
         assert_eq!(c.contact.as_ref().unwrap().walls, vec![Wall::Bottom]);
         assert!(c.to_yaml().contains("contact:"), "{}", c.to_yaml());
         assert_eq!(parse(MECH_MINIMAL, "c", &[]).unwrap().contact, None);
@@ -4048,8 +3903,14 @@ time: {t_end: 2, dt: 0.01}
     #[test]
     fn bad_contact_is_refused_with_the_key_and_what_is_allowed() {
         let e = |set: &str| err(MECH_MINIMAL, &[set]);
-        assert_eq!(e("contact={distance: 0, stiffness: 1e5}"), "contact.distance: 0 is not allowed; must be > 0");
-        assert_eq!(e("contact={distance: 0.1, stiffness: -1}"), "contact.stiffness: -1 is not allowed; must be > 0");
+        assert_eq!(
+            e("contact={distance: 0, stiffness: 1e5}"),
+            "contact.distance: 0 is not allowed; must be > 0"
+        );
+        assert_eq!(
+            e("contact={distance: 0.1, stiffness: -1}"),
+            "contact.stiffness: -1 is not allowed; must be > 0"
+        );
         assert_eq!(
             e("contact={distance: 0.5, stiffness: 1e5, walls: [left]}"),
             "contact.distance: 0.5 is not allowed; the left wall's range must stay below half the box, 0.5"
@@ -4058,7 +3919,8 @@ time: {t_end: 2, dt: 0.01}
             e("contact={distance: 0.1, stiffness: 1e5, walls: [bottom, bottom]}"),
             "contact.walls[1]: bottom is not allowed; it is listed twice; each wall at most once"
         );
-        assert!(e("contact={distance: 0.1, stiffness: 1e5, walls: []}").starts_with("contact.walls: an empty list is not allowed"));
+        assert!(e("contact={distance: 0.1, stiffness: 1e5, walls: []}")
+            .starts_with("contact.walls: an empty list is not allowed"));
         // the disc of MECH_MINIMAL spans [0.3, 0.7]²: 0.3 from every wall
         assert_eq!(
             e("contact={distance: 0.35, stiffness: 1e5, walls: [bottom, top]}"),
@@ -4075,13 +3937,18 @@ time: {t_end: 2, dt: 0.01}
             "contact.walls[0]: unknown value `floor`; allowed: left, right, bottom, top"
         );
         assert_eq!(e("contact={distance: 0.1}"), "contact.stiffness: required key is missing");
-        assert!(e("contact.range=0.1").starts_with("contact.range: unknown key `range`"), "{}", e("contact.range=0.1"));
+        assert!(
+            e("contact.range=0.1").starts_with("contact.range: unknown key `range`"),
+            "{}",
+            e("contact.range=0.1")
+        );
         assert_eq!(
             e("solver.wall_values=free"),
             "solver.wall_values: unknown value `free`; allowed: galerkin, exact"
         );
         assert!(
-            err(VALID, &["contact={distance: 0.1, stiffness: 1e5}"]).starts_with("contact: only for the solid-mechanics problem"),
+            err(VALID, &["contact={distance: 0.1, stiffness: 1e5}"])
+                .starts_with("contact: only for the solid-mechanics problem"),
             "{}",
             err(VALID, &["contact={distance: 0.1, stiffness: 1e5}"])
         );
@@ -4177,7 +4044,9 @@ time: {t_end: 2, dt: 0.01}
         assert_eq!(j["solver"]["volumetric"], serde_json::json!("full"));
         assert!(j.get("velocity").is_none());
         // Point names that look like other YAML scalars.
-        for name in ["1_000", "0x1F", "0o17", "1e5", "true", "null", "NaN", "inf", "_", "0", "Yes", "off", "y"] {
+        for name in
+            ["1_000", "0x1F", "0o17", "1e5", "true", "null", "NaN", "inf", "_", "0", "Yes", "off", "y"]
+        {
             let mut c = parse(MECH, "rt", &[]).unwrap();
             c.points[0].name = name.to_string();
             c.validate().unwrap();
@@ -4252,7 +4121,8 @@ time: {t_end: 2, dt: 0.01}
             err(VALID, &["stabilization=sugp"]),
             "stabilization: unknown value `sugp`; did you mean `supg`? allowed: supg, none"
         );
-        assert!(err(MECH, &["stabilization=true"]).starts_with("stabilization: invalid type: boolean `true`, expected one of `supg`, `none`"));
+        assert!(err(MECH, &["stabilization=true"])
+            .starts_with("stabilization: invalid type: boolean `true`, expected one of `supg`, `none`"));
     }
 }
 
@@ -4290,21 +4160,35 @@ mms: {solution: bump}
         let again = parse(&c.to_yaml(), "mms", &[]).unwrap();
         assert_eq!(again, c);
         // absent or null: off, and not written
-        let off = parse(CASE, "mms", &["mms=null".to_string(), "bodies=[{disc: {center: [0.5, 0.5], radius: 0.2}}]".to_string()]).unwrap();
+        let off = parse(
+            CASE,
+            "mms",
+            &["mms=null".to_string(), "bodies=[{disc: {center: [0.5, 0.5], radius: 0.2}}]".to_string()],
+        )
+        .unwrap();
         assert!(off.mms.is_none() && !off.to_yaml().contains("\nmms:"));
     }
 
     #[test]
     fn bad_values_are_named() {
         let e = err(&["mms.solution=wave"]);
-        assert!(e.starts_with("mms.solution:") && e.contains("wave") && e.contains("bump") && e.contains("affine"), "{e}");
+        assert!(
+            e.starts_with("mms.solution:")
+                && e.contains("wave")
+                && e.contains("bump")
+                && e.contains("affine"),
+            "{e}"
+        );
         let e = err(&["mms.phase_amplitude=0.5"]);
         assert!(e.starts_with("mms.phase_amplitude:") && e.contains("0.5"), "{e}");
         // with the default Heaviside width 0.1, φ = 0.2 gives H = 2.4e-3 < 2 × 2e-3
         let e = err(&["phase_field.heaviside.width=0.1", "phase_field.solid_threshold=2e-3"]);
         assert!(e.starts_with("mms.phase_amplitude:") && e.contains("solid_threshold"), "{e}");
         let e = err(&["mms.displacement_amplitude=0.2"]);
-        assert!(e.starts_with("mms.displacement_amplitude:") && e.contains("0.2") && e.contains("det"), "{e}");
+        assert!(
+            e.starts_with("mms.displacement_amplitude:") && e.contains("0.2") && e.contains("det"),
+            "{e}"
+        );
         assert!(err(&["stabilization=supg"]).starts_with("stabilization: supg is not allowed with `mms:`"));
         let e = err(&["mms.frequency=-1"]);
         assert!(e.starts_with("mms.frequency:") && e.contains("-1"), "{e}");
@@ -4314,7 +4198,10 @@ mms: {solution: bump}
         assert!(e.contains("solution"), "{e}");
         let e = err(&["solver.background_map=diffuse"]);
         assert!(e.starts_with("mms:") && e.contains("diffuse"), "{e}");
-        let e = err(&["drives=[{region: {lower: [0, 0], upper: [1, 1]}, velocity: [0, 0]}]", "bodies=[{disc: {center: [0.5, 0.5], radius: 0.2}}]"]);
+        let e = err(&[
+            "drives=[{region: {lower: [0, 0], upper: [1, 1]}, velocity: [0, 0]}]",
+            "bodies=[{disc: {center: [0.5, 0.5], radius: 0.2}}]",
+        ]);
         assert!(e.starts_with("mms:") && e.contains("drives"), "{e}");
     }
 

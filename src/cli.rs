@@ -82,7 +82,10 @@ pub fn split_args(args: &[String]) -> (Vec<String>, Vec<String>) {
             mine.push(a.clone());
             continue;
         }
-        let petsc_style = a.starts_with('-') && !a.starts_with("--") && a.len() > 1 && a.as_bytes()[1].is_ascii_alphabetic();
+        let petsc_style = a.starts_with('-')
+            && !a.starts_with("--")
+            && a.len() > 1
+            && a.as_bytes()[1].is_ascii_alphabetic();
         in_petsc |= petsc_style;
         if in_petsc {
             petsc.push(a.clone());
@@ -103,7 +106,8 @@ mod tests {
 
     #[test]
     fn own_options_are_found_anywhere() {
-        let (m, p) = split("rmt case.yaml -ts_type beuler --out dir -snes_monitor -q --set a.b=1 -pc_type lu");
+        let (m, p) =
+            split("rmt case.yaml -ts_type beuler --out dir -snes_monitor -q --set a.b=1 -pc_type lu");
         assert_eq!(m, ["rmt", "case.yaml", "--out", "dir", "-q", "--set", "a.b=1"]);
         assert_eq!(p, ["rmt", "-ts_type", "beuler", "-snes_monitor", "-pc_type", "lu"]);
     }
@@ -183,7 +187,11 @@ pub fn main(args: Vec<String>) -> i32 {
         }
         Ok(r) => {
             if rank == 0 {
-                eprintln!("error: run incomplete: {} (last good state and diagnostics in {})", r.reason, r.out_dir.display());
+                eprintln!(
+                    "error: run incomplete: {} (last good state and diagnostics in {})",
+                    r.reason,
+                    r.out_dir.display()
+                );
             }
             1
         }
@@ -198,4 +206,3 @@ pub fn main(args: Vec<String>) -> i32 {
     drop(rt);
     code
 }
-

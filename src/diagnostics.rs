@@ -67,7 +67,11 @@ impl Partial {
     pub fn reduce(self, world: &SimpleCommunicator) -> Row {
         let pick = |r: Reduce| self.values.iter().filter(|c| c.2 == r).map(|c| c.1).collect::<Vec<f64>>();
         let mut out = std::collections::HashMap::new();
-        for (how, op) in [(Reduce::Sum, SystemOperation::sum()), (Reduce::Min, SystemOperation::min()), (Reduce::Max, SystemOperation::max())] {
+        for (how, op) in [
+            (Reduce::Sum, SystemOperation::sum()),
+            (Reduce::Min, SystemOperation::min()),
+            (Reduce::Max, SystemOperation::max()),
+        ] {
             let local = pick(how);
             if local.is_empty() {
                 continue;
@@ -110,7 +114,12 @@ pub fn record_step(
     progress: Option<(&str, i32, i32, f64)>,
 ) -> Result<(), String> {
     use std::io::Write;
-    let (step, t, dt, wall) = (row.get("step").unwrap_or(0.0), row.get("t").unwrap_or(0.0), row.get("dt").unwrap_or(0.0), row.get("wall_s").unwrap_or(0.0));
+    let (step, t, dt, wall) = (
+        row.get("step").unwrap_or(0.0),
+        row.get("t").unwrap_or(0.0),
+        row.get("dt").unwrap_or(0.0),
+        row.get("wall_s").unwrap_or(0.0),
+    );
     if row.get("nonfinite") == Some(1.0) {
         return Err(format!("non-finite values in the state at t = {t:.6e}, step {step}"));
     }
@@ -124,7 +133,10 @@ pub fn record_step(
     }
     if let Some((field, newton, linear, t_end)) = progress {
         let eta = if t > 0.0 { wall / t * (t_end - t).max(0.0) } else { f64::NAN };
-        let (lo, hi) = (row.get(&format!("{field}_min")).unwrap_or(f64::NAN), row.get(&format!("{field}_max")).unwrap_or(f64::NAN));
+        let (lo, hi) = (
+            row.get(&format!("{field}_min")).unwrap_or(f64::NAN),
+            row.get(&format!("{field}_max")).unwrap_or(f64::NAN),
+        );
         println!(
             "step {:6}  t {t:.4e}  dt {dt:.3e}  newton {newton:3}  ksp {linear:5}  {field} [{lo:+.4}, {hi:.4}]  wall {wall:7.2}s  eta {eta:7.1}s",
             step as i64

@@ -27,12 +27,7 @@ pub fn mutate(text: &str, rng: &mut Rng) -> String {
             // delete a char
             let chars: Vec<char> = text.chars().collect();
             let i = rng.below(chars.len());
-            chars
-                .iter()
-                .enumerate()
-                .filter(|(j, _)| *j != i)
-                .map(|(_, c)| c)
-                .collect()
+            chars.iter().enumerate().filter(|(j, _)| *j != i).map(|(_, c)| c).collect()
         }
         1 => {
             // duplicate a line
@@ -43,12 +38,12 @@ pub fn mutate(text: &str, rng: &mut Rng) -> String {
         }
         2 | 3 => {
             // replace a number
-            let repl = ["-1", "0", "\"x\"", "1e400", "-0.0", ".nan", "99999999999999999999"]
-                [rng.below(7)];
+            let repl = ["-1", "0", "\"x\"", "1e400", "-0.0", ".nan", "99999999999999999999"][rng.below(7)];
             let bytes = text.as_bytes();
             let starts: Vec<usize> = (0..bytes.len())
                 .filter(|&i| {
-                    bytes[i].is_ascii_digit() && (i == 0 || !bytes[i - 1].is_ascii_alphanumeric() && bytes[i - 1] != b'.')
+                    bytes[i].is_ascii_digit()
+                        && (i == 0 || !bytes[i - 1].is_ascii_alphanumeric() && bytes[i - 1] != b'.')
                 })
                 .collect();
             let i = starts[rng.below(starts.len())];
@@ -90,4 +85,3 @@ pub fn mutate(text: &str, rng: &mut Rng) -> String {
         }
     }
 }
-

@@ -4,27 +4,27 @@
 //! ξ (`F = (∇ξ)⁻¹`); see `docs/formulation.md`. Rust computes element residuals and exact
 //! Jacobians; PETSc's SNES, TS (BDF2, adaptive) and DMPlex do the rest.
 pub mod case;
-pub mod fem;
-pub mod mesh;
-pub mod petsc;
-pub mod physics;
-pub mod problem;
-pub mod transport;
-pub mod output;
 pub mod cli;
 pub mod diagnostics;
 pub mod error;
+pub mod fem;
+pub mod mesh;
+pub mod output;
+pub mod petsc;
+pub mod physics;
+pub mod problem;
 pub mod run;
 pub mod study;
+pub mod transport;
 
 pub use error::Error;
 pub use run::{run, RunOptions, RunReport};
 pub mod fields;
-pub mod solid;
-pub mod points;
-pub mod scene;
 #[doc(hidden)]
 pub mod fuzz;
-pub mod mms;
-pub mod stabilization;
 pub mod lagrangian;
+pub mod mms;
+pub mod points;
+pub mod scene;
+pub mod solid;
+pub mod stabilization;

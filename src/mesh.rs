@@ -24,12 +24,19 @@ pub struct Mesh {
 impl Mesh {
     /// A box of `cells` quadrilaterals (or each split into two triangles), distributed, then
     /// refined uniformly `refine` times.
-    pub fn boxed(kind: ElementKind, cells: [usize; 2], lower: [f64; 2], upper: [f64; 2], refine: u32) -> petsc::Result<Mesh> {
+    pub fn boxed(
+        kind: ElementKind,
+        cells: [usize; 2],
+        lower: [f64; 2],
+        upper: [f64; 2],
+        refine: u32,
+    ) -> petsc::Result<Mesh> {
         let comm = petsc::comm_world();
         let serial = match kind {
             ElementKind::Quad4 => Dm::plex_box_quads(comm, [cells[0] as i32, cells[1] as i32], lower, upper)?,
             ElementKind::Tri3 => {
-                let (cells, coords) = if rank(comm)? == 0 { triangulated_box(cells, lower, upper) } else { (vec![], vec![]) };
+                let (cells, coords) =
+                    if rank(comm)? == 0 { triangulated_box(cells, lower, upper) } else { (vec![], vec![]) };
                 Dm::plex_from_cells(comm, 3, &cells, &coords)?
             }
         };
@@ -60,8 +67,11 @@ impl Mesh {
         let mut cell_vertices = Vec::with_capacity((c_end - c_start) as usize * nn);
         for c in c_start..c_end {
             let cl = dm.closure(c)?;
-            let mut vs: Vec<usize> =
-                cl.points().filter(|p| (v_start..v_end).contains(p)).map(|p| (p - v_start) as usize).collect();
+            let mut vs: Vec<usize> = cl
+                .points()
+                .filter(|p| (v_start..v_end).contains(p))
+                .map(|p| (p - v_start) as usize)
+                .collect();
             if vs.len() != nn {
                 return Err(petsc::PetscError {
                     code: ffi::PETSC_ERR_ARG_WRONG as i32,
@@ -192,7 +202,12 @@ impl Discretization {
                 if mesh.on_boundary[v] && bc_comps > 0 {
                     check(ffi::PetscSectionSetConstraintDof(s, p, bc_comps as i32))?;
                     for &f in &layout.dirichlet {
-                        check(ffi::PetscSectionSetFieldConstraintDof(s, p, f as i32, layout.components[f] as i32))?;
+                        check(ffi::PetscSectionSetFieldConstraintDof(
+                            s,
+                            p,
+                            f as i32,
+                            layout.components[f] as i32,
+                        ))?;
                     }
                 }
             }

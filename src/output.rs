@@ -106,7 +106,12 @@ pub struct FieldWriter {
 
 impl FieldWriter {
     /// Opens `dir/fields.h5` and writes the mesh. `cell_fields` may be empty.
-    pub fn create(mesh: &Mesh, vertex_fields: Vec<OutField>, cell_fields: Vec<OutField>, dir: &Path) -> petsc::Result<FieldWriter> {
+    pub fn create(
+        mesh: &Mesh,
+        vertex_fields: Vec<OutField>,
+        cell_fields: Vec<OutField>,
+        dir: &Path,
+    ) -> petsc::Result<FieldWriter> {
         let vertex = Part::create(mesh, vertex_fields, false)?;
         let cell = if cell_fields.is_empty() { None } else { Some(Part::create(mesh, cell_fields, true)?) };
         let path = dir.join("fields.h5");
@@ -127,7 +132,13 @@ impl FieldWriter {
 
     /// Writes one output time: `fill_vertex(v, out)` for local vertex `v`, `fill_cell(c, out)`
     /// for local cell `c`, each writing its fields one after the other.
-    pub fn write(&mut self, step: usize, t: f64, fill_vertex: impl FnMut(usize, &mut [f64]), fill_cell: impl FnMut(usize, &mut [f64])) -> petsc::Result<()> {
+    pub fn write(
+        &mut self,
+        step: usize,
+        t: f64,
+        fill_vertex: impl FnMut(usize, &mut [f64]),
+        fill_cell: impl FnMut(usize, &mut [f64]),
+    ) -> petsc::Result<()> {
         self.vertex.fill(false, fill_vertex)?;
         self.vertex.view(step, t, &self.viewer)?;
         if let Some(c) = self.cell.as_mut() {
@@ -177,13 +188,22 @@ impl FieldWriter {
         </Geometry>
         <Time Value="{t:e}"/>"#
             );
-            for (part, center) in std::iter::once((&self.vertex, "Node")).chain(self.cell.iter().map(|c| (c, "Cell"))) {
+            for (part, center) in
+                std::iter::once((&self.vertex, "Node")).chain(self.cell.iter().map(|c| (c, "Cell")))
+            {
                 for f in &part.fields {
                     let n = part.count;
                     let (kind, tail, rank, start, stride, count) = if f.components == 1 {
                         ("Scalar", String::new(), 2, format!("{k} 0"), "1 1", format!("1 {n}"))
                     } else {
-                        ("Vector", format!(" {}", f.components), 3, format!("{k} 0 0"), "1 1 1", format!("1 {n} {}", f.components))
+                        (
+                            "Vector",
+                            format!(" {}", f.components),
+                            3,
+                            format!("{k} 0 0"),
+                            "1 1 1",
+                            format!("1 {n} {}", f.components),
+                        )
                     };
                     let _ = writeln!(
                         x,

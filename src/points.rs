@@ -7,7 +7,12 @@ use mpi::topology::SimpleCommunicator;
 /// Solves `ξ(x) = X` inside the cells of this rank; `None` if no solid cell holds `X`.
 /// Returns `(x, φ(x))`; cells with mean φ below ½ are skipped (the background's ξ is only an
 /// extension and may fold).
-pub fn locate_local(mesh: &Mesh, disc: &Discretization, u: &[f64], target: [f64; 2]) -> Option<([f64; 2], f64)> {
+pub fn locate_local(
+    mesh: &Mesh,
+    disc: &Discretization,
+    u: &[f64],
+    target: [f64; 2],
+) -> Option<([f64; 2], f64)> {
     let kind = mesh.kind;
     let nn = kind.nodes();
     let (mut n, mut dn) = ([0.0; 4], [[0.0; 2]; 4]);
@@ -43,8 +48,15 @@ pub fn locate_local(mesh: &Mesh, disc: &Discretization, u: &[f64], target: [f64;
 
 /// [`locate_local`] over all ranks: the candidate with the largest φ wins (ties, on shared
 /// edges, are averaged). NaN where no rank holds the point in the solid.
-pub fn locate(world: &SimpleCommunicator, mesh: &Mesh, disc: &Discretization, u: &[f64], targets: &[[f64; 2]]) -> Vec<[f64; 2]> {
-    let local: Vec<Option<([f64; 2], f64)>> = targets.iter().map(|t| locate_local(mesh, disc, u, *t)).collect();
+pub fn locate(
+    world: &SimpleCommunicator,
+    mesh: &Mesh,
+    disc: &Discretization,
+    u: &[f64],
+    targets: &[[f64; 2]],
+) -> Vec<[f64; 2]> {
+    let local: Vec<Option<([f64; 2], f64)>> =
+        targets.iter().map(|t| locate_local(mesh, disc, u, *t)).collect();
     let q: Vec<f64> = local.iter().map(|c| c.map_or(-1.0, |(_, p)| p)).collect();
     let mut qmax = vec![0.0; q.len()];
     if !q.is_empty() {

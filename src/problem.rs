@@ -33,7 +33,12 @@ pub struct Assembler {
 }
 
 impl Assembler {
-    pub fn new(mesh: Mesh, disc: Discretization, terms: Vec<Term>, boundary: Box<dyn Boundary>) -> Result<Self, String> {
+    pub fn new(
+        mesh: Mesh,
+        disc: Discretization,
+        terms: Vec<Term>,
+        boundary: Box<dyn Boundary>,
+    ) -> Result<Self, String> {
         let (mut full, mut reduced) = (Vec::new(), Vec::new());
         for t in terms {
             match t {
@@ -52,7 +57,17 @@ impl Assembler {
             geo_reduced.push(Geometry::new(kind, &qr, &xe).ok_or_else(bad)?);
         }
         let ws = Workspace::new(disc.per_node());
-        Ok(Assembler { mesh, disc, full, reduced, boundary, geo_full, geo_reduced, ws, last_domain_error: None })
+        Ok(Assembler {
+            mesh,
+            disc,
+            full,
+            reduced,
+            boundary,
+            geo_full,
+            geo_reduced,
+            ws,
+            last_domain_error: None,
+        })
     }
 
     pub fn dm(&self) -> &Dm {
@@ -82,7 +97,15 @@ impl Assembler {
 
     /// Element loop. Adds residuals into `f_local` and, with `jac`, the Jacobian into `jac`.
     /// Returns whether a cell of this rank left the model's domain.
-    fn assemble(&mut self, t: f64, u: &[f64], u_t: &[f64], shift: f64, mut f_local: Option<&mut [f64]>, jac: Option<MatRef>) -> Result<bool, CallbackError> {
+    fn assemble(
+        &mut self,
+        t: f64,
+        u: &[f64],
+        u_t: &[f64],
+        shift: f64,
+        mut f_local: Option<&mut [f64]>,
+        jac: Option<MatRef>,
+    ) -> Result<bool, CallbackError> {
         let nn = self.mesh.kind.nodes();
         let nc = self.disc.per_node();
         let ndof = nn * nc;
@@ -97,9 +120,29 @@ impl Assembler {
             re.iter_mut().for_each(|v| *v = 0.0);
             ke.iter_mut().for_each(|v| *v = 0.0);
             let mut k = jac.is_some().then_some(&mut ke[..]);
-            let mut res = element_residual_jacobian(&self.geo_full[c], &full, &mut self.ws, t, &ue, &ue_t, shift, &mut re, k.as_deref_mut());
+            let mut res = element_residual_jacobian(
+                &self.geo_full[c],
+                &full,
+                &mut self.ws,
+                t,
+                &ue,
+                &ue_t,
+                shift,
+                &mut re,
+                k.as_deref_mut(),
+            );
             if res.is_ok() && !reduced.is_empty() {
-                res = element_residual_jacobian(&self.geo_reduced[c], &reduced, &mut self.ws, t, &ue, &ue_t, shift, &mut re, k.as_deref_mut());
+                res = element_residual_jacobian(
+                    &self.geo_reduced[c],
+                    &reduced,
+                    &mut self.ws,
+                    t,
+                    &ue,
+                    &ue_t,
+                    shift,
+                    &mut re,
+                    k.as_deref_mut(),
+                );
             }
             if let Err(e) = res {
                 // Stop the loop but not the collective calls that follow (see `collective`).
@@ -174,7 +217,15 @@ impl Assembler {
     }
 
     /// `∂F/∂U + shift ∂F/∂U_t` into `p` (and `a` if it is a different matrix).
-    pub fn jacobian(&mut self, t: f64, u: VecRef, u_t: VecRef, shift: f64, a: MatRef, p: MatRef) -> Result<(), CallbackError> {
+    pub fn jacobian(
+        &mut self,
+        t: f64,
+        u: VecRef,
+        u_t: VecRef,
+        shift: f64,
+        a: MatRef,
+        p: MatRef,
+    ) -> Result<(), CallbackError> {
         let dm = self.mesh.dm.share()?;
         let (ul, utl) = (dm.get_local_vector()?, dm.get_local_vector()?);
         self.to_local(u, ul.as_ref(), t, false)?;
@@ -200,7 +251,12 @@ impl Assembler {
     }
 
     /// [`Self::for_each_point`] with the full (`reduced = false`) or the one-point rule.
-    pub fn for_each_point_of(&mut self, reduced: bool, u: &[f64], mut f: impl FnMut([f64; 2], &[f64], &[[f64; 2]], f64)) {
+    pub fn for_each_point_of(
+        &mut self,
+        reduced: bool,
+        u: &[f64],
+        mut f: impl FnMut([f64; 2], &[f64], &[[f64; 2]], f64),
+    ) {
         let nn = self.mesh.kind.nodes();
         let nc = self.disc.per_node();
         let mut ue = vec![0.0; nn * nc];

@@ -181,7 +181,10 @@ pub fn run(world: &SimpleCommunicator, case: &Case, progress: bool) -> Result<Ru
     let dir = if rank == 0 { prepare_dir(&out_dir) } else { Ok(()) };
     if !all_ok(world, dir.is_ok()) {
         // only rank 0 prints, and it has the reason
-        return Err(Error::Input(dir.err().unwrap_or_else(|| format!("output.dir: {} cannot be created or written", out_dir.display()))));
+        return Err(Error::Input(
+            dir.err()
+                .unwrap_or_else(|| format!("output.dir: {} cannot be created or written", out_dir.display())),
+        ));
     }
     let writer = if case.output.fields {
         let fields = vec![
@@ -194,14 +197,19 @@ pub fn run(world: &SimpleCommunicator, case: &Case, progress: bool) -> Result<Ru
         let d = stepper.problem();
         let cell_fields = match d.physics {
             Physics::Transport { .. } => vec![],
-            Physics::Solid { .. } => vec![OutField { name: "J", components: 1 }, OutField { name: "von_mises", components: 1 }],
+            Physics::Solid { .. } => {
+                vec![OutField { name: "J", components: 1 }, OutField { name: "von_mises", components: 1 }]
+            }
         };
         Some(FieldWriter::create(&d.asm.mesh, fields, cell_fields, &out_dir)?)
     } else {
         None
     };
     let csv = if rank == 0 {
-        Some(std::fs::File::create(out_dir.join("diagnostics.csv")).map_err(|e| Error::Io(format!("diagnostics.csv: {e}")))?)
+        Some(
+            std::fs::File::create(out_dir.join("diagnostics.csv"))
+                .map_err(|e| Error::Io(format!("diagnostics.csv: {e}")))?,
+        )
     } else {
         None
     };
@@ -234,14 +242,18 @@ pub fn run(world: &SimpleCommunicator, case: &Case, progress: bool) -> Result<Ru
     let (newton, linear) = ts::iteration_counts(stepper.raw())?;
     let d = stepper.problem();
     let (complete, reason) = match &solved {
-        Ok(o) if o.converged && (o.time - case.time.t_end).abs() <= 1e-9 * case.time.t_end => (true, o.reason.clone()),
+        Ok(o) if o.converged && (o.time - case.time.t_end).abs() <= 1e-9 * case.time.t_end => {
+            (true, o.reason.clone())
+        }
         Ok(o) => (false, format!("TS stopped at t = {:.6e} ({}){}", o.time, o.reason, d.failure_detail())),
         Err(e) => (false, format!("{e}{}", d.failure_detail())),
     };
     drop(d);
     // The last accepted state (TS keeps it in `u`) as a final output frame, so that a failed
     // run can be inspected where it stopped.
-    let frame_at = |w: &FieldWriter, t: f64| w.times().last().is_some_and(|&tw| (tw - t).abs() <= 1e-12 * t.abs().max(1e-300));
+    let frame_at = |w: &FieldWriter, t: f64| {
+        w.times().last().is_some_and(|&tw| (tw - t).abs() <= 1e-12 * t.abs().max(1e-300))
+    };
     if !complete && solved.is_ok() {
         let mut d = stepper.problem_mut();
         if d.writer.as_ref().is_some_and(|w| !frame_at(w, outcome.time)) {
@@ -264,9 +276,16 @@ pub fn run(world: &SimpleCommunicator, case: &Case, progress: bool) -> Result<Ru
             let a = lr.read()?;
             let errs = crate::mms::errors(world, &d.asm, &a, outcome.time, m);
             if rank == 0 {
-                println!("  manufactured solution `{}` at t = {:.6e}: errors (4x4 Gauss)", m.name(), outcome.time);
+                println!(
+                    "  manufactured solution `{}` at t = {:.6e}: errors (4x4 Gauss)",
+                    m.name(),
+                    outcome.time
+                );
                 for e in &errs {
-                    println!("    {:4}  L2 {:.6e}  H1 {:.6e}  (|u*|_L2 {:.3e}, |grad u*|_L2 {:.3e})", e.name, e.l2, e.h1, e.exact_l2, e.exact_h1);
+                    println!(
+                        "    {:4}  L2 {:.6e}  H1 {:.6e}  (|u*|_L2 {:.3e}, |grad u*|_L2 {:.3e})",
+                        e.name, e.l2, e.h1, e.exact_l2, e.exact_h1
+                    );
                 }
             }
             Some(crate::mms::errors_json(m, outcome.time, &errs))
@@ -292,7 +311,8 @@ pub fn run(world: &SimpleCommunicator, case: &Case, progress: bool) -> Result<Ru
             "diagnostics_step": d.last.as_ref().and_then(|r| r.get("step")).map(json_number),
         });
     }
-    summary["output_times"] = d.writer.as_ref().map(|w| w.times().iter().map(|t| json_number(*t)).collect::<Vec<_>>()).into();
+    summary["output_times"] =
+        d.writer.as_ref().map(|w| w.times().iter().map(|t| json_number(*t)).collect::<Vec<_>>()).into();
     summary["initial"] = d.first.as_ref().map(Row::to_json).into();
     summary["final"] = d.last.as_ref().map(Row::to_json).into();
     summary["timings"] = serde_json::json!({
@@ -318,7 +338,9 @@ fn option_error(case: &Case, e: petsc::PetscError) -> Error {
         Some((k, v)) => format!("petsc.{} = {v} in the case file", k.trim_start_matches('-')),
         None => "the PETSc options (case file `petsc:` section or command line)".to_string(),
     };
-    Error::Input(format!("{source}: PETSc refused it: {msg}; see rmt-petsc CASE -help for each option's allowed values"))
+    Error::Input(format!(
+        "{source}: PETSc refused it: {msg}; see rmt-petsc CASE -help for each option's allowed values"
+    ))
 }
 
 /// PETSc options that no solver object read, as messages naming the option, where it came from
@@ -329,11 +351,27 @@ fn unused_options(case: &Case) -> Result<Vec<String>, Error> {
     // PCSetUp, Jacobian tests and colorings at the first Jacobian, viewers at the end of a
     // solve, and PETSc's own at PetscFinalize.
     const LATE_PREFIXES: [&str; 16] = [
-        "mat_mumps_", "mat_superlu", "mat_umfpack_", "mat_cholmod_", "mat_klu_", "mat_strumpack_", "sub_", "fieldsplit_", "mg_levels_", "mg_coarse_", "redundant_", "options_",
-        "snes_test_", "mat_fd_", "mat_coloring_", "ksp_compute_",
+        "mat_mumps_",
+        "mat_superlu",
+        "mat_umfpack_",
+        "mat_cholmod_",
+        "mat_klu_",
+        "mat_strumpack_",
+        "sub_",
+        "fieldsplit_",
+        "mg_levels_",
+        "mg_coarse_",
+        "redundant_",
+        "options_",
+        "snes_test_",
+        "mat_fd_",
+        "mat_coloring_",
+        "ksp_compute_",
     ];
-    const LATE_NAMES: [&str; 6] = ["malloc_dump", "malloc_view", "objects_dump", "log_view", "memory_view", "help"];
-    let from_case: Vec<String> = case.petsc.0.iter().map(|(k, _)| k.trim_start_matches('-').to_string()).collect();
+    const LATE_NAMES: [&str; 6] =
+        ["malloc_dump", "malloc_view", "objects_dump", "log_view", "memory_view", "help"];
+    let from_case: Vec<String> =
+        case.petsc.0.iter().map(|(k, _)| k.trim_start_matches('-').to_string()).collect();
     let mut msgs = Vec::new();
     for (name, value) in petsc::options_unused()? {
         let late = LATE_PREFIXES.iter().any(|p| name.starts_with(p))
@@ -343,7 +381,11 @@ fn unused_options(case: &Case) -> Result<Vec<String>, Error> {
         if late {
             continue;
         }
-        let source = if from_case.contains(&name) { format!("petsc.{name} in the case file") } else { format!("-{name} on the command line") };
+        let source = if from_case.contains(&name) {
+            format!("petsc.{name} in the case file")
+        } else {
+            format!("-{name} on the command line")
+        };
         let shown = value.map(|v| format!(" {v}")).unwrap_or_default();
         msgs.push(format!(
             "{source} (-{name}{shown}): no solver object of this run reads this PETSc option; check its spelling (rmt-petsc CASE -help lists the options each object reads) or remove it"
@@ -460,11 +502,20 @@ impl Driver {
                 p.add("phase_volume", vol, Reduce::Sum);
                 p.add("xi_error_max", xi_err, Reduce::Max);
             }
-            Physics::Solid { solid, background_density, reduced_volumetric, gravity, contact, drives, density_field } => {
+            Physics::Solid {
+                solid,
+                background_density,
+                reduced_volumetric,
+                gravity,
+                contact,
+                drives,
+                density_field,
+            } => {
                 let (mut mass, mut ke, mut ee, mut power, mut ce) = (0.0, 0.0, 0.0, 0.0, 0.0);
                 let (mut jmin, mut jmax, mut jdev) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64);
                 let mut bad = 0.0f64;
-                let (s, rho_b, g, drives, field) = (*solid, *background_density, *gravity, drives.clone(), *density_field);
+                let (s, rho_b, g, drives, field) =
+                    (*solid, *background_density, *gravity, drives.clone(), *density_field);
                 let contact = contact.clone();
                 // The volumetric energy and J are measured with the rule the volumetric stress is
                 // integrated with: at 2×2 points they would see the modes SRI leaves free.
@@ -485,7 +536,11 @@ impl Driver {
                     ke += 0.5 * rho * v2 * jxw;
                     let hw = s.stress_weight(phi).0;
                     if hw > 0.0 {
-                        let w = if sri { s.material.strain_energy_deviatoric(&gx) } else { s.material.strain_energy(&gx) };
+                        let w = if sri {
+                            s.material.strain_energy_deviatoric(&gx)
+                        } else {
+                            s.material.strain_energy(&gx)
+                        };
                         match w {
                             Ok(w) => ee += hw * w * det * jxw,
                             Err(_) => bad = 1.0,
@@ -547,7 +602,14 @@ impl Driver {
         self.asm.to_local(u, local.as_ref(), t, false)?;
         let lr = local.as_ref();
         let a = lr.read()?;
-        let (asm, o_phi, o_v, o_xi, o_u, o_h) = (&self.asm, w.vertex_offset(0), w.vertex_offset(1), w.vertex_offset(2), w.vertex_offset(3), w.vertex_offset(4));
+        let (asm, o_phi, o_v, o_xi, o_u, o_h) = (
+            &self.asm,
+            w.vertex_offset(0),
+            w.vertex_offset(1),
+            w.vertex_offset(2),
+            w.vertex_offset(3),
+            w.vertex_offset(4),
+        );
         let (o_j, o_vm) = (w.cell_offset(0), w.cell_offset(1));
         let solid = match &self.physics {
             Physics::Solid { solid, .. } => Some(*solid),
@@ -559,38 +621,53 @@ impl Driver {
             crate::fem::ElementKind::Quad4 => [0.0, 0.0],
             crate::fem::ElementKind::Tri3 => [1.0 / 3.0, 1.0 / 3.0],
         };
-        w.write(step, t, |v, out| {
-            let o = asm.disc.vertex_offset[v];
-            let x = asm.mesh.coords[v];
-            out[o_phi] = a[o + comp::PHI];
-            out[o_v..o_v + 2].copy_from_slice(&a[o + comp::V..o + comp::V + 2]);
-            out[o_xi..o_xi + 2].copy_from_slice(&a[o + comp::XI..o + comp::XI + 2]);
-            out[o_u] = x[0] - a[o + comp::XI];
-            out[o_u + 1] = x[1] - a[o + comp::XI + 1];
-            out[o_h] = hv.value(a[o + comp::PHI]);
-        }, |c, out| {
-            // J and von Mises stress at the cell centre (∇ξ is one value there for Q1/P1);
-            // 0 where there is no solid or the map is folded (never NaN in the output).
-            let Some(s) = solid else { return };
-            let mut xe = [[0.0; 2]; 4];
-            asm.mesh.cell_coords(c, &mut xe[..nn]);
-            let Some(geo) = crate::fem::Geometry::new(asm.mesh.kind, &crate::fem::Quadrature { points: vec![center], weights: vec![1.0] }, &xe[..nn]) else { return };
-            let (mut gx, mut phi) = (nalgebra::Matrix2::zeros(), 0.0);
-            for (k, &vtx) in asm.mesh.cell(c).iter().enumerate() {
-                let o = asm.disc.vertex_offset[vtx];
-                phi += geo.n[0][k] * a[o + comp::PHI];
-                for i in 0..2 {
-                    for d in 0..2 {
-                        gx[(i, d)] += a[o + comp::XI + i] * geo.dn[0][k][d];
+        w.write(
+            step,
+            t,
+            |v, out| {
+                let o = asm.disc.vertex_offset[v];
+                let x = asm.mesh.coords[v];
+                out[o_phi] = a[o + comp::PHI];
+                out[o_v..o_v + 2].copy_from_slice(&a[o + comp::V..o + comp::V + 2]);
+                out[o_xi..o_xi + 2].copy_from_slice(&a[o + comp::XI..o + comp::XI + 2]);
+                out[o_u] = x[0] - a[o + comp::XI];
+                out[o_u + 1] = x[1] - a[o + comp::XI + 1];
+                out[o_h] = hv.value(a[o + comp::PHI]);
+            },
+            |c, out| {
+                // J and von Mises stress at the cell centre (∇ξ is one value there for Q1/P1);
+                // 0 where there is no solid or the map is folded (never NaN in the output).
+                let Some(s) = solid else { return };
+                let mut xe = [[0.0; 2]; 4];
+                asm.mesh.cell_coords(c, &mut xe[..nn]);
+                let Some(geo) = crate::fem::Geometry::new(
+                    asm.mesh.kind,
+                    &crate::fem::Quadrature { points: vec![center], weights: vec![1.0] },
+                    &xe[..nn],
+                ) else {
+                    return;
+                };
+                let (mut gx, mut phi) = (nalgebra::Matrix2::zeros(), 0.0);
+                for (k, &vtx) in asm.mesh.cell(c).iter().enumerate() {
+                    let o = asm.disc.vertex_offset[vtx];
+                    phi += geo.n[0][k] * a[o + comp::PHI];
+                    for i in 0..2 {
+                        for d in 0..2 {
+                            gx[(i, d)] += a[o + comp::XI + i] * geo.dn[0][k][d];
+                        }
                     }
                 }
-            }
-            let det = gx.determinant();
-            out[o_j] = if det > 0.0 { 1.0 / det } else { 0.0 };
-            out[o_vm] = if s.stress_weight(phi).0 > 0.0 { s.material.von_mises(&gx).unwrap_or(0.0) } else { 0.0 };
-        })?;
+                let det = gx.determinant();
+                out[o_j] = if det > 0.0 { 1.0 / det } else { 0.0 };
+                out[o_vm] =
+                    if s.stress_weight(phi).0 > 0.0 { s.material.von_mises(&gx).unwrap_or(0.0) } else { 0.0 };
+            },
+        )?;
         if self.world.rank() == 0 {
-            w.write_xdmf().map_err(|e| petsc::PetscError { code: ffi::PETSC_ERR_FILE_WRITE as i32, message: format!("fields.xmf: {e}") })?;
+            w.write_xdmf().map_err(|e| petsc::PetscError {
+                code: ffi::PETSC_ERR_FILE_WRITE as i32,
+                message: format!("fields.xmf: {e}"),
+            })?;
         }
         Ok(())
     }
@@ -601,7 +678,15 @@ impl Implicit for Driver {
         self.asm.residual(t, u, u_t, f)
     }
 
-    fn ijacobian(&mut self, t: f64, u: VecRef, u_t: VecRef, shift: f64, a: MatRef, p: MatRef) -> Result<(), CallbackError> {
+    fn ijacobian(
+        &mut self,
+        t: f64,
+        u: VecRef,
+        u_t: VecRef,
+        shift: f64,
+        a: MatRef,
+        p: MatRef,
+    ) -> Result<(), CallbackError> {
         self.asm.jacobian(t, u, u_t, shift, a, p)
     }
 
@@ -670,7 +755,10 @@ impl Implicit for Driver {
             self.prev_power = Some(power);
             row.push("external_work", self.work);
             // the walls' repulsion is conservative: its potential is energy, not external work
-            let e = ["kinetic_energy", "elastic_energy", "contact_energy"].iter().map(|c| reduced.get(c).unwrap_or(0.0)).sum::<f64>();
+            let e = ["kinetic_energy", "elastic_energy", "contact_energy"]
+                .iter()
+                .map(|c| reduced.get(c).unwrap_or(0.0))
+                .sum::<f64>();
             row.push("total_energy", e);
         }
         if !self.points.is_empty() {
@@ -686,8 +774,11 @@ impl Implicit for Driver {
             }
         }
         row.push("wall_s", wall);
-        let progress = self.progress.then_some(("phi", newton - self.prev_its.0, linear - self.prev_its.1, self.t_end));
-        if let Err(e) = crate::diagnostics::record_step(self.csv.as_mut(), self.first.is_none(), &row, progress) {
+        let progress =
+            self.progress.then_some(("phi", newton - self.prev_its.0, linear - self.prev_its.1, self.t_end));
+        if let Err(e) =
+            crate::diagnostics::record_step(self.csv.as_mut(), self.first.is_none(), &row, progress)
+        {
             self.failure = Some(e.clone());
             return Err(CallbackError::Fatal(e));
         }

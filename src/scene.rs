@@ -7,8 +7,9 @@ use crate::physics::contact::WallRepulsion;
 use crate::physics::{neohookean::NeoHookean, phasefield};
 use crate::problem::{Boundary, Term};
 use crate::solid::{
-    BackgroundBulkViscosity, BackgroundMapDiffusion, BackgroundViscosity, Convection, Density, DensityProjection, Drive, Gravity, Inertia, PhaseRelaxation, Solid, SolidPressure,
-    SolidStress, StressPart, WallContact,
+    BackgroundBulkViscosity, BackgroundMapDiffusion, BackgroundViscosity, Convection, Density,
+    DensityProjection, Drive, Gravity, Inertia, PhaseRelaxation, Solid, SolidPressure, SolidStress,
+    StressPart, WallContact,
 };
 use crate::stabilization::{PhaseSupg, ReferenceMapSupg};
 use crate::transport::{PhaseTransport, PrescribedVelocity, ReferenceMapTransport, VelocityField};
@@ -108,7 +109,8 @@ pub fn heaviside(case: &Case) -> phasefield::Heaviside {
 impl Scene {
     pub fn from_case(case: &Case) -> Scene {
         let hv = heaviside(case);
-        let mut terms = vec![Term::Full(Box::new(PhaseTransport)), Term::Full(Box::new(ReferenceMapTransport))];
+        let mut terms =
+            vec![Term::Full(Box::new(PhaseTransport)), Term::Full(Box::new(ReferenceMapTransport))];
         let mut effects = vec!["phase transport".to_string(), "reference-map transport".to_string()];
         let epsilon = case.phase_field.relaxation.as_ref().map(|r| {
             let how = match r.epsilon {
@@ -117,12 +119,14 @@ impl Scene {
             };
             let eps = case.epsilon().unwrap_or_else(|| case.interface_width());
             terms.push(Term::Full(Box::new(PhaseRelaxation { mobility: r.mobility, epsilon: eps })));
-            effects.push(format!("phase-field relaxation (L = {}, epsilon = {eps:.3e} m, {how})", r.mobility));
+            effects
+                .push(format!("phase-field relaxation (L = {}, epsilon = {eps:.3e} m, {how})", r.mobility));
             (eps, how)
         });
         if case.stabilization == case::Stabilization::Supg {
             // τ's time scale is the run's, not the step's (src/stabilization.rs says why)
-            let (t, mobility) = (case.time.t_end, case.phase_field.relaxation.as_ref().map_or(0.0, |r| r.mobility));
+            let (t, mobility) =
+                (case.time.t_end, case.phase_field.relaxation.as_ref().map_or(0.0, |r| r.mobility));
             let epsilon = epsilon.map_or(0.0, |e| e.0);
             terms.push(Term::Full(Box::new(PhaseSupg { time_scale: t, mobility, epsilon })));
             terms.push(Term::Full(Box::new(ReferenceMapSupg { time_scale: t })));
@@ -133,14 +137,20 @@ impl Scene {
         let Some(material) = case.material.as_ref() else {
             let velocity = match case.velocity.as_ref() {
                 Some(case::Velocity::Uniform(c)) => VelocityField::Uniform(*c),
-                Some(case::Velocity::Rotation { center, omega }) => VelocityField::Rotation { center: *center, omega: *omega },
+                Some(case::Velocity::Rotation { center, omega }) => {
+                    VelocityField::Rotation { center: *center, omega: *omega }
+                }
                 None => VelocityField::Uniform([0.0, 0.0]),
             };
             terms.push(Term::Full(Box::new(PrescribedVelocity(velocity))));
             effects.insert(0, "prescribed velocity".to_string());
             return Scene {
                 physics: Physics::Transport { velocity },
-                layout: FieldLayout { names: vec!["phi", "v", "xi"], components: vec![1, 2, 2], dirichlet: vec![1] },
+                layout: FieldLayout {
+                    names: vec!["phi", "v", "xi"],
+                    components: vec![1, 2, 2],
+                    dirichlet: vec![1],
+                },
                 terms,
                 boundary: Box::new(PrescribedBoundary(velocity)),
                 effects,
@@ -155,8 +165,10 @@ impl Scene {
         };
         let rho_b = case.background_density().unwrap_or(0.0);
         let density_field = case.solver.density == case::DensityMode::Field;
-        let density = if density_field { Density::Field } else { Density::Pointwise { solid, background: rho_b } };
-        effects.push(format!("neo-Hookean solid (G = {:e} Pa, kappa = {:e} Pa)", material.shear, material.bulk));
+        let density =
+            if density_field { Density::Field } else { Density::Pointwise { solid, background: rho_b } };
+        effects
+            .push(format!("neo-Hookean solid (G = {:e} Pa, kappa = {:e} Pa)", material.shear, material.bulk));
         effects.push("inertia".into());
         terms.push(Term::Full(Box::new(Inertia(density))));
         match case.solver.volumetric {
@@ -165,7 +177,9 @@ impl Scene {
                 terms.push(Term::Reduced(Box::new(SolidPressure(solid))));
                 effects.push("selective reduced integration of kappa(J-1)".into());
             }
-            case::Volumetric::Full => terms.push(Term::Full(Box::new(SolidStress { solid, part: StressPart::Full }))),
+            case::Volumetric::Full => {
+                terms.push(Term::Full(Box::new(SolidStress { solid, part: StressPart::Full })))
+            }
         }
         if case.solver.convection {
             terms.push(Term::Full(Box::new(Convection { density, heaviside: hv })));
@@ -178,7 +192,10 @@ impl Scene {
         }
         let lambda_b = case.background.bulk_viscosity;
         if lambda_b > 0.0 {
-            terms.push(Term::Reduced(Box::new(BackgroundBulkViscosity { bulk_viscosity: lambda_b, heaviside: hv })));
+            terms.push(Term::Reduced(Box::new(BackgroundBulkViscosity {
+                bulk_viscosity: lambda_b,
+                heaviside: hv,
+            })));
             effects.push(format!("background bulk viscosity ({lambda_b:e} Pa s, one-point rule)"));
         }
         if density_field {
@@ -192,7 +209,12 @@ impl Scene {
         let contact = case.contact.as_ref().map(|c| c.repulsion(&case.domain));
         if let Some(walls) = &contact {
             terms.push(Term::Full(Box::new(WallContact { solid, walls: walls.clone() })));
-            effects.push(format!("wall contact (d_c = {:e} m, k = {:e} 1/s^2, {} walls)", walls.distance, walls.stiffness, walls.walls.len()));
+            effects.push(format!(
+                "wall contact (d_c = {:e} m, k = {:e} 1/s^2, {} walls)",
+                walls.distance,
+                walls.stiffness,
+                walls.walls.len()
+            ));
         }
         let h = case.cell_size();
         let hmin = h[0].min(h[1]);
@@ -206,7 +228,9 @@ impl Scene {
                 d.release.map(|r| format!(", released at {r} s")).unwrap_or_default()
             ));
         }
-        if case.solver.background_map == case::BackgroundMap::Diffuse && case.solver.background_map_diffusion > 0.0 {
+        if case.solver.background_map == case::BackgroundMap::Diffuse
+            && case.solver.background_map_diffusion > 0.0
+        {
             terms.push(Term::Full(Box::new(BackgroundMapDiffusion {
                 coefficient: case.solver.background_map_diffusion,
                 heaviside: hv,
@@ -214,7 +238,11 @@ impl Scene {
             })));
             effects.push("background reference-map diffusion".into());
         }
-        let (names, components) = if density_field { (vec!["phi", "v", "xi", "rho"], vec![1, 2, 2, 1]) } else { (vec!["phi", "v", "xi"], vec![1, 2, 2]) };
+        let (names, components) = if density_field {
+            (vec!["phi", "v", "xi", "rho"], vec![1, 2, 2, 1])
+        } else {
+            (vec!["phi", "v", "xi"], vec![1, 2, 2])
+        };
         // fields 0, 1, 2 are φ, v, ξ
         let dirichlet = match case.solver.wall_values {
             case::WallValues::Exact if case.mms.is_none() => {
@@ -229,7 +257,8 @@ impl Scene {
         // Dirichlet values are the exact fields (see crate::mms).
         if let Some(m) = crate::mms::Manufactured::from_case(case) {
             terms.push(Term::Full(Box::new(crate::mms::MmsSource(m))));
-            effects.push(format!("manufactured solution `{}` (source terms, exact boundary values)", m.name()));
+            effects
+                .push(format!("manufactured solution `{}` (source terms, exact boundary values)", m.name()));
             layout.dirichlet = m.dirichlet_fields();
             boundary = Box::new(crate::mms::MmsBoundary(m));
         }

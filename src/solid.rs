@@ -172,7 +172,12 @@ impl Density {
 }
 
 /// Adds `∂(ρ c_i)/∂(φ, ∇ξ, ρ)` for a vector `c` that multiplies the density in `f0_v`.
-fn add_density_derivs(j: &mut PointJacobian, rho: &(f64, f64, Matrix2<f64>, f64), c: [f64; 2], density: &Density) {
+fn add_density_derivs(
+    j: &mut PointJacobian,
+    rho: &(f64, f64, Matrix2<f64>, f64),
+    c: [f64; 2],
+    density: &Density,
+) {
     for i in 0..2 {
         j.add_g0(V + i, PHI, rho.1 * c[i]);
         for k in 0..2 {
@@ -513,7 +518,8 @@ impl BackgroundMapDiffusion {
         let v0 = self.speed_floor;
         if n >= v0 {
             let u = [v[0] / n, v[1] / n];
-            let h = [[(1.0 - u[0] * u[0]) / n, -u[0] * u[1] / n], [-u[0] * u[1] / n, (1.0 - u[1] * u[1]) / n]];
+            let h =
+                [[(1.0 - u[0] * u[0]) / n, -u[0] * u[1] / n], [-u[0] * u[1] / n, (1.0 - u[1] * u[1]) / n]];
             (n, u, h)
         } else {
             ((n * n + v0 * v0) / (2.0 * v0), [v[0] / v0, v[1] / v0], [[1.0 / v0, 0.0], [0.0, 1.0 / v0]])
@@ -529,7 +535,8 @@ impl Pointwise for BackgroundMapDiffusion {
         let c = self.coefficient * p.h;
         let d = c * w * s;
         // ∂_e D = c [w' s ∂_e φ + w Σ_m ds_m ∂_e v_m]
-        let grad_d: [f64; 2] = [0, 1].map(|e| c * (dw * s * p.grad[PHI][e] + w * (ds[0] * p.grad[V][e] + ds[1] * p.grad[V + 1][e])));
+        let grad_d: [f64; 2] = [0, 1]
+            .map(|e| c * (dw * s * p.grad[PHI][e] + w * (ds[0] * p.grad[V][e] + ds[1] * p.grad[V + 1][e])));
         for k in 0..2 {
             for e in 0..2 {
                 f1[XI + k][e] += d * p.grad[XI + k][e];
@@ -541,7 +548,8 @@ impl Pointwise for BackgroundMapDiffusion {
     fn jacobian(&self, p: &Point, _shift: f64, j: &mut PointJacobian) -> Result<(), DomainError> {
         let phi = p.u[PHI];
         let (s, ds, dds) = self.speed([p.u[V], p.u[V + 1]]);
-        let (w, dw, ddw) = (1.0 - self.heaviside.value(phi), -self.heaviside.deriv(phi), -self.heaviside.second_deriv(phi));
+        let (w, dw, ddw) =
+            (1.0 - self.heaviside.value(phi), -self.heaviside.deriv(phi), -self.heaviside.second_deriv(phi));
         let c = self.coefficient * p.h;
         let d = c * w * s;
         let gv = |m: usize, e: usize| p.grad[V + m][e];
@@ -562,7 +570,8 @@ impl Pointwise for BackgroundMapDiffusion {
                 j.add_g0(XI + k, PHI, d_phi * g);
                 j.add_g1(XI + k, PHI, e, c * dw * s * g);
                 for m in 0..2 {
-                    let d_vm = c * (dw * ds[m] * p.grad[PHI][e] + w * (dds[0][m] * gv(0, e) + dds[1][m] * gv(1, e)));
+                    let d_vm =
+                        c * (dw * ds[m] * p.grad[PHI][e] + w * (dds[0][m] * gv(0, e) + dds[1][m] * gv(1, e)));
                     j.add_g0(XI + k, V + m, d_vm * g);
                     j.add_g1(XI + k, V + m, e, c * w * ds[m] * g);
                 }
@@ -658,7 +667,16 @@ mod tests {
         let s = solid();
         let hv = s.heaviside;
         let dens = Density::Pointwise { solid: s, background: 0.01 };
-        let drive = Drive { heaviside: hv, lower: [0.2, 0.1], upper: [0.9, 0.8], velocity: [0.3, -0.1], beta: 20.0, width: 0.2, release: Some(0.05), ramp: 0.1 };
+        let drive = Drive {
+            heaviside: hv,
+            lower: [0.2, 0.1],
+            upper: [0.9, 0.8],
+            velocity: [0.3, -0.1],
+            beta: 20.0,
+            width: 0.2,
+            release: Some(0.05),
+            ramp: 0.1,
+        };
         let terms: Vec<(&str, Box<dyn Pointwise>)> = vec![
             ("stress", Box::new(SolidStress { solid: s, part: StressPart::Full })),
             ("deviatoric", Box::new(SolidStress { solid: s, part: StressPart::Deviatoric })),
@@ -671,8 +689,14 @@ mod tests {
             ("contact", Box::new(WallContact { solid: s, walls: contact_walls() })),
             ("drive", Box::new(drive)),
             ("relaxation", Box::new(PhaseRelaxation { mobility: 1.5, epsilon: 0.2 })),
-            ("background map", Box::new(BackgroundMapDiffusion { coefficient: 0.8, heaviside: hv, speed_floor: 0.1 })),
-            ("background map, fast", Box::new(BackgroundMapDiffusion { coefficient: 0.8, heaviside: hv, speed_floor: 1e-3 })),
+            (
+                "background map",
+                Box::new(BackgroundMapDiffusion { coefficient: 0.8, heaviside: hv, speed_floor: 0.1 }),
+            ),
+            (
+                "background map, fast",
+                Box::new(BackgroundMapDiffusion { coefficient: 0.8, heaviside: hv, speed_floor: 1e-3 }),
+            ),
             ("transport", Box::new(PhaseTransport)),
             ("map transport", Box::new(ReferenceMapTransport)),
         ];
@@ -687,14 +711,21 @@ mod tests {
     /// Walls of the unit box whose ranges cover the checked element, two of them overlapping.
     fn contact_walls() -> WallRepulsion {
         use crate::physics::contact::Wall;
-        WallRepulsion { lower: [-0.2, -0.1], upper: [1.3, 1.2], distance: 0.6, stiffness: 50.0, walls: Wall::ALL.to_vec() }
+        WallRepulsion {
+            lower: [-0.2, -0.1],
+            upper: [1.3, 1.2],
+            distance: 0.6,
+            stiffness: 50.0,
+            walls: Wall::ALL.to_vec(),
+        }
     }
 
     #[test]
     fn smooth_stress_gate_has_an_exact_jacobian() {
         // a threshold inside the sampled range of H, so the C¹ ramp itself is differentiated
         let s = Solid { h_tol: 0.3, ..solid() };
-        let terms: [&dyn Pointwise; 2] = [&SolidStress { solid: s, part: StressPart::Deviatoric }, &SolidPressure(s)];
+        let terms: [&dyn Pointwise; 2] =
+            [&SolidStress { solid: s, part: StressPart::Deviatoric }, &SolidPressure(s)];
         check(&terms, comp::COUNT);
         let (w0, _) = s.stress_weight(0.3);
         assert_eq!(w0, 0.0);
@@ -716,7 +747,8 @@ mod tests {
     fn folded_map_in_the_solid_is_a_domain_error() {
         let s = solid();
         let xe = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]];
-        let geo = crate::fem::Geometry::new(ElementKind::Quad4, &ElementKind::Quad4.quadrature(), &xe).unwrap();
+        let geo =
+            crate::fem::Geometry::new(ElementKind::Quad4, &ElementKind::Quad4.quadrature(), &xe).unwrap();
         // ξ mirrored in x: det ∇ξ = −1 inside a solid cell
         let mut u = vec![0.0; 4 * comp::COUNT];
         for (a, x) in xe.iter().enumerate() {
@@ -727,18 +759,39 @@ mod tests {
         let mut ws = crate::fem::assemble::Workspace::new(comp::COUNT);
         let mut re = vec![0.0; 4 * comp::COUNT];
         let term = SolidStress { solid: s, part: StressPart::Full };
-        let r = crate::fem::element_residual_jacobian(&geo, &[&term], &mut ws, 0.0, &u, &u, 0.0, &mut re, None);
+        let r =
+            crate::fem::element_residual_jacobian(&geo, &[&term], &mut ws, 0.0, &u, &u, 0.0, &mut re, None);
         assert!(r.is_err() && r.unwrap_err().message.contains("det"));
         // the same map where there is no solid is no error: the stress is not evaluated there
         for a in 0..4 {
             u[a * comp::COUNT + PHI] = 0.0;
         }
-        assert!(crate::fem::element_residual_jacobian(&geo, &[&term], &mut ws, 0.0, &u, &u, 0.0, &mut re, None).is_ok());
+        assert!(crate::fem::element_residual_jacobian(
+            &geo,
+            &[&term],
+            &mut ws,
+            0.0,
+            &u,
+            &u,
+            0.0,
+            &mut re,
+            None
+        )
+        .is_ok());
     }
 
     #[test]
     fn drive_indicator_and_release() {
-        let d = Drive { heaviside: phasefield::Heaviside::default(), lower: [0.0, 0.0], upper: [1.0, 1.0], velocity: [1.0, 0.0], beta: 1.0, width: 0.01, release: Some(1.0), ramp: 0.1 };
+        let d = Drive {
+            heaviside: phasefield::Heaviside::default(),
+            lower: [0.0, 0.0],
+            upper: [1.0, 1.0],
+            velocity: [1.0, 0.0],
+            beta: 1.0,
+            width: 0.01,
+            release: Some(1.0),
+            ramp: 0.1,
+        };
         assert!((d.indicator([0.5, 0.5]).0 - 1.0).abs() < 1e-12);
         assert!(d.indicator([1.5, 0.5]).0 < 1e-12);
         assert!((d.indicator([1.0, 0.5]).0 - 0.5).abs() < 1e-12);

@@ -59,7 +59,15 @@ pub fn tau(v: [f64; 2], h: f64, time_scale: f64, diffusion: f64) -> (f64, [f64; 
 /// `(τ δ_dm + v_d ∂τ/∂v_m) r + τ v_d ∂r/∂v_m`, with `∂r/∂v_m = ∂_m u_i` (the advected field's
 /// gradient), for component `i`.
 #[inline]
-fn add_velocity_derivs(j: &mut PointJacobian, i: usize, v: [f64; 2], tau: f64, dtau: [f64; 2], r: f64, grad: [f64; 2]) {
+fn add_velocity_derivs(
+    j: &mut PointJacobian,
+    i: usize,
+    v: [f64; 2],
+    tau: f64,
+    dtau: [f64; 2],
+    r: f64,
+    grad: [f64; 2],
+) {
     for d in 0..2 {
         for m in 0..2 {
             let dtv = if d == m { tau } else { 0.0 } + v[d] * dtau[m];
@@ -86,7 +94,8 @@ impl PhaseSupg {
         let v = [p.u[V], p.u[V + 1]];
         let (tau, dtau) = tau(v, p.h, self.time_scale, self.mobility * self.epsilon * self.epsilon);
         let g = p.grad[PHI];
-        let r = p.u_t[PHI] + v[0] * g[0] + v[1] * g[1] + self.mobility * phasefield::double_well_deriv(p.u[PHI]);
+        let r =
+            p.u_t[PHI] + v[0] * g[0] + v[1] * g[1] + self.mobility * phasefield::double_well_deriv(p.u[PHI]);
         (v, tau, dtau, r)
     }
 }
@@ -228,7 +237,10 @@ mod tests {
     fn supg_jacobian_with_a_prescribed_velocity() {
         let field = VelocityField::Rotation { center: [0.3, 0.2], omega: 1.3 };
         let (pt, rt, pv) = (PhaseTransport, ReferenceMapTransport, PrescribedVelocity(field));
-        let (ps, rs) = (PhaseSupg { time_scale: 0.7, mobility: 0.0, epsilon: 0.0 }, ReferenceMapSupg { time_scale: 0.7 });
+        let (ps, rs) = (
+            PhaseSupg { time_scale: 0.7, mobility: 0.0, epsilon: 0.0 },
+            ReferenceMapSupg { time_scale: 0.7 },
+        );
         check(&[&ps], "phi supg");
         check(&[&rs], "xi supg");
         check(&[&pt, &rt, &pv, &ps, &rs], "transport + supg");
@@ -242,16 +254,36 @@ mod tests {
     #[test]
     fn supg_jacobian_in_the_solid_problem() {
         // v is an unknown here: the momentum terms couple it back to φ and ξ
-        let s = Solid { material: NeoHookean::new(1.3, 40.0), density: 2.0, heaviside: phasefield::Heaviside::default(), h_tol: 1e-3 };
+        let s = Solid {
+            material: NeoHookean::new(1.3, 40.0),
+            density: 2.0,
+            heaviside: phasefield::Heaviside::default(),
+            h_tol: 1e-3,
+        };
         let dens = Density::Pointwise { solid: s, background: 0.01 };
-        let (st, inr, conv) = (SolidStress { solid: s, part: StressPart::Full }, Inertia(dens), Convection { density: dens, heaviside: s.heaviside });
-        let (pt, rt, pr) = (PhaseTransport, ReferenceMapTransport, PhaseRelaxation { mobility: 1.0, epsilon: 0.1 });
-        let (ps, rs) = (PhaseSupg { time_scale: 0.2, mobility: 1.0, epsilon: 0.1 }, ReferenceMapSupg { time_scale: 0.2 });
+        let (st, inr, conv) = (
+            SolidStress { solid: s, part: StressPart::Full },
+            Inertia(dens),
+            Convection { density: dens, heaviside: s.heaviside },
+        );
+        let (pt, rt, pr) =
+            (PhaseTransport, ReferenceMapTransport, PhaseRelaxation { mobility: 1.0, epsilon: 0.1 });
+        let (ps, rs) = (
+            PhaseSupg { time_scale: 0.2, mobility: 1.0, epsilon: 0.1 },
+            ReferenceMapSupg { time_scale: 0.2 },
+        );
         check(&[&pt, &rt, &pr, &st, &inr, &conv, &ps, &rs], "solid + supg");
     }
 
     /// Element residual of `terms` with `ue`, `ue_t` given directly.
-    fn residual(kind: ElementKind, xe: &[[f64; 2]], terms: &[&dyn Pointwise], ue: &[f64], ue_t: &[f64], t: f64) -> Vec<f64> {
+    fn residual(
+        kind: ElementKind,
+        xe: &[[f64; 2]],
+        terms: &[&dyn Pointwise],
+        ue: &[f64],
+        ue_t: &[f64],
+        t: f64,
+    ) -> Vec<f64> {
         let geo = Geometry::new(kind, &kind.quadrature(), xe).unwrap();
         let mut ws = Workspace::new(comp::COUNT);
         let mut re = vec![0.0; ue.len()];
@@ -266,7 +298,10 @@ mod tests {
     fn supg_residual_vanishes_for_exact_translation() {
         let c = [0.3, -0.2];
         let t = 0.4;
-        let (ps, rs) = (PhaseSupg { time_scale: 1.0, mobility: 0.0, epsilon: 0.0 }, ReferenceMapSupg { time_scale: 1.0 });
+        let (ps, rs) = (
+            PhaseSupg { time_scale: 1.0, mobility: 0.0, epsilon: 0.0 },
+            ReferenceMapSupg { time_scale: 1.0 },
+        );
         let nc = comp::COUNT;
         for (kind, xe) in [
             (ElementKind::Quad4, vec![[0.1, 0.0], [0.2, 0.0], [0.2, 0.1], [0.1, 0.1]]),

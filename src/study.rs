@@ -161,14 +161,17 @@ fn parse_scale(s: &str) -> Result<Scale, String> {
 impl Quantity {
     /// `COLUMN[:STAT|@T][=EXACT][/SCALE]`, SCALE a number > 0 or `change`.
     pub fn parse(spec: &str) -> Result<Quantity, String> {
-        let bad = |what: String| format!("quantity `{spec}`: {what}; expected COLUMN[:STAT|@T][=EXACT][/SCALE] with STAT one of {} and SCALE a number > 0 or `change`", STATS.join(", "));
+        let bad = |what: String| {
+            format!("quantity `{spec}`: {what}; expected COLUMN[:STAT|@T][=EXACT][/SCALE] with STAT one of {} and SCALE a number > 0 or `change`", STATS.join(", "))
+        };
         let (spec_body, scale) = match spec.rsplit_once('/') {
             Some((b, sc)) => (b, Some(parse_scale(sc).map_err(bad)?)),
             None => (spec, None),
         };
         let (body, exact) = match spec_body.split_once('=') {
             Some((b, e)) => {
-                let v: f64 = e.trim().parse().map_err(|_| bad(format!("exact value `{e}` is not a number")))?;
+                let v: f64 =
+                    e.trim().parse().map_err(|_| bad(format!("exact value `{e}` is not a number")))?;
                 if !v.is_finite() {
                     return Err(bad(format!("exact value `{e}` is not finite")));
                 }
@@ -178,12 +181,15 @@ impl Quantity {
         };
         let (column, stat) = if let Some((c, s)) = body.split_once(':') {
             let stat = Stat::parse(s.trim()).ok_or_else(|| {
-                let hint = case::suggest(s.trim(), STATS).map(|h| format!(" (did you mean `{h}`?)")).unwrap_or_default();
+                let hint = case::suggest(s.trim(), STATS)
+                    .map(|h| format!(" (did you mean `{h}`?)"))
+                    .unwrap_or_default();
                 bad(format!("unknown statistic `{s}`{hint}"))
             })?;
             (c, stat)
         } else if let Some((c, t)) = body.split_once('@') {
-            let t: f64 = t.trim().parse().map_err(|_| bad(format!("time `{t}` after `@` is not a number")))?;
+            let t: f64 =
+                t.trim().parse().map_err(|_| bad(format!("time `{t}` after `@` is not a number")))?;
             if !t.is_finite() {
                 return Err(bad("the time after `@` is not finite".into()));
             }
@@ -210,7 +216,11 @@ impl Quantity {
 
     /// The quantity from a diagnostics table, or why it cannot be had.
     pub fn eval(&self, d: &Diagnostics) -> Result<f64, String> {
-        let i = d.header.iter().position(|h| *h == self.column).ok_or_else(|| format!("no column `{}` in diagnostics.csv", self.column))?;
+        let i = d
+            .header
+            .iter()
+            .position(|h| *h == self.column)
+            .ok_or_else(|| format!("no column `{}` in diagnostics.csv", self.column))?;
         let it = d.header.iter().position(|h| h == "t").ok_or("no column `t` in diagnostics.csv")?;
         if d.rows.is_empty() {
             return Err("diagnostics.csv has no rows".into());
@@ -237,7 +247,9 @@ impl Quantity {
                 }
             }
             Stat::FirstMax => {
-                let k = (1..n.saturating_sub(1)).find(|&k| v[k] >= v[k - 1] && v[k] > v[k + 1]).ok_or("no interior local maximum")?;
+                let k = (1..n.saturating_sub(1))
+                    .find(|&k| v[k] >= v[k - 1] && v[k] > v[k + 1])
+                    .ok_or("no interior local maximum")?;
                 parabola_peak([t[k - 1], t[k], t[k + 1]], [v[k - 1], v[k], v[k + 1]])
             }
         })
@@ -397,7 +409,8 @@ pub struct Study {
     pub reuse: bool,
 }
 
-const STUDY_KEYS: &[&str] = &["case", "set", "ladders", "quantities", "reference", "out", "ranks", "mpirun", "timeout_s", "petsc"];
+const STUDY_KEYS: &[&str] =
+    &["case", "set", "ladders", "quantities", "reference", "out", "ranks", "mpirun", "timeout_s", "petsc"];
 const LADDER_KEYS: &[&str] = &["name", "key", "values"];
 const QUANTITY_KEYS: &[&str] = &["column", "stat", "at", "exact", "scale"];
 
@@ -428,27 +441,60 @@ fn yaml_set_value(v: &Value) -> String {
 }
 
 fn as_str<'a>(file: &Path, key: &str, v: &'a Value) -> Result<&'a str, String> {
-    v.as_str().ok_or_else(|| ferr(file, key, format!("expected a string, found {} `{}`", kind_of(v), yaml_text(v))))
+    v.as_str()
+        .ok_or_else(|| ferr(file, key, format!("expected a string, found {} `{}`", kind_of(v), yaml_text(v))))
 }
 
 /// Strings or a list of strings.
 fn str_list(file: &Path, key: &str, v: &Value) -> Result<Vec<String>, String> {
     match v {
         Value::String(s) => Ok(vec![s.clone()]),
-        Value::Sequence(items) => items.iter().enumerate().map(|(i, x)| as_str(file, &format!("{key}[{i}]"), x).map(str::to_string)).collect(),
-        other => Err(ferr(file, key, format!("expected a string or a list of strings, found {} `{}`", kind_of(other), yaml_text(other)))),
+        Value::Sequence(items) => items
+            .iter()
+            .enumerate()
+            .map(|(i, x)| as_str(file, &format!("{key}[{i}]"), x).map(str::to_string))
+            .collect(),
+        other => Err(ferr(
+            file,
+            key,
+            format!(
+                "expected a string or a list of strings, found {} `{}`",
+                kind_of(other),
+                yaml_text(other)
+            ),
+        )),
     }
 }
 
-fn map_entries<'a>(file: &Path, key: &str, v: &'a Value, allowed: &[&str]) -> Result<Vec<(String, &'a Value)>, String> {
+fn map_entries<'a>(
+    file: &Path,
+    key: &str,
+    v: &'a Value,
+    allowed: &[&str],
+) -> Result<Vec<(String, &'a Value)>, String> {
     let Value::Mapping(m) = v else {
-        return Err(ferr(file, key, format!("expected a mapping with keys {}, found {} `{}`", allowed.join(", "), kind_of(v), yaml_text(v))));
+        return Err(ferr(
+            file,
+            key,
+            format!(
+                "expected a mapping with keys {}, found {} `{}`",
+                allowed.join(", "),
+                kind_of(v),
+                yaml_text(v)
+            ),
+        ));
     };
     let mut out = Vec::new();
     for (k, x) in m {
-        let k = k.as_str().ok_or_else(|| ferr(file, key, format!("key `{}` is not a string", yaml_text(k))))?;
+        let k =
+            k.as_str().ok_or_else(|| ferr(file, key, format!("key `{}` is not a string", yaml_text(k))))?;
         if !allowed.contains(&k) {
-            return Err(unknown_key(file, &if key.is_empty() { k.to_string() } else { format!("{key}.{k}") }, k, allowed));
+            return Err(unknown_key(
+                file,
+                &if key.is_empty() { k.to_string() } else { format!("{key}.{k}") },
+                k,
+                allowed,
+            ));
         }
         out.push((k.to_string(), x));
     }
@@ -505,7 +551,9 @@ impl Study {
         s.petsc.extend(a.petsc.iter().cloned());
         if s.ranks == 0 {
             s.ranks = match std::env::var("RMT_STUDY_RANKS") {
-                Ok(v) => v.trim().parse().map_err(|_| format!("RMT_STUDY_RANKS: `{v}` is not allowed; must be a whole number >= 1"))?,
+                Ok(v) => v.trim().parse().map_err(|_| {
+                    format!("RMT_STUDY_RANKS: `{v}` is not allowed; must be a whole number >= 1")
+                })?,
                 Err(_) => 1,
             };
         }
@@ -534,25 +582,46 @@ impl Study {
         let mut names: Vec<&str> = s.ladders.iter().map(|l| l.name.as_str()).collect();
         names.sort();
         if let Some(w) = names.windows(2).find(|w| w[0] == w[1]) {
-            return Err(format!("ladder name `{}` is given twice; name ladders apart with NAME:KEY=... (or `name:`)", w[0]));
+            return Err(format!(
+                "ladder name `{}` is given twice; name ladders apart with NAME:KEY=... (or `name:`)",
+                w[0]
+            ));
         }
         Ok(s)
     }
 
     fn read_file(&mut self, file: &Path) -> Result<(), String> {
-        let text = std::fs::read_to_string(file).map_err(|e| format!("cannot read study file `{}`: {e}", file.display()))?;
-        let root: Value = serde_yaml::from_str(&text).map_err(|e| format!("{}: malformed YAML: {e}", file.display()))?;
+        let text = std::fs::read_to_string(file)
+            .map_err(|e| format!("cannot read study file `{}`: {e}", file.display()))?;
+        let root: Value =
+            serde_yaml::from_str(&text).map_err(|e| format!("{}: malformed YAML: {e}", file.display()))?;
         for (k, v) in map_entries(file, "", &root, STUDY_KEYS)? {
             match k.as_str() {
                 "case" => self.case = PathBuf::from(as_str(file, "case", v)?),
                 "out" => self.out = Some(PathBuf::from(as_str(file, "out", v)?)),
                 "reference" => self.reference = Reference::parse(as_str(file, "reference", v)?),
-                "mpirun" => self.mpirun = Some(as_str(file, "mpirun", v)?.split_whitespace().map(String::from).collect()),
+                "mpirun" => {
+                    self.mpirun =
+                        Some(as_str(file, "mpirun", v)?.split_whitespace().map(String::from).collect())
+                }
                 "ranks" => {
-                    self.ranks = v.as_u64().filter(|n| (1..=1 << 20).contains(n)).ok_or_else(|| ferr(file, "ranks", format!("`{}` is not allowed; must be a whole number >= 1", yaml_text(v))))? as u32
+                    self.ranks = v.as_u64().filter(|n| (1..=1 << 20).contains(n)).ok_or_else(|| {
+                        ferr(
+                            file,
+                            "ranks",
+                            format!("`{}` is not allowed; must be a whole number >= 1", yaml_text(v)),
+                        )
+                    })? as u32
                 }
                 "timeout_s" => {
-                    self.timeout_s = Some(v.as_f64().filter(|t| t.is_finite() && *t > 0.0).ok_or_else(|| ferr(file, "timeout_s", format!("`{}` is not allowed; must be a number of seconds > 0", yaml_text(v))))?)
+                    self.timeout_s =
+                        Some(v.as_f64().filter(|t| t.is_finite() && *t > 0.0).ok_or_else(|| {
+                            ferr(
+                                file,
+                                "timeout_s",
+                                format!("`{}` is not allowed; must be a number of seconds > 0", yaml_text(v)),
+                            )
+                        })?)
                 }
                 "petsc" => {
                     self.petsc = match v {
@@ -562,7 +631,9 @@ impl Study {
                 }
                 "set" => {
                     self.sets = match v {
-                        Value::Mapping(m) => m.iter().map(|(k, x)| format!("{}={}", yaml_text(k), yaml_set_value(x))).collect(),
+                        Value::Mapping(m) => {
+                            m.iter().map(|(k, x)| format!("{}={}", yaml_text(k), yaml_set_value(x))).collect()
+                        }
                         _ => str_list(file, "set", v)?,
                     }
                 }
@@ -570,13 +641,25 @@ impl Study {
                     let Value::Sequence(items) = v else {
                         return Err(ferr(file, "ladders", format!("expected a list of ladders ({{key: KEY, values: [...]}} or \"KEY=V1,V2\"), found {}", kind_of(v))));
                     };
-                    self.ladders = items.iter().enumerate().map(|(i, l)| ladder_from_yaml(file, i, l)).collect::<Result<_, _>>()?;
+                    self.ladders = items
+                        .iter()
+                        .enumerate()
+                        .map(|(i, l)| ladder_from_yaml(file, i, l))
+                        .collect::<Result<_, _>>()?;
                 }
                 "quantities" => {
                     let Value::Sequence(items) = v else {
-                        return Err(ferr(file, "quantities", format!("expected a list of quantities, found {}", kind_of(v))));
+                        return Err(ferr(
+                            file,
+                            "quantities",
+                            format!("expected a list of quantities, found {}", kind_of(v)),
+                        ));
                     };
-                    self.quantities = items.iter().enumerate().map(|(i, q)| quantity_from_yaml(file, i, q)).collect::<Result<_, _>>()?;
+                    self.quantities = items
+                        .iter()
+                        .enumerate()
+                        .map(|(i, q)| quantity_from_yaml(file, i, q))
+                        .collect::<Result<_, _>>()?;
                 }
                 _ => unreachable!(),
             }
@@ -597,14 +680,20 @@ fn ladder_from_yaml(file: &Path, i: usize, v: &Value) -> Result<Ladder, String> 
             "key" => keys = Some(str_list(file, &format!("{key}.key"), x)?),
             "values" => {
                 let Value::Sequence(vs) = x else {
-                    return Err(ferr(file, &format!("{key}.values"), format!("expected a list of values, found {} `{}`", kind_of(x), yaml_text(x))));
+                    return Err(ferr(
+                        file,
+                        &format!("{key}.values"),
+                        format!("expected a list of values, found {} `{}`", kind_of(x), yaml_text(x)),
+                    ));
                 };
                 values = Some(vs.iter().map(yaml_set_value).collect::<Vec<_>>());
             }
             _ => unreachable!(),
         }
     }
-    let keys = keys.ok_or_else(|| ferr(file, &key, "`key` is missing (a --set key path, or a list of them set together)"))?;
+    let keys = keys.ok_or_else(|| {
+        ferr(file, &key, "`key` is missing (a --set key path, or a list of them set together)")
+    })?;
     let values = values.ok_or_else(|| ferr(file, &key, "`values` is missing (a list, coarse to fine)"))?;
     let keys: Vec<String> = if keys.len() == 1 { expand_keys(&keys[0]) } else { keys };
     let name = name.unwrap_or_else(|| default_name(&keys.join("+")));
@@ -624,8 +713,13 @@ fn quantity_from_yaml(file: &Path, i: usize, v: &Value) -> Result<Quantity, Stri
             "stat" => {
                 let s = as_str(file, &kk, x)?;
                 stat = Some(Stat::parse(s).ok_or_else(|| {
-                    let hint = case::suggest(s, STATS).map(|h| format!("did you mean `{h}`? ")).unwrap_or_default();
-                    ferr(file, &kk, format!("`{s}` is not allowed; {hint}allowed: {} (or `at: T`)", STATS.join(", ")))
+                    let hint =
+                        case::suggest(s, STATS).map(|h| format!("did you mean `{h}`? ")).unwrap_or_default();
+                    ferr(
+                        file,
+                        &kk,
+                        format!("`{s}` is not allowed; {hint}allowed: {} (or `at: T`)", STATS.join(", ")),
+                    )
                 })?);
             }
             "scale" => {
@@ -636,7 +730,9 @@ fn quantity_from_yaml(file: &Path, i: usize, v: &Value) -> Result<Quantity, Stri
                 scale = Some(parse_scale(&text).map_err(|e| ferr(file, &kk, e))?);
             }
             "at" | "exact" => {
-                let n = x.as_f64().filter(|t| t.is_finite()).ok_or_else(|| ferr(file, &kk, format!("`{}` is not allowed; must be a finite number", yaml_text(x))))?;
+                let n = x.as_f64().filter(|t| t.is_finite()).ok_or_else(|| {
+                    ferr(file, &kk, format!("`{}` is not allowed; must be a finite number", yaml_text(x)))
+                })?;
                 if k == "at" {
                     at = Some(n)
                 } else {
@@ -660,7 +756,10 @@ fn quantity_from_yaml(file: &Path, i: usize, v: &Value) -> Result<Quantity, Stri
 /// The diagnostics.csv columns a run of `case` writes (see `run.rs`; keep the two in step: a
 /// study warns when a run's header differs, and tests/study.rs fails on that warning).
 pub fn diagnostics_columns(case: &Case) -> Vec<String> {
-    let mut c: Vec<String> = ["step", "t", "dt", "snes_its", "ksp_its", "phi_min", "phi_max"].iter().map(|s| s.to_string()).collect();
+    let mut c: Vec<String> = ["step", "t", "dt", "snes_its", "ksp_its", "phi_min", "phi_max"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
     if case.is_mechanics() {
         for s in ["mass", "phase_volume", "J_min", "J_max", "J_dev_max", "kinetic_energy", "elastic_energy"] {
             c.push(s.into());
@@ -693,9 +792,15 @@ pub struct Diagnostics {
 
 impl Diagnostics {
     pub fn read(path: &Path) -> Result<Diagnostics, String> {
-        let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        let text =
+            std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
         let mut lines = text.lines();
-        let header: Vec<String> = lines.next().ok_or_else(|| format!("{} is empty", path.display()))?.split(',').map(|s| s.trim().to_string()).collect();
+        let header: Vec<String> = lines
+            .next()
+            .ok_or_else(|| format!("{} is empty", path.display()))?
+            .split(',')
+            .map(|s| s.trim().to_string())
+            .collect();
         let mut rows = Vec::new();
         for (i, l) in lines.enumerate() {
             if l.trim().is_empty() {
@@ -703,7 +808,13 @@ impl Diagnostics {
             }
             let r: Vec<f64> = l.split(',').map(|x| x.trim().parse::<f64>().unwrap_or(f64::NAN)).collect();
             if r.len() != header.len() {
-                return Err(format!("{} line {}: {} columns, the header has {}", path.display(), i + 2, r.len(), header.len()));
+                return Err(format!(
+                    "{} line {}: {} columns, the header has {}",
+                    path.display(),
+                    i + 2,
+                    r.len(),
+                    header.len()
+                ));
             }
             rows.push(r);
         }
@@ -740,7 +851,8 @@ pub struct Failure(pub i32, pub String);
 
 /// `rmt-petsc study ...` (argv with the program name first and `study` second).
 pub fn main(args: &[String]) -> i32 {
-    let argv: Vec<String> = std::iter::once("rmt-petsc study".to_string()).chain(args.iter().skip(2).cloned()).collect();
+    let argv: Vec<String> =
+        std::iter::once("rmt-petsc study".to_string()).chain(args.iter().skip(2).cloned()).collect();
     let cli = match StudyCli::try_parse_from(&argv) {
         Ok(c) => c,
         Err(e) => {
@@ -768,7 +880,14 @@ fn plan(study: &Study, l: &Ladder) -> Result<Vec<(Vec<String>, Case)>, Failure> 
         .map(|k| {
             let mut sets = study.sets.clone();
             sets.extend(l.sets(k));
-            let case = case::load(&study.case, &sets).map_err(|e| input(format!("ladder `{}`, value {} ({}): {e}", l.name, l.value_label(k), l.sets(k).join(" "))))?;
+            let case = case::load(&study.case, &sets).map_err(|e| {
+                input(format!(
+                    "ladder `{}`, value {} ({}): {e}",
+                    l.name,
+                    l.value_label(k),
+                    l.sets(k).join(" ")
+                ))
+            })?;
             Ok((sets, case))
         })
         .collect()
@@ -798,8 +917,14 @@ fn run_study(a: &StudyArgs) -> Result<i32, Failure> {
     for q in &study.quantities {
         if !columns.contains(&q.column) {
             let allowed: Vec<&str> = columns.iter().map(String::as_str).collect();
-            let hint = case::suggest(&q.column, &allowed).map(|h| format!("did you mean `{h}`? ")).unwrap_or_default();
-            return Err(input(format!("quantity `{}`: not a diagnostics.csv column of this case; {hint}allowed: {}", q.column, allowed.join(", "))));
+            let hint = case::suggest(&q.column, &allowed)
+                .map(|h| format!("did you mean `{h}`? "))
+                .unwrap_or_default();
+            return Err(input(format!(
+                "quantity `{}`: not a diagnostics.csv column of this case; {hint}allowed: {}",
+                q.column,
+                allowed.join(", ")
+            )));
         }
     }
     let ref_diag = match &study.reference {
@@ -813,7 +938,11 @@ fn run_study(a: &StudyArgs) -> Result<i32, Failure> {
             if let Ok(s) = std::fs::read_to_string(d.join("summary.json")) {
                 if let Ok(j) = serde_json::from_str::<serde_json::Value>(&s) {
                     if j["complete"] != serde_json::Value::Bool(true) {
-                        eprintln!("warning: reference run in {} is incomplete ({})", d.display(), j["reason"]);
+                        eprintln!(
+                            "warning: reference run in {} is incomplete ({})",
+                            d.display(),
+                            j["reason"]
+                        );
                     }
                 }
             }
@@ -821,20 +950,20 @@ fn run_study(a: &StudyArgs) -> Result<i32, Failure> {
         }
     };
     let mut ref_values = Vec::new();
-    let ref_initials: Vec<Option<f64>> = study
-        .quantities
-        .iter()
-        .map(|q| ref_diag.as_ref().and_then(|d| q.initial(d)))
-        .collect();
+    let ref_initials: Vec<Option<f64>> =
+        study.quantities.iter().map(|q| ref_diag.as_ref().and_then(|d| q.initial(d))).collect();
     for q in &study.quantities {
         ref_values.push(match (&q.exact, &ref_diag) {
             (Some(e), _) => Some(*e),
-            (None, Some(d)) => Some(q.eval(d).map_err(|e| input(format!("reference: quantity `{}`: {e}", q.label())))?),
+            (None, Some(d)) => {
+                Some(q.eval(d).map_err(|e| input(format!("reference: quantity `{}`: {e}", q.label())))?)
+            }
             (None, None) => None,
         });
     }
     let out = study.out.clone().unwrap_or_else(|| PathBuf::from("out").join(format!("study-{}", base.name)));
-    std::fs::create_dir_all(out.join("runs")).map_err(|e| input(format!("--out: cannot create {}: {e}", out.display())))?;
+    std::fs::create_dir_all(out.join("runs"))
+        .map_err(|e| input(format!("--out: cannot create {}: {e}", out.display())))?;
     for f in ["study.csv", "study.md", "study.png"] {
         let _ = std::fs::remove_file(out.join(f));
     }
@@ -848,7 +977,10 @@ fn run_study(a: &StudyArgs) -> Result<i32, Failure> {
         for (k, (sets, case)) in plans.iter().enumerate() {
             done += 1;
             let dir = out.join("runs").join(format!("{}-{k}", l.name));
-            let h = { let c = case.cell_size(); c[0].max(c[1]) };
+            let h = {
+                let c = case.cell_size();
+                c[0].max(c[1])
+            };
             let rec = run_one(&study, &exe, &dir, sets, k, h);
             let rec = measure(rec, &study.quantities, &columns);
             println!(
@@ -868,7 +1000,13 @@ fn run_study(a: &StudyArgs) -> Result<i32, Failure> {
         for (qi, given) in ref_values.iter().enumerate() {
             let reference = match *given {
                 Some(r) => Some(r),
-                None => if recs[last].ok { recs[last].values[qi].clone().ok() } else { None },
+                None => {
+                    if recs[last].ok {
+                        recs[last].values[qi].clone().ok()
+                    } else {
+                        None
+                    }
+                }
             };
             let q = &study.quantities[qi];
             let scale = match q.scale {
@@ -895,18 +1033,26 @@ fn run_study(a: &StudyArgs) -> Result<i32, Failure> {
     }
 
     let csv = write_csv(&study, &results);
-    std::fs::write(out.join("study.csv"), csv).map_err(|e| Failure(1, format!("cannot write study.csv: {e}")))?;
+    std::fs::write(out.join("study.csv"), csv)
+        .map_err(|e| Failure(1, format!("cannot write study.csv: {e}")))?;
     let md = write_md(&study, &base, &results);
-    std::fs::write(out.join("study.md"), &md).map_err(|e| Failure(1, format!("cannot write study.md: {e}")))?;
+    std::fs::write(out.join("study.md"), &md)
+        .map_err(|e| Failure(1, format!("cannot write study.md: {e}")))?;
     let mut curves = Vec::new();
     for (l, recs) in study.ladders.iter().zip(&results) {
         for (qi, q) in study.quantities.iter().enumerate() {
-            let pts: Vec<(f64, f64)> = recs.iter().filter_map(|r| r.errors[qi].map(|e| (r.wall_s, e))).filter(|(w, e)| *w > 0.0 && *e > 0.0 && e.is_finite()).collect();
+            let pts: Vec<(f64, f64)> = recs
+                .iter()
+                .filter_map(|r| r.errors[qi].map(|e| (r.wall_s, e)))
+                .filter(|(w, e)| *w > 0.0 && *e > 0.0 && e.is_finite())
+                .collect();
             curves.push(plot::Curve { label: format!("{}: {}", l.name, q.label()), points: pts });
         }
     }
-    let png = plot::work_precision(&format!("work-precision: {}", base.name), "wall time (s)", "error", &curves);
-    std::fs::write(out.join("study.png"), png).map_err(|e| Failure(1, format!("cannot write study.png: {e}")))?;
+    let png =
+        plot::work_precision(&format!("work-precision: {}", base.name), "wall time (s)", "error", &curves);
+    std::fs::write(out.join("study.png"), png)
+        .map_err(|e| Failure(1, format!("cannot write study.png: {e}")))?;
     print!("\n{md}");
     let failed: usize = results.iter().flatten().filter(|r| !r.ok).count();
     println!("study: {} (study.csv, study.md, study.png)", out.display());
@@ -968,7 +1114,9 @@ fn run_one(study: &Study, exe: &Path, dir: &Path, sets: &[String], k: usize, h: 
     let log_path = dir.join("run.log");
     let header = format!("# {:?}", cmd);
     let summary_of = |rec: &mut RunRecord| -> Option<serde_json::Value> {
-        let summary: Option<serde_json::Value> = std::fs::read_to_string(dir.join("summary.json")).ok().and_then(|s| serde_json::from_str(&s).ok());
+        let summary: Option<serde_json::Value> = std::fs::read_to_string(dir.join("summary.json"))
+            .ok()
+            .and_then(|s| serde_json::from_str(&s).ok());
         if let Some(s) = &summary {
             rec.dofs = s["dofs"].as_u64();
             rec.cells = s["cells"].as_u64();
@@ -980,7 +1128,9 @@ fn run_one(study: &Study, exe: &Path, dir: &Path, sets: &[String], k: usize, h: 
         }
         summary
     };
-    if study.reuse && std::fs::read_to_string(&log_path).is_ok_and(|t| t.lines().next() == Some(header.as_str())) {
+    if study.reuse
+        && std::fs::read_to_string(&log_path).is_ok_and(|t| t.lines().next() == Some(header.as_str()))
+    {
         if let Some(s) = summary_of(&mut rec).filter(|s| s["complete"] == serde_json::Value::Bool(true)) {
             rec.ok = true;
             rec.elapsed_s = rec.wall_s;
@@ -1002,7 +1152,9 @@ fn run_one(study: &Study, exe: &Path, dir: &Path, sets: &[String], k: usize, h: 
         let mut l = &log;
         let _ = writeln!(l, "{header}");
     }
-    cmd.stdin(Stdio::null()).stdout(log.try_clone().map(Stdio::from).unwrap_or(Stdio::null())).stderr(Stdio::from(log));
+    cmd.stdin(Stdio::null())
+        .stdout(log.try_clone().map(Stdio::from).unwrap_or(Stdio::null()))
+        .stderr(Stdio::from(log));
     let t0 = Instant::now();
     let status = match cmd.spawn() {
         Ok(mut child) => loop {
@@ -1024,21 +1176,39 @@ fn run_one(study: &Study, exe: &Path, dir: &Path, sets: &[String], k: usize, h: 
             }
             std::thread::sleep(Duration::from_millis(20));
         },
-        Err(e) => Err(format!("cannot start `{}`: {e}", launcher.as_ref().map(|m| m[0].clone()).unwrap_or_else(|| exe.display().to_string()))),
+        Err(e) => Err(format!(
+            "cannot start `{}`: {e}",
+            launcher.as_ref().map(|m| m[0].clone()).unwrap_or_else(|| exe.display().to_string())
+        )),
     };
     rec.elapsed_s = t0.elapsed().as_secs_f64();
     let summary = summary_of(&mut rec);
-    let last_error = || std::fs::read_to_string(&log_path).ok().and_then(|t| t.lines().rfind(|l| l.starts_with("error:")).map(|l| l.trim_start_matches("error:").trim().to_string()));
+    let last_error = || {
+        std::fs::read_to_string(&log_path).ok().and_then(|t| {
+            t.lines()
+                .rfind(|l| l.starts_with("error:"))
+                .map(|l| l.trim_start_matches("error:").trim().to_string())
+        })
+    };
     match status {
         Err(e) => rec.reason = e,
         Ok(st) => {
             let complete = summary.as_ref().is_some_and(|s| s["complete"] == serde_json::Value::Bool(true));
             if st.success() && complete {
                 rec.ok = true;
-                rec.reason = summary.as_ref().and_then(|s| s["reason"].as_str().map(String::from)).unwrap_or_default();
+                rec.reason =
+                    summary.as_ref().and_then(|s| s["reason"].as_str().map(String::from)).unwrap_or_default();
             } else {
-                let code = st.code().map(|c| format!("exit code {c}")).unwrap_or_else(|| "killed by a signal".into());
-                let why = summary.as_ref().filter(|s| s["complete"] == serde_json::Value::Bool(false)).and_then(|s| s["reason"].as_str().map(String::from)).filter(|r| r != "running").or_else(last_error);
+                let code = st
+                    .code()
+                    .map(|c| format!("exit code {c}"))
+                    .unwrap_or_else(|| "killed by a signal".into());
+                let why = summary
+                    .as_ref()
+                    .filter(|s| s["complete"] == serde_json::Value::Bool(false))
+                    .and_then(|s| s["reason"].as_str().map(String::from))
+                    .filter(|r| r != "running")
+                    .or_else(last_error);
                 rec.reason = match why {
                     Some(w) => format!("{code}: {w}"),
                     None => format!("{code} (see {})", log_path.display()),
@@ -1095,7 +1265,9 @@ fn num(v: Option<f64>) -> String {
 }
 
 fn write_csv(study: &Study, results: &[Vec<RunRecord>]) -> String {
-    let mut s = String::from("ladder,k,key,value,h,status,reason,run_dir,dofs,cells,wall_s,elapsed_s,steps,newton_its");
+    let mut s = String::from(
+        "ladder,k,key,value,h,status,reason,run_dir,dofs,cells,wall_s,elapsed_s,steps,newton_its",
+    );
     for q in &study.quantities {
         let l = q.label();
         let _ = write!(s, ",{l},{l}_ref,{l}_error,{l}_rel_error");
@@ -1123,7 +1295,14 @@ fn write_csv(study: &Study, results: &[Vec<RunRecord>]) -> String {
             );
             for qi in 0..study.quantities.len() {
                 let rel = r.errors[qi].zip(r.scales[qi]).map(|(e, sc)| e / sc);
-                let _ = write!(s, ",{},{},{},{}", num(r.values[qi].clone().ok()), num(r.refs[qi]), num(r.errors[qi]), num(rel));
+                let _ = write!(
+                    s,
+                    ",{},{},{},{}",
+                    num(r.values[qi].clone().ok()),
+                    num(r.refs[qi]),
+                    num(r.errors[qi]),
+                    num(rel)
+                );
             }
             s.push('\n');
         }
@@ -1138,13 +1317,19 @@ fn abscissa(l: &Ladder, recs: &[RunRecord]) -> (Option<Vec<f64>>, &'static str) 
     if recs.iter().any(|r| (r.h - h0).abs() > 1e-12 * h0) {
         return (Some(recs.iter().map(|r| r.h).collect()), "h");
     }
-    let xs: Option<Vec<f64>> = (0..l.values.len()).map(|k| l.value_label(k).parse::<f64>().ok().filter(|x| *x > 0.0 && x.is_finite())).collect();
+    let xs: Option<Vec<f64>> = (0..l.values.len())
+        .map(|k| l.value_label(k).parse::<f64>().ok().filter(|x| *x > 0.0 && x.is_finite()))
+        .collect();
     (xs, "value")
 }
 
 /// Least-squares slope of ln y against ln x over the points with both positive.
 pub fn loglog_slope(pts: &[(f64, f64)]) -> Option<f64> {
-    let p: Vec<(f64, f64)> = pts.iter().filter(|(x, y)| *x > 0.0 && *y > 0.0 && x.is_finite() && y.is_finite()).map(|(x, y)| (x.ln(), y.ln())).collect();
+    let p: Vec<(f64, f64)> = pts
+        .iter()
+        .filter(|(x, y)| *x > 0.0 && *y > 0.0 && x.is_finite() && y.is_finite())
+        .map(|(x, y)| (x.ln(), y.ln()))
+        .collect();
     if p.len() < 2 {
         return None;
     }
@@ -1181,18 +1366,40 @@ fn recommend(s: &mut String, l: &Ladder, recs: &[RunRecord], qs: &[Quantity], xs
     for (qi, q) in qs.iter().enumerate() {
         let Some(scale) = recs.iter().find_map(|r| r.scales[qi]) else { continue };
         // runs with a measured error (the reference run itself has none worth the name)
-        let runs: Vec<(usize, f64)> = recs.iter().enumerate().filter_map(|(i, r)| r.errors[qi].filter(|e| *e > 0.0).map(|e| (i, e / scale))).collect();
-        let _ = writeln!(s, "Cheapest settings of ladder `{}` for `{}` (relative error = error / {}):\n", l.name, q.label(), g(Some(scale), 3));
+        let runs: Vec<(usize, f64)> = recs
+            .iter()
+            .enumerate()
+            .filter_map(|(i, r)| r.errors[qi].filter(|e| *e > 0.0).map(|e| (i, e / scale)))
+            .collect();
+        let _ = writeln!(
+            s,
+            "Cheapest settings of ladder `{}` for `{}` (relative error = error / {}):\n",
+            l.name,
+            q.label(),
+            g(Some(scale), 3)
+        );
         let fit = xs.and_then(|x| loglog_slope(&runs.iter().map(|&(i, e)| (x[i], e)).collect::<Vec<_>>()));
         let work = loglog_slope(&runs.iter().map(|&(i, e)| (recs[i].wall_s, e)).collect::<Vec<_>>());
         for target in [1e-2, 1e-3] {
             let pct = if target >= 1e-2 { "1 %" } else { "0.1 %" };
-            let hit = runs.iter().filter(|(_, e)| *e <= target).min_by(|a, b| recs[a.0].wall_s.total_cmp(&recs[b.0].wall_s));
+            let hit = runs
+                .iter()
+                .filter(|(_, e)| *e <= target)
+                .min_by(|a, b| recs[a.0].wall_s.total_cmp(&recs[b.0].wall_s));
             let line = if let Some(&(i, e)) = hit {
-                format!("{} = {} (run {}, measured): {:.3} %, {} s", l.keys.join("+"), l.value_label(i), i, 100.0 * e, f2(Some(recs[i].wall_s)))
+                format!(
+                    "{} = {} (run {}, measured): {:.3} %, {} s",
+                    l.keys.join("+"),
+                    l.value_label(i),
+                    i,
+                    100.0 * e,
+                    f2(Some(recs[i].wall_s))
+                )
             } else if let Some(p) = fit.filter(|p| *p < MIN_ORDER) {
                 format!("not reached; the error barely falls along this ladder (p = {p:.2} < {MIN_ORDER}): another error dominates, so refining this parameter alone will not reach it")
-            } else if let (Some(&(j, ej)), Some(p), Some(x)) = (runs.iter().min_by(|a, b| a.1.total_cmp(&b.1)), fit, xs) {
+            } else if let (Some(&(j, ej)), Some(p), Some(x)) =
+                (runs.iter().min_by(|a, b| a.1.total_cmp(&b.1)), fit, xs)
+            {
                 let xt = x[j] * (target / ej).powf(1.0 / p);
                 let wall = work.filter(|w| *w < 0.0).map(|w| recs[j].wall_s * (target / ej).powf(1.0 / w));
                 let what = if wrt == "h" {
@@ -1200,7 +1407,13 @@ fn recommend(s: &mut String, l: &Ladder, recs: &[RunRecord], qs: &[Quantity], xs
                     let cells = (l.keys == ["mesh.cells"])
                         .then(|| serde_yaml::from_str::<[f64; 2]>(&l.value_label(j)).ok())
                         .flatten()
-                        .map(|c| format!(", mesh.cells ≈ [{:.0}, {:.0}]", (c[0] * x[j] / xt).ceil(), (c[1] * x[j] / xt).ceil()))
+                        .map(|c| {
+                            format!(
+                                ", mesh.cells ≈ [{:.0}, {:.0}]",
+                                (c[0] * x[j] / xt).ceil(),
+                                (c[1] * x[j] / xt).ceil()
+                            )
+                        })
                         .unwrap_or_default();
                     format!("h ≈ {} ({:.1}× finer than run {j}{cells})", g(Some(xt), 2), x[j] / xt)
                 } else {
@@ -1220,18 +1433,29 @@ fn write_md(study: &Study, base: &Case, results: &[Vec<RunRecord>]) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "# Study of `{}` ({})\n", base.name, study.case.display());
     if !study.sets.is_empty() {
-        let _ = writeln!(s, "Every run: `{}`.", study.sets.iter().map(|x| format!("--set {x}")).collect::<Vec<_>>().join(" "));
+        let _ = writeln!(
+            s,
+            "Every run: `{}`.",
+            study.sets.iter().map(|x| format!("--set {x}")).collect::<Vec<_>>().join(" ")
+        );
     }
     let refs: Vec<String> = study
         .quantities
         .iter()
         .map(|q| match (q.exact, &study.reference) {
             (Some(e), _) => format!("`{}` against the exact value {e}", q.label()),
-            (None, Reference::Finest) => format!("`{}` against the last (finest) run of each ladder", q.label()),
+            (None, Reference::Finest) => {
+                format!("`{}` against the last (finest) run of each ladder", q.label())
+            }
             (None, Reference::Dir(d)) => format!("`{}` against the run in `{}`", q.label(), d.display()),
         })
         .collect();
-    let _ = writeln!(s, "Errors are absolute: {}. {} rank(s) per run; wall time is summary.json `timings.total_s`.\n", refs.join("; "), study.ranks);
+    let _ = writeln!(
+        s,
+        "Errors are absolute: {}. {} rank(s) per run; wall time is summary.json `timings.total_s`.\n",
+        refs.join("; "),
+        study.ranks
+    );
     for (l, recs) in study.ladders.iter().zip(results) {
         let (xs, wrt) = abscissa(l, recs);
         let _ = writeln!(s, "## Ladder `{}` ({})\n", l.name, l.keys.join(" + "));
@@ -1256,7 +1480,9 @@ fn write_md(study: &Study, base: &Case, results: &[Vec<RunRecord>]) -> String {
             for qi in 0..study.quantities.len() {
                 let order = match (&xs, i.checked_sub(1)) {
                     (Some(x), Some(p)) => match (recs[p].errors[qi], r.errors[qi]) {
-                        (Some(e0), Some(e1)) if e0 > 0.0 && e1 > 0.0 && x[p] != x[i] => Some((e0 / e1).ln() / (x[p] / x[i]).ln()),
+                        (Some(e0), Some(e1)) if e0 > 0.0 && e1 > 0.0 && x[p] != x[i] => {
+                            Some((e0 / e1).ln() / (x[p] / x[i]).ln())
+                        }
                         _ => None,
                     },
                     _ => None,
@@ -1275,8 +1501,18 @@ fn write_md(study: &Study, base: &Case, results: &[Vec<RunRecord>]) -> String {
             let _ = writeln!(s, "- run {} **failed**: {}", r.k, r.reason.replace('|', "\\|"));
         }
         for (qi, q) in study.quantities.iter().enumerate() {
-            let fit = xs.as_ref().and_then(|x| loglog_slope(&recs.iter().zip(x).filter_map(|(r, x)| r.errors[qi].map(|e| (*x, e))).collect::<Vec<_>>()));
-            let work = loglog_slope(&recs.iter().filter_map(|r| r.errors[qi].map(|e| (r.wall_s, e))).collect::<Vec<_>>());
+            let fit = xs.as_ref().and_then(|x| {
+                loglog_slope(
+                    &recs
+                        .iter()
+                        .zip(x)
+                        .filter_map(|(r, x)| r.errors[qi].map(|e| (*x, e)))
+                        .collect::<Vec<_>>(),
+                )
+            });
+            let work = loglog_slope(
+                &recs.iter().filter_map(|r| r.errors[qi].map(|e| (r.wall_s, e))).collect::<Vec<_>>(),
+            );
             let _ = writeln!(
                 s,
                 "- `{}`: observed order (least squares, error ∝ {wrt}^p): p = {}; error ∝ wall^{}",
@@ -1298,8 +1534,14 @@ mod tests {
 
     #[test]
     fn quantity_specs() {
-        assert_eq!(Quantity::parse("phase_volume").unwrap(), Quantity { column: "phase_volume".into(), stat: Stat::Final, exact: None, scale: None });
-        assert_eq!(Quantity::parse("tip_y:first_max=-0.2").unwrap(), Quantity { column: "tip_y".into(), stat: Stat::FirstMax, exact: Some(-0.2), scale: None });
+        assert_eq!(
+            Quantity::parse("phase_volume").unwrap(),
+            Quantity { column: "phase_volume".into(), stat: Stat::Final, exact: None, scale: None }
+        );
+        assert_eq!(
+            Quantity::parse("tip_y:first_max=-0.2").unwrap(),
+            Quantity { column: "tip_y".into(), stat: Stat::FirstMax, exact: Some(-0.2), scale: None }
+        );
         assert_eq!(Quantity::parse("xi_error_max@0.5").unwrap().stat, Stat::At(0.5));
         let e = Quantity::parse("phase_volume:maxx").unwrap_err();
         assert!(e.contains("`maxx`") && e.contains("did you mean `max`?"), "{e}");
@@ -1354,14 +1596,27 @@ mod tests {
         let l = Ladder::parse("tol=1e-2,1e-3,1e-4").unwrap();
         let recs = vec![record(0, 0.1, 1.0, 0.08), record(1, 0.1, 2.0, 0.075), record(2, 0.1, 4.0, 0.072)];
         let mut s = String::new();
-        recommend(&mut s, &l, &recs, &[Quantity::parse("x:final/2").unwrap()], Some(&[1e-2, 1e-3, 1e-4]), "value");
-        assert!(s.contains("- 1 %: not reached; the error barely falls along this ladder (p = 0.02 < 0.5)"), "{s}");
+        recommend(
+            &mut s,
+            &l,
+            &recs,
+            &[Quantity::parse("x:final/2").unwrap()],
+            Some(&[1e-2, 1e-3, 1e-4]),
+            "value",
+        );
+        assert!(
+            s.contains("- 1 %: not reached; the error barely falls along this ladder (p = 0.02 < 0.5)"),
+            "{s}"
+        );
     }
 
     #[test]
     fn ladder_specs() {
         let l = Ladder::parse("refine=0,1,2").unwrap();
-        assert_eq!((l.name.as_str(), l.keys.clone(), l.values.clone()), ("refine", vec!["mesh.refine".to_string()], vec!["0".to_string(), "1".into(), "2".into()]));
+        assert_eq!(
+            (l.name.as_str(), l.keys.clone(), l.values.clone()),
+            ("refine", vec!["mesh.refine".to_string()], vec!["0".to_string(), "1".into(), "2".into()])
+        );
         let l = Ladder::parse("grid:mesh.cells=[16, 16],[32,32]").unwrap();
         assert_eq!(l.name, "grid");
         assert_eq!(l.values, ["[16, 16]", "[32,32]"]);
@@ -1374,7 +1629,10 @@ mod tests {
     }
 
     fn diag(t: &[f64], v: &[f64]) -> Diagnostics {
-        Diagnostics { header: vec!["t".into(), "q".into()], rows: t.iter().zip(v).map(|(a, b)| vec![*a, *b]).collect() }
+        Diagnostics {
+            header: vec!["t".into(), "q".into()],
+            rows: t.iter().zip(v).map(|(a, b)| vec![*a, *b]).collect(),
+        }
     }
 
     #[test]

@@ -18,7 +18,9 @@ impl VelocityField {
     pub fn at(&self, x: [f64; 2]) -> [f64; 2] {
         match *self {
             VelocityField::Uniform(c) => c,
-            VelocityField::Rotation { center, omega } => [-omega * (x[1] - center[1]), omega * (x[0] - center[0])],
+            VelocityField::Rotation { center, omega } => {
+                [-omega * (x[1] - center[1]), omega * (x[0] - center[0])]
+            }
         }
     }
 
@@ -151,13 +153,18 @@ mod tests {
     #[test]
     fn exact_reference_maps_solve_the_transport_equation() {
         // ξ_t + (∇ξ) v = 0 for the closed forms, by finite differences
-        for f in [VelocityField::Uniform([0.3, -0.2]), VelocityField::Rotation { center: [0.5, 0.4], omega: 2.0 }] {
+        for f in
+            [VelocityField::Uniform([0.3, -0.2]), VelocityField::Rotation { center: [0.5, 0.4], omega: 2.0 }]
+        {
             let (x, t, h) = ([0.7, 0.1], 0.37, 1e-6);
-            let xi_t: Vec<f64> = (0..2).map(|k| (f.exact_xi(x, t + h)[k] - f.exact_xi(x, t - h)[k]) / (2.0 * h)).collect();
+            let xi_t: Vec<f64> =
+                (0..2).map(|k| (f.exact_xi(x, t + h)[k] - f.exact_xi(x, t - h)[k]) / (2.0 * h)).collect();
             let v = f.at(x);
             for k in 0..2 {
-                let gx = (f.exact_xi([x[0] + h, x[1]], t)[k] - f.exact_xi([x[0] - h, x[1]], t)[k]) / (2.0 * h);
-                let gy = (f.exact_xi([x[0], x[1] + h], t)[k] - f.exact_xi([x[0], x[1] - h], t)[k]) / (2.0 * h);
+                let gx =
+                    (f.exact_xi([x[0] + h, x[1]], t)[k] - f.exact_xi([x[0] - h, x[1]], t)[k]) / (2.0 * h);
+                let gy =
+                    (f.exact_xi([x[0], x[1] + h], t)[k] - f.exact_xi([x[0], x[1] - h], t)[k]) / (2.0 * h);
                 assert!((xi_t[k] + gx * v[0] + gy * v[1]).abs() < 1e-8);
             }
             let x0 = f.exact_xi(x, 0.0);

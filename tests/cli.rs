@@ -21,7 +21,10 @@ fn edited_case(test: &str, from: &str, to: &str) -> (PathBuf, PathBuf) {
 
 /// The files in `dir` (names), sorted.
 fn listing(dir: &Path) -> Vec<String> {
-    let mut v: Vec<String> = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
     v.sort();
     v
 }
@@ -63,27 +66,69 @@ fn check_bad_input(p: &Proc, wants: &[&str]) {
 
 #[test]
 fn unknown_key_names_path_and_suggests() {
-    let e = bad_input("unknown-key", "time: {t_end: 0.5, dt: 0.01}", "time: {t_end: 0.5, dtt: 0.01}", &[], &["time.dtt", "unknown key `dtt`", "did you mean `dt`?"]);
+    let e = bad_input(
+        "unknown-key",
+        "time: {t_end: 0.5, dt: 0.01}",
+        "time: {t_end: 0.5, dtt: 0.01}",
+        &[],
+        &["time.dtt", "unknown key `dtt`", "did you mean `dt`?"],
+    );
     eprintln!("{e}");
 }
 
 #[test]
 fn unknown_key_nested_and_top_level() {
-    bad_input("unknown-key-nested", "mesh: {cells: [24, 24]}", "mesh: {cells: [24, 24], refien: 1}", &[], &["mesh.refien", "did you mean `refine`?"]);
-    bad_input("unknown-key-top", "phase_field:", "phase_feild:", &[], &["phase_feild", "did you mean `phase_field`?"]);
-    bad_input("unknown-body-kind", "- disc:", "- dsic:", &[], &["bodies[0]", "`dsic`", "did you mean `disc`?"]);
+    bad_input(
+        "unknown-key-nested",
+        "mesh: {cells: [24, 24]}",
+        "mesh: {cells: [24, 24], refien: 1}",
+        &[],
+        &["mesh.refien", "did you mean `refine`?"],
+    );
+    bad_input(
+        "unknown-key-top",
+        "phase_field:",
+        "phase_feild:",
+        &[],
+        &["phase_feild", "did you mean `phase_field`?"],
+    );
+    bad_input(
+        "unknown-body-kind",
+        "- disc:",
+        "- dsic:",
+        &[],
+        &["bodies[0]", "`dsic`", "did you mean `disc`?"],
+    );
 }
 
 #[test]
 fn unknown_key_from_set() {
-    bad_input("unknown-key-set", "name:", "name:", &["--set", "output.intervall=0.1"], &["output.intervall", "did you mean `interval`?"]);
+    bad_input(
+        "unknown-key-set",
+        "name:",
+        "name:",
+        &["--set", "output.intervall=0.1"],
+        &["output.intervall", "did you mean `interval`?"],
+    );
 }
 
 #[test]
 fn wrong_type_names_path_and_value() {
-    bad_input("wrong-type-str", "t_end: 0.5", "t_end: \"half\"", &[], &["time.t_end", "\"half\"", "invalid type"]);
+    bad_input(
+        "wrong-type-str",
+        "t_end: 0.5",
+        "t_end: \"half\"",
+        &[],
+        &["time.t_end", "\"half\"", "invalid type"],
+    );
     bad_input("wrong-type-list", "cells: [24, 24]", "cells: [24, x]", &[], &["mesh.cells[1]", "\"x\""]);
-    bad_input("wrong-type-bool", "output: {interval: 0.15}", "output: {interval: 0.15, fields: 3}", &[], &["output.fields", "3"]);
+    bad_input(
+        "wrong-type-bool",
+        "output: {interval: 0.15}",
+        "output: {interval: 0.15, fields: 3}",
+        &[],
+        &["output.fields", "3"],
+    );
 }
 
 #[test]
@@ -150,7 +195,8 @@ fn check_prints_resolved_yaml() {
     let p = run_direct(&["check", case.to_str().unwrap(), "--set", "mesh.refine=1"], &dir);
     assert_eq!(p.code, Some(0), "{}", p.dump());
     assert_eq!(p.stderr, "", "{}", p.dump());
-    let y: serde_yaml::Value = serde_yaml::from_str(&p.stdout).unwrap_or_else(|e| panic!("check output is not YAML: {e}\n{}", p.stdout));
+    let y: serde_yaml::Value = serde_yaml::from_str(&p.stdout)
+        .unwrap_or_else(|e| panic!("check output is not YAML: {e}\n{}", p.stdout));
     assert_eq!(y["name"].as_str(), Some("test-translate"));
     assert_eq!(y["mesh"]["refine"].as_u64(), Some(1), "--set applied");
     assert_eq!(y["mesh"]["element"].as_str(), Some("quad"), "default filled in");
@@ -236,9 +282,27 @@ fn uncreatable_output_dir_exits_2() {
 /// (`material:`): both, neither, or a mechanics-only section in a transport case is bad input.
 #[test]
 fn problem_selection_errors() {
-    bad_input("both-problems", "name:", "name:", &["--set", "material={shear: 1, bulk: 100, density: 1}"], &["velocity", "`material`", "give exactly one"]);
-    bad_input("no-problem", "name:", "name:", &["--set", "velocity=null"], &["neither `velocity` nor `material`"]);
-    bad_input("mechanics-section-in-transport", "name:", "name:", &["--set", "gravity=[0, -9.81]"], &["gravity", "only for the solid-mechanics problem"]);
+    bad_input(
+        "both-problems",
+        "name:",
+        "name:",
+        &["--set", "material={shear: 1, bulk: 100, density: 1}"],
+        &["velocity", "`material`", "give exactly one"],
+    );
+    bad_input(
+        "no-problem",
+        "name:",
+        "name:",
+        &["--set", "velocity=null"],
+        &["neither `velocity` nor `material`"],
+    );
+    bad_input(
+        "mechanics-section-in-transport",
+        "name:",
+        "name:",
+        &["--set", "gravity=[0, -9.81]"],
+        &["gravity", "only for the solid-mechanics problem"],
+    );
 }
 
 /// rmt-petsc's own options after a PETSc option must not be lost: `case.yaml -ts_monitor
@@ -251,7 +315,12 @@ fn own_options_after_petsc_options_not_lost() {
     let p = run_direct(&[case.to_str().unwrap(), "-ts_max_snes_failures", "5", "--out", "mine", "-q"], &dir);
     match p.code {
         Some(0) => {
-            assert!(dir.join("mine").join("summary.json").exists(), "--out ignored: {:?}\n{}", listing(&dir), p.dump());
+            assert!(
+                dir.join("mine").join("summary.json").exists(),
+                "--out ignored: {:?}\n{}",
+                listing(&dir),
+                p.dump()
+            );
             assert!(!dir.join("out").exists(), "wrote the default output.dir: {}", p.dump());
         }
         Some(2) => assert!(p.stderr.contains("--out"), "{}", p.dump()),
@@ -265,11 +334,37 @@ fn own_options_after_petsc_options_not_lost() {
 /// packages at the factorization) are accepted.
 #[test]
 fn unused_petsc_option_is_bad_input() {
-    bad_input("unused-petsc-cli", "name:", "name:", &["-snes_rtoll", "1e-3"], &["-snes_rtoll 1e-3", "no solver object"]);
-    bad_input("unused-petsc-case", "name:", "name:", &["--set", "petsc.ksp_tpye=gmres"], &["petsc.ksp_tpye in the case file", "gmres"]);
+    bad_input(
+        "unused-petsc-cli",
+        "name:",
+        "name:",
+        &["-snes_rtoll", "1e-3"],
+        &["-snes_rtoll 1e-3", "no solver object"],
+    );
+    bad_input(
+        "unused-petsc-case",
+        "name:",
+        "name:",
+        &["--set", "petsc.ksp_tpye=gmres"],
+        &["petsc.ksp_tpye in the case file", "gmres"],
+    );
     let dir = scratch("late-petsc-options");
     let case = test_case("translate.yaml");
-    let p = run_direct(&[case.to_str().unwrap(), "--out", "o", "-q", "-ts_view", "-mat_mumps_icntl_14", "40", "-snes_rtol", "1e-9", "-snes_test_jacobian"], &dir);
+    let p = run_direct(
+        &[
+            case.to_str().unwrap(),
+            "--out",
+            "o",
+            "-q",
+            "-ts_view",
+            "-mat_mumps_icntl_14",
+            "40",
+            "-snes_rtol",
+            "1e-9",
+            "-snes_test_jacobian",
+        ],
+        &dir,
+    );
     assert_eq!(p.code, Some(0), "{}", p.dump());
 }
 
@@ -281,7 +376,10 @@ fn bad_contact_names_key_and_value() {
     let case = test_case("hard_ball_high.yaml");
     for (set, line) in [
         ("contact.stiffness=0", "error: contact.stiffness: 0 is not allowed; must be > 0"),
-        ("contact.walls=[bottom, floor]", "error: contact.walls[1]: unknown value `floor`; allowed: left, right, bottom, top"),
+        (
+            "contact.walls=[bottom, floor]",
+            "error: contact.walls[1]: unknown value `floor`; allowed: left, right, bottom, top",
+        ),
     ] {
         let p = run_direct(&[case.to_str().unwrap(), "--out", "o", "--set", set], &dir);
         check_bad_input(&p, &[]);

@@ -37,7 +37,10 @@ fn orders(errs: &[Value], fields: &[&str]) -> Vec<(String, &'static str, Vec<f64
     let mut out = Vec::new();
     for f in fields {
         for n in ["l2", "h1"] {
-            let e: Vec<f64> = errs.iter().map(|m| m[f][n].as_f64().unwrap_or_else(|| panic!("no mms.{f}.{n} in {m}"))).collect();
+            let e: Vec<f64> = errs
+                .iter()
+                .map(|m| m[f][n].as_f64().unwrap_or_else(|| panic!("no mms.{f}.{n} in {m}")))
+                .collect();
             let o: Vec<f64> = e.windows(2).map(|w| (w[0] / w[1]).log2()).collect();
             out.push((f.to_string(), n, o, *e.last().unwrap()));
         }
@@ -54,7 +57,9 @@ fn compare(study: &str, observed: &[(String, &'static str, Vec<f64>, f64)]) -> V
     let rtol = r["error_rtol"].as_f64().unwrap();
     let mut fails = Vec::new();
     for (f, n, o, e) in observed {
-        let want = r[study][f.as_str()][*n]["order"].as_f64().unwrap_or_else(|| panic!("no {study}.{f}.{n}.order in the reference"));
+        let want = r[study][f.as_str()][*n]["order"]
+            .as_f64()
+            .unwrap_or_else(|| panic!("no {study}.{f}.{n}.order in the reference"));
         let want_e = r[study][f.as_str()][*n]["error"].as_f64().unwrap();
         let got = *o.last().unwrap();
         eprintln!("[{study}] {f:4} {n}: orders {o:.3?} (reference {want}), finest error {e:.4e} (reference {want_e:.4e})");
@@ -75,7 +80,10 @@ fn reference_matches_theory(study: &str, fields: &[&str], l2: f64, h1: f64) {
     for f in fields {
         for (n, theory) in [("l2", l2), ("h1", h1)] {
             let o = r[study][f][n]["order"].as_f64().unwrap();
-            assert!((o - theory).abs() <= tol, "reference {study}.{f}.{n} = {o} is not the theoretical order {theory} ± {tol}");
+            assert!(
+                (o - theory).abs() <= tol,
+                "reference {study}.{f}.{n} = {o} is not the theoretical order {theory} ± {tol}"
+            );
         }
     }
 }
@@ -86,7 +94,12 @@ fn space_runs(extra: &[&str]) -> Vec<Vec<String>> {
     [(8, 0.02), (16, 0.01), (32, 0.005)]
         .iter()
         .map(|(n, dt)| {
-            let mut a = vec!["--set".to_string(), format!("mesh.cells=[{n},{n}]"), "--set".to_string(), format!("time.dt={dt}")];
+            let mut a = vec![
+                "--set".to_string(),
+                format!("mesh.cells=[{n},{n}]"),
+                "--set".to_string(),
+                format!("time.dt={dt}"),
+            ];
             a.extend(extra.iter().map(|s| s.to_string()));
             a
         })
@@ -99,14 +112,19 @@ fn space_convergence_pointwise_density() {
     let errs = errors("mms-space-pointwise", 1, "mms_space.yaml", &space_runs(&[]));
     reference_matches_theory("space_pointwise", &FIELDS, 2.0, 1.0);
     let fails = compare("space_pointwise", &orders(&errs, &FIELDS));
-    assert!(fails.is_empty(), "space convergence (pointwise density) off the reference:\n{}", fails.join("\n"));
+    assert!(
+        fails.is_empty(),
+        "space convergence (pointwise density) off the reference:\n{}",
+        fails.join("\n")
+    );
 }
 
 /// The same with ρ as a field (paper Eq. 22): ρ converges at the same orders.
 #[test]
 fn space_convergence_density_field() {
     let fields = ["phi", "v", "xi", "rho"];
-    let errs = errors("mms-space-field", 1, "mms_space.yaml", &space_runs(&["--set", "solver.density=field"]));
+    let errs =
+        errors("mms-space-field", 1, "mms_space.yaml", &space_runs(&["--set", "solver.density=field"]));
     reference_matches_theory("space_field", &fields, 2.0, 1.0);
     let fails = compare("space_field", &orders(&errs, &fields));
     assert!(fails.is_empty(), "space convergence (density field) off the reference:\n{}", fails.join("\n"));

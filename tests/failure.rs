@@ -19,7 +19,11 @@ fn assert_failed_cleanly(r: &Run) -> String {
     let reason = s["reason"].as_str().unwrap().to_string();
     assert!(reason.contains("DIVERGED_STEP_REJECTED") && reason.contains("below time.dt_min"), "{reason}");
     let err = r.proc.error_lines();
-    assert!(err.iter().any(|l| l.contains("run incomplete") && l.contains("below time.dt_min")), "{}", r.proc.dump());
+    assert!(
+        err.iter().any(|l| l.contains("run incomplete") && l.contains("below time.dt_min")),
+        "{}",
+        r.proc.dump()
+    );
     // the last good state: diagnostics up to it, its time in summary.json
     let d = r.diagnostics();
     let t_last = d.last("t");
@@ -44,12 +48,20 @@ fn assert_failed_cleanly(r: &Run) -> String {
 fn persistent_domain_error_stops_at_dt_min() {
     let r = Run::new("failure-domain", 2, &test_case("tear.yaml"), &[]);
     let reason = assert_failed_cleanly(&r);
-    assert!(reason.contains("left the model's domain") && reason.contains("det ∇ξ") && reason.contains("at x = ("), "{reason}");
+    assert!(
+        reason.contains("left the model's domain")
+            && reason.contains("det ∇ξ")
+            && reason.contains("at x = ("),
+        "{reason}"
+    );
     assert!(reason.contains("was cut to dt = ") && reason.contains("(step "), "{reason}");
     let s = r.summary();
     assert_eq!(s["last_good_state"]["written_to_fields"], true);
     let t_last = r.diagnostics().last("t");
-    assert!((last_xdmf_time(&r.out) - t_last).abs() <= 1e-9 * t_last, "fields.xmf must end at the last good state {t_last}");
+    assert!(
+        (last_xdmf_time(&r.out) - t_last).abs() <= 1e-9 * t_last,
+        "fields.xmf must end at the last good state {t_last}"
+    );
     // measured: it folds at t = 0.2168 s; the disc is sheared by 6 m/s across its width
     assert!(t_last > 0.1 && t_last < 0.29, "t_last = {t_last}");
 }
@@ -62,7 +74,18 @@ fn newton_failure_stops_at_dt_min() {
         "failure-newton",
         1,
         &test_case("disc.yaml"),
-        &["--set", "time.dt_min=1e-4", "-snes_max_it", "1", "-snes_rtol", "1e-14", "-snes_atol", "1e-300", "-snes_stol", "0"],
+        &[
+            "--set",
+            "time.dt_min=1e-4",
+            "-snes_max_it",
+            "1",
+            "-snes_rtol",
+            "1e-14",
+            "-snes_atol",
+            "1e-300",
+            "-snes_stol",
+            "0",
+        ],
     );
     let reason = assert_failed_cleanly(&r);
     assert!(reason.contains("Newton did not converge"), "{reason}");

@@ -9,10 +9,14 @@ use rmt_petsc::fuzz::{mutate, Rng};
 fn cases() -> Vec<(String, String)> {
     let mut v = Vec::new();
     for dir in ["cases", "tests/cases"] {
-        let mut names: Vec<_> = std::fs::read_dir(repo().join(dir)).unwrap().map(|e| e.unwrap().path()).collect();
+        let mut names: Vec<_> =
+            std::fs::read_dir(repo().join(dir)).unwrap().map(|e| e.unwrap().path()).collect();
         names.sort();
         for p in names.into_iter().filter(|p| p.extension().is_some_and(|e| e == "yaml")) {
-            v.push((p.file_name().unwrap().to_string_lossy().into_owned(), std::fs::read_to_string(&p).unwrap()));
+            v.push((
+                p.file_name().unwrap().to_string_lossy().into_owned(),
+                std::fs::read_to_string(&p).unwrap(),
+            ));
         }
     }
     v
@@ -48,7 +52,20 @@ fn mutated_cases_are_refused_cleanly_or_run() {
         if p.code == Some(0) && ran < 20 {
             let out = dir.join(format!("run{round:03}"));
             let r = run_direct(
-                &[path.to_str().unwrap(), "--out", out.to_str().unwrap(), "-q", "--set", "time.max_steps=3", "--set", "output.fields=false", "--set", "mesh.refine=0", "--set", "mesh.cells=[12, 12]"],
+                &[
+                    path.to_str().unwrap(),
+                    "--out",
+                    out.to_str().unwrap(),
+                    "-q",
+                    "--set",
+                    "time.max_steps=3",
+                    "--set",
+                    "output.fields=false",
+                    "--set",
+                    "mesh.refine=0",
+                    "--set",
+                    "mesh.cells=[12, 12]",
+                ],
                 &dir,
             );
             let what = format!("run of mutation {round} of {name}:\n{t}\n{}", r.dump());

@@ -40,7 +40,11 @@ fn min(v: &[f64]) -> f64 {
 fn measure(r: &Run) -> Measured {
     let d = r.diagnostics();
     for c in &d.header {
-        assert!(d.col(c).iter().all(|v| v.is_finite()), "[{}] column {c} has a non-finite value", r.out.display());
+        assert!(
+            d.col(c).iter().all(|v| v.is_finite()),
+            "[{}] column {c} has a non-finite value",
+            r.out.display()
+        );
     }
     let (e, w) = (d.col("total_energy"), d.col("external_work"));
     let w_max = w.iter().fold(0.0f64, |m, x| m.max(x.abs()));
@@ -113,10 +117,18 @@ fn fast_stretch() {
 #[test]
 fn fast_stretch_without_background_viscosity_fails() {
     let b = FAST_STRETCH;
-    let r = Run::new("hard-fast-mu", 2, &test_case("hard_fast_stretch.yaml"), &["--set", "background.viscosity=1e-3"]);
+    let r = Run::new(
+        "hard-fast-mu",
+        2,
+        &test_case("hard_fast_stretch.yaml"),
+        &["--set", "background.viscosity=1e-3"],
+    );
     let m = measure(&r);
     let v = violations(&r, &m, &b);
-    assert!(v.iter().any(|s| s.starts_with("did not complete")), "μ_b = 1e-3 should break the fast stretch: {m:?} {v:?}");
+    assert!(
+        v.iter().any(|s| s.starts_with("did not complete")),
+        "μ_b = 1e-3 should break the fast stretch: {m:?} {v:?}"
+    );
     assert!(r.summary()["reason"].as_str().unwrap().contains("det ∇ξ"), "{}", r.summary()["reason"]);
 }
 
@@ -139,8 +151,12 @@ fn big_stretch() {
 /// relaxation (ε = w) dissolves the thin bar (drift 52 %).
 #[test]
 fn big_stretch_without_enough_background_viscosity_fails() {
-    let (m, v) = hard("hard-big-mu1", "hard_big_stretch.yaml", &["--set", "background.viscosity=1.0"], &BIG_STRETCH);
-    assert!(v.iter().any(|s| s.starts_with("did not complete")), "μ_b = 1 should break the big stretch: {m:?} {v:?}");
+    let (m, v) =
+        hard("hard-big-mu1", "hard_big_stretch.yaml", &["--set", "background.viscosity=1.0"], &BIG_STRETCH);
+    assert!(
+        v.iter().any(|s| s.starts_with("did not complete")),
+        "μ_b = 1 should break the big stretch: {m:?} {v:?}"
+    );
 }
 
 /// The test-size ball dropped from twice the height (gap 0.3 m below it, impact at 2.4 m/s),
@@ -176,14 +192,26 @@ fn ball_from_twice_the_height() {
 /// 1 % at t = 0.204 s, in the first contact, so the control stops at 0.25 s.
 #[test]
 fn ball_from_twice_the_height_without_contact_fails() {
-    let (m, v) = hard("hard-ball-nocontact", "hard_ball_high.yaml", &["--set", "contact=null", "--set", "time.t_end=0.25"], &BALL_HIGH);
-    assert!(v.iter().any(|s| s.starts_with("energy exceeds")), "without contact the high ball should create energy: {m:?} {v:?}");
+    let (m, v) = hard(
+        "hard-ball-nocontact",
+        "hard_ball_high.yaml",
+        &["--set", "contact=null", "--set", "time.t_end=0.25"],
+        &BALL_HIGH,
+    );
+    assert!(
+        v.iter().any(|s| s.starts_with("energy exceeds")),
+        "without contact the high ball should create energy: {m:?} {v:?}"
+    );
 }
 
 /// κ/G = 1e4: J stays within 0.5 % of 1 in the solid.
 #[test]
 fn nearly_incompressible() {
-    assert_stable("hard-incompressible", "hard_incompressible.yaml", &Bounds { j_dev: 0.005, mass_drift: 0.01 });
+    assert_stable(
+        "hard-incompressible",
+        "hard_incompressible.yaml",
+        &Bounds { j_dev: 0.005, mass_drift: 0.01 },
+    );
 }
 
 /// The clamped beam with 3 cells through its thickness.

@@ -65,7 +65,14 @@ fn gap(e: &Diagnostics, l: &Diagnostics, names: &[&str], x0: &[[f64; 2]]) -> (f6
 
 /// Runs `case` with both methods at `cells` on 2 ranks; returns (gap, scale) of the points and
 /// the Lagrangian diagnostics.
-fn compare(tag: &str, case: &str, cells: &str, extra: &[&str], names: &[&str], x0: &[[f64; 2]]) -> (f64, f64, Diagnostics) {
+fn compare(
+    tag: &str,
+    case: &str,
+    cells: &str,
+    extra: &[&str],
+    names: &[&str],
+    x0: &[[f64; 2]],
+) -> (f64, f64, Diagnostics) {
     let set = format!("mesh.cells={cells}");
     let base = args(&["--set", &set], extra);
     let eul = Run::new(&format!("{tag}-eulerian-{cells}"), 2, &test_case(case), &base);
@@ -80,7 +87,10 @@ fn compare(tag: &str, case: &str, cells: &str, extra: &[&str], names: &[&str], x
     assert!((en - w).abs() < 0.02 * w.abs().max(1e-12), "{tag} {cells}: Lagrangian energy {en} vs work {w}");
     assert!(l.col("mass_drift").iter().all(|m| *m < 1e-12));
     let (g, s) = gap(&e, &l, names, x0);
-    eprintln!("[{tag} {cells}] Eulerian–Lagrangian gap {g:.3e} m, largest displacement {s:.3e} m, ratio {:.4}", g / s);
+    eprintln!(
+        "[{tag} {cells}] Eulerian–Lagrangian gap {g:.3e} m, largest displacement {s:.3e} m, ratio {:.4}",
+        g / s
+    );
     (g, s, l)
 }
 
@@ -160,7 +170,18 @@ fn lagrangian_same_on_1_and_2_ranks() {
     one.assert_success();
     two.assert_success();
     let (p, q) = (one.diagnostics(), two.diagnostics());
-    for col in ["t", "a_x", "b_x", "top_y", "bottom_y", "J_min", "J_max", "kinetic_energy", "elastic_energy", "external_work"] {
+    for col in [
+        "t",
+        "a_x",
+        "b_x",
+        "top_y",
+        "bottom_y",
+        "J_min",
+        "J_max",
+        "kinetic_energy",
+        "elastic_energy",
+        "external_work",
+    ] {
         let (x, y) = (p.col(col), q.col(col));
         assert_eq!(x.len(), y.len(), "{col}: step counts differ");
         for (i, (a, b)) in x.iter().zip(&y).enumerate() {
@@ -175,12 +196,22 @@ fn lagrangian_same_on_1_and_2_ranks() {
 fn unsupported_scenes_are_rejected_and_output_dirs_differ() {
     let dir = scratch("lag-errors");
     let ball = repo().join("cases").join("ball_bounce.yaml");
-    let p = run_direct(&[ball.to_str().unwrap(), "--set", "solver.method=lagrangian", "--out", dir.join("out").to_str().unwrap()], &dir);
+    let p = run_direct(
+        &[
+            ball.to_str().unwrap(),
+            "--set",
+            "solver.method=lagrangian",
+            "--out",
+            dir.join("out").to_str().unwrap(),
+        ],
+        &dir,
+    );
     assert_eq!(p.code, Some(2), "{}", p.dump());
     let e = p.error_lines().join("\n");
     assert!(e.contains("solver.method") && e.contains("contact") && e.contains("ball"), "{e}");
     assert!(!dir.join("out").join("summary.json").exists());
-    let bad = run_direct(&[test_case("beam.yaml").to_str().unwrap(), "--set", "solver.method=lagrange"], &dir);
+    let bad =
+        run_direct(&[test_case("beam.yaml").to_str().unwrap(), "--set", "solver.method=lagrange"], &dir);
     assert_eq!(bad.code, Some(2));
     assert!(bad.error_lines().join("\n").contains("allowed: eulerian, lagrangian"), "{}", bad.dump());
     let check = |extra: &[&str]| {
@@ -200,6 +231,10 @@ fn lagrangian_disc_is_stretched_by_its_drives() {
     run.assert_success();
     let d = run.diagnostics();
     let width: Vec<f64> = d.col("right_x").iter().zip(d.col("left_x")).map(|(r, l)| r - l).collect();
-    assert!(width[width.len() - 1] > width[0] * 1.005, "not stretched: {:?}", (width[0], width[width.len() - 1]));
+    assert!(
+        width[width.len() - 1] > width[0] * 1.005,
+        "not stretched: {:?}",
+        (width[0], width[width.len() - 1])
+    );
     assert!(run.summary()["body"]["shape"] == "disc");
 }

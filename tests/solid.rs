@@ -15,9 +15,19 @@ fn jacobian_errors(out: &str) -> Vec<f64> {
 /// steps, on 1 and 2 ranks.
 #[test]
 fn assembled_jacobian_matches_finite_differences() {
-    for (ranks, set) in [(1, "solver.density=pointwise"), (2, "solver.density=pointwise"), (1, "solver.density=field"), (1, "solver.wall_values=exact")] {
+    for (ranks, set) in [
+        (1, "solver.density=pointwise"),
+        (2, "solver.density=pointwise"),
+        (1, "solver.density=field"),
+        (1, "solver.wall_values=exact"),
+    ] {
         let name = format!("jacobian-{ranks}-{}", set.rsplit('=').next().unwrap());
-        let run = Run::new(&name, ranks, &test_case("jacobian.yaml"), &["--set", set, "-ts_max_steps", "2", "-snes_test_jacobian"]);
+        let run = Run::new(
+            &name,
+            ranks,
+            &test_case("jacobian.yaml"),
+            &["--set", set, "-ts_max_steps", "2", "-snes_test_jacobian"],
+        );
         let text = format!("{}{}", run.proc.stdout, run.proc.stderr);
         let errs = jacobian_errors(&text);
         assert!(errs.len() >= 4, "expected a Jacobian test per Newton iterate:\n{}", run.proc.dump());
@@ -36,7 +46,8 @@ fn clamped_beam_deflection(shear: f64, bulk: f64, density: f64, g: f64, length: 
     let e_plane = e / (1.0 - nu * nu);
     let q = density * g * thickness;
     let inertia = thickness.powi(3) / 12.0;
-    q * length.powi(4) / (384.0 * e_plane * inertia) + q * length.powi(2) / (8.0 * 5.0 / 6.0 * shear * thickness)
+    q * length.powi(4) / (384.0 * e_plane * inertia)
+        + q * length.powi(2) / (8.0 * 5.0 / 6.0 * shear * thickness)
 }
 
 /// First maximum of the mid-span deflection over twice the static deflection δ.
@@ -51,7 +62,11 @@ fn beam_peak_ratio(name: &str, ranks: u32, extra: &[&str]) -> f64 {
     let (e, w) = (d.last("kinetic_energy") + d.last("elastic_energy"), d.last("external_work"));
     assert!((e - w).abs() < 0.01 * w, "{name}: energy {e} vs work of gravity {w}");
     assert!(d.col("mass_drift").iter().all(|m| *m < 1e-2));
-    eprintln!("[{name}] first maximum {peak:.4e} m, 2δ = {:.4e} m, ratio {:.4}", 2.0 * delta, peak / (2.0 * delta));
+    eprintln!(
+        "[{name}] first maximum {peak:.4e} m, 2δ = {:.4e} m, ratio {:.4}",
+        2.0 * delta,
+        peak / (2.0 * delta)
+    );
     peak / (2.0 * delta)
 }
 
@@ -75,13 +90,34 @@ fn clamped_beam_locks_without_reduced_integration() {
 /// The same mechanics scene on 1 and 2 ranks gives the same diagnostics to solver tolerance.
 #[test]
 fn mechanics_same_on_1_and_2_ranks() {
-    let args = ["--set", "time.t_end=0.3", "--set", "solver.background_map=transport", "-snes_rtol", "1e-12", "-snes_atol", "1e-13"];
+    let args = [
+        "--set",
+        "time.t_end=0.3",
+        "--set",
+        "solver.background_map=transport",
+        "-snes_rtol",
+        "1e-12",
+        "-snes_atol",
+        "1e-13",
+    ];
     let one = Run::new("mech-1", 1, &test_case("jacobian.yaml"), &args);
     let two = Run::new("mech-2", 2, &test_case("jacobian.yaml"), &args);
     one.assert_success();
     two.assert_success();
     let (a, b) = (one.diagnostics(), two.diagnostics());
-    for col in ["t", "mass", "phase_volume", "J_min", "J_max", "kinetic_energy", "elastic_energy", "contact_energy", "external_work", "phi_min", "phi_max"] {
+    for col in [
+        "t",
+        "mass",
+        "phase_volume",
+        "J_min",
+        "J_max",
+        "kinetic_energy",
+        "elastic_energy",
+        "contact_energy",
+        "external_work",
+        "phi_min",
+        "phi_max",
+    ] {
         let (x, y) = (a.col(col), b.col(col));
         assert_eq!(x.len(), y.len(), "{col}: step counts differ");
         for (i, (p, q)) in x.iter().zip(&y).enumerate() {
@@ -145,7 +181,8 @@ fn released_disc_oscillates_about_its_initial_shape() {
     run.assert_success();
     let d = run.diagnostics();
     let (t, left, right) = (d.col("t"), d.col("left_x"), d.col("right_x"));
-    let energy: Vec<f64> = d.col("kinetic_energy").iter().zip(d.col("elastic_energy")).map(|(k, e)| k + e).collect();
+    let energy: Vec<f64> =
+        d.col("kinetic_energy").iter().zip(d.col("elastic_energy")).map(|(k, e)| k + e).collect();
     let width: Vec<f64> = left.iter().zip(&right).map(|(l, r)| r - l).collect();
     let w0 = width[0];
     let release = 0.2;
@@ -153,9 +190,15 @@ fn released_disc_oscillates_about_its_initial_shape() {
     assert!(width[at_release] > 1.05 * w0, "not stretched: {} vs {w0}", width[at_release]);
     // after the drive's smooth switch-off (a few τ_drive, far below 0.01 s)
     let after: Vec<usize> = (0..t.len()).filter(|&i| t[i] >= release + 0.01).collect();
-    let (wmin, wmax) = after.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &i| (a.min(width[i]), b.max(width[i])));
+    let (wmin, wmax) = after
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &i| (a.min(width[i]), b.max(width[i])));
     assert!(wmin < w0, "never contracted past the initial width {w0}: min {wmin}");
-    assert!(((wmin + wmax) / 2.0 - w0).abs() < 0.02 * w0, "oscillates about {} instead of {w0}", (wmin + wmax) / 2.0);
+    assert!(
+        ((wmin + wmax) / 2.0 - w0).abs() < 0.02 * w0,
+        "oscillates about {} instead of {w0}",
+        (wmin + wmax) / 2.0
+    );
     let e0 = energy[after[0]];
     let emax = after.iter().map(|&i| energy[i]).fold(f64::NEG_INFINITY, f64::max);
     let elast = energy[*after.last().unwrap()];
@@ -182,7 +225,10 @@ fn ball_bounces_and_keeps_its_mass() {
     assert!(k_low > 0 && k_low + 1 < y.len(), "no lowest point inside the run");
     let v_before = (y[k_low] - y[k_low / 2]) / (t[k_low] - t[k_low / 2]);
     let v_after = (y[y.len() - 1] - y[k_low]) / (t[t.len() - 1] - t[k_low]);
-    assert!(v_before < 0.0 && v_after > 0.0, "the centre's velocity must change sign: {v_before} then {v_after}");
+    assert!(
+        v_before < 0.0 && v_after > 0.0,
+        "the centre's velocity must change sign: {v_before} then {v_after}"
+    );
     let drift = d.col("mass_drift").into_iter().fold(0.0f64, f64::max);
     let jdev = d.col("J_dev_max").into_iter().fold(0.0f64, f64::max);
     assert!(jdev < 0.02, "J_dev_max {jdev}");

@@ -22,8 +22,14 @@ fn worst_jacobian_error(name: &str, ranks: u32, case: &str, extra: &[&str]) -> f
     assert!(errs.len() >= 2, "{name}: expected a Jacobian test per Newton iterate:\n{}", run.proc.dump());
     let s = run.summary();
     let effects = s["active_effects"].as_array().expect("active_effects");
-    assert!(effects.iter().any(|e| e.as_str().unwrap().starts_with("SUPG on phase transport")), "{name}: {effects:?}");
-    assert!(effects.iter().any(|e| e.as_str().unwrap().starts_with("SUPG on reference-map transport")), "{name}: {effects:?}");
+    assert!(
+        effects.iter().any(|e| e.as_str().unwrap().starts_with("SUPG on phase transport")),
+        "{name}: {effects:?}"
+    );
+    assert!(
+        effects.iter().any(|e| e.as_str().unwrap().starts_with("SUPG on reference-map transport")),
+        "{name}: {effects:?}"
+    );
     let worst = errs.iter().cloned().fold(0.0, f64::max);
     eprintln!("[{name}] ||J - Jfd||/||J|| <= {worst:e} over {} Newton iterates", errs.len());
     worst
@@ -38,11 +44,21 @@ fn assembled_jacobian_with_supg_matches_finite_differences() {
     for ranks in [1, 2] {
         // the transport problem is linear in U: forward differences are exact up to rounding
         // (measured 1.6e-9)
-        let e = worst_jacobian_error(&format!("supg-jacobian-transport-{ranks}"), ranks, "supg_jacobian.yaml", &[]);
+        let e = worst_jacobian_error(
+            &format!("supg-jacobian-transport-{ranks}"),
+            ranks,
+            "supg_jacobian.yaml",
+            &[],
+        );
         assert!(e < 1e-7, "transport with SUPG on {ranks} ranks: ||J - Jfd||/||J|| = {e:e}");
         // measured 1.33e-7, as without SUPG: the noise of forward differences on the nonlinear
         // solid (tests/solid.rs)
-        let e = worst_jacobian_error(&format!("supg-jacobian-solid-{ranks}"), ranks, "jacobian.yaml", &["--set", "stabilization=supg"]);
+        let e = worst_jacobian_error(
+            &format!("supg-jacobian-solid-{ranks}"),
+            ranks,
+            "jacobian.yaml",
+            &["--set", "stabilization=supg"],
+        );
         assert!(e < 1e-6, "solid with SUPG on {ranks} ranks: ||J - Jfd||/||J|| = {e:e}");
     }
 }
@@ -72,7 +88,12 @@ struct Ranges {
 
 fn rotate(stabilization: &str) -> Ranges {
     let name = format!("supg-rotate-{stabilization}");
-    let run = Run::new(&name, 1, &test_case("supg_rotate.yaml"), &["--set", &format!("stabilization={stabilization}")]);
+    let run = Run::new(
+        &name,
+        1,
+        &test_case("supg_rotate.yaml"),
+        &["--set", &format!("stabilization={stabilization}")],
+    );
     run.assert_success();
     let d = run.diagnostics();
     let lo = d.col("phi_min").into_iter().fold(f64::INFINITY, f64::min);

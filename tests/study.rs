@@ -22,7 +22,8 @@ fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
 }
 
 fn field<'a>(header: &[String], row: &'a [String], name: &str) -> &'a str {
-    let i = header.iter().position(|h| h == name).unwrap_or_else(|| panic!("no column `{name}` in {header:?}"));
+    let i =
+        header.iter().position(|h| h == name).unwrap_or_else(|| panic!("no column `{name}` in {header:?}"));
     &row[i]
 }
 
@@ -36,7 +37,8 @@ fn translate_disc() -> String {
 }
 
 /// The small translated disc every study here uses: 16² cells, t_end 0.2, no field output.
-const SMALL: [&str; 6] = ["--set", "mesh.cells=[16,16]", "--set", "time.t_end=0.2", "--set", "output.fields=false"];
+const SMALL: [&str; 6] =
+    ["--set", "mesh.cells=[16,16]", "--set", "time.t_end=0.2", "--set", "output.fields=false"];
 
 /// Refinement ladder mesh.refine = 0, 1, 2 (h = 1/16, 1/32, 1/64). `phase_volume` at t_end
 /// against the exact disc area π r² (r = 0.15): the error is that of the diffuse initial profile
@@ -51,7 +53,19 @@ fn refinement_ladder_converges_at_second_order() {
     let case = translate_disc();
     // relative to the area itself: the recommendation section must follow from the errors
     let (q_exact, out_s) = (format!("phase_volume:final={area}/{area}"), out.to_str().unwrap().to_string());
-    let mut args = vec!["study", "--case", &case, "--ladder", "refine=0,1,2", "--quantity", &q_exact, "--quantity", "phase_volume:max", "--out", &out_s];
+    let mut args = vec![
+        "study",
+        "--case",
+        &case,
+        "--ladder",
+        "refine=0,1,2",
+        "--quantity",
+        &q_exact,
+        "--quantity",
+        "phase_volume:max",
+        "--out",
+        &out_s,
+    ];
     args.extend_from_slice(&SMALL);
     let p = run_direct(&args, &dir);
     eprintln!("{}", p.stdout);
@@ -80,7 +94,11 @@ fn refinement_ladder_converges_at_second_order() {
     assert!(e[0] > e[1] && e[1] > e[2] && e[2] > 0.0, "errors must decrease with refinement: {e:?}");
     for k in 0..2 {
         let order = (e[k] / e[k + 1]).log2();
-        assert!((1.6..=2.4).contains(&order), "observed order {order} between refine {k} and {} not in [1.6, 2.4]: {e:?}", k + 1);
+        assert!(
+            (1.6..=2.4).contains(&order),
+            "observed order {order} between refine {k} and {} not in [1.6, 2.4]: {e:?}",
+            k + 1
+        );
     }
     // against the finest run: its own error is 0, the others decrease
     let ef: Vec<f64> = rows.iter().map(|r| num(&h, r, "phase_volume_max_error")).collect();
@@ -88,7 +106,10 @@ fn refinement_ladder_converges_at_second_order() {
 
     let md = std::fs::read_to_string(out.join("study.md")).unwrap();
     assert!(md.contains("## Ladder `refine` (mesh.refine)"), "{md}");
-    let fit_line = md.lines().find(|l| l.starts_with("- `phase_volume_final`: observed order")).unwrap_or_else(|| panic!("{md}"));
+    let fit_line = md
+        .lines()
+        .find(|l| l.starts_with("- `phase_volume_final`: observed order"))
+        .unwrap_or_else(|| panic!("{md}"));
     let p_fit: f64 = fit_line.split("p = ").nth(1).unwrap().split(';').next().unwrap().parse().unwrap();
     assert!((1.6..=2.4).contains(&p_fit), "{fit_line}");
     assert!(fit_line.contains("error ∝ wall^-"), "error must fall with wall time: {fit_line}");
@@ -98,7 +119,8 @@ fn refinement_ladder_converges_at_second_order() {
         assert!(close(*r, e[k] / area, 1e-9, 0.0), "{rel:?}");
     }
     for (target, label) in [(1e-2, "- 1 %: "), (1e-3, "- 0.1 %: ")] {
-        let line = md.lines().find(|l| l.starts_with(label)).unwrap_or_else(|| panic!("no `{label}` line: {md}"));
+        let line =
+            md.lines().find(|l| l.starts_with(label)).unwrap_or_else(|| panic!("no `{label}` line: {md}"));
         match rel.iter().position(|r| *r <= target) {
             Some(k) => assert!(line.contains(&format!("(run {k}, measured)")), "{line} vs {rel:?}"),
             None => assert!(line.contains("extrapolated (not run)"), "{line} vs {rel:?}"),
@@ -159,7 +181,10 @@ fn study_file_with_reference_dir_and_a_failed_run() {
     let refd = Diagnostics::read(&reference.join("diagnostics.csv"));
     assert!(close(num(&h, &rows[1], "phase_volume_final_ref"), refd.last("phase_volume"), 1e-9, 0.0));
     let e = num(&h, &rows[1], "phase_volume_final_error");
-    assert!(close(e, (num(&h, &rows[1], "phase_volume_final") - refd.last("phase_volume")).abs(), 1e-9, 1e-15) && e > 0.0);
+    assert!(
+        close(e, (num(&h, &rows[1], "phase_volume_final") - refd.last("phase_volume")).abs(), 1e-9, 1e-15)
+            && e > 0.0
+    );
     assert!(num(&h, &rows[1], "phase_volume_at0.1_error") > 0.0);
     let md = std::fs::read_to_string(out.join("study.md")).unwrap();
     assert!(md.contains("run 0 **failed**"), "{md}");
@@ -191,18 +216,70 @@ fn bad(test: &str, args: &[&str], study_file: Option<&str>, wants: &[&str]) {
 fn bad_input_is_rejected_before_any_run() {
     let case = translate_disc();
     let c = case.as_str();
-    bad("study-bad-ladder-key", &["--case", c, "--ladder", "mesh.refien=0,1", "--quantity", "phase_volume"], None, &["ladder `refien`", "mesh.refien", "did you mean `refine`?"]);
-    bad("study-bad-ladder-value", &["--case", c, "--ladder", "refine=0,9", "--quantity", "phase_volume"], None, &["mesh.refine", "9"]);
-    bad("study-bad-cells-factor", &["--case", c, "--ladder", "cells=x1,xq", "--quantity", "phase_volume"], None, &["ladder `cells`", "`xq`", "factor"]);
-    bad("study-one-value", &["--case", c, "--ladder", "refine=1", "--quantity", "phase_volume"], None, &["at least 2"]);
-    bad("study-bad-column", &["--case", c, "--ladder", "refine=0,1", "--quantity", "phase_volum"], None, &["quantity `phase_volum`:", "did you mean `phase_volume`?", "xi_error_max"]);
-    bad("study-bad-stat", &["--case", c, "--ladder", "refine=0,1", "--quantity", "phase_volume:maxx"], None, &["`maxx`", "did you mean `max`?", "first_max"]);
-    bad("study-bad-reference", &["--case", c, "--ladder", "refine=0,1", "--quantity", "phase_volume", "--reference", "no-such-dir"], None, &["reference", "no-such-dir"]);
+    bad(
+        "study-bad-ladder-key",
+        &["--case", c, "--ladder", "mesh.refien=0,1", "--quantity", "phase_volume"],
+        None,
+        &["ladder `refien`", "mesh.refien", "did you mean `refine`?"],
+    );
+    bad(
+        "study-bad-ladder-value",
+        &["--case", c, "--ladder", "refine=0,9", "--quantity", "phase_volume"],
+        None,
+        &["mesh.refine", "9"],
+    );
+    bad(
+        "study-bad-cells-factor",
+        &["--case", c, "--ladder", "cells=x1,xq", "--quantity", "phase_volume"],
+        None,
+        &["ladder `cells`", "`xq`", "factor"],
+    );
+    bad(
+        "study-one-value",
+        &["--case", c, "--ladder", "refine=1", "--quantity", "phase_volume"],
+        None,
+        &["at least 2"],
+    );
+    bad(
+        "study-bad-column",
+        &["--case", c, "--ladder", "refine=0,1", "--quantity", "phase_volum"],
+        None,
+        &["quantity `phase_volum`:", "did you mean `phase_volume`?", "xi_error_max"],
+    );
+    bad(
+        "study-bad-stat",
+        &["--case", c, "--ladder", "refine=0,1", "--quantity", "phase_volume:maxx"],
+        None,
+        &["`maxx`", "did you mean `max`?", "first_max"],
+    );
+    bad(
+        "study-bad-reference",
+        &["--case", c, "--ladder", "refine=0,1", "--quantity", "phase_volume", "--reference", "no-such-dir"],
+        None,
+        &["reference", "no-such-dir"],
+    );
     bad("study-no-ladder", &["--case", c, "--quantity", "phase_volume"], None, &["no ladder"]);
     let file = format!("case: {c}\nladderz: [refine=0,1]\nquantities: [phase_volume]\n");
-    bad("study-file-unknown-key", &["study.yaml"], Some(&file), &["study.yaml", "ladderz", "did you mean `ladders`?", "allowed:"]);
-    let file = format!("case: {c}\nladders: [{{key: mesh.refine, valuez: [0, 1]}}]\nquantities: [phase_volume]\n");
-    bad("study-file-unknown-ladder-key", &["study.yaml"], Some(&file), &["ladders[0].valuez", "did you mean `values`?"]);
-    let file = format!("case: {c}\nladders: [\"refine=0,1\"]\nquantities: [{{column: phase_volume, stat: last}}]\n");
-    bad("study-file-bad-stat", &["study.yaml"], Some(&file), &["quantities[0].stat", "`last`", "allowed: final"]);
+    bad(
+        "study-file-unknown-key",
+        &["study.yaml"],
+        Some(&file),
+        &["study.yaml", "ladderz", "did you mean `ladders`?", "allowed:"],
+    );
+    let file =
+        format!("case: {c}\nladders: [{{key: mesh.refine, valuez: [0, 1]}}]\nquantities: [phase_volume]\n");
+    bad(
+        "study-file-unknown-ladder-key",
+        &["study.yaml"],
+        Some(&file),
+        &["ladders[0].valuez", "did you mean `values`?"],
+    );
+    let file =
+        format!("case: {c}\nladders: [\"refine=0,1\"]\nquantities: [{{column: phase_volume, stat: last}}]\n");
+    bad(
+        "study-file-bad-stat",
+        &["study.yaml"],
+        Some(&file),
+        &["quantities[0].stat", "`last`", "allowed: final"],
+    );
 }

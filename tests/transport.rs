@@ -72,7 +72,12 @@ fn check_diagnostics(d: &Diagnostics, t_end: f64) {
     }
     for i in 1..t.len() {
         assert!(t[i] > t[i - 1], "row {i}: t {} after {}", t[i], t[i - 1]);
-        assert!(close(dt[i], t[i] - t[i - 1], 1e-9, 1e-15), "row {i}: dt {} but t − t_prev = {}", dt[i], t[i] - t[i - 1]);
+        assert!(
+            close(dt[i], t[i] - t[i - 1], 1e-9, 1e-15),
+            "row {i}: dt {} but t − t_prev = {}",
+            dt[i],
+            t[i] - t[i - 1]
+        );
     }
     assert!(close(d.last("t"), t_end, 1e-12, 0.0), "last t {} != t_end {t_end}", d.last("t"));
     for r in &d.rows {
@@ -205,7 +210,8 @@ fn read_fields(run: &Run, t_end: f64, cells_expected: usize) -> Fields {
     let last = fl.times[nt - 1];
     assert!((last - t_end).abs() <= 1e-12, "/time ends at {last}, t_end {t_end}");
     let s = run.summary();
-    let ot: Vec<f64> = s["output_times"].as_array().expect("output_times").iter().map(|x| x.as_f64().unwrap()).collect();
+    let ot: Vec<f64> =
+        s["output_times"].as_array().expect("output_times").iter().map(|x| x.as_f64().unwrap()).collect();
     assert_eq!(ot.len(), nt, "output_times {ot:?} vs /time {:?}", fl.times);
     for (a, b) in ot.iter().zip(&fl.times) {
         assert!(close(*a, *b, 1e-14, 0.0), "output_times {ot:?} vs /time {:?}", fl.times);
@@ -220,7 +226,8 @@ fn check_xdmf(run: &Run, fl: &Fields) {
     let path = run.out.join("fields.xmf");
     let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("read {}: {e}", path.display()));
     let opts = roxmltree::ParsingOptions { allow_dtd: true, ..Default::default() };
-    let doc = roxmltree::Document::parse_with_options(&text, opts).unwrap_or_else(|e| panic!("{} is not XML: {e}", path.display()));
+    let doc = roxmltree::Document::parse_with_options(&text, opts)
+        .unwrap_or_else(|e| panic!("{} is not XML: {e}", path.display()));
     let root = doc.root_element();
     assert_eq!(root.tag_name().name(), "Xdmf");
     let collection = root
@@ -239,13 +246,19 @@ fn check_xdmf(run: &Run, fl: &Fields) {
             .parse()
             .unwrap();
         assert!(close(tv, *t, 1e-14, 0.0), "grid time {tv}, /time {t}");
-        let names: Vec<&str> = g.children().filter(|n| n.has_tag_name("Attribute")).filter_map(|n| n.attribute("Name")).collect();
+        let names: Vec<&str> = g
+            .children()
+            .filter(|n| n.has_tag_name("Attribute"))
+            .filter_map(|n| n.attribute("Name"))
+            .collect();
         // the documented fields, first, in this order (more may follow, e.g. H)
         assert!(names.len() >= 4 && names[..4] == ["phi", "v", "xi", "u"], "attributes {names:?}");
         attributes += names.len();
     }
     let mut refs = 0;
-    for item in doc.descendants().filter(|n| n.has_tag_name("DataItem") && n.attribute("Format") == Some("HDF")) {
+    for item in
+        doc.descendants().filter(|n| n.has_tag_name("DataItem") && n.attribute("Format") == Some("HDF"))
+    {
         let r = item.text().unwrap_or("").trim();
         let (file, dataset) = r.split_once(':').unwrap_or_else(|| panic!("HDF reference `{r}`"));
         assert_eq!(file, "fields.h5");
@@ -253,11 +266,14 @@ fn check_xdmf(run: &Run, fl: &Fields) {
             Some(s) => s.clone(),
             None => {
                 let f = hdf5::File::open(run.out.join("fields.h5")).unwrap();
-                let d = f.dataset(dataset).unwrap_or_else(|e| panic!("fields.xmf references {dataset}, not in fields.h5: {e}"));
+                let d = f
+                    .dataset(dataset)
+                    .unwrap_or_else(|e| panic!("fields.xmf references {dataset}, not in fields.h5: {e}"));
                 d.shape()
             }
         };
-        let dims: Vec<usize> = item.attribute("Dimensions").unwrap().split_whitespace().map(|x| x.parse().unwrap()).collect();
+        let dims: Vec<usize> =
+            item.attribute("Dimensions").unwrap().split_whitespace().map(|x| x.parse().unwrap()).collect();
         assert_eq!(dims, shape, "Dimensions of {dataset}");
         refs += 1;
     }
@@ -321,7 +337,10 @@ fn check_translation_exact(run: &Run) {
     // with SUPG (the default; −3.2e-3 with `stabilization: none`), almost all of it from the
     // inflow boundary: |φ − φ_exact| ≤ 0.047 on x = 0 (Galerkin 0.022), ≤ 0.016 inside
     // (Galerkin 0.018) → tolerance 1.5e-2
-    eprintln!("translation: phase_volume(0) = {v0:.6e} (∫φ₀ = {exact:.6e}), relative change by t_end {:.3e}", (v1 - v0) / v0);
+    eprintln!(
+        "translation: phase_volume(0) = {v0:.6e} (∫φ₀ = {exact:.6e}), relative change by t_end {:.3e}",
+        (v1 - v0) / v0
+    );
     assert!(((v1 - v0) / v0).abs() < 1.5e-2, "phase volume {v0} → {v1}");
     check_summary(run, TR_T_END, "test-translate");
 }
@@ -397,7 +416,10 @@ fn check_rotation(run: &Run) {
         xi_end / ROT_H,
         xi_max / ROT_H
     );
-    assert!(drift < 2.5e-2, "phase volume drift {drift:e} over one turn (measured 1.21e-2, tolerance 2.5e-2)");
+    assert!(
+        drift < 2.5e-2,
+        "phase volume drift {drift:e} over one turn (measured 1.21e-2, tolerance 2.5e-2)"
+    );
     assert!(xi_end < 0.4 * ROT_H, "xi_error_max at t_end {xi_end:e} >= 0.4 h (measured 0.21 h)");
     assert!(xi_max < 0.5 * ROT_H, "xi_error_max {xi_max:e} >= 0.5 h at some step (measured 0.24 h)");
     assert!(phi_lo >= -0.2 && phi_hi <= 1.2, "phi in [{phi_lo}, {phi_hi}]");
@@ -441,12 +463,16 @@ fn rotation_fields_follow_the_rotation() {
         [cx / w, cy / w]
     };
     let c0 = centroid(0);
-    assert!((c0[0] - 0.5).abs() < 0.1 * ROT_H && (c0[1] - 0.72).abs() < 0.1 * ROT_H, "initial centroid {c0:?}");
+    assert!(
+        (c0[0] - 0.5).abs() < 0.1 * ROT_H && (c0[1] - 0.72).abs() < 0.1 * ROT_H,
+        "initial centroid {c0:?}"
+    );
     let mut worst = 0.0f64;
     for (k, &t) in fl.times.iter().enumerate() {
         let a = ROT_OMEGA * t;
         let (dx, dy) = (c0[0] - ROT_CENTER[0], c0[1] - ROT_CENTER[1]);
-        let exact = [ROT_CENTER[0] + a.cos() * dx - a.sin() * dy, ROT_CENTER[1] + a.sin() * dx + a.cos() * dy];
+        let exact =
+            [ROT_CENTER[0] + a.cos() * dx - a.sin() * dy, ROT_CENTER[1] + a.sin() * dx + a.cos() * dy];
         let c = centroid(k);
         let err = (c[0] - exact[0]).hypot(c[1] - exact[1]);
         eprintln!("t = {t}: centroid {c:?}, exact {exact:?}, error {:.3} h", err / ROT_H);
@@ -495,14 +521,27 @@ fn command_line_overrides_case() {
     let base = translate(1).diagnostics();
     let (snes, ksp) = (base.col("snes_its"), base.col("ksp_its"));
     for i in 1..base.rows.len() {
-        assert!(ksp[i] <= snes[i], "step {i}: {} linear iterations for {} Newton iterations with LU blocks", ksp[i], snes[i]);
+        assert!(
+            ksp[i] <= snes[i],
+            "step {i}: {} linear iterations for {} Newton iterations with LU blocks",
+            ksp[i],
+            snes[i]
+        );
     }
-    let run = Run::new("override-n1", 1, &test_case("translate.yaml"), &["--set", "time.t_end=0.2", "-sub_pc_type", "jacobi"]);
+    let run = Run::new(
+        "override-n1",
+        1,
+        &test_case("translate.yaml"),
+        &["--set", "time.t_end=0.2", "-sub_pc_type", "jacobi"],
+    );
     run.assert_success();
     let d = run.diagnostics();
     check_diagnostics(&d, 0.2);
     let (snes, ksp) = (d.col("snes_its").iter().sum::<f64>(), d.col("ksp_its").iter().sum::<f64>());
-    assert!(ksp > 5.0 * snes, "-sub_pc_type jacobi did not take effect: {ksp} linear for {snes} Newton iterations");
+    assert!(
+        ksp > 5.0 * snes,
+        "-sub_pc_type jacobi did not take effect: {ksp} linear for {snes} Newton iterations"
+    );
     let s = run.summary();
     assert_eq!(s["complete"], true);
     assert_eq!(s["case"]["time"]["t_end"].as_f64(), Some(0.2));
@@ -556,7 +595,12 @@ fn shipped_translate_disc_runs() {
 /// two (which PETSc shortens to land on t_end; measured 0.025 each) of size dt.
 #[test]
 fn translation_fixed_step_2_ranks() {
-    let run = Run::new("fixed-step-n2", 2, &test_case("translate.yaml"), &["--set", "time.adaptive=false", "--set", "time.dt=0.03"]);
+    let run = Run::new(
+        "fixed-step-n2",
+        2,
+        &test_case("translate.yaml"),
+        &["--set", "time.adaptive=false", "--set", "time.dt=0.03"],
+    );
     run.assert_success();
     let d = run.diagnostics();
     check_diagnostics(&d, TR_T_END);
@@ -579,7 +623,10 @@ fn translation_fixed_step_2_ranks() {
 fn translation_without_fields() {
     let run = Run::new("no-fields-n1", 1, &test_case("translate.yaml"), &["--set", "output.fields=false"]);
     run.assert_success();
-    let mut files: Vec<String> = std::fs::read_dir(&run.out).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    let mut files: Vec<String> = std::fs::read_dir(&run.out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
     files.sort();
     assert_eq!(files, ["diagnostics.csv", "summary.json"]);
     let s = run.summary();

@@ -47,7 +47,13 @@ pub struct PointJacobian {
 
 impl PointJacobian {
     pub fn new(nc: usize) -> Self {
-        PointJacobian { nc, g0: vec![0.0; nc * nc], g1: vec![0.0; nc * nc * 2], g2: vec![0.0; nc * nc * 2], g3: vec![0.0; nc * nc * 4] }
+        PointJacobian {
+            nc,
+            g0: vec![0.0; nc * nc],
+            g1: vec![0.0; nc * nc * 2],
+            g2: vec![0.0; nc * nc * 2],
+            g3: vec![0.0; nc * nc * 4],
+        }
     }
     fn clear(&mut self) {
         for g in [&mut self.g0, &mut self.g1, &mut self.g2, &mut self.g3] {
@@ -210,14 +216,24 @@ pub(crate) mod testing {
     use crate::fem::{ElementKind, Geometry};
 
     /// Largest |K − K_fd| / max(1, |K|) over the element, with `ue_t = (ue − u_old) · shift`.
-    pub fn max_jacobian_error(kind: ElementKind, xe: &[[f64; 2]], terms: &[&dyn Pointwise], nc: usize, ue: &[f64], u_old: &[f64], shift: f64, t: f64) -> f64 {
+    pub fn max_jacobian_error(
+        kind: ElementKind,
+        xe: &[[f64; 2]],
+        terms: &[&dyn Pointwise],
+        nc: usize,
+        ue: &[f64],
+        u_old: &[f64],
+        shift: f64,
+        t: f64,
+    ) -> f64 {
         let geo = Geometry::new(kind, &kind.quadrature(), xe).unwrap();
         let ndof = kind.nodes() * nc;
         let mut ws = Workspace::new(nc);
         let rate = |u: &[f64]| u.iter().zip(u_old).map(|(a, b)| (a - b) * shift).collect::<Vec<_>>();
         let mut re = vec![0.0; ndof];
         let mut ke = vec![0.0; ndof * ndof];
-        element_residual_jacobian(&geo, terms, &mut ws, t, ue, &rate(ue), shift, &mut re, Some(&mut ke)).unwrap();
+        element_residual_jacobian(&geo, terms, &mut ws, t, ue, &rate(ue), shift, &mut re, Some(&mut ke))
+            .unwrap();
         let mut worst: f64 = 0.0;
         for col in 0..ndof {
             let h = 1e-6 * (1.0 + ue[col].abs());
@@ -225,8 +241,10 @@ pub(crate) mod testing {
             up[col] += h;
             um[col] -= h;
             let (mut rp, mut rm) = (vec![0.0; ndof], vec![0.0; ndof]);
-            element_residual_jacobian(&geo, terms, &mut ws, t, &up, &rate(&up), shift, &mut rp, None).unwrap();
-            element_residual_jacobian(&geo, terms, &mut ws, t, &um, &rate(&um), shift, &mut rm, None).unwrap();
+            element_residual_jacobian(&geo, terms, &mut ws, t, &up, &rate(&up), shift, &mut rp, None)
+                .unwrap();
+            element_residual_jacobian(&geo, terms, &mut ws, t, &um, &rate(&um), shift, &mut rm, None)
+                .unwrap();
             for row in 0..ndof {
                 let fd = (rp[row] - rm[row]) / (2.0 * h);
                 let k = ke[row * ndof + col];

@@ -93,7 +93,10 @@ impl ElementKind {
             if det.abs() < 1e-300 {
                 break;
             }
-            let dr = [(jac[1][1] * res[0] - jac[0][1] * res[1]) / det, (-jac[1][0] * res[0] + jac[0][0] * res[1]) / det];
+            let dr = [
+                (jac[1][1] * res[0] - jac[0][1] * res[1]) / det,
+                (-jac[1][0] * res[0] + jac[0][0] * res[1]) / det,
+            ];
             r = [r[0] - dr[0], r[1] - dr[1]];
             if dr[0].abs().max(dr[1].abs()) < 1e-13 {
                 converged = true;
@@ -113,10 +116,7 @@ impl ElementKind {
         match self {
             ElementKind::Quad4 => {
                 let g = 1.0 / 3f64.sqrt();
-                Quadrature {
-                    points: vec![[-g, -g], [g, -g], [g, g], [-g, g]],
-                    weights: vec![1.0; 4],
-                }
+                Quadrature { points: vec![[-g, -g], [g, -g], [g, g], [-g, g]], weights: vec![1.0; 4] }
             }
             ElementKind::Tri3 => Quadrature {
                 points: vec![[1.0 / 6.0, 1.0 / 6.0], [2.0 / 3.0, 1.0 / 6.0], [1.0 / 6.0, 2.0 / 3.0]],
@@ -282,7 +282,8 @@ mod tests {
             // Gauss 2×2 on the reference square integrates ξ²η² exactly (= 4/9)
             if kind == ElementKind::Quad4 {
                 let q = kind.quadrature();
-                let s: f64 = q.points.iter().zip(&q.weights).map(|(p, w)| w * p[0].powi(2) * p[1].powi(2)).sum();
+                let s: f64 =
+                    q.points.iter().zip(&q.weights).map(|(p, w)| w * p[0].powi(2) * p[1].powi(2)).sum();
                 assert!((s - 4.0 / 9.0).abs() < 1e-15);
             }
         }
@@ -306,12 +307,17 @@ mod tests {
         // a skewed quad and a triangle: map known reference points forward, then back
         let quad = [[0.0, 0.0], [2.0, 0.2], [2.3, 1.5], [-0.2, 1.1]];
         let tri = [[0.1, 0.0], [1.0, 0.3], [0.2, 0.9]];
-        for (kind, y, r0) in [(ElementKind::Quad4, &quad[..], [0.3, -0.6]), (ElementKind::Tri3, &tri[..], [0.2, 0.5])] {
+        for (kind, y, r0) in
+            [(ElementKind::Quad4, &quad[..], [0.3, -0.6]), (ElementKind::Tri3, &tri[..], [0.2, 0.5])]
+        {
             let (mut n, mut dn) = ([0.0; 4], [[0.0; 2]; 4]);
             kind.shape(r0, &mut n, &mut dn);
             let x = (0..kind.nodes()).fold([0.0, 0.0], |x, a| [x[0] + n[a] * y[a][0], x[1] + n[a] * y[a][1]]);
             let r = kind.invert(y, x).expect("inside");
-            assert!((r[0] - r0[0]).abs() < 1e-12 && (r[1] - r0[1]).abs() < 1e-12, "{kind:?}: {r:?} vs {r0:?}");
+            assert!(
+                (r[0] - r0[0]).abs() < 1e-12 && (r[1] - r0[1]).abs() < 1e-12,
+                "{kind:?}: {r:?} vs {r0:?}"
+            );
             assert_eq!(kind.invert(y, [5.0, 5.0]), None, "{kind:?}: far outside");
         }
         // inside the bounding box but outside the triangle

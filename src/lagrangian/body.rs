@@ -35,18 +35,29 @@ pub fn mesh_body(case: &Case, kind: ElementKind) -> Result<(Mesh, BodyInfo), Err
             let lo = [lower[0].max(dl[0]), lower[1].max(dl[1])];
             let hi = [upper[0].min(du[0]), upper[1].min(du[1])];
             if !(hi[0] > lo[0] && hi[1] > lo[1]) {
-                return Err(Error::Input("bodies[0].rectangle: no part of it lies inside the domain; nothing to mesh".into()));
+                return Err(Error::Input(
+                    "bodies[0].rectangle: no part of it lies inside the domain; nothing to mesh".into(),
+                ));
             }
             let cells = [0, 1].map(|k| (((hi[k] - lo[k]) / h[k]).round() as usize).max(1));
             let mut mesh = Mesh::boxed(kind, cells, lo, hi, 0)?;
             // clamp only where the body reaches a wall (Mesh::boxed marks its own whole boundary)
             let tol = 1e-9 * (du[0] - dl[0]).max(du[1] - dl[1]);
-            mesh.on_boundary = mesh.coords.iter().map(|x| (0..2).any(|k| (x[k] - dl[k]).abs() < tol || (x[k] - du[k]).abs() < tol)).collect();
-            let walls: Vec<&str> = [(lo[0] <= dl[0], "x_min"), (hi[0] >= du[0], "x_max"), (lo[1] <= dl[1], "y_min"), (hi[1] >= du[1], "y_max")]
+            mesh.on_boundary = mesh
+                .coords
                 .iter()
-                .filter(|w| w.0)
-                .map(|w| w.1)
+                .map(|x| (0..2).any(|k| (x[k] - dl[k]).abs() < tol || (x[k] - du[k]).abs() < tol))
                 .collect();
+            let walls: Vec<&str> = [
+                (lo[0] <= dl[0], "x_min"),
+                (hi[0] >= du[0], "x_max"),
+                (lo[1] <= dl[1], "y_min"),
+                (hi[1] >= du[1], "y_max"),
+            ]
+            .iter()
+            .filter(|w| w.0)
+            .map(|w| w.1)
+            .collect();
             let description = format!(
                 "rectangle [{}, {}] x [{}, {}] m, {} x {} cells, clamped at walls: {}",
                 lo[0],
@@ -68,15 +79,24 @@ pub fn mesh_body(case: &Case, kind: ElementKind) -> Result<(Mesh, BodyInfo), Err
                 )));
             }
             if kind != ElementKind::Quad4 {
-                return Err(Error::Input("mesh.element: tri is not available for a disc with solver.method: lagrangian; use quad".into()));
+                return Err(Error::Input(
+                    "mesh.element: tri is not available for a disc with solver.method: lagrangian; use quad"
+                        .into(),
+                ));
             }
             let (n, m) = o_grid_counts(radius, hmin);
             let comm = petsc::comm_world();
             let world = SimpleCommunicator::world();
-            let (cells, coords) = if world.rank() == 0 { o_grid(center, radius, n, m) } else { (vec![], vec![]) };
+            let (cells, coords) =
+                if world.rank() == 0 { o_grid(center, radius, n, m) } else { (vec![], vec![]) };
             let dm = Dm::plex_from_cells(comm, 4, &cells, &coords)?.distribute()?;
             dm.set_name("mesh")?;
-            let mut mesh = Mesh::from_dm(dm, kind, [center[0] - radius, center[1] - radius], [center[0] + radius, center[1] + radius])?;
+            let mut mesh = Mesh::from_dm(
+                dm,
+                kind,
+                [center[0] - radius, center[1] - radius],
+                [center[0] + radius, center[1] + radius],
+            )?;
             // a free body: nothing is clamped
             mesh.on_boundary = vec![false; mesh.coords.len()];
             let description = format!("disc centre ({}, {}) radius {radius} m, O-grid of {} cells ({n} x {n} core, {m} rings of {})", center[0], center[1], n * n + 4 * n * m, 4 * n);
@@ -172,7 +192,11 @@ pub fn locate_local(mesh: &Mesh, target: [f64; 2]) -> Option<Probe> {
 /// Locates every point on every rank; returns this rank's probes and, per point, how many ranks
 /// hold it (a point on a partition edge is held by several: their values are averaged). Errors
 /// when a point is on no rank (outside the meshed part of the body).
-pub fn locate_all(world: &SimpleCommunicator, mesh: &Mesh, points: &[(String, [f64; 2])]) -> Result<(Vec<Option<Probe>>, Vec<f64>), Error> {
+pub fn locate_all(
+    world: &SimpleCommunicator,
+    mesh: &Mesh,
+    points: &[(String, [f64; 2])],
+) -> Result<(Vec<Option<Probe>>, Vec<f64>), Error> {
     let probes: Vec<Option<Probe>> = points.iter().map(|p| locate_local(mesh, p.1)).collect();
     let mine: Vec<f64> = probes.iter().map(|p| p.is_some() as i32 as f64).collect();
     let mut count = vec![0.0; mine.len()];

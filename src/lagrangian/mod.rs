@@ -110,13 +110,17 @@ pub fn run(world: &SimpleCommunicator, case: &Case, progress: bool) -> Result<Ru
     // physics: the same constants as the Eulerian scene (src/scene.rs)
     let nm = NeoHookean::new(material.shear, material.bulk);
     let hv = crate::scene::heaviside(case);
-    let drives: Vec<LagrangianDrive> = crate::scene::drives(case, material.density, hv).into_iter().map(LagrangianDrive).collect();
+    let drives: Vec<LagrangianDrive> =
+        crate::scene::drives(case, material.density, hv).into_iter().map(LagrangianDrive).collect();
     let reduced = case.solver.volumetric == case::Volumetric::Reduced;
     let mut terms = vec![Term::Full(Box::new(Kinematic)), Term::Full(Box::new(Inertia(material.density)))];
     let mut effects = vec![
         "total-Lagrangian reference solver".to_string(),
         format!("body: {}", info.description),
-        format!("neo-Hookean solid (G = {:e} Pa, kappa = {:e} Pa), first Piola-Kirchhoff stress", material.shear, material.bulk),
+        format!(
+            "neo-Hookean solid (G = {:e} Pa, kappa = {:e} Pa), first Piola-Kirchhoff stress",
+            material.shear, material.bulk
+        ),
         "inertia".into(),
     ];
     if reduced {
@@ -156,7 +160,10 @@ pub fn run(world: &SimpleCommunicator, case: &Case, progress: bool) -> Result<Ru
     let out_dir = case.output.dir.clone();
     let dir = if rank == 0 { prepare_dir(&out_dir) } else { Ok(()) };
     if !all_ok(world, dir.is_ok()) {
-        return Err(Error::Input(dir.err().unwrap_or_else(|| format!("output.dir: {} cannot be created or written", out_dir.display()))));
+        return Err(Error::Input(
+            dir.err()
+                .unwrap_or_else(|| format!("output.dir: {} cannot be created or written", out_dir.display())),
+        ));
     }
     let writer = if case.output.fields {
         let fields = vec![OutField { name: "u", components: 2 }, OutField { name: "v", components: 2 }];
@@ -165,7 +172,10 @@ pub fn run(world: &SimpleCommunicator, case: &Case, progress: bool) -> Result<Ru
         None
     };
     let csv = if rank == 0 {
-        Some(std::fs::File::create(out_dir.join("diagnostics.csv")).map_err(|e| Error::Io(format!("diagnostics.csv: {e}")))?)
+        Some(
+            std::fs::File::create(out_dir.join("diagnostics.csv"))
+                .map_err(|e| Error::Io(format!("diagnostics.csv: {e}")))?,
+        )
     } else {
         None
     };
@@ -244,7 +254,9 @@ pub fn run(world: &SimpleCommunicator, case: &Case, progress: bool) -> Result<Ru
     let (newton, linear) = ts::iteration_counts(stepper.raw())?;
     let d = stepper.problem();
     let (complete, reason) = match &solved {
-        Ok(o) if o.converged && (o.time - case.time.t_end).abs() <= 1e-9 * case.time.t_end => (true, o.reason.clone()),
+        Ok(o) if o.converged && (o.time - case.time.t_end).abs() <= 1e-9 * case.time.t_end => {
+            (true, o.reason.clone())
+        }
         Ok(o) => (false, format!("TS stopped at t = {:.6e} ({}){}", o.time, o.reason, d.failure_detail())),
         Err(e) => (false, format!("{e}{}", d.failure_detail())),
     };
@@ -262,7 +274,8 @@ pub fn run(world: &SimpleCommunicator, case: &Case, progress: bool) -> Result<Ru
     summary["newton_iterations"] = newton.into();
     summary["linear_iterations"] = linear.into();
     summary["t_final"] = json_number(outcome.time);
-    summary["output_times"] = d.writer.as_ref().map(|w| w.times().iter().map(|t| json_number(*t)).collect::<Vec<_>>()).into();
+    summary["output_times"] =
+        d.writer.as_ref().map(|w| w.times().iter().map(|t| json_number(*t)).collect::<Vec<_>>()).into();
     summary["initial"] = d.first.as_ref().map(Row::to_json).into();
     summary["final"] = d.last.as_ref().map(Row::to_json).into();
     summary["timings"] = serde_json::json!({
@@ -345,7 +358,8 @@ impl Driver {
             jmax = jmax.max(j);
             jdev = jdev.max((j - 1.0).abs());
         };
-        let grad_f = |gq: &[[f64; 2]]| Matrix2::new(1.0 + gq[U][0], gq[U][1], gq[U + 1][0], 1.0 + gq[U + 1][1]);
+        let grad_f =
+            |gq: &[[f64; 2]]| Matrix2::new(1.0 + gq[U][0], gq[U][1], gq[U + 1][0], 1.0 + gq[U + 1][1]);
         let mut jfull = Vec::new();
         self.asm.for_each_point(a, |x, uq, gq, jxw| {
             let v = [uq[V], uq[V + 1]];
@@ -353,7 +367,11 @@ impl Driver {
             ke += 0.5 * m.density * (v[0] * v[0] + v[1] * v[1]) * jxw;
             match inverse(&grad_f(gq)) {
                 Some((g, j)) => {
-                    let w = if m.reduced { m.material.strain_energy_deviatoric(&g) } else { m.material.strain_energy(&g) };
+                    let w = if m.reduced {
+                        m.material.strain_energy_deviatoric(&g)
+                    } else {
+                        m.material.strain_energy(&g)
+                    };
                     ee += w.unwrap_or(0.0) * jxw;
                     if !m.reduced {
                         jfull.push(j);
@@ -412,7 +430,11 @@ impl Driver {
         if !mine.is_empty() {
             self.world.all_reduce_into(&mine[..], &mut sum[..], SystemOperation::sum());
         }
-        self.points.iter().enumerate().map(|(i, p)| [p.1[0] + sum[2 * i] / self.holders[i], p.1[1] + sum[2 * i + 1] / self.holders[i]]).collect()
+        self.points
+            .iter()
+            .enumerate()
+            .map(|(i, p)| [p.1[0] + sum[2 * i] / self.holders[i], p.1[1] + sum[2 * i + 1] / self.holders[i]])
+            .collect()
     }
 
     fn write_fields(&mut self, step: usize, t: f64, u: VecRef) -> petsc::Result<()> {
@@ -441,7 +463,13 @@ impl Driver {
                 // J = det F at the cell centre; 0 where inverted (never NaN in the output)
                 let mut xe = [[0.0; 2]; 4];
                 asm.mesh.cell_coords(c, &mut xe[..nn]);
-                let Some(geo) = crate::fem::Geometry::new(kind, &crate::fem::Quadrature { points: vec![center], weights: vec![1.0] }, &xe[..nn]) else { return };
+                let Some(geo) = crate::fem::Geometry::new(
+                    kind,
+                    &crate::fem::Quadrature { points: vec![center], weights: vec![1.0] },
+                    &xe[..nn],
+                ) else {
+                    return;
+                };
                 let mut f = Matrix2::<f64>::identity();
                 for (k, &vtx) in asm.mesh.cell(c).iter().enumerate() {
                     let o = asm.disc.vertex_offset[vtx];
@@ -455,7 +483,10 @@ impl Driver {
             },
         )?;
         if self.world.rank() == 0 {
-            w.write_xdmf().map_err(|e| petsc::PetscError { code: ffi::PETSC_ERR_FILE_WRITE as i32, message: format!("fields.xmf: {e}") })?;
+            w.write_xdmf().map_err(|e| petsc::PetscError {
+                code: ffi::PETSC_ERR_FILE_WRITE as i32,
+                message: format!("fields.xmf: {e}"),
+            })?;
         }
         Ok(())
     }
@@ -466,7 +497,15 @@ impl Implicit for Driver {
         self.asm.residual(t, u, u_t, f)
     }
 
-    fn ijacobian(&mut self, t: f64, u: VecRef, u_t: VecRef, shift: f64, a: MatRef, p: MatRef) -> Result<(), CallbackError> {
+    fn ijacobian(
+        &mut self,
+        t: f64,
+        u: VecRef,
+        u_t: VecRef,
+        shift: f64,
+        a: MatRef,
+        p: MatRef,
+    ) -> Result<(), CallbackError> {
         self.asm.jacobian(t, u, u_t, shift, a, p)
     }
 
@@ -516,14 +555,20 @@ impl Implicit for Driver {
         }
         self.prev_power = Some(power);
         row.push("external_work", self.work);
-        row.push("total_energy", reduced.get("kinetic_energy").unwrap_or(0.0) + reduced.get("elastic_energy").unwrap_or(0.0));
+        row.push(
+            "total_energy",
+            reduced.get("kinetic_energy").unwrap_or(0.0) + reduced.get("elastic_energy").unwrap_or(0.0),
+        );
         for (p, x) in self.points.iter().zip(&positions) {
             row.push(format!("{}_x", p.0), x[0]);
             row.push(format!("{}_y", p.0), x[1]);
         }
         row.push("wall_s", wall);
-        let progress = self.progress.then_some(("J", newton - self.prev_its.0, linear - self.prev_its.1, self.t_end));
-        if let Err(e) = crate::diagnostics::record_step(self.csv.as_mut(), self.first.is_none(), &row, progress) {
+        let progress =
+            self.progress.then_some(("J", newton - self.prev_its.0, linear - self.prev_its.1, self.t_end));
+        if let Err(e) =
+            crate::diagnostics::record_step(self.csv.as_mut(), self.first.is_none(), &row, progress)
+        {
             self.failure = Some(e.clone());
             return Err(CallbackError::Fatal(e));
         }

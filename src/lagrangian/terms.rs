@@ -203,7 +203,16 @@ mod tests {
     }
 
     fn drive() -> Drive {
-        Drive { heaviside: Heaviside::default(), lower: [0.2, 0.1], upper: [0.9, 0.8], velocity: [0.3, -0.1], beta: 20.0, width: 0.2, release: Some(0.05), ramp: 0.1 }
+        Drive {
+            heaviside: Heaviside::default(),
+            lower: [0.2, 0.1],
+            upper: [0.9, 0.8],
+            velocity: [0.3, -0.1],
+            beta: 20.0,
+            width: 0.2,
+            release: Some(0.05),
+            ramp: 0.1,
+        }
     }
 
     /// Element Jacobians of every term against central differences of the element residual.
@@ -226,7 +235,16 @@ mod tests {
             let all: Vec<&dyn Pointwise> = terms.iter().map(|(_, t)| t.as_ref()).collect();
             for (name, t) in terms.iter().map(|(n, t)| (*n, vec![t.as_ref()])).chain([("all", all)]) {
                 for seed in [3, 17, 29] {
-                    let err = max_jacobian_error(kind, &xe, &t, COUNT, &state(&xe, seed), &state(&xe, seed + 100), 150.0, 0.1);
+                    let err = max_jacobian_error(
+                        kind,
+                        &xe,
+                        &t,
+                        COUNT,
+                        &state(&xe, seed),
+                        &state(&xe, seed + 100),
+                        150.0,
+                        0.1,
+                    );
                     // the threshold of the Eulerian terms' check (src/solid.rs)
                     assert!(err < 1e-7, "{name} on {kind:?}, seed {seed}: Jacobian error {err}");
                 }
@@ -239,7 +257,8 @@ mod tests {
         let m = NeoHookean::new(1.0, 100.0);
         let t = PiolaStress { material: m, part: Part::Full };
         let xe = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]];
-        let geo = crate::fem::Geometry::new(ElementKind::Quad4, &ElementKind::Quad4.quadrature(), &xe).unwrap();
+        let geo =
+            crate::fem::Geometry::new(ElementKind::Quad4, &ElementKind::Quad4.quadrature(), &xe).unwrap();
         let mut ws = crate::fem::assemble::Workspace::new(COUNT);
         let u = vec![0.0; 4 * COUNT];
         let mut re = vec![0.0; 4 * COUNT];
@@ -250,7 +269,8 @@ mod tests {
         for (a, x) in xe.iter().enumerate() {
             bad[a * COUNT + U] = -2.0 * x[0];
         }
-        let r = crate::fem::element_residual_jacobian(&geo, &[&t], &mut ws, 0.0, &bad, &u, 0.0, &mut re, None);
+        let r =
+            crate::fem::element_residual_jacobian(&geo, &[&t], &mut ws, 0.0, &bad, &u, 0.0, &mut re, None);
         assert!(r.unwrap_err().message.contains("inverted"));
         // with H = 1 and ξ = X the drive force is the Eulerian drive's
         let d = drive();

@@ -188,7 +188,13 @@ pub struct FieldError {
 /// The errors of every field of the local state `a` (ghosted, with its boundary values) at `t`,
 /// integrated with 4×4 Gauss points per cell and summed over the ranks (each cell belongs to
 /// exactly one rank). Collective.
-pub fn errors(world: &SimpleCommunicator, asm: &Assembler, a: &[f64], t: f64, m: &Manufactured) -> Vec<FieldError> {
+pub fn errors(
+    world: &SimpleCommunicator,
+    asm: &Assembler,
+    a: &[f64],
+    t: f64,
+    m: &Manufactured,
+) -> Vec<FieldError> {
     let fields = m.fields();
     let nc = asm.disc.per_node();
     let kind = asm.mesh.kind;
@@ -246,7 +252,8 @@ pub fn errors(world: &SimpleCommunicator, asm: &Assembler, a: &[f64], t: f64, m:
 pub fn errors_json(m: &Manufactured, t: f64, errs: &[FieldError]) -> serde_json::Value {
     let mut o = serde_json::json!({ "solution": m.name(), "t": t });
     for e in errs {
-        o[e.name] = serde_json::json!({ "l2": e.l2, "h1": e.h1, "exact_l2": e.exact_l2, "exact_h1": e.exact_h1 });
+        o[e.name] =
+            serde_json::json!({ "l2": e.l2, "h1": e.h1, "exact_l2": e.exact_l2, "exact_h1": e.exact_h1 });
     }
     o
 }
@@ -298,7 +305,8 @@ mod tests {
             }
         }
         // scale: the size of the terms that cancel (the source, and the fluxes)
-        let scale = m.source(x, t).iter().map(|v| v.abs()).fold(0.0, f64::max) + f1.iter().flatten().map(|v| v.abs()).fold(0.0, f64::max);
+        let scale = m.source(x, t).iter().map(|v| v.abs()).fold(0.0, f64::max)
+            + f1.iter().flatten().map(|v| v.abs()).fold(0.0, f64::max);
         (r, scale)
     }
 
@@ -318,9 +326,15 @@ mod tests {
                 for (x, t) in [([0.3, 0.1], 0.2), ([1.1, 0.7], 0.9), ([0.7, -0.1], 0.0)] {
                     let (r, scale) = strong_residual(&scene, &m, x, t, nc);
                     let worst = r.iter().map(|v| v.abs()).fold(0.0, f64::max);
-                    eprintln!("{solution} {extra:?} at {x:?}, t = {t}: |residual| / scale = {:.1e}", worst / scale);
+                    eprintln!(
+                        "{solution} {extra:?} at {x:?}, t = {t}: |residual| / scale = {:.1e}",
+                        worst / scale
+                    );
                     // measured ≤ 4e-10 relative (the central differences of f1)
-                    assert!(worst < 1e-7 * scale, "{solution} {extra:?} at {x:?}, t = {t}: residual {r:?} (scale {scale})");
+                    assert!(
+                        worst < 1e-7 * scale,
+                        "{solution} {extra:?} at {x:?}, t = {t}: residual {r:?} (scale {scale})"
+                    );
                     assert!(scale > 1e-2, "{solution}: nothing was checked");
                 }
             }
@@ -377,7 +391,12 @@ mod tests {
         for n in [2, 3, 4] {
             let q = gauss_square(n);
             let deg = 2 * n - 1;
-            let s: f64 = q.points.iter().zip(&q.weights).map(|(p, w)| w * p[0].powi(deg as i32 - 1) * p[1].powi(2)).sum();
+            let s: f64 = q
+                .points
+                .iter()
+                .zip(&q.weights)
+                .map(|(p, w)| w * p[0].powi(deg as i32 - 1) * p[1].powi(2))
+                .sum();
             // ∫∫ x^(deg−1) y² over [−1, 1]² = 2/deg · 2/3 (deg − 1 even)
             assert!((s - 2.0 / deg as f64 * 2.0 / 3.0).abs() < 1e-14, "n = {n}");
         }

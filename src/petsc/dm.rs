@@ -43,14 +43,25 @@ impl Closure<'_> {
 impl Drop for Closure<'_> {
     fn drop(&mut self) {
         unsafe {
-            ffi::DMPlexRestoreTransitiveClosure(self.dm.as_raw(), self.point, ffi::PETSC_TRUE, &mut self.n, &mut self.pts);
+            ffi::DMPlexRestoreTransitiveClosure(
+                self.dm.as_raw(),
+                self.point,
+                ffi::PETSC_TRUE,
+                &mut self.n,
+                &mut self.pts,
+            );
         }
     }
 }
 
 impl Dm {
     /// `DMPlexCreateBoxMesh` of quadrilaterals (serial on rank 0 until distributed).
-    pub fn plex_box_quads(comm: ffi::MPI_Comm, cells: [i32; 2], lower: [f64; 2], upper: [f64; 2]) -> Result<Dm> {
+    pub fn plex_box_quads(
+        comm: ffi::MPI_Comm,
+        cells: [i32; 2],
+        lower: [f64; 2],
+        upper: [f64; 2],
+    ) -> Result<Dm> {
         let mut dm = ptr::null_mut();
         unsafe {
             check(ffi::DMPlexCreateBoxMesh(
@@ -110,7 +121,11 @@ impl Dm {
     pub fn refine(&self) -> Result<Dm> {
         let mut fine = ptr::null_mut();
         unsafe {
-            check(ffi::DMRefine(self.as_raw(), super::comm_of(self.as_raw() as ffi::PetscObject)?, &mut fine))?;
+            check(ffi::DMRefine(
+                self.as_raw(),
+                super::comm_of(self.as_raw() as ffi::PetscObject)?,
+                &mut fine,
+            ))?;
             Ok(Dm::from_raw(fine))
         }
     }
@@ -146,7 +161,9 @@ impl Dm {
     pub fn closure(&self, p: i32) -> Result<Closure<'_>> {
         let mut n = 0;
         let mut pts = ptr::null_mut();
-        unsafe { check(ffi::DMPlexGetTransitiveClosure(self.as_raw(), p, ffi::PETSC_TRUE, &mut n, &mut pts))? };
+        unsafe {
+            check(ffi::DMPlexGetTransitiveClosure(self.as_raw(), p, ffi::PETSC_TRUE, &mut n, &mut pts))?
+        };
         Ok(Closure { dm: self, point: p, n, pts })
     }
 
@@ -239,7 +256,13 @@ impl IndexSet {
     pub fn general(comm: ffi::MPI_Comm, idx: &[i32]) -> Result<IndexSet> {
         let mut is = ptr::null_mut();
         unsafe {
-            check(ffi::ISCreateGeneral(comm, idx.len() as i32, idx.as_ptr(), ffi::PETSC_COPY_VALUES, &mut is))?;
+            check(ffi::ISCreateGeneral(
+                comm,
+                idx.len() as i32,
+                idx.as_ptr(),
+                ffi::PETSC_COPY_VALUES,
+                &mut is,
+            ))?;
             Ok(IndexSet::from_raw(is))
         }
     }

@@ -16,8 +16,11 @@ impl Runtime {
     pub fn init(petsc_args: &[String]) -> std::result::Result<Self, String> {
         let universe = mpi::initialize().ok_or("MPI was already initialised")?;
         // PETSc keeps argc/argv for the whole run: give it leaked copies.
-        let argv: Vec<*mut c_char> =
-            petsc_args.iter().map(|a| cstr(a).into_raw()).chain(std::iter::once(std::ptr::null_mut())).collect();
+        let argv: Vec<*mut c_char> = petsc_args
+            .iter()
+            .map(|a| cstr(a).into_raw())
+            .chain(std::iter::once(std::ptr::null_mut()))
+            .collect();
         let argv: &'static mut [*mut c_char] = Box::leak(argv.into_boxed_slice());
         let argc: &'static mut c_int = Box::leak(Box::new(petsc_args.len() as c_int));
         let mut argv_ptr: *mut *mut c_char = argv.as_mut_ptr();
@@ -25,7 +28,8 @@ impl Runtime {
         let ierr = unsafe { ffi::PetscInitialize(argc, &mut argv_ptr, std::ptr::null(), std::ptr::null()) };
         check(ierr).map_err(|e| format!("PetscInitialize failed: {e}"))?;
         // SAFETY: the return handler only returns the code; messages stay retrievable.
-        let ierr = unsafe { ffi::PetscPushErrorHandler(Some(ffi::PetscReturnErrorHandler), std::ptr::null_mut()) };
+        let ierr =
+            unsafe { ffi::PetscPushErrorHandler(Some(ffi::PetscReturnErrorHandler), std::ptr::null_mut()) };
         check(ierr).map_err(|e| e.to_string())?;
         Ok(Runtime { petsc_initialized: true, universe })
     }
@@ -91,7 +95,8 @@ pub fn options_value(name: &str) -> Result<Option<String>> {
 /// Options in PETSc's database that no object has queried yet: `(name without '-', value)`.
 pub fn options_unused() -> Result<Vec<(String, Option<String>)>> {
     let mut n: ffi::PetscInt = 0;
-    let (mut names, mut values): (*mut *mut c_char, *mut *mut c_char) = (std::ptr::null_mut(), std::ptr::null_mut());
+    let (mut names, mut values): (*mut *mut c_char, *mut *mut c_char) =
+        (std::ptr::null_mut(), std::ptr::null_mut());
     let mut out = Vec::new();
     // SAFETY: PETSc allocates both arrays of `n` strings; they are read, then given back.
     unsafe {

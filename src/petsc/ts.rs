@@ -25,12 +25,32 @@ impl From<super::PetscError> for CallbackError {
 
 /// `F(t, U, U_t) = 0` with its Jacobian `∂F/∂U + shift ∂F/∂U_t`.
 pub trait Implicit {
-    fn ifunction(&mut self, t: f64, u: VecRef, u_t: VecRef, f: VecRef) -> std::result::Result<(), CallbackError>;
-    fn ijacobian(&mut self, t: f64, u: VecRef, u_t: VecRef, shift: f64, a: MatRef, p: MatRef) -> std::result::Result<(), CallbackError>;
+    fn ifunction(
+        &mut self,
+        t: f64,
+        u: VecRef,
+        u_t: VecRef,
+        f: VecRef,
+    ) -> std::result::Result<(), CallbackError>;
+    fn ijacobian(
+        &mut self,
+        t: f64,
+        u: VecRef,
+        u_t: VecRef,
+        shift: f64,
+        a: MatRef,
+        p: MatRef,
+    ) -> std::result::Result<(), CallbackError>;
     /// The step from `t` was cut below `dt_min` after failed attempts: the solve stops here.
     fn below_dt_min(&mut self, _t: f64, _dt: f64, _dt_min: f64) {}
     /// After each accepted step (and once at the start with `step = 0`).
-    fn monitor(&mut self, ts: ffi::TS, step: i32, t: f64, u: VecRef) -> std::result::Result<(), CallbackError>;
+    fn monitor(
+        &mut self,
+        ts: ffi::TS,
+        step: i32,
+        t: f64,
+        u: VecRef,
+    ) -> std::result::Result<(), CallbackError>;
 }
 
 /// A configured TS together with the Rust problem it calls back into.
@@ -40,7 +60,12 @@ pub struct Stepper<P: Implicit> {
     ctx: Box<RefCell<P>>,
 }
 
-fn guard<P: Implicit>(ctx: *mut std::ffi::c_void, ts: ffi::TS, jac: bool, f: impl FnOnce(&mut P) -> std::result::Result<(), CallbackError>) -> ffi::PetscErrorCode {
+fn guard<P: Implicit>(
+    ctx: *mut std::ffi::c_void,
+    ts: ffi::TS,
+    jac: bool,
+    f: impl FnOnce(&mut P) -> std::result::Result<(), CallbackError>,
+) -> ffi::PetscErrorCode {
     let cell = unsafe { &*(ctx as *const RefCell<P>) };
     let out = catch_unwind(AssertUnwindSafe(|| match cell.try_borrow_mut() {
         Ok(mut p) => f(&mut p),
@@ -91,7 +116,14 @@ fn below_floor(ts: ffi::TS) -> Result<Option<(f64, f64, f64)>> {
     Ok((dt < dt_min * (1.0 - 1e-12) && !last).then_some((t, dt, dt_min)))
 }
 
-unsafe extern "C" fn ifunction_tramp<P: Implicit>(ts: ffi::TS, t: f64, u: ffi::Vec, u_t: ffi::Vec, f: ffi::Vec, ctx: *mut std::ffi::c_void) -> ffi::PetscErrorCode {
+unsafe extern "C" fn ifunction_tramp<P: Implicit>(
+    ts: ffi::TS,
+    t: f64,
+    u: ffi::Vec,
+    u_t: ffi::Vec,
+    f: ffi::Vec,
+    ctx: *mut std::ffi::c_void,
+) -> ffi::PetscErrorCode {
     guard::<P>(ctx, ts, false, |p| {
         if let Some((t0, dt, dt_min)) = below_floor(ts)? {
             // The same on every rank (TS state is collective): stop, and fail this solve fast.
@@ -116,7 +148,13 @@ unsafe extern "C" fn ijacobian_tramp<P: Implicit>(
     guard::<P>(ctx, ts, true, |p| p.ijacobian(t, VecRef(u), VecRef(u_t), shift, MatRef(a), MatRef(pm)))
 }
 
-unsafe extern "C" fn monitor_tramp<P: Implicit>(ts: ffi::TS, step: i32, t: f64, u: ffi::Vec, ctx: *mut std::ffi::c_void) -> ffi::PetscErrorCode {
+unsafe extern "C" fn monitor_tramp<P: Implicit>(
+    ts: ffi::TS,
+    step: i32,
+    t: f64,
+    u: ffi::Vec,
+    ctx: *mut std::ffi::c_void,
+) -> ffi::PetscErrorCode {
     guard::<P>(ctx, ts, false, |p| p.monitor(ts, step, t, VecRef(u)))
 }
 

@@ -82,7 +82,13 @@ mod tests {
     use super::*;
 
     fn box_walls() -> WallRepulsion {
-        WallRepulsion { lower: [0.0, -1.0], upper: [2.0, 1.0], distance: 0.1, stiffness: 1e4, walls: Wall::ALL.to_vec() }
+        WallRepulsion {
+            lower: [0.0, -1.0],
+            upper: [2.0, 1.0],
+            distance: 0.1,
+            stiffness: 1e4,
+            walls: Wall::ALL.to_vec(),
+        }
     }
 
     #[test]

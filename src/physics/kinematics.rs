@@ -58,12 +58,7 @@ pub fn kinematics(grad_xi: &Matrix2<f64>) -> Result<Kinematics, DomainError> {
     if !j.is_finite() || f.iter().any(|v| !v.is_finite()) {
         return Err(err);
     }
-    Ok(Kinematics {
-        grad_xi: *grad_xi,
-        f,
-        det_grad_xi: det,
-        j,
-    })
+    Ok(Kinematics { grad_xi: *grad_xi, f, det_grad_xi: det, j })
 }
 
 /// Cofactor matrix `cof A = det(A) A⁻ᵀ`, i.e. `∂ det A / ∂A` (defined for any `A`).
@@ -130,10 +125,7 @@ pub(crate) mod test_util {
 
     impl Lcg {
         pub fn next(&mut self) -> f64 {
-            self.0 = self
-                .0
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
+            self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
             ((self.0 >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
         }
 
@@ -200,8 +192,8 @@ mod tests {
     fn domain_errors() {
         let bad = [
             Matrix2::zeros(),
-            Matrix2::new(1.0, 0.0, 0.0, -1.0), // reflection, det < 0
-            Matrix2::new(1.0, 2.0, 0.5, 1.0),  // det = 0
+            Matrix2::new(1.0, 0.0, 0.0, -1.0),     // reflection, det < 0
+            Matrix2::new(1.0, 2.0, 0.5, 1.0),      // det = 0
             Matrix2::new(f64::NAN, 0.0, 0.0, 1.0), // NaN
             Matrix2::new(f64::INFINITY, 0.0, 0.0, 1.0),
             Matrix2::new(1e-300, 0.0, 0.0, 1e-300), // det underflows to 0

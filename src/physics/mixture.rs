@@ -25,22 +25,12 @@ pub struct WithDerivs {
 /// with `∂/∂φ = H' ρ_s det ∇ξ` and `∂/∂∇ξ = H ρ_s cof ∇ξ`.
 pub fn solid_mass_density(h: f64, dh: f64, rho_s: f64, grad_xi: &Matrix2<f64>) -> WithDerivs {
     let det = grad_xi.determinant();
-    WithDerivs {
-        value: h * rho_s * det,
-        d_phi: dh * rho_s * det,
-        d_grad_xi: cofactor(grad_xi) * (h * rho_s),
-    }
+    WithDerivs { value: h * rho_s * det, d_phi: dh * rho_s * det, d_grad_xi: cofactor(grad_xi) * (h * rho_s) }
 }
 
 /// Mixture density `ρ = H ρ_s / J + (1 − H) ρ_b` (§4.1), with
 /// `∂ρ/∂φ = H' (ρ_s / J − ρ_b)` and `∂ρ/∂∇ξ = H ρ_s cof ∇ξ` (through `1/J` only).
-pub fn mixture_density(
-    h: f64,
-    dh: f64,
-    rho_s: f64,
-    rho_b: f64,
-    grad_xi: &Matrix2<f64>,
-) -> WithDerivs {
+pub fn mixture_density(h: f64, dh: f64, rho_s: f64, rho_b: f64, grad_xi: &Matrix2<f64>) -> WithDerivs {
     let solid = solid_mass_density(h, dh, rho_s, grad_xi);
     WithDerivs {
         value: solid.value + (1.0 - h) * rho_b,
@@ -68,12 +58,7 @@ pub fn viscous_stress_tangent(mu_b: f64) -> Tangent {
 /// Mixture stress `σ = H σ_s + (1 − H) μ_b (∇v + ∇vᵀ)` (§4.1).
 ///
 /// Where the solver skips the solid (`H ≤ H_tol`, §4.3) it passes `σ_s = 0`.
-pub fn mixture_stress(
-    h: f64,
-    sigma_s: &Matrix2<f64>,
-    mu_b: f64,
-    grad_v: &Matrix2<f64>,
-) -> Matrix2<f64> {
+pub fn mixture_stress(h: f64, sigma_s: &Matrix2<f64>, mu_b: f64, grad_v: &Matrix2<f64>) -> Matrix2<f64> {
     sigma_s * h + viscous_stress(mu_b, grad_v) * (1.0 - h)
 }
 
@@ -110,12 +95,7 @@ pub fn mixture_stress_tangent(
             d_grad_v[k][l] = t_v[k][l] * (1.0 - h);
         }
     }
-    MixtureStress {
-        sigma: sigma_s * h + tau * (1.0 - h),
-        d_phi: (sigma_s - tau) * dh,
-        d_grad_xi,
-        d_grad_v,
-    }
+    MixtureStress { sigma: sigma_s * h + tau * (1.0 - h), d_phi: (sigma_s - tau) * dh, d_grad_xi, d_grad_v }
 }
 
 #[cfg(test)]
@@ -148,19 +128,15 @@ mod tests {
         let (rho_s, rho_b) = (1100.0, 1.1);
         let mut rng = Lcg(11);
         for kind in [HeavisideKind::Rescaled, HeavisideKind::Raw] {
-            let hv = Heaviside {
-                kind,
-                ..Heaviside::default()
-            };
+            let hv = Heaviside { kind, ..Heaviside::default() };
             for _ in 0..6 {
                 let g = rng.near_identity(0.4);
                 let phi = 0.5 + 0.6 * rng.next();
                 let eval = |phi: f64, g: &Matrix2<f64>| {
                     mixture_density(hv.value(phi), hv.deriv(phi), rho_s, rho_b, g)
                 };
-                let eval_s = |phi: f64, g: &Matrix2<f64>| {
-                    solid_mass_density(hv.value(phi), hv.deriv(phi), rho_s, g)
-                };
+                let eval_s =
+                    |phi: f64, g: &Matrix2<f64>| solid_mass_density(hv.value(phi), hv.deriv(phi), rho_s, g);
                 for f in [&eval as &dyn Fn(f64, &Matrix2<f64>) -> WithDerivs, &eval_s] {
                     let r = f(phi, &g);
                     let fd_phi = (f(phi + FD, &g).value - f(phi - FD, &g).value) / (2.0 * FD);
@@ -184,10 +160,7 @@ mod tests {
         let tau = viscous_stress(0.5, &gv);
         assert_eq!(tau, Matrix2::new(1.0, -1.0, -1.0, 3.0));
         // Rigid rotation ∇v skew: no viscous stress.
-        assert_eq!(
-            viscous_stress(2.0, &Matrix2::new(0.0, 1.0, -1.0, 0.0)),
-            Matrix2::zeros()
-        );
+        assert_eq!(viscous_stress(2.0, &Matrix2::new(0.0, 1.0, -1.0, 0.0)), Matrix2::zeros());
         let t = viscous_stress_tangent(0.5);
         let mut lin = Matrix2::zeros();
         for k in 0..2 {
@@ -220,8 +193,7 @@ mod tests {
             for k in 0..2 {
                 for l in 0..2 {
                     let e = unit(k, l) * FD;
-                    let fd_xi =
-                        (sigma(phi, &(g + e), &gv) - sigma(phi, &(g - e), &gv)) / (2.0 * FD);
+                    let fd_xi = (sigma(phi, &(g + e), &gv) - sigma(phi, &(g - e), &gv)) / (2.0 * FD);
                     let fd_v = (sigma(phi, &g, &(gv + e)) - sigma(phi, &g, &(gv - e))) / (2.0 * FD);
                     let sx = m.d_grad_xi[k][l].abs().max().max(1.0);
                     assert!(max_abs_diff(&fd_xi, &m.d_grad_xi[k][l]) < 1e-6 * sx);

@@ -82,17 +82,7 @@ impl NeoHookean {
     pub fn cauchy_3d(&self, grad_xi: &Matrix2<f64>) -> Result<Matrix3<f64>, DomainError> {
         let s = self.cauchy(grad_xi)?;
         let szz = self.cauchy_zz(grad_xi)?;
-        Ok(Matrix3::new(
-            s[(0, 0)],
-            s[(0, 1)],
-            0.0,
-            s[(1, 0)],
-            s[(1, 1)],
-            0.0,
-            0.0,
-            0.0,
-            szz,
-        ))
+        Ok(Matrix3::new(s[(0, 0)], s[(0, 1)], 0.0, s[(1, 0)], s[(1, 1)], 0.0, 0.0, 0.0, szz))
     }
 
     /// Von Mises stress `√(3/2 s:s)`, `s = σ − (tr σ / 3) I` of the full 3×3 `σ`.
@@ -152,10 +142,7 @@ impl NeoHookean {
     }
 
     /// Full in-plane `σ_s` and its exact tangent `t[k][l] = ∂σ_s/∂(∇ξ)_{kl}` (§2).
-    pub fn cauchy_tangent(
-        &self,
-        grad_xi: &Matrix2<f64>,
-    ) -> Result<(Matrix2<f64>, Tangent), DomainError> {
+    pub fn cauchy_tangent(&self, grad_xi: &Matrix2<f64>) -> Result<(Matrix2<f64>, Tangent), DomainError> {
         let k = kinematics(grad_xi)?;
         let (mut sigma, mut t) = self.dev_tangent_from(&k);
         sigma += Matrix2::identity() * (self.bulk * (k.j - 1.0));
@@ -204,7 +191,9 @@ impl NeoHookean {
                 let e = unit(k, l);
                 let dlogj = finv_t[(k, l)];
                 let dtr = 2.0 * f[(k, l)];
-                *entry = (e - core * (2.0 / 3.0 * dlogj) - finv_t * (dtr / 3.0) + finv_t * e.transpose() * finv_t * (tr / 3.0)) * c;
+                *entry = (e - core * (2.0 / 3.0 * dlogj) - finv_t * (dtr / 3.0)
+                    + finv_t * e.transpose() * finv_t * (tr / 3.0))
+                    * c;
             }
         }
         Ok((core * c, t))
@@ -249,21 +238,11 @@ mod tests {
     use super::super::kinematics::test_util::*;
     use super::*;
 
-    const MAT: NeoHookean = NeoHookean {
-        shear: 1.0,
-        bulk: 100.0,
-    };
+    const MAT: NeoHookean = NeoHookean { shear: 1.0, bulk: 100.0 };
 
     fn tangent_close(fd: &Tangent, t: &Tangent, rel: f64) -> bool {
-        let scale = t
-            .iter()
-            .flatten()
-            .map(|m| m.abs().max())
-            .fold(1.0, f64::max);
-        t.iter()
-            .flatten()
-            .zip(fd.iter().flatten())
-            .all(|(a, b)| max_abs_diff(a, b) <= rel * scale)
+        let scale = t.iter().flatten().map(|m| m.abs().max()).fold(1.0, f64::max);
+        t.iter().flatten().zip(fd.iter().flatten()).all(|(a, b)| max_abs_diff(a, b) <= rel * scale)
     }
 
     fn fd_tangent(
@@ -448,7 +427,8 @@ mod tests {
         let wrong: Tangent = [[t[0][0], t[1][0]], [t[0][1], t[1][1]]];
         assert!(!tangent_close(&fd_tangent_f(|x| MAT.piola_tangent(x).unwrap().0, &f), &wrong, 1e-6));
         // an inverted or degenerate F is a domain error
-        for f in [Matrix2::new(1.0, 0.0, 0.0, -1.0), Matrix2::zeros(), Matrix2::new(f64::NAN, 0.0, 0.0, 1.0)] {
+        for f in [Matrix2::new(1.0, 0.0, 0.0, -1.0), Matrix2::zeros(), Matrix2::new(f64::NAN, 0.0, 0.0, 1.0)]
+        {
             assert!(MAT.piola_tangent(&f).is_err() && deformation(&f).is_err());
         }
     }
@@ -491,8 +471,7 @@ mod tests {
             assert!((l2 - expected).abs() < 1e-6, "λ₁ = {l1}: λ₂ = {l2:.8}");
             // Closed form of §9 holds at the root.
             let j: f64 = l1 * l2;
-            let r = j.powf(-5.0 / 3.0) * (l2 * l2 - (l1 * l1 + l2 * l2 + 1.0) / 3.0)
-                + 100.0 * (j - 1.0);
+            let r = j.powf(-5.0 / 3.0) * (l2 * l2 - (l1 * l1 + l2 * l2 + 1.0) / 3.0) + 100.0 * (j - 1.0);
             assert!(r.abs() < 1e-9);
             // Tension along x.
             let g = Matrix2::new(1.0 / l1, 0.0, 0.0, 1.0 / l2);
@@ -522,10 +501,7 @@ mod tests {
             let from_energy = p * f.transpose() / j;
             let g = f.try_inverse().expect("invertible");
             let s = MAT.cauchy(&g).unwrap();
-            assert!(
-                max_abs_diff(&from_energy, &s) < 1e-6 * s.abs().max().max(1.0),
-                "{from_energy} vs {s}"
-            );
+            assert!(max_abs_diff(&from_energy, &s) < 1e-6 * s.abs().max().max(1.0), "{from_energy} vs {s}");
             let wc = MAT.energy_density_current(&g).unwrap();
             assert!((wc - MAT.strain_energy(&g).unwrap() / j).abs() < 1e-12);
         }
@@ -559,11 +535,8 @@ mod tests {
 
     #[test]
     fn domain_error_never_nan() {
-        for g in [
-            Matrix2::new(1.0, 0.0, 0.0, -1.0),
-            Matrix2::zeros(),
-            Matrix2::new(f64::NAN, 0.0, 0.0, 1.0),
-        ] {
+        for g in [Matrix2::new(1.0, 0.0, 0.0, -1.0), Matrix2::zeros(), Matrix2::new(f64::NAN, 0.0, 0.0, 1.0)]
+        {
             assert!(MAT.cauchy(&g).is_err());
             assert!(MAT.cauchy_zz(&g).is_err());
             assert!(MAT.von_mises(&g).is_err());

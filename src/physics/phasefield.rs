@@ -50,21 +50,13 @@ pub struct Heaviside {
 
 impl Default for Heaviside {
     fn default() -> Self {
-        Self {
-            center: 0.5,
-            width: 0.1,
-            kind: HeavisideKind::Rescaled,
-        }
+        Self { center: 0.5, width: 0.1, kind: HeavisideKind::Rescaled }
     }
 }
 
 impl Heaviside {
     pub fn new(center: f64, width: f64, kind: HeavisideKind) -> Self {
-        Self {
-            center,
-            width,
-            kind,
-        }
+        Self { center, width, kind }
     }
 
     /// Raw `H(φ) = ½[tanh((φ − a)/h) + 1]`, evaluated as the equal logistic
@@ -156,14 +148,8 @@ pub fn union_distance(d1: f64, d2: f64) -> f64 {
 /// A simple body a case can describe.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Shape {
-    Disc {
-        center: Vector2<f64>,
-        radius: f64,
-    },
-    Rectangle {
-        lower: Vector2<f64>,
-        upper: Vector2<f64>,
-    },
+    Disc { center: Vector2<f64>, radius: f64 },
+    Rectangle { lower: Vector2<f64>, upper: Vector2<f64> },
 }
 
 impl Shape {
@@ -178,10 +164,7 @@ impl Shape {
 
 /// Signed distance to the union of `shapes` (`+∞` for none, i.e. no solid anywhere).
 pub fn shapes_distance(shapes: &[Shape], p: &Vector2<f64>) -> f64 {
-    shapes
-        .iter()
-        .map(|s| s.signed_distance(p))
-        .fold(f64::INFINITY, union_distance)
+    shapes.iter().map(|s| s.signed_distance(p)).fold(f64::INFINITY, union_distance)
 }
 
 #[cfg(test)]
@@ -206,19 +189,11 @@ mod tests {
         assert_eq!(double_well_deriv(0.5), 0.0);
         assert_eq!(double_well_deriv(1.0), 0.0);
         for phi in [-0.2, 0.0, 0.1, 0.3, 0.5, 0.77, 1.0, 1.15] {
-            assert!(close(
-                central(double_well, phi),
-                double_well_deriv(phi),
-                1e-8
-            ));
+            assert!(close(central(double_well, phi), double_well_deriv(phi), 1e-8));
             // The paper's form φ(4φ² − 6φ + 2).
             let paper = phi * (4.0 * phi * phi - 6.0 * phi + 2.0);
             assert!((paper - double_well_deriv(phi)).abs() < 1e-14);
-            assert!(close(
-                central(double_well_deriv, phi),
-                double_well_second_deriv(phi),
-                1e-8
-            ));
+            assert!(close(central(double_well_deriv, phi), double_well_second_deriv(phi), 1e-8));
         }
     }
 
@@ -230,10 +205,7 @@ mod tests {
         assert_eq!(r.value(1.0), 1.0);
         assert!((r.value(0.5) - 0.5).abs() < 1e-15);
 
-        let raw = Heaviside {
-            kind: HeavisideKind::Raw,
-            ..Heaviside::default()
-        };
+        let raw = Heaviside { kind: HeavisideKind::Raw, ..Heaviside::default() };
         // H(0) = ½[1 − tanh 5] = 4.5398e-5 for h = 0.1 (§3).
         let h0 = raw.value(0.0);
         assert!((h0 - 0.5 * (1.0 - 5f64.tanh())).abs() < 1e-15);
@@ -258,11 +230,7 @@ mod tests {
                 let hv = Heaviside::new(a, h, kind);
                 for phi in [-0.1, 0.0, 0.25, 0.45, 0.5, 0.62, 1.0, 1.1] {
                     assert!(close(central(|x| hv.value(x), phi), hv.deriv(phi), 1e-6));
-                    assert!(close(
-                        central(|x| hv.deriv(x), phi),
-                        hv.second_deriv(phi),
-                        1e-6
-                    ));
+                    assert!(close(central(|x| hv.deriv(x), phi), hv.second_deriv(phi), 1e-6));
                 }
             }
         }
@@ -329,14 +297,8 @@ mod tests {
     fn unions() {
         assert_eq!(union_distance(0.3, -0.2), -0.2);
         let shapes = [
-            Shape::Disc {
-                center: Vector2::new(0.0, 0.0),
-                radius: 1.0,
-            },
-            Shape::Rectangle {
-                lower: Vector2::new(3.0, -1.0),
-                upper: Vector2::new(5.0, 1.0),
-            },
+            Shape::Disc { center: Vector2::new(0.0, 0.0), radius: 1.0 },
+            Shape::Rectangle { lower: Vector2::new(3.0, -1.0), upper: Vector2::new(5.0, 1.0) },
         ];
         let d = |x: f64, y: f64| shapes_distance(&shapes, &Vector2::new(x, y));
         assert!((d(0.0, 0.0) + 1.0).abs() < 1e-15);

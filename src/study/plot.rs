@@ -238,7 +238,13 @@ pub fn work_precision(title: &str, xlabel: &str, ylabel: &str, curves: &[Curve])
         ly += 8;
     }
     if all().next().is_none() {
-        c.text((x0 + x1) / 2 - text_width("NO POSITIVE ERRORS TO PLOT", 2) / 2, (y0 + y1) / 2, "NO POSITIVE ERRORS TO PLOT", 2, [150, 0, 0]);
+        c.text(
+            (x0 + x1) / 2 - text_width("NO POSITIVE ERRORS TO PLOT", 2) / 2,
+            (y0 + y1) / 2,
+            "NO POSITIVE ERRORS TO PLOT",
+            2,
+            [150, 0, 0],
+        );
     }
     png(&c.px, W, H)
 }
@@ -296,10 +302,18 @@ impl Bits {
     }
 }
 
-const LEN_BASE: [u16; 29] = [3, 4, 5, 6, 7, 8, 9, 10, 11, 13, 15, 17, 19, 23, 27, 31, 35, 43, 51, 59, 67, 83, 99, 115, 131, 163, 195, 227, 258];
-const LEN_EXTRA: [u8; 29] = [0, 0, 0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 2, 3, 3, 3, 3, 4, 4, 4, 4, 5, 5, 5, 5, 0];
-const DIST_BASE: [u16; 30] = [1, 2, 3, 4, 5, 7, 9, 13, 17, 25, 33, 49, 65, 97, 129, 193, 257, 385, 513, 769, 1025, 1537, 2049, 3073, 4097, 6145, 8193, 12289, 16385, 24577];
-const DIST_EXTRA: [u8; 30] = [0, 0, 0, 0, 1, 1, 2, 2, 3, 3, 4, 4, 5, 5, 6, 6, 7, 7, 8, 8, 9, 9, 10, 10, 11, 11, 12, 12, 13, 13];
+const LEN_BASE: [u16; 29] = [
+    3, 4, 5, 6, 7, 8, 9, 10, 11, 13, 15, 17, 19, 23, 27, 31, 35, 43, 51, 59, 67, 83, 99, 115, 131, 163, 195,
+    227, 258,
+];
+const LEN_EXTRA: [u8; 29] =
+    [0, 0, 0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 2, 3, 3, 3, 3, 4, 4, 4, 4, 5, 5, 5, 5, 0];
+const DIST_BASE: [u16; 30] = [
+    1, 2, 3, 4, 5, 7, 9, 13, 17, 25, 33, 49, 65, 97, 129, 193, 257, 385, 513, 769, 1025, 1537, 2049, 3073,
+    4097, 6145, 8193, 12289, 16385, 24577,
+];
+const DIST_EXTRA: [u8; 30] =
+    [0, 0, 0, 0, 1, 1, 2, 2, 3, 3, 4, 4, 5, 5, 6, 6, 7, 7, 8, 8, 9, 9, 10, 10, 11, 11, 12, 12, 13, 13];
 
 /// One literal/length symbol with the fixed Huffman code.
 fn fixed_symbol(b: &mut Bits, sym: u32) {
@@ -461,7 +475,10 @@ mod tests {
 
     #[test]
     fn plot_is_a_png() {
-        let c = vec![Curve { label: "refine: phase_volume_final".into(), points: vec![(0.5, 1e-2), (1.0, 3e-3), (4.0, 7e-4)] }];
+        let c = vec![Curve {
+            label: "refine: phase_volume_final".into(),
+            points: vec![(0.5, 1e-2), (1.0, 3e-3), (4.0, 7e-4)],
+        }];
         let p = work_precision("test", "wall time (s)", "error", &c);
         assert_eq!(&p[..8], b"\x89PNG\r\n\x1a\n");
         assert_eq!(&p[12..16], b"IHDR");

@@ -179,15 +179,27 @@ impl Diagnostics {
     pub fn read(path: &Path) -> Diagnostics {
         let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("read {}: {e}", path.display()));
         let mut lines = text.lines();
-        let header: Vec<String> = lines.next().expect("a header line").split(',').map(str::to_string).collect();
+        let header: Vec<String> =
+            lines.next().expect("a header line").split(',').map(str::to_string).collect();
         let rows: Vec<Vec<f64>> = lines
             .enumerate()
             .map(|(i, l)| {
                 let r: Vec<f64> = l
                     .split(',')
-                    .map(|x| x.parse::<f64>().unwrap_or_else(|e| panic!("{} line {}: `{x}`: {e}", path.display(), i + 2)))
+                    .map(|x| {
+                        x.parse::<f64>()
+                            .unwrap_or_else(|e| panic!("{} line {}: `{x}`: {e}", path.display(), i + 2))
+                    })
                     .collect();
-                assert_eq!(r.len(), header.len(), "{} line {}: {} columns, header has {}", path.display(), i + 2, r.len(), header.len());
+                assert_eq!(
+                    r.len(),
+                    header.len(),
+                    "{} line {}: {} columns, header has {}",
+                    path.display(),
+                    i + 2,
+                    r.len(),
+                    header.len()
+                );
                 r
             })
             .collect();
@@ -196,7 +208,10 @@ impl Diagnostics {
 
     /// Index of column `name`.
     pub fn idx(&self, name: &str) -> usize {
-        self.header.iter().position(|h| h == name).unwrap_or_else(|| panic!("no column `{name}` in {:?}", self.header))
+        self.header
+            .iter()
+            .position(|h| h == name)
+            .unwrap_or_else(|| panic!("no column `{name}` in {:?}", self.header))
     }
 
     /// Column `name`, one value per row.
