@@ -791,3 +791,33 @@ impl Implicit for Driver {
         Ok(())
     }
 }
+
+/// The diagnostics.csv columns a run of `case` writes (the harness's own list; a
+/// study warns when a run's header differs, and tests/study.rs fails on that warning).
+pub fn diagnostics_columns(case: &Case) -> Vec<String> {
+    let mut c: Vec<String> = ["step", "t", "dt", "snes_its", "ksp_its", "phi_min", "phi_max"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    if case.is_mechanics() {
+        for s in ["mass", "phase_volume", "J_min", "J_max", "J_dev_max", "kinetic_energy", "elastic_energy"] {
+            c.push(s.into());
+        }
+        if case.contact.is_some() {
+            c.push("contact_energy".into());
+        }
+        for s in ["external_power", "folded", "nonfinite", "mass_drift", "external_work", "total_energy"] {
+            c.push(s.into());
+        }
+        for p in &case.points {
+            c.push(format!("{}_x", p.name));
+            c.push(format!("{}_y", p.name));
+        }
+    } else {
+        for s in ["phase_volume", "xi_error_max", "nonfinite"] {
+            c.push(s.into());
+        }
+    }
+    c.push("wall_s".into());
+    c
+}

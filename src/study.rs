@@ -753,36 +753,6 @@ fn quantity_from_yaml(file: &Path, i: usize, v: &Value) -> Result<Quantity, Stri
     Ok(Quantity { column: q.column, stat, exact, scale })
 }
 
-/// The diagnostics.csv columns a run of `case` writes (see `run.rs`; keep the two in step: a
-/// study warns when a run's header differs, and tests/study.rs fails on that warning).
-pub fn diagnostics_columns(case: &Case) -> Vec<String> {
-    let mut c: Vec<String> = ["step", "t", "dt", "snes_its", "ksp_its", "phi_min", "phi_max"]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
-    if case.is_mechanics() {
-        for s in ["mass", "phase_volume", "J_min", "J_max", "J_dev_max", "kinetic_energy", "elastic_energy"] {
-            c.push(s.into());
-        }
-        if case.contact.is_some() {
-            c.push("contact_energy".into());
-        }
-        for s in ["external_power", "folded", "nonfinite", "mass_drift", "external_work", "total_energy"] {
-            c.push(s.into());
-        }
-        for p in &case.points {
-            c.push(format!("{}_x", p.name));
-            c.push(format!("{}_y", p.name));
-        }
-    } else {
-        for s in ["phase_volume", "xi_error_max", "nonfinite"] {
-            c.push(s.into());
-        }
-    }
-    c.push("wall_s".into());
-    c
-}
-
 /// A diagnostics.csv.
 #[derive(Debug, Clone)]
 pub struct Diagnostics {
@@ -913,7 +883,7 @@ fn run_study(a: &StudyArgs) -> Result<i32, Failure> {
         }
     }
     let plans: Vec<_> = study.ladders.iter().map(|l| plan(&study, l)).collect::<Result<_, _>>()?;
-    let columns = diagnostics_columns(&base);
+    let columns = crate::run::diagnostics_columns(&base);
     for q in &study.quantities {
         if !columns.contains(&q.column) {
             let allowed: Vec<&str> = columns.iter().map(String::as_str).collect();
@@ -1227,7 +1197,7 @@ fn measure(mut rec: RunRecord, qs: &[Quantity], known: &[String]) -> RunRecord {
         let missing: Vec<&String> = known.iter().filter(|c| !d.header.contains(c)).collect();
         let extra: Vec<&String> = d.header.iter().filter(|c| !known.contains(c)).collect();
         if !missing.is_empty() || !extra.is_empty() {
-            eprintln!("warning: {}: diagnostics.csv columns differ from study::diagnostics_columns (missing {missing:?}, extra {extra:?}); update src/study.rs", rec.dir.display());
+            eprintln!("warning: {}: diagnostics.csv columns differ from run::diagnostics_columns (missing {missing:?}, extra {extra:?})", rec.dir.display());
         }
     }
     rec.values = qs
