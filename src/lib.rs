@@ -19,10 +19,12 @@ pub mod transport;
 
 pub use error::Error;
 pub use run::{run, RunOptions, RunReport};
+pub mod eulerian;
 pub mod fields;
 #[doc(hidden)]
 pub mod fuzz;
 pub mod lagrangian;
+pub mod method;
 pub mod mms;
 pub mod points;
 pub mod scene;

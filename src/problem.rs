@@ -279,3 +279,25 @@ impl Assembler {
         }
     }
 }
+
+impl Assembler {
+    /// The nodal values of local cell `c` from the local vector `a`, node-major.
+    pub fn cell_values(&self, c: usize, a: &[f64]) -> Vec<f64> {
+        let mut ue = vec![0.0; self.mesh.kind.nodes() * self.disc.per_node()];
+        self.gather(c, a, &mut ue);
+        ue
+    }
+
+    /// Values and gradients of every component at the centre of local cell `c`.
+    pub fn at_center(&self, c: usize, a: &[f64]) -> Option<crate::fem::Interpolated> {
+        let mut xe = [[0.0; 2]; 4];
+        let nn = self.mesh.kind.nodes();
+        self.mesh.cell_coords(c, &mut xe[..nn]);
+        crate::fem::Interpolated::at_center(
+            self.mesh.kind,
+            &xe[..nn],
+            &self.cell_values(c, a),
+            self.disc.per_node(),
+        )
+    }
+}

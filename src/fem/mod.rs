@@ -1,7 +1,10 @@
 //! Finite elements written here (not PetscFE): reference bases, quadrature, isoparametric
-//! geometry, and the pointwise-to-element assembly of residuals and exact Jacobians.
+//! geometry, interpolation at a point, and the pointwise-to-element assembly of residuals and
+//! exact Jacobians.
 pub mod assemble;
 pub mod basis;
+pub mod interp;
 
 pub use assemble::{element_residual_jacobian, Point, PointJacobian, Pointwise};
 pub use basis::{ElementKind, Geometry, Quadrature};
+pub use interp::Interpolated;

@@ -282,3 +282,30 @@ pub fn iteration_counts(ts: ffi::TS) -> Result<(i32, i32)> {
 pub fn interpolate(ts: ffi::TS, t: f64, out: &mut Vector) -> Result<()> {
     unsafe { check(ffi::TSInterpolate(ts, t, out.as_raw())) }
 }
+
+/// Segments of a run: a stepper stops at an intermediate time and hands its problem back, and a
+/// new one (on a new mesh) continues from that time and step number.
+impl<P: Implicit> Stepper<P> {
+    /// The final time of the next [`Stepper::solve`].
+    pub fn set_max_time(&mut self, t: f64) -> Result<()> {
+        // SAFETY: a live TS owned by self.
+        unsafe { check(ffi::TSSetMaxTime(self.ts.as_raw(), t)) }
+    }
+
+    /// Continue from time `t` at step number `step` (the last accepted step of the previous
+    /// stepper); BDF starts again with one first-order step.
+    pub fn restart_at(&mut self, t: f64, step: i32) -> Result<()> {
+        // SAFETY: a live TS owned by self; plain setters.
+        unsafe {
+            check(ffi::TSSetTime(self.ts.as_raw(), t))?;
+            check(ffi::TSSetStepNumber(self.ts.as_raw(), step))
+        }
+    }
+
+    /// Destroys the TS (so that PETSc calls back no more) and returns the problem.
+    pub fn into_problem(self) -> Result<P> {
+        let Stepper { ts, ctx } = self;
+        drop(ts);
+        Ok(ctx.into_inner())
+    }
+}

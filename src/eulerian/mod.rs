@@ -1,0 +1,372 @@
+//! The Eulerian method (formulation §1–§8): φ, v, ξ (and ρ) on a fixed box mesh, the terms of
+//! [`Scene::from_case`], the diagnostics of §8, material points found by inverting ξ.
+use crate::case::{self, Case};
+use crate::diagnostics::{Partial, Reduce};
+use crate::error::Error;
+use crate::fem::ElementKind;
+use crate::fields::comp;
+use crate::mesh::{Discretization, Mesh};
+use crate::method::{Description, Fields, Method};
+use crate::mms::Manufactured;
+use crate::output::{FieldWriter, OutField};
+use crate::petsc::{self, Vector};
+use crate::problem::Assembler;
+use crate::run::all_ok;
+use crate::scene::{Physics, Scene};
+use crate::solid::grad_xi;
+use mpi::topology::{Communicator, SimpleCommunicator};
+
+pub struct Eulerian {
+    asm: Assembler,
+    physics: Physics,
+    mms: Option<Manufactured>,
+    /// The case, for the initial phase field φ₀ (its bodies and interface width).
+    case: Box<Case>,
+    kind: ElementKind,
+    effects: Vec<String>,
+    epsilon: Option<(f64, &'static str)>,
+    /// Last located position of each material point (a point that leaves the solid keeps it).
+    points: Vec<[f64; 2]>,
+}
+
+pub(crate) fn element_kind(e: case::Element) -> ElementKind {
+    match e {
+        case::Element::Quad => ElementKind::Quad4,
+        case::Element::Tri => ElementKind::Tri3,
+    }
+}
+
+impl Eulerian {
+    /// The box mesh of `mesh.cells` refined `mesh.refine` times, distributed, and the scene's terms.
+    pub fn setup(world: &SimpleCommunicator, case: &Case) -> Result<Eulerian, Error> {
+        let kind = element_kind(case.mesh.element);
+        let cells = [case.mesh.cells[0] as usize, case.mesh.cells[1] as usize];
+        let mesh = Mesh::boxed(kind, cells, case.domain.lower, case.domain.upper, case.mesh.refine)?;
+        if !all_ok(world, mesh.local_cells() > 0) {
+            let total = mesh.global_cells();
+            return Err(Error::Input(format!(
+                "mesh.cells: {:?} with refine {} gives {total} cells, fewer than some of the {} ranks can own; use fewer ranks or more cells",
+                case.mesh.cells, case.mesh.refine, world.size()
+            )));
+        }
+        let scene = Scene::from_case(case);
+        let disc = Discretization::new(&mesh, scene.layout.clone())?;
+        let Scene { physics, terms, boundary, effects, epsilon, .. } = scene;
+        let asm = Assembler::new(mesh, disc, terms, boundary).map_err(Error::Run)?;
+        Ok(Eulerian {
+            asm,
+            physics,
+            mms: Manufactured::from_case(case),
+            case: Box::new(case.clone()),
+            kind,
+            effects,
+            epsilon,
+            points: case.points.iter().map(|p| p.at).collect(),
+        })
+    }
+}
+
+/// The Eulerian method's diagnostics columns for `case` (formulation §8).
+pub fn columns(case: &Case) -> Vec<String> {
+    let mut c = vec!["phi_min", "phi_max"];
+    if case.is_mechanics() {
+        c.extend(["mass", "phase_volume", "J_min", "J_max", "J_dev_max", "kinetic_energy", "elastic_energy"]);
+        if case.contact.is_some() {
+            c.push("contact_energy");
+        }
+        c.extend(["external_power", "folded", "nonfinite"]);
+    } else {
+        c.extend(["phase_volume", "xi_error_max", "nonfinite"]);
+    }
+    c.into_iter().map(String::from).collect()
+}
+
+/// `J = 1/det ∇ξ` statistics over the solid (`H > ½`); a folded map there is flagged.
+fn j_stats(h: f64, det: f64, jmin: &mut f64, jmax: &mut f64, jdev: &mut f64, bad: &mut f64) {
+    if h <= 0.5 {
+        return;
+    }
+    if det > 0.0 {
+        let j = 1.0 / det;
+        *jmin = jmin.min(j);
+        *jmax = jmax.max(j);
+        *jdev = jdev.max((j - 1.0).abs());
+    } else {
+        *bad = 1.0;
+    }
+}
+
+impl Method for Eulerian {
+    fn describe(&self) -> Description {
+        let mut summary = serde_json::Map::new();
+        summary.insert("interface_width".into(), self.case.interface_width().into());
+        summary.insert(
+            "epsilon".into(),
+            self.epsilon.map(|(e, how)| serde_json::json!({"value": e, "chosen": how})).into(),
+        );
+        Description {
+            label: None,
+            element: format!("{:?}", self.kind),
+            effects: self.effects.clone(),
+            summary,
+            progress_field: "phi",
+        }
+    }
+
+    fn assembler(&self) -> &Assembler {
+        &self.asm
+    }
+
+    fn assembler_mut(&mut self) -> &mut Assembler {
+        &mut self.asm
+    }
+
+    /// φ₀ from the bodies' signed distance (formulation §3), v = v_p (or 0), ξ = x, ρ the mixture
+    /// density of the undeformed state; a manufactured solution starts from its exact fields.
+    fn initial_state(&self, u: &mut Vector) -> Result<(), Error> {
+        let dm = self.asm.dm();
+        let local = dm.get_local_vector()?;
+        {
+            let mut l = local.as_ref();
+            let mut a = l.write()?;
+            for (v, x) in self.asm.mesh.coords.iter().enumerate() {
+                let o = self.asm.disc.vertex_offset[v];
+                let vp = match &self.physics {
+                    Physics::Transport { velocity } => velocity.at(*x),
+                    Physics::Solid { .. } => [0.0, 0.0],
+                };
+                let phi = self.case.initial_phase(*x);
+                a[o + comp::PHI] = phi;
+                if let Physics::Solid { solid, background_density, density_field: true, .. } = &self.physics {
+                    let h = solid.heaviside.value(phi);
+                    a[o + comp::RHO] = h * solid.density + (1.0 - h) * background_density;
+                }
+                a[o + comp::V] = vp[0];
+                a[o + comp::V + 1] = vp[1];
+                a[o + comp::XI] = x[0];
+                a[o + comp::XI + 1] = x[1];
+                if let Some(m) = &self.mms {
+                    let nc = self.asm.disc.per_node();
+                    a[o..o + nc].copy_from_slice(&m.exact(*x, 0.0).u[..nc]);
+                }
+            }
+        }
+        dm.local_to_global_insert(local.raw(), u.as_raw())?;
+        Ok(())
+    }
+
+    /// Diagnostics of the state at `t` (formulation §8), local parts.
+    fn diagnostics(&mut self, t: f64, a: &[f64]) -> Partial {
+        let (mut pmin, mut pmax) = (f64::INFINITY, f64::NEG_INFINITY);
+        let mut finite = true;
+        let mut xi_err = 0.0f64;
+        for (v, x) in self.asm.mesh.coords.iter().enumerate() {
+            let o = self.asm.disc.vertex_offset[v];
+            let phi = a[o + comp::PHI];
+            finite &= a[o..o + self.asm.disc.per_node()].iter().all(|z| z.is_finite());
+            pmin = pmin.min(phi);
+            pmax = pmax.max(phi);
+            if let Physics::Transport { velocity } = &self.physics {
+                let ex = velocity.exact_xi(*x, t);
+                xi_err = xi_err.max((a[o + comp::XI] - ex[0]).abs().max((a[o + comp::XI + 1] - ex[1]).abs()));
+            }
+        }
+        let mut p = Partial::new();
+        p.add("phi_min", pmin, Reduce::Min);
+        p.add("phi_max", pmax, Reduce::Max);
+        let mut vol = 0.0;
+        match &self.physics {
+            Physics::Transport { .. } => {
+                self.asm.for_each_point(a, |_x, uq, _g, jxw| vol += uq[comp::PHI] * jxw);
+                p.add("phase_volume", vol, Reduce::Sum);
+                p.add("xi_error_max", xi_err, Reduce::Max);
+            }
+            Physics::Solid {
+                solid,
+                background_density,
+                reduced_volumetric,
+                gravity,
+                contact,
+                drives,
+                density_field,
+            } => {
+                let (mut mass, mut ke, mut ee, mut power, mut ce) = (0.0, 0.0, 0.0, 0.0, 0.0);
+                let (mut jmin, mut jmax, mut jdev) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64);
+                let mut bad = 0.0f64;
+                let (s, rho_b, g, drives, field) =
+                    (*solid, *background_density, *gravity, drives.clone(), *density_field);
+                let contact = contact.clone();
+                // The volumetric energy and J are measured with the rule the volumetric stress is
+                // integrated with: at 2×2 points they would see the modes SRI leaves free.
+                // (the solver's choice, not "some term is one-point": the background's bulk
+                // viscosity is one too)
+                let sri = *reduced_volumetric;
+                self.asm.for_each_point(a, |x, uq, gq, jxw| {
+                    let phi = uq[comp::PHI];
+                    let h = s.heaviside.value(phi);
+                    let pt = crate::fem::Point { t, x, h: 0.0, u: uq, u_t: uq, grad: gq };
+                    let gx = grad_xi(&pt);
+                    let det = gx.determinant();
+                    vol += phi * jxw;
+                    let m = h * s.density * det;
+                    mass += m * jxw;
+                    let v2 = uq[comp::V].powi(2) + uq[comp::V + 1].powi(2);
+                    let rho = if field { uq[comp::RHO] } else { m + (1.0 - h) * rho_b };
+                    ke += 0.5 * rho * v2 * jxw;
+                    let hw = s.stress_weight(phi).0;
+                    if hw > 0.0 {
+                        let w = if sri {
+                            s.material.strain_energy_deviatoric(&gx)
+                        } else {
+                            s.material.strain_energy(&gx)
+                        };
+                        match w {
+                            Ok(w) => ee += hw * w * det * jxw,
+                            Err(_) => bad = 1.0,
+                        }
+                    }
+                    if !sri {
+                        j_stats(h, det, &mut jmin, &mut jmax, &mut jdev, &mut bad);
+                    }
+                    if let Some(g) = g {
+                        power += m * (g[0] * uq[comp::V] + g[1] * uq[comp::V + 1]) * jxw;
+                    }
+                    if let Some(c) = &contact {
+                        // on the mass the repulsion acts on (solid::WallContact)
+                        ce += s.stress_weight(phi).0 * s.density * det * c.potential(x) * jxw;
+                    }
+                    for d in &drives {
+                        let f = d.force(&pt);
+                        power += (f[0] * uq[comp::V] + f[1] * uq[comp::V + 1]) * jxw;
+                    }
+                });
+                if sri {
+                    self.asm.for_each_point_of(true, a, |x, uq, gq, jxw| {
+                        let h = s.heaviside.value(uq[comp::PHI]);
+                        let hw = s.stress_weight(uq[comp::PHI]).0;
+                        let pt = crate::fem::Point { t, x, h: 0.0, u: uq, u_t: uq, grad: gq };
+                        let gx = grad_xi(&pt);
+                        let det = gx.determinant();
+                        if hw > 0.0 {
+                            match s.material.strain_energy_volumetric(&gx) {
+                                Ok(w) => ee += hw * w * det * jxw,
+                                Err(_) => bad = 1.0,
+                            }
+                        }
+                        j_stats(h, det, &mut jmin, &mut jmax, &mut jdev, &mut bad);
+                    });
+                }
+                p.add("mass", mass, Reduce::Sum);
+                p.add("phase_volume", vol, Reduce::Sum);
+                p.add("J_min", jmin, Reduce::Min);
+                p.add("J_max", jmax, Reduce::Max);
+                p.add("J_dev_max", jdev, Reduce::Max);
+                p.add("kinetic_energy", ke, Reduce::Sum);
+                p.add("elastic_energy", ee, Reduce::Sum);
+                if contact.is_some() {
+                    p.add("contact_energy", ce, Reduce::Sum);
+                }
+                p.add("external_power", power, Reduce::Sum);
+                p.add("folded", bad, Reduce::Max);
+            }
+        }
+        p.add("nonfinite", if finite { 0.0 } else { 1.0 }, Reduce::Max);
+        p
+    }
+
+    fn points(&mut self, world: &SimpleCommunicator, a: &[f64]) -> Vec<[f64; 2]> {
+        if self.case.points.is_empty() {
+            return vec![];
+        }
+        let targets: Vec<[f64; 2]> = self.case.points.iter().map(|p| p.at).collect();
+        let found = crate::points::locate(world, &self.asm.mesh, &self.asm.disc, a, &targets);
+        for (last, x) in self.points.iter_mut().zip(&found) {
+            // a point that left the solid keeps its last position (never NaN in the output)
+            if x[0].is_finite() {
+                *last = *x;
+            }
+        }
+        self.points.clone()
+    }
+
+    fn fields(&self) -> Fields {
+        let vertex = vec![
+            OutField { name: "phi", components: 1 },
+            OutField { name: "v", components: 2 },
+            OutField { name: "xi", components: 2 },
+            OutField { name: "u", components: 2 },
+            OutField { name: "H", components: 1 },
+        ];
+        let cell = match self.physics {
+            Physics::Transport { .. } => vec![],
+            Physics::Solid { .. } => {
+                vec![OutField { name: "J", components: 1 }, OutField { name: "von_mises", components: 1 }]
+            }
+        };
+        Fields { vertex, cell }
+    }
+
+    fn write_fields(&self, w: &mut FieldWriter, step: usize, t: f64, a: &[f64]) -> petsc::Result<()> {
+        let (asm, o_phi, o_v, o_xi, o_u, o_h) = (
+            &self.asm,
+            w.vertex_offset(0),
+            w.vertex_offset(1),
+            w.vertex_offset(2),
+            w.vertex_offset(3),
+            w.vertex_offset(4),
+        );
+        let (o_j, o_vm) = (w.cell_offset(0), w.cell_offset(1));
+        let solid = match &self.physics {
+            Physics::Solid { solid, .. } => Some(*solid),
+            Physics::Transport { .. } => None,
+        };
+        let hv = solid.map(|s| s.heaviside).unwrap_or_default();
+        w.write(
+            step,
+            t,
+            |v, out| {
+                let o = asm.disc.vertex_offset[v];
+                let x = asm.mesh.coords[v];
+                out[o_phi] = a[o + comp::PHI];
+                out[o_v..o_v + 2].copy_from_slice(&a[o + comp::V..o + comp::V + 2]);
+                out[o_xi..o_xi + 2].copy_from_slice(&a[o + comp::XI..o + comp::XI + 2]);
+                out[o_u] = x[0] - a[o + comp::XI];
+                out[o_u + 1] = x[1] - a[o + comp::XI + 1];
+                out[o_h] = hv.value(a[o + comp::PHI]);
+            },
+            |c, out| {
+                // J and von Mises stress at the cell centre (∇ξ is one value there for Q1/P1);
+                // 0 where there is no solid or the map is folded (never NaN in the output).
+                let Some(s) = solid else { return };
+                let Some(at) = asm.at_center(c, a) else { return };
+                let phi = at.value(comp::PHI);
+                let gx = at.gradient2(comp::XI);
+                let det = gx.determinant();
+                out[o_j] = if det > 0.0 { 1.0 / det } else { 0.0 };
+                out[o_vm] =
+                    if s.stress_weight(phi).0 > 0.0 { s.material.von_mises(&gx).unwrap_or(0.0) } else { 0.0 };
+            },
+        )
+    }
+
+    /// A manufactured solution's error norms of every field at the final time (crate::mms).
+    fn finish(
+        &mut self,
+        world: &SimpleCommunicator,
+        t: f64,
+        a: &[f64],
+    ) -> Option<(String, serde_json::Value)> {
+        let m = self.mms.as_ref()?;
+        let errs = crate::mms::errors(world, &self.asm, a, t, m);
+        if world.rank() == 0 {
+            println!("  manufactured solution `{}` at t = {:.6e}: errors (4x4 Gauss)", m.name(), t);
+            for e in &errs {
+                println!(
+                    "    {:4}  L2 {:.6e}  H1 {:.6e}  (|u*|_L2 {:.3e}, |grad u*|_L2 {:.3e})",
+                    e.name, e.l2, e.h1, e.exact_l2, e.exact_h1
+                );
+            }
+        }
+        Some(("mms".into(), crate::mms::errors_json(m, t, &errs)))
+    }
+}

@@ -1,0 +1,100 @@
+//! What a discretization method gives the run harness ([`crate::run`]).
+//!
+//! The harness owns everything a run has whatever the method: PETSc options and their checks, the
+//! output directory and writer, `diagnostics.csv`, the banner, the stepper, the output schedule,
+//! the work and energy bookkeeping, the failure report and `summary.json`. A method owns its mesh,
+//! its unknowns and their meaning: the assembler TS solves, the initial state, the diagnostics
+//! integrals, the output fields and the material points. Two implement it:
+//! [`crate::eulerian::Eulerian`] (the phase-field / reference-map method) and
+//! [`crate::lagrangian::Lagrangian`] (the total-Lagrangian reference solver).
+use crate::case::Case;
+use crate::diagnostics::Partial;
+use crate::error::Error;
+use crate::output::{FieldWriter, OutField};
+use crate::petsc::{self, Vector};
+use crate::problem::Assembler;
+use mpi::topology::SimpleCommunicator;
+
+/// How a method describes itself in the banner and `summary.json`.
+pub struct Description {
+    /// Shown after the version in the banner (`None` for the default, Eulerian, method).
+    pub label: Option<&'static str>,
+    /// The element kind, as the summary names it (`Quad4`, `Tri3`).
+    pub element: String,
+    /// The effects assembled, in order (banner and `active_effects`).
+    pub effects: Vec<String>,
+    /// Method-specific summary entries (merged into `summary.json` at the top level).
+    pub summary: serde_json::Map<String, serde_json::Value>,
+    /// The nodal field whose range the progress line shows (`phi` or `J`: `<field>_min/_max`).
+    pub progress_field: &'static str,
+}
+
+/// Output fields: per vertex and per cell.
+pub struct Fields {
+    pub vertex: Vec<OutField>,
+    pub cell: Vec<OutField>,
+}
+
+/// A method's state after an adaptation: the new global state on the method's new mesh.
+pub struct Adapted {
+    pub state: Vector,
+}
+
+/// A discretization method, driven by the run harness between and inside TS steps.
+pub trait Method {
+    fn describe(&self) -> Description;
+
+    /// The residual and Jacobian of the current mesh.
+    fn assembler(&self) -> &Assembler;
+    fn assembler_mut(&mut self) -> &mut Assembler;
+
+    /// The state at `t = 0`, written into the global vector `u` of the current mesh.
+    fn initial_state(&self, u: &mut Vector) -> Result<(), Error>;
+
+    /// Local parts of the diagnostics of the local state `a` (with its boundary values) at `t`;
+    /// the harness reduces them over the ranks. Exactly the columns of
+    /// [`crate::run::diagnostics_columns`] between `ksp_its` and the harness's own columns.
+    fn diagnostics(&mut self, t: f64, a: &[f64]) -> Partial;
+
+    /// The current positions of the case's material points (`NaN` where none is found).
+    fn points(&mut self, world: &SimpleCommunicator, a: &[f64]) -> Vec<[f64; 2]>;
+
+    /// The fields written to `fields.h5`.
+    fn fields(&self) -> Fields;
+
+    /// Writes one output frame of the local state `a` through `w` (one `w.write` call).
+    fn write_fields(&self, w: &mut FieldWriter, step: usize, t: f64, a: &[f64]) -> petsc::Result<()>;
+
+    /// At the end of a run: method-specific results for `summary.json` (key, value), given the
+    /// final local state.
+    fn finish(
+        &mut self,
+        _world: &SimpleCommunicator,
+        _t: f64,
+        _a: &[f64],
+    ) -> Option<(String, serde_json::Value)> {
+        None
+    }
+
+    /// The time before `t_end` at which the method wants to replace its mesh, if any. The harness
+    /// integrates up to it, then calls [`Method::adapt`]. `None` (a fixed mesh) integrates to
+    /// `t_end` in one TS solve.
+    fn next_adaptation(&self, _t: f64) -> Option<f64> {
+        None
+    }
+
+    /// Replaces the mesh between two steps: given the global state `u` at `t` on the current
+    /// mesh, build the new mesh (and assembler) and return the state transferred onto it. The
+    /// harness then restarts the time integrator there (BDF2 restarts with one first-order step).
+    fn adapt(&mut self, _t: f64, _u: &Vector) -> Result<Option<Adapted>, Error> {
+        Ok(None)
+    }
+}
+
+/// Case-dependent diagnostics columns of a method (between `ksp_its` and the harness's own).
+pub fn method_columns(case: &Case) -> Vec<String> {
+    match case.solver.method {
+        crate::case::Method::Eulerian => crate::eulerian::columns(case),
+        crate::case::Method::Lagrangian => crate::lagrangian::columns(case),
+    }
+}
