@@ -5,6 +5,9 @@
 #   sh scripts/regress.sh run BIN OUTDIR [CASE...]   # default: cases/*.yaml tests/cases/*.yaml
 #   sh scripts/regress.sh compare OLD NEW [RTOL]     # default RTOL 1e-10
 #
+# RANKS (default 1) sets the rank count; EXTRA adds arguments to every run (e.g.
+# EXTRA="--set solver.method=lagrangian"), and TAG is appended to the result names.
+#
 # A case that fails to run on both sides counts as equal when both fail the same way (exit code).
 set -u
 cd "$(dirname "$0")/.."
@@ -16,9 +19,9 @@ run)
   mkdir -p "$out"
   cases=("$@"); [ ${#cases[@]} -eq 0 ] && cases=(cases/*.yaml tests/cases/*.yaml)
   for c in "${cases[@]}"; do
-    name=$(echo "$c" | tr '/' '_' | sed 's/\.yaml$//')
+    name=$(echo "$c" | tr '/' '_' | sed 's/\.yaml$//')${TAG:-}
     start=$(date +%s.%N)
-    timeout 1800 mpirun -n "${RANKS:-1}" "$bin" -q "$c" --out "$out/$name" >"$out/$name.log" 2>&1
+    timeout 1800 mpirun -n "${RANKS:-1}" "$bin" -q "$c" --out "$out/$name" ${EXTRA:-} >"$out/$name.log" 2>&1
     rc=$?
     echo "$rc" >"$out/$name.rc"
     printf '%-40s exit %s  %6.1f s\n' "$c" "$rc" "$(echo "$(date +%s.%N) - $start" | bc)"

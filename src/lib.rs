@@ -15,18 +15,15 @@ pub mod physics;
 pub mod problem;
 pub mod run;
 pub mod study;
-pub mod transport;
 
 pub use error::Error;
 pub use run::{run, RunOptions, RunReport};
 pub mod eulerian;
-pub mod fields;
 #[doc(hidden)]
 pub mod fuzz;
 pub mod lagrangian;
 pub mod method;
+pub mod model;
 pub mod mms;
 pub mod points;
 pub mod scene;
-pub mod solid;
-pub mod stabilization;

@@ -1,8 +1,9 @@
 //! The distributed mesh and the nodal discretization built on it.
 //!
 //! Rebuilding the [`Discretization`] on a new DM (after refinement) is a normal operation: it
-//! only needs the [`Mesh`] and the [`FieldLayout`].
+//! only needs the [`Mesh`] and the [`Layout`].
 use crate::fem::ElementKind;
+use crate::model::Layout;
 use crate::petsc::{self, check, ffi, Dm, Section};
 
 /// The mesh as the element loop sees it: local cells with counter-clockwise vertices.
@@ -144,30 +145,10 @@ fn triangulated_box(cells: [usize; 2], lower: [f64; 2], upper: [f64; 2]) -> (Vec
     (tris, coords)
 }
 
-/// Nodal fields of the problem and which of them are prescribed on ∂Ω.
-#[derive(Debug, Clone)]
-pub struct FieldLayout {
-    pub names: Vec<&'static str>,
-    pub components: Vec<usize>,
-    /// Fields whose every component is a Dirichlet dof on boundary vertices.
-    pub dirichlet: Vec<usize>,
-}
-
-impl FieldLayout {
-    /// Dofs per vertex.
-    pub fn per_node(&self) -> usize {
-        self.components.iter().sum()
-    }
-    /// Offset of field `f`'s first component within a vertex's dofs.
-    pub fn offset(&self, f: usize) -> usize {
-        self.components[..f].iter().sum()
-    }
-}
-
 /// The section (dof layout, with Dirichlet constraints) and the element restriction: for each
 /// local cell, the local offset of each node's dofs and their global indices (−1 where constrained).
 pub struct Discretization {
-    pub layout: FieldLayout,
+    pub layout: Layout,
     pub section: Section,
     /// Local-vector offset of local vertex `v`'s first dof.
     pub vertex_offset: Vec<usize>,
@@ -178,7 +159,7 @@ pub struct Discretization {
 }
 
 impl Discretization {
-    pub fn new(mesh: &Mesh, layout: FieldLayout) -> petsc::Result<Discretization> {
+    pub fn new(mesh: &Mesh, layout: Layout) -> petsc::Result<Discretization> {
         let comm = mesh.dm.comm()?;
         let nc = layout.per_node();
         let (p_start, p_end) = mesh.dm.chart()?;

@@ -1,5 +1,5 @@
 //! Material points: where the material that started at `X` is now, found by inverting ξ.
-use crate::fields::comp::{PHI, XI};
+use crate::model::layout::eulerian::{PHI, XI};
 use crate::mesh::{Discretization, Mesh};
 use mpi::collective::{CommunicatorCollectives, SystemOperation};
 use mpi::topology::SimpleCommunicator;

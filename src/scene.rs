@@ -1,18 +1,18 @@
 //! What a case asks for, turned into fields, residual terms and boundary values. Each effect is
 //! assembled only when the scene calls for it (formulation §7), and is named in the run log.
 use crate::case::{self, Case};
-use crate::fields::comp;
-use crate::mesh::FieldLayout;
+use crate::model::layout::eulerian as comp;
+use crate::model::Layout;
 use crate::physics::contact::WallRepulsion;
 use crate::physics::{neohookean::NeoHookean, phasefield};
 use crate::problem::{Boundary, Term};
-use crate::solid::{
+use crate::model::solid::{
     BackgroundBulkViscosity, BackgroundMapDiffusion, BackgroundViscosity, Convection, Density,
     DensityProjection, Drive, Gravity, Inertia, PhaseRelaxation, Solid, SolidPressure, SolidStress,
     StressPart, WallContact,
 };
-use crate::stabilization::{PhaseSupg, ReferenceMapSupg};
-use crate::transport::{PhaseTransport, PrescribedVelocity, ReferenceMapTransport, VelocityField};
+use crate::model::stabilization::{PhaseSupg, ReferenceMapSupg};
+use crate::model::transport::{PhaseTransport, PrescribedVelocity, ReferenceMapTransport, VelocityField};
 
 /// The physics a scene solves.
 pub enum Physics {
@@ -34,7 +34,7 @@ pub enum Physics {
 
 pub struct Scene {
     pub physics: Physics,
-    pub layout: FieldLayout,
+    pub layout: Layout,
     pub terms: Vec<Term>,
     pub boundary: Box<dyn Boundary>,
     /// Active effects, for the run log and summary.json.
@@ -146,11 +146,7 @@ impl Scene {
             effects.insert(0, "prescribed velocity".to_string());
             return Scene {
                 physics: Physics::Transport { velocity },
-                layout: FieldLayout {
-                    names: vec!["phi", "v", "xi"],
-                    components: vec![1, 2, 2],
-                    dirichlet: vec![1],
-                },
+                layout: Layout::eulerian(false),
                 terms,
                 boundary: Box::new(PrescribedBoundary(velocity)),
                 effects,
@@ -238,25 +234,16 @@ impl Scene {
             })));
             effects.push("background reference-map diffusion".into());
         }
-        let (names, components) = if density_field {
-            (vec!["phi", "v", "xi", "rho"], vec![1, 2, 2, 1])
-        } else {
-            (vec!["phi", "v", "xi"], vec![1, 2, 2])
-        };
-        // fields 0, 1, 2 are φ, v, ξ
-        let dirichlet = match case.solver.wall_values {
-            case::WallValues::Exact if case.mms.is_none() => {
-                effects.push("exact phi and xi on the no-slip walls".into());
-                vec![0, 1, 2]
-            }
-            _ => vec![1],
-        };
-        let mut layout = FieldLayout { names, components, dirichlet };
+        let mut layout = Layout::eulerian(density_field);
+        if case.solver.wall_values == case::WallValues::Exact && case.mms.is_none() {
+            effects.push("exact phi and xi on the no-slip walls".into());
+            layout.dirichlet = vec![comp::FIELD_PHI, comp::FIELD_V, comp::FIELD_XI];
+        }
         let mut boundary: Box<dyn Boundary> = Box::new(Walls { case: Box::new(case.clone()) });
         // Manufactured solution (formulation §9, issue 4): its source is the last term, and the
         // Dirichlet values are the exact fields (see crate::mms).
         if let Some(m) = crate::mms::Manufactured::from_case(case) {
-            terms.push(Term::Full(Box::new(crate::mms::MmsSource(m))));
+            terms.push(Term::Full(Box::new(crate::model::mms::MmsSource(m))));
             effects
                 .push(format!("manufactured solution `{}` (source terms, exact boundary values)", m.name()));
             layout.dirichlet = m.dirichlet_fields();

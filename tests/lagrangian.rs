@@ -238,3 +238,32 @@ fn lagrangian_disc_is_stretched_by_its_drives() {
     );
     assert!(run.summary()["body"]["shape"] == "disc");
 }
+
+/// Both methods run through the one harness, so a PETSc option no solver object reads (a typo)
+/// and an option value PETSc refuses are bad input for the Lagrangian method as for the
+/// Eulerian one: exit 2, one `error:` line naming the option, nothing written. (Before the
+/// harness was shared, the Lagrangian run ignored the typo and exited 1 on the bad value.)
+#[test]
+fn lagrangian_refuses_bad_petsc_options_like_eulerian() {
+    let case = test_case("beam.yaml");
+    let case = case.to_str().unwrap();
+    for method in ["eulerian", "lagrangian"] {
+        let set = format!("solver.method={method}");
+        for (extra, wants) in [
+            (&["-snes_rtoll", "1e-3"][..], &["-snes_rtoll 1e-3", "no solver object"][..]),
+            (&["-snes_type", "newtonlx"][..], &["PETSc refused it", "newtonlx"][..]),
+        ] {
+            let dir = scratch(&format!("bad-petsc-{method}-{}", extra[0].trim_start_matches('-')));
+            let mut a = vec![case, "--set", &set, "--out", "o"];
+            a.extend_from_slice(extra);
+            let p = run_direct(&a, &dir);
+            assert_eq!(p.code, Some(2), "{method} {extra:?}: {}", p.dump());
+            let lines = p.error_lines();
+            assert_eq!(lines.len(), 1, "{method} {extra:?}: one error line: {}", p.dump());
+            for w in wants {
+                assert!(lines[0].contains(w), "{method} {extra:?}: error line lacks `{w}`: {}", lines[0]);
+            }
+            assert!(!dir.join("o").exists(), "{method} {extra:?}: bad input created the output dir");
+        }
+    }
+}

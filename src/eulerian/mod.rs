@@ -4,16 +4,17 @@ use crate::case::{self, Case};
 use crate::diagnostics::{Partial, Reduce};
 use crate::error::Error;
 use crate::fem::ElementKind;
-use crate::fields::comp;
+use crate::model::layout::eulerian as comp;
 use crate::mesh::{Discretization, Mesh};
 use crate::method::{Description, Fields, Method};
 use crate::mms::Manufactured;
+use crate::model::diagnostics::{self as diag, kinetic_energy, solid_mass, strain_energy, EnergyPart, JStats};
 use crate::output::{FieldWriter, OutField};
 use crate::petsc::{self, Vector};
 use crate::problem::Assembler;
 use crate::run::all_ok;
 use crate::scene::{Physics, Scene};
-use crate::solid::grad_xi;
+use crate::model::solid::grad_xi;
 use mpi::topology::{Communicator, SimpleCommunicator};
 
 pub struct Eulerian {
@@ -79,21 +80,6 @@ pub fn columns(case: &Case) -> Vec<String> {
         c.extend(["phase_volume", "xi_error_max", "nonfinite"]);
     }
     c.into_iter().map(String::from).collect()
-}
-
-/// `J = 1/det ∇ξ` statistics over the solid (`H > ½`); a folded map there is flagged.
-fn j_stats(h: f64, det: f64, jmin: &mut f64, jmax: &mut f64, jdev: &mut f64, bad: &mut f64) {
-    if h <= 0.5 {
-        return;
-    }
-    if det > 0.0 {
-        let j = 1.0 / det;
-        *jmin = jmin.min(j);
-        *jmax = jmax.max(j);
-        *jdev = jdev.max((j - 1.0).abs());
-    } else {
-        *bad = 1.0;
-    }
 }
 
 impl Method for Eulerian {
@@ -191,8 +177,8 @@ impl Method for Eulerian {
                 density_field,
             } => {
                 let (mut mass, mut ke, mut ee, mut power, mut ce) = (0.0, 0.0, 0.0, 0.0, 0.0);
-                let (mut jmin, mut jmax, mut jdev) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64);
-                let mut bad = 0.0f64;
+                let mut js = JStats::default();
+                let mut bad = false;
                 let (s, rho_b, g, drives, field) =
                     (*solid, *background_density, *gravity, drives.clone(), *density_field);
                 let contact = contact.clone();
@@ -208,36 +194,31 @@ impl Method for Eulerian {
                     let gx = grad_xi(&pt);
                     let det = gx.determinant();
                     vol += phi * jxw;
-                    let m = h * s.density * det;
+                    let m = solid_mass(h, s.density, det);
                     mass += m * jxw;
-                    let v2 = uq[comp::V].powi(2) + uq[comp::V + 1].powi(2);
+                    let v = [uq[comp::V], uq[comp::V + 1]];
                     let rho = if field { uq[comp::RHO] } else { m + (1.0 - h) * rho_b };
-                    ke += 0.5 * rho * v2 * jxw;
+                    ke += kinetic_energy(rho, v) * jxw;
                     let hw = s.stress_weight(phi).0;
                     if hw > 0.0 {
-                        let w = if sri {
-                            s.material.strain_energy_deviatoric(&gx)
-                        } else {
-                            s.material.strain_energy(&gx)
-                        };
-                        match w {
+                        let part = if sri { EnergyPart::Deviatoric } else { EnergyPart::Full };
+                        match strain_energy(&s.material, &gx, part) {
                             Ok(w) => ee += hw * w * det * jxw,
-                            Err(_) => bad = 1.0,
+                            Err(_) => bad = true,
                         }
                     }
                     if !sri {
-                        j_stats(h, det, &mut jmin, &mut jmax, &mut jdev, &mut bad);
+                        js.add_eulerian(h, det);
                     }
                     if let Some(g) = g {
-                        power += m * (g[0] * uq[comp::V] + g[1] * uq[comp::V + 1]) * jxw;
+                        power += m * diag::power(g, v) * jxw;
                     }
                     if let Some(c) = &contact {
                         // on the mass the repulsion acts on (solid::WallContact)
                         ce += s.stress_weight(phi).0 * s.density * det * c.potential(x) * jxw;
                     }
                     for d in &drives {
-                        let f = d.force(&pt);
-                        power += (f[0] * uq[comp::V] + f[1] * uq[comp::V + 1]) * jxw;
+                        power += diag::power(d.force(&pt), v) * jxw;
                     }
                 });
                 if sri {
@@ -248,26 +229,26 @@ impl Method for Eulerian {
                         let gx = grad_xi(&pt);
                         let det = gx.determinant();
                         if hw > 0.0 {
-                            match s.material.strain_energy_volumetric(&gx) {
+                            match strain_energy(&s.material, &gx, EnergyPart::Volumetric) {
                                 Ok(w) => ee += hw * w * det * jxw,
-                                Err(_) => bad = 1.0,
+                                Err(_) => bad = true,
                             }
                         }
-                        j_stats(h, det, &mut jmin, &mut jmax, &mut jdev, &mut bad);
+                        js.add_eulerian(h, det);
                     });
                 }
                 p.add("mass", mass, Reduce::Sum);
                 p.add("phase_volume", vol, Reduce::Sum);
-                p.add("J_min", jmin, Reduce::Min);
-                p.add("J_max", jmax, Reduce::Max);
-                p.add("J_dev_max", jdev, Reduce::Max);
+                p.add("J_min", js.min, Reduce::Min);
+                p.add("J_max", js.max, Reduce::Max);
+                p.add("J_dev_max", js.dev, Reduce::Max);
                 p.add("kinetic_energy", ke, Reduce::Sum);
                 p.add("elastic_energy", ee, Reduce::Sum);
                 if contact.is_some() {
                     p.add("contact_energy", ce, Reduce::Sum);
                 }
                 p.add("external_power", power, Reduce::Sum);
-                p.add("folded", bad, Reduce::Max);
+                p.add("folded", if bad || js.folded { 1.0 } else { 0.0 }, Reduce::Max);
             }
         }
         p.add("nonfinite", if finite { 0.0 } else { 1.0 }, Reduce::Max);

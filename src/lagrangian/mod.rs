@@ -3,7 +3,7 @@
 //! configuration, for comparisons with the Eulerian material points.
 //!
 //! Unknowns at the nodes of the reference mesh: displacement `u` and velocity `v`, as a
-//! first-order system (see [`terms`]): `ρ₀ v_t − Div P(F) − ρ₀ b − f_drive = 0`, `u_t − v = 0`,
+//! first-order system (see [`crate::model::lagrangian`]): `ρ₀ v_t − Div P(F) − ρ₀ b − f_drive = 0`, `u_t − v = 0`,
 //! `F = I + ∇_X u`. The stress is the neo-Hookean solid of formulation §2 as a first
 //! Piola–Kirchhoff stress `P = J σ_s F⁻ᵀ` with an exact tangent; under `solver.volumetric:
 //! reduced` (the default) its volumetric part `κ (J − 1) cof F` is integrated at one point per
@@ -23,13 +23,15 @@
 //! case's points), `summary.json` (complete flag, reason, first and final rows), and
 //! `fields.h5`/`fields.xmf` on the reference mesh (`u`, `v`, cell `J`; warp by `u` in ParaView).
 pub mod body;
-pub mod terms;
 
 use crate::case::{self, Case};
 use crate::diagnostics::{Partial, Reduce};
 use crate::error::Error;
 use crate::fem::ElementKind;
-use crate::mesh::{Discretization, FieldLayout};
+use crate::mesh::Discretization;
+use crate::model::diagnostics::{self as diag, kinetic_energy, strain_energy, EnergyPart, JStats};
+use crate::model::lagrangian::{Gravity, Inertia, Kinematic, LagrangianDrive, Part, PiolaStress, U, V};
+use crate::model::Layout;
 use crate::method::{Description, Fields, Method};
 use crate::output::{FieldWriter, OutField};
 use crate::petsc::{self, Vector};
@@ -40,7 +42,6 @@ use body::Probe;
 use mpi::collective::{CommunicatorCollectives, SystemOperation};
 use mpi::topology::{Communicator, SimpleCommunicator};
 use nalgebra::Matrix2;
-use terms::{Gravity, Inertia, Kinematic, LagrangianDrive, Part, PiolaStress, U, V};
 
 /// Clamped nodes: `u = 0`, `v = 0` (the Eulerian walls' `v = 0` on the material there).
 struct Clamped;
@@ -171,8 +172,7 @@ impl Lagrangian {
         effects.push("no background medium (Eulerian-only: rho_b, mu_b)".into());
         let model = Model { material: nm, density: material.density, gravity: case.gravity, drives, reduced };
 
-        let layout = FieldLayout { names: vec!["u", "v"], components: vec![2, 2], dirichlet: vec![0, 1] };
-        let disc = Discretization::new(&mesh, layout)?;
+        let disc = Discretization::new(&mesh, Layout::lagrangian())?;
         let named: Vec<(String, [f64; 2])> = case.points.iter().map(|p| (p.name.clone(), p.at)).collect();
         let (probes, holders) = body::locate_all(world, &mesh, &named)?;
         let asm = Assembler::new(mesh, disc, terms, Box::new(Clamped)).map_err(Error::Run)?;
@@ -228,61 +228,49 @@ impl Method for Lagrangian {
     fn diagnostics(&mut self, t: f64, a: &[f64]) -> Partial {
         let finite = a.iter().all(|z| z.is_finite());
         let m = self.model.clone();
-        let (mut mass, mut ke, mut ee, mut power, mut bad) = (0.0, 0.0, 0.0, 0.0, 0.0f64);
-        let (mut jmin, mut jmax, mut jdev) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64);
-        let mut jstat = |j: f64| {
-            jmin = jmin.min(j);
-            jmax = jmax.max(j);
-            jdev = jdev.max((j - 1.0).abs());
-        };
+        let (mut mass, mut ke, mut ee, mut power, mut bad) = (0.0, 0.0, 0.0, 0.0, false);
+        let mut js = JStats::default();
         let grad_f =
             |gq: &[[f64; 2]]| Matrix2::new(1.0 + gq[U][0], gq[U][1], gq[U + 1][0], 1.0 + gq[U + 1][1]);
-        let mut jfull = Vec::new();
+        let full_rule_part = if m.reduced { EnergyPart::Deviatoric } else { EnergyPart::Full };
         self.asm.for_each_point(a, |x, uq, gq, jxw| {
             let v = [uq[V], uq[V + 1]];
             mass += m.density * jxw;
-            ke += 0.5 * m.density * (v[0] * v[0] + v[1] * v[1]) * jxw;
+            ke += kinetic_energy(m.density, v) * jxw;
             match inverse(&grad_f(gq)) {
                 Some((g, j)) => {
-                    let w = if m.reduced {
-                        m.material.strain_energy_deviatoric(&g)
-                    } else {
-                        m.material.strain_energy(&g)
-                    };
-                    ee += w.unwrap_or(0.0) * jxw;
+                    ee += strain_energy(&m.material, &g, full_rule_part).unwrap_or(0.0) * jxw;
                     if !m.reduced {
-                        jfull.push(j);
+                        js.add(j);
                     }
                 }
-                None => bad = 1.0,
+                None => bad = true,
             }
             if let Some(g) = m.gravity {
-                power += m.density * (g[0] * v[0] + g[1] * v[1]) * jxw;
+                power += m.density * diag::power(g, v) * jxw;
             }
             for d in &m.drives {
-                let f = d.force(x, t, v);
-                power += (f[0] * v[0] + f[1] * v[1]) * jxw;
+                power += diag::power(d.force(x, t, v), v) * jxw;
             }
         });
         if m.reduced {
             self.asm.for_each_point_of(true, a, |_x, _uq, gq, jxw| match inverse(&grad_f(gq)) {
                 Some((g, j)) => {
-                    ee += m.material.strain_energy_volumetric(&g).unwrap_or(0.0) * jxw;
-                    jfull.push(j);
+                    ee += strain_energy(&m.material, &g, EnergyPart::Volumetric).unwrap_or(0.0) * jxw;
+                    js.add(j);
                 }
-                None => bad = 1.0,
+                None => bad = true,
             });
         }
-        jfull.into_iter().for_each(&mut jstat);
         let mut p = Partial::new();
         p.add("mass", mass, Reduce::Sum);
-        p.add("J_min", jmin, Reduce::Min);
-        p.add("J_max", jmax, Reduce::Max);
-        p.add("J_dev_max", jdev, Reduce::Max);
+        p.add("J_min", js.min, Reduce::Min);
+        p.add("J_max", js.max, Reduce::Max);
+        p.add("J_dev_max", js.dev, Reduce::Max);
         p.add("kinetic_energy", ke, Reduce::Sum);
         p.add("elastic_energy", ee, Reduce::Sum);
         p.add("external_power", power, Reduce::Sum);
-        p.add("folded", bad, Reduce::Max);
+        p.add("folded", if bad { 1.0 } else { 0.0 }, Reduce::Max);
         p.add("nonfinite", if finite { 0.0 } else { 1.0 }, Reduce::Max);
         p
     }

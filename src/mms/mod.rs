@@ -13,7 +13,8 @@
 pub mod generated;
 
 use crate::case::{self, Case};
-use crate::fem::assemble::{DomainError, Point, PointJacobian, Pointwise};
+use crate::model::layout::eulerian::{FIELD_PHI, FIELD_V, FIELD_XI};
+use crate::model::Layout;
 use crate::fem::{ElementKind, Geometry, Quadrature};
 use crate::problem::{Assembler, Boundary};
 use generated::{Exact, Params};
@@ -109,35 +110,15 @@ impl Manufactured {
     /// Field indices (of the layout φ, v, ξ, ρ) with Dirichlet values: see the module docs.
     pub fn dirichlet_fields(&self) -> Vec<usize> {
         match self.family {
-            Family::Bump => vec![1],
-            Family::Affine => vec![0, 1, 2],
+            Family::Bump => vec![FIELD_V],
+            Family::Affine => vec![FIELD_PHI, FIELD_V, FIELD_XI],
         }
     }
 
     /// The names and (offset, components) of the fields whose errors are reported.
     fn fields(&self) -> Vec<(&'static str, usize, usize)> {
-        let mut f = vec![("phi", 0, 1), ("v", 1, 2), ("xi", 3, 2)];
-        if self.density_field {
-            f.push(("rho", 5, 1));
-        }
-        f
-    }
-}
-
-/// The manufactured source, `−∫ w·S(x, t)` (f0 only; it does not depend on the state, so its
-/// Jacobian is zero).
-pub struct MmsSource(pub Manufactured);
-
-impl Pointwise for MmsSource {
-    fn residual(&self, p: &Point, f0: &mut [f64], _f1: &mut [[f64; 2]]) -> Result<(), DomainError> {
-        let s = self.0.source(p.x, p.t);
-        for (f, s) in f0.iter_mut().zip(s) {
-            *f -= s;
-        }
-        Ok(())
-    }
-    fn jacobian(&self, _p: &Point, _shift: f64, _j: &mut PointJacobian) -> Result<(), DomainError> {
-        Ok(())
+        let l = Layout::eulerian(self.density_field);
+        l.names.iter().enumerate().map(|(f, n)| (*n, l.offset(f), l.components[f])).collect()
     }
 }
 
@@ -261,6 +242,8 @@ pub fn errors_json(m: &Manufactured, t: f64, errs: &[FieldError]) -> serde_json:
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::fem::assemble::{Point, Pointwise};
+    use crate::model::mms::MmsSource;
     use crate::problem::Term;
     use crate::scene::Scene;
 

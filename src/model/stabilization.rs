@@ -40,7 +40,7 @@
 //! The Jacobian is exact: it includes `∂τ/∂v` and `∂(v·∇w)/∂v`, since `v` is an unknown of the
 //! solid problem (and a projected field in the transport problem).
 use crate::fem::assemble::{DomainError, Point, PointJacobian, Pointwise};
-use crate::fields::comp::{PHI, V, XI};
+use crate::model::layout::eulerian::{PHI, V, XI};
 use crate::physics::phasefield;
 
 /// `τ` and `∂τ/∂v_m` at a point: `τ = ((2/T)² + 4|v|²/h² + (4D/h²)²)^{-1/2}`.
@@ -165,10 +165,10 @@ mod tests {
     use crate::fem::assemble::testing::max_jacobian_error;
     use crate::fem::assemble::{element_residual_jacobian, Workspace};
     use crate::fem::{ElementKind, Geometry};
-    use crate::fields::comp;
+    use crate::model::layout::eulerian as comp;
     use crate::physics::neohookean::NeoHookean;
-    use crate::solid::{Convection, Density, Inertia, PhaseRelaxation, Solid, SolidStress, StressPart};
-    use crate::transport::{PhaseTransport, PrescribedVelocity, ReferenceMapTransport, VelocityField};
+    use crate::model::solid::{Convection, Density, Inertia, PhaseRelaxation, Solid, SolidStress, StressPart};
+    use crate::model::transport::{PhaseTransport, PrescribedVelocity, ReferenceMapTransport, VelocityField};
 
     fn rnd(seed: u64) -> impl FnMut() -> f64 {
         let mut s = seed;

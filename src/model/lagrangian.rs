@@ -12,14 +12,10 @@
 //! `H = 1`, `ρ₀ = ρ_s`), and the drive is the Eulerian one (§4.6) with `H = 1` and `ξ = X`.
 use crate::fem::assemble::{DomainError, Point, PointJacobian, Pointwise};
 use crate::physics::neohookean::{NeoHookean, Tangent};
-use crate::solid::Drive;
+use crate::model::solid::Drive;
 use nalgebra::Matrix2;
 
-/// Component indices: `u` (2), then `v` (2).
-pub const U: usize = 0;
-pub const V: usize = 2;
-/// Dofs per node.
-pub const COUNT: usize = 4;
+pub use crate::model::layout::lagrangian::{COUNT, U, V};
 
 /// `F = I + ∇_X u` at a point (`F_kl = δ_kl + ∂u_k/∂X_l`).
 #[inline]
@@ -276,13 +272,13 @@ mod tests {
         let d = drive();
         let ld = LagrangianDrive(d);
         let (x, v) = ([0.5, 0.4], [0.1, 0.2]);
-        let comp = crate::fields::comp::COUNT;
+        let comp = crate::model::layout::eulerian::COUNT;
         let mut ue = vec![0.0; comp];
-        ue[crate::fields::comp::PHI] = 1.0;
-        ue[crate::fields::comp::V] = v[0];
-        ue[crate::fields::comp::V + 1] = v[1];
-        ue[crate::fields::comp::XI] = x[0];
-        ue[crate::fields::comp::XI + 1] = x[1];
+        ue[crate::model::layout::eulerian::PHI] = 1.0;
+        ue[crate::model::layout::eulerian::V] = v[0];
+        ue[crate::model::layout::eulerian::V + 1] = v[1];
+        ue[crate::model::layout::eulerian::XI] = x[0];
+        ue[crate::model::layout::eulerian::XI + 1] = x[1];
         let grad = vec![[0.0; 2]; comp];
         let pt = Point { t: 0.07, x, h: 0.1, u: &ue, u_t: &ue, grad: &grad };
         let (fe, fl) = (d.force(&pt), ld.force(x, 0.07, v));

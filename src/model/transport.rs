@@ -2,7 +2,7 @@
 //! given). Each equation is its own [`Pointwise`] term.
 use crate::fem::assemble::{DomainError, Point, PointJacobian, Pointwise};
 
-pub use crate::fields::comp;
+pub use crate::model::layout::eulerian as comp;
 use comp::{PHI, V, XI};
 
 /// A prescribed velocity field.
