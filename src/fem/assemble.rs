@@ -116,20 +116,8 @@ impl Workspace {
 
     /// Interpolates values, rates and gradients at point `q` of `geo` into the workspace.
     fn interpolate(&mut self, geo: &Geometry, q: usize, ue: &[f64], ue_t: &[f64]) {
-        let nc = self.nc;
-        self.u.iter_mut().for_each(|v| *v = 0.0);
-        self.u_t.iter_mut().for_each(|v| *v = 0.0);
-        self.grad.iter_mut().for_each(|v| *v = [0.0; 2]);
-        for a in 0..geo.nodes {
-            let (n, dn) = (geo.n[q][a], geo.dn[q][a]);
-            for i in 0..nc {
-                let (val, rate) = (ue[a * nc + i], ue_t[a * nc + i]);
-                self.u[i] += n * val;
-                self.u_t[i] += n * rate;
-                self.grad[i][0] += dn[0] * val;
-                self.grad[i][1] += dn[1] * val;
-            }
-        }
+        super::interp::interpolate(&geo.n[q], &geo.dn[q], geo.nodes, ue, &mut self.u, &mut self.grad);
+        super::interp::values(&geo.n[q], geo.nodes, ue_t, &mut self.u_t);
     }
 }
 

@@ -32,6 +32,17 @@ pub fn interpolate(
     }
 }
 
+/// Writes only the values `u_i = Σ_a n[a] ue[a nc + i]` (`nc = u.len()`).
+pub fn values(n: &[f64], nodes: usize, ue: &[f64], u: &mut [f64]) {
+    let nc = u.len();
+    u.iter_mut().for_each(|v| *v = 0.0);
+    for a in 0..nodes {
+        for i in 0..nc {
+            u[i] += n[a] * ue[a * nc + i];
+        }
+    }
+}
+
 impl Interpolated {
     /// At quadrature point `q` of `geo`, for `nc` components.
     pub fn at(geo: &Geometry, q: usize, ue: &[f64], nc: usize) -> Interpolated {

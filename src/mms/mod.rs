@@ -15,7 +15,7 @@ pub mod generated;
 use crate::case::{self, Case};
 use crate::model::layout::eulerian::{FIELD_PHI, FIELD_V, FIELD_XI};
 use crate::model::Layout;
-use crate::fem::{ElementKind, Geometry, Quadrature};
+use crate::fem::{ElementKind, Geometry, Interpolated, Quadrature};
 use crate::problem::{Assembler, Boundary};
 use generated::{Exact, Params};
 use mpi::collective::{CommunicatorCollectives, SystemOperation};
@@ -191,18 +191,13 @@ pub fn errors(
     for c in 0..asm.mesh.local_cells() {
         asm.mesh.cell_coords(c, &mut xe);
         let Some(geo) = Geometry::new(kind, &quad, &xe) else { continue };
-        let cell = asm.mesh.cell(c);
+        let ue = asm.cell_values(c, a);
         for q in 0..geo.points() {
             let ex = m.exact(geo.x[q], t);
+            let at = Interpolated::at(&geo, q, &ue, nc);
             for (f, &(_, off, ncomp)) in fields.iter().enumerate() {
                 for i in off..off + ncomp {
-                    let (mut uh, mut gh) = (0.0, [0.0; 2]);
-                    for (k, &v) in cell.iter().enumerate() {
-                        let val = a[asm.disc.vertex_offset[v] + i];
-                        uh += geo.n[q][k] * val;
-                        gh[0] += geo.dn[q][k][0] * val;
-                        gh[1] += geo.dn[q][k][1] * val;
-                    }
+                    let (uh, gh) = (at.u[i], at.grad[i]);
                     let w = geo.jxw[q];
                     let (e0, e1, e2) = (uh - ex.u[i], gh[0] - ex.grad[i][0], gh[1] - ex.grad[i][1]);
                     sums[4 * f] += w * e0 * e0;
