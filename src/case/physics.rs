@@ -1,0 +1,124 @@
+//! Schema to physics: everything that turns case values into the objects and quantities the
+//! solver uses (phase-field shapes and Heaviside, the initial phase field, resolved ε, cell size,
+//! interface width and background values, the prescribed velocity, the wall repulsion).
+
+use super::*;
+use crate::physics::phasefield;
+
+impl From<HeavisideKind> for phasefield::HeavisideKind {
+    fn from(k: HeavisideKind) -> Self {
+        match k {
+            HeavisideKind::Rescaled => phasefield::HeavisideKind::Rescaled,
+            HeavisideKind::Raw => phasefield::HeavisideKind::Raw,
+        }
+    }
+}
+
+impl Heaviside {
+    /// The Heaviside as the phase-field kernels see it.
+    pub fn to_physics(&self) -> phasefield::Heaviside {
+        phasefield::Heaviside::new(self.center, self.width, self.kind.into())
+    }
+}
+
+impl Body {
+    /// Signed distance from `x` to the body's boundary, in m (negative inside).
+    pub fn signed_distance(&self, x: [f64; 2]) -> f64 {
+        self.shape().signed_distance(&x.into())
+    }
+
+    /// The body as the phase-field kernels see it.
+    pub fn shape(&self) -> phasefield::Shape {
+        match *self {
+            Body::Disc { center, radius } => phasefield::Shape::Disc { center: center.into(), radius },
+            Body::Rectangle { lower, upper } => {
+                phasefield::Shape::Rectangle { lower: lower.into(), upper: upper.into() }
+            }
+        }
+    }
+}
+
+impl Velocity {
+    /// The velocity at `x`, in m/s.
+    pub fn at(&self, x: [f64; 2]) -> [f64; 2] {
+        match *self {
+            Velocity::Uniform(v) => v,
+            Velocity::Rotation { center, omega } => [-omega * (x[1] - center[1]), omega * (x[0] - center[0])],
+        }
+    }
+}
+
+impl Contact {
+    /// The repulsion this section asks for, in the box `domain`.
+    pub fn repulsion(&self, domain: &Domain) -> crate::physics::contact::WallRepulsion {
+        use crate::physics::contact::Wall as W;
+        crate::physics::contact::WallRepulsion {
+            lower: domain.lower,
+            upper: domain.upper,
+            distance: self.distance,
+            stiffness: self.stiffness,
+            walls: self
+                .walls
+                .iter()
+                .map(|w| match w {
+                    Wall::Left => W::Left,
+                    Wall::Right => W::Right,
+                    Wall::Bottom => W::Bottom,
+                    Wall::Top => W::Top,
+                })
+                .collect(),
+        }
+    }
+}
+
+impl Case {
+    /// The resolved Allen–Cahn ε, in m, when `phase_field.relaxation` is on: the given value,
+    /// or for `auto` the initial interface width w ([`Case::interface_width`]). `None` when the
+    /// relaxation is off.
+    pub fn epsilon(&self) -> Option<f64> {
+        self.phase_field.relaxation.as_ref().map(|r| match r.epsilon {
+            Epsilon::Auto => self.interface_width(),
+            Epsilon::Value(e) => e,
+        })
+    }
+
+    /// The resolved background density ρ_b, in kg/m³, for the solid-mechanics problem; `None`
+    /// for the transport problem.
+    pub fn background_density(&self) -> Option<f64> {
+        self.material.as_ref().map(|_| self.background.density)
+    }
+
+    /// The background viscosity μ_b, in Pa·s, for the solid-mechanics problem; `None` for the
+    /// transport problem.
+    pub fn background_viscosity(&self) -> Option<f64> {
+        self.material.as_ref().map(|_| self.background.viscosity)
+    }
+
+    /// Size of the finest cells, in m: domain size / cells / 2^refine.
+    pub fn cell_size(&self) -> [f64; 2] {
+        let size = self.domain.size();
+        let n = self.mesh.fine_cells();
+        [size[0] / n[0], size[1] / n[1]]
+    }
+
+    /// Initial interface width w, in m: `width`, or `width_cells` × the smallest finest cell size.
+    pub fn interface_width(&self) -> f64 {
+        match (self.phase_field.width, self.phase_field.width_cells) {
+            (Some(w), _) => w,
+            (None, c) => {
+                let h = self.cell_size();
+                c.unwrap_or(DEFAULT_WIDTH_CELLS) * h[0].min(h[1])
+            }
+        }
+    }
+
+    /// Signed distance to the solid (union of the bodies), in m, negative inside.
+    pub fn signed_distance(&self, x: [f64; 2]) -> f64 {
+        self.bodies.iter().map(|b| b.signed_distance(x)).fold(f64::INFINITY, f64::min)
+    }
+
+    /// Initial phase field φ₀(x) = ½[1 − tanh(d(x) / (√2 w))].
+    pub fn initial_phase(&self, x: [f64; 2]) -> f64 {
+        phasefield::initial_profile(self.signed_distance(x), self.interface_width())
+    }
+}
