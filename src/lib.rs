@@ -23,7 +23,7 @@ pub mod eulerian;
 pub mod fuzz;
 pub mod lagrangian;
 pub mod method;
-pub mod model;
 pub mod mms;
+pub mod model;
 pub mod points;
 pub mod scene;

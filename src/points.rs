@@ -1,6 +1,6 @@
 //! Material points: where the material that started at `X` is now, found by inverting ξ.
-use crate::model::layout::eulerian::{PHI, XI};
 use crate::mesh::{Discretization, Mesh};
+use crate::model::layout::eulerian::{PHI, XI};
 use mpi::collective::{CommunicatorCollectives, SystemOperation};
 use mpi::topology::SimpleCommunicator;
 

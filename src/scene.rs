@@ -2,10 +2,6 @@
 //! assembled only when the scene calls for it (formulation §7), and is named in the run log.
 use crate::case::{self, Case};
 use crate::model::layout::eulerian as comp;
-use crate::model::Layout;
-use crate::physics::contact::WallRepulsion;
-use crate::physics::{neohookean::NeoHookean, phasefield};
-use crate::problem::{Boundary, Term};
 use crate::model::solid::{
     BackgroundBulkViscosity, BackgroundMapDiffusion, BackgroundViscosity, Convection, Density,
     DensityProjection, Drive, Gravity, Inertia, PhaseRelaxation, Solid, SolidPressure, SolidStress,
@@ -13,6 +9,10 @@ use crate::model::solid::{
 };
 use crate::model::stabilization::{PhaseSupg, ReferenceMapSupg};
 use crate::model::transport::{PhaseTransport, PrescribedVelocity, ReferenceMapTransport, VelocityField};
+use crate::model::Layout;
+use crate::physics::contact::WallRepulsion;
+use crate::physics::{neohookean::NeoHookean, phasefield};
+use crate::problem::{Boundary, Term};
 
 /// The physics a scene solves.
 pub enum Physics {
@@ -97,18 +97,9 @@ pub fn drives(case: &Case, density: f64, hv: phasefield::Heaviside) -> Vec<Drive
         .collect()
 }
 
-pub fn heaviside(case: &Case) -> phasefield::Heaviside {
-    let h = &case.phase_field.heaviside;
-    let kind = match h.kind {
-        case::HeavisideKind::Rescaled => phasefield::HeavisideKind::Rescaled,
-        case::HeavisideKind::Raw => phasefield::HeavisideKind::Raw,
-    };
-    phasefield::Heaviside::new(h.center, h.width, kind)
-}
-
 impl Scene {
     pub fn from_case(case: &Case) -> Scene {
-        let hv = heaviside(case);
+        let hv = case.phase_field.heaviside.to_physics();
         let mut terms =
             vec![Term::Full(Box::new(PhaseTransport)), Term::Full(Box::new(ReferenceMapTransport))];
         let mut effects = vec!["phase transport".to_string(), "reference-map transport".to_string()];
@@ -135,13 +126,7 @@ impl Scene {
             effects.push("SUPG on reference-map transport".into());
         }
         let Some(material) = case.material.as_ref() else {
-            let velocity = match case.velocity.as_ref() {
-                Some(case::Velocity::Uniform(c)) => VelocityField::Uniform(*c),
-                Some(case::Velocity::Rotation { center, omega }) => {
-                    VelocityField::Rotation { center: *center, omega: *omega }
-                }
-                None => VelocityField::Uniform([0.0, 0.0]),
-            };
+            let velocity = case.velocity.as_ref().map_or(VelocityField::Uniform([0.0, 0.0]), |v| v.field());
             terms.push(Term::Full(Box::new(PrescribedVelocity(velocity))));
             effects.insert(0, "prescribed velocity".to_string());
             return Scene {

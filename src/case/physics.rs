@@ -39,11 +39,12 @@ impl Body {
 }
 
 impl Velocity {
-    /// The velocity at `x`, in m/s.
-    pub fn at(&self, x: [f64; 2]) -> [f64; 2] {
+    /// The prescribed velocity field the transport terms use.
+    pub fn field(&self) -> crate::model::transport::VelocityField {
+        use crate::model::transport::VelocityField;
         match *self {
-            Velocity::Uniform(v) => v,
-            Velocity::Rotation { center, omega } => [-omega * (x[1] - center[1]), omega * (x[0] - center[0])],
+            Velocity::Uniform(c) => VelocityField::Uniform(c),
+            Velocity::Rotation { center, omega } => VelocityField::Rotation { center, omega },
         }
     }
 }

@@ -64,7 +64,7 @@ fn minimal_case_fills_all_defaults() {
     assert!(c.petsc.is_empty());
     assert_eq!(c.cell_size(), [0.1, 0.1]);
     assert!((c.interface_width() - 0.1).abs() < 1e-15);
-    let v = c.velocity.as_ref().unwrap().at([1.0, 1.5]);
+    let v = c.velocity.as_ref().unwrap().field().at([1.0, 1.5]);
     assert_eq!(v, [-1.0, 0.0]); // counter-clockwise
                                 // Width in metres instead.
     let c = parse(MINIMAL, "spin", &s(&["phase_field.width=0.03"])).unwrap();

@@ -4,17 +4,19 @@ use crate::case::{self, Case};
 use crate::diagnostics::{Partial, Reduce};
 use crate::error::Error;
 use crate::fem::ElementKind;
-use crate::model::layout::eulerian as comp;
 use crate::mesh::{Discretization, Mesh};
 use crate::method::{Description, Fields, Method};
 use crate::mms::Manufactured;
-use crate::model::diagnostics::{self as diag, kinetic_energy, solid_mass, strain_energy, EnergyPart, JStats};
+use crate::model::diagnostics::{
+    self as diag, kinetic_energy, solid_mass, strain_energy, EnergyPart, JStats,
+};
+use crate::model::layout::eulerian as comp;
+use crate::model::solid::grad_xi;
 use crate::output::{FieldWriter, OutField};
 use crate::petsc::{self, Vector};
 use crate::problem::Assembler;
 use crate::run::all_ok;
 use crate::scene::{Physics, Scene};
-use crate::model::solid::grad_xi;
 use mpi::topology::{Communicator, SimpleCommunicator};
 
 pub struct Eulerian {

@@ -29,10 +29,10 @@ use crate::diagnostics::{Partial, Reduce};
 use crate::error::Error;
 use crate::fem::ElementKind;
 use crate::mesh::Discretization;
+use crate::method::{Description, Fields, Method};
 use crate::model::diagnostics::{self as diag, kinetic_energy, strain_energy, EnergyPart, JStats};
 use crate::model::lagrangian::{Gravity, Inertia, Kinematic, LagrangianDrive, Part, PiolaStress, U, V};
 use crate::model::Layout;
-use crate::method::{Description, Fields, Method};
 use crate::output::{FieldWriter, OutField};
 use crate::petsc::{self, Vector};
 use crate::physics::neohookean::{deformation, NeoHookean};
@@ -134,7 +134,7 @@ impl Lagrangian {
 
         // physics: the same constants as the Eulerian scene (src/scene.rs)
         let nm = NeoHookean::new(material.shear, material.bulk);
-        let hv = crate::scene::heaviside(case);
+        let hv = case.phase_field.heaviside.to_physics();
         let drives: Vec<LagrangianDrive> =
             crate::scene::drives(case, material.density, hv).into_iter().map(LagrangianDrive).collect();
         let reduced = case.solver.volumetric == case::Volumetric::Reduced;

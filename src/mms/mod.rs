@@ -13,9 +13,9 @@
 pub mod generated;
 
 use crate::case::{self, Case};
+use crate::fem::{ElementKind, Geometry, Interpolated, Quadrature};
 use crate::model::layout::eulerian::{FIELD_PHI, FIELD_V, FIELD_XI};
 use crate::model::Layout;
-use crate::fem::{ElementKind, Geometry, Interpolated, Quadrature};
 use crate::problem::{Assembler, Boundary};
 use generated::{Exact, Params};
 use mpi::collective::{CommunicatorCollectives, SystemOperation};

@@ -11,8 +11,8 @@
 //! `κ (J − 1) cof F` optionally at one point per cell (SRI, §4.5). Gravity is `ρ₀ b` (§4.4 with
 //! `H = 1`, `ρ₀ = ρ_s`), and the drive is the Eulerian one (§4.6) with `H = 1` and `ξ = X`.
 use crate::fem::assemble::{DomainError, Point, PointJacobian, Pointwise};
-use crate::physics::neohookean::{NeoHookean, Tangent};
 use crate::model::solid::Drive;
+use crate::physics::neohookean::{NeoHookean, Tangent};
 use nalgebra::Matrix2;
 
 pub use crate::model::layout::lagrangian::{COUNT, U, V};

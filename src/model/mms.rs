@@ -18,4 +18,3 @@ impl Pointwise for MmsSource {
         Ok(())
     }
 }
-

@@ -166,9 +166,11 @@ mod tests {
     use crate::fem::assemble::{element_residual_jacobian, Workspace};
     use crate::fem::{ElementKind, Geometry};
     use crate::model::layout::eulerian as comp;
-    use crate::physics::neohookean::NeoHookean;
-    use crate::model::solid::{Convection, Density, Inertia, PhaseRelaxation, Solid, SolidStress, StressPart};
+    use crate::model::solid::{
+        Convection, Density, Inertia, PhaseRelaxation, Solid, SolidStress, StressPart,
+    };
     use crate::model::transport::{PhaseTransport, PrescribedVelocity, ReferenceMapTransport, VelocityField};
+    use crate::physics::neohookean::NeoHookean;
 
     fn rnd(seed: u64) -> impl FnMut() -> f64 {
         let mut s = seed;

@@ -2,8 +2,7 @@
 //! given). Each equation is its own [`Pointwise`] term.
 use crate::fem::assemble::{DomainError, Point, PointJacobian, Pointwise};
 
-pub use crate::model::layout::eulerian as comp;
-use comp::{PHI, V, XI};
+use crate::model::layout::eulerian::{PHI, V, XI};
 
 /// A prescribed velocity field.
 #[derive(Debug, Clone, Copy)]
@@ -104,6 +103,7 @@ mod tests {
     use super::*;
     use crate::fem::assemble::testing::max_jacobian_error;
     use crate::fem::ElementKind;
+    use crate::model::layout::eulerian as comp;
 
     fn state(nn: usize, seed: u64) -> Vec<f64> {
         let mut s = seed;

@@ -174,4 +174,3 @@ impl Pointwise for DensityProjection {
         Ok(())
     }
 }
-

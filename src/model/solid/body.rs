@@ -173,4 +173,3 @@ impl Pointwise for Drive {
         Ok(())
     }
 }
-

@@ -15,7 +15,9 @@ mod body;
 mod momentum;
 mod phase;
 
-pub use background::{BackgroundBulkViscosity, BackgroundMapDiffusion, BackgroundViscosity, DensityProjection};
+pub use background::{
+    BackgroundBulkViscosity, BackgroundMapDiffusion, BackgroundViscosity, DensityProjection,
+};
 pub use body::{Drive, Gravity, WallContact};
 pub use momentum::{Convection, Density, Inertia, SolidPressure, SolidStress, StressPart};
 pub use phase::PhaseRelaxation;
@@ -66,17 +68,16 @@ impl Solid {
     }
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::fem::assemble::Pointwise;
-    use crate::model::layout::eulerian::{PHI, RHO, V};
-    use crate::physics::contact::WallRepulsion;
     use crate::fem::assemble::testing::max_jacobian_error;
+    use crate::fem::assemble::Pointwise;
     use crate::fem::ElementKind;
     use crate::model::layout::eulerian as comp;
+    use crate::model::layout::eulerian::{PHI, RHO, V};
     use crate::model::transport::{PhaseTransport, ReferenceMapTransport};
+    use crate::physics::contact::WallRepulsion;
 
     /// A smooth, moderately deformed state: φ across the interface, ξ a perturbed identity.
     fn state(xe: &[[f64; 2]], nc: usize, seed: u64) -> Vec<f64> {
@@ -262,4 +263,3 @@ mod tests {
         assert!((d.on(1.05) - 0.5).abs() < 1e-12);
     }
 }
-

@@ -195,4 +195,3 @@ impl Pointwise for Convection {
         Ok(())
     }
 }
-

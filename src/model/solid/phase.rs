@@ -26,4 +26,3 @@ impl Pointwise for PhaseRelaxation {
         Ok(())
     }
 }
-
