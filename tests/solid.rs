@@ -169,7 +169,7 @@ fn stretched_bar_thins_to_the_uniaxial_solution() {
     assert!(worst < 0.02, "λ₂ off the uniaxial solution by {worst}");
 }
 
-/// The paper's stretch-and-release disc (§3.3): pulled from both sides until t = 0.2 s, then
+/// The paper's stretch-and-release disc (paper §3.3): pulled from both sides until t = 0.2 s, then
 /// released. It must contract past its initial width and oscillate about it, and its energy
 /// after the release must never grow and decay no faster than BDF2 and the background viscosity
 /// dissipate it. Measured at 32² on 2 ranks: width 0.360 → 0.3865 at the release, then between

@@ -13,7 +13,7 @@
 //! U(x) = Σ_w ½ k (d_c − d_w(x))₊²,    a(x) = −∇U = Σ_w k (d_c − d_w(x))₊ n_w
 //! ```
 //!
-//! The force density is `(H ρ_s / J) a(x)`, a body force like gravity (formulation §4.4), so it
+//! The force density is `(H ρ_s / J) a(x)`, a body force like gravity (formulation §4.4, §4.7), so it
 //! is conservative: `∫ (H ρ_s / J) U` is a potential energy, counted in the total energy.
 //! A material point arriving at speed `v` stops `v / √k` inside the range.
 

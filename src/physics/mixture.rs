@@ -57,7 +57,9 @@ pub fn viscous_stress_tangent(mu_b: f64) -> Tangent {
 
 /// Mixture stress `σ = H σ_s + (1 − H) μ_b (∇v + ∇vᵀ)` (§4.1).
 ///
-/// Where the solver skips the solid (`H ≤ H_tol`, §4.3) it passes `σ_s = 0`.
+/// Where the solver skips the solid (`H ≤ H_tol`, §4.3) it passes `σ_s = 0`. The assembled
+/// solver weights `σ_s` by the gated `H c(H)` instead ([`crate::model::solid::Solid::stress_weight`]);
+/// this form is kept for the kernels' tests.
 pub fn mixture_stress(h: f64, sigma_s: &Matrix2<f64>, mu_b: f64, grad_v: &Matrix2<f64>) -> Matrix2<f64> {
     sigma_s * h + viscous_stress(mu_b, grad_v) * (1.0 - h)
 }

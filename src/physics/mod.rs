@@ -2,7 +2,7 @@
 //!
 //! Every function here is pure: it maps values at one quadrature point (∇ξ, φ, ∇v, …) to
 //! stresses, densities and their exact derivatives. Nothing here knows about meshes or PETSc.
-//! Equations follow `shared/docs/formulation.md` (cited as "§n") and the paper ("Eq. n").
+//! Equations follow `docs/formulation.md` (cited as "§n") and the paper ("Eq. n").
 //!
 //! - [`kinematics`]: `F = (∇ξ)⁻¹`, `J`, plane-strain `B`, and their derivatives (§2).
 //! - [`neohookean`]: compressible neo-Hookean stress, split, tangents and energy (§2, §8).

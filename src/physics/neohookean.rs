@@ -226,7 +226,7 @@ impl NeoHookean {
         Ok((pd + pv, t))
     }
 
-    /// Energy per current volume `W_s / J = W_s det ∇ξ` (§8: elastic energy `∫ H W_s / J`).
+    /// Energy per current volume `W_s / J = W_s det ∇ξ` (§8: elastic energy `∫ H c(H) W_s / J`).
     pub fn energy_density_current(&self, grad_xi: &Matrix2<f64>) -> Result<f64, DomainError> {
         let k = kinematics(grad_xi)?;
         Ok(self.strain_energy(grad_xi)? * k.det_grad_xi)

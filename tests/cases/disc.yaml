@@ -1,4 +1,4 @@
-# The paper's stretch-and-release disc (§3.3) at test size (tests/solid.rs): pulled from both
+# The paper's stretch-and-release disc (paper §3.3) at test size (tests/solid.rs): pulled from both
 # sides until t = 0.2 s, released, then oscillating about its initial shape.
 name: disc
 domain: {lower: [0.0, 0.0], upper: [1.0, 1.0]}

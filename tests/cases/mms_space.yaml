@@ -2,7 +2,7 @@
 # φ = ½ + 0.3 cos πx cos πy (2 + sin ωt)/3 (H varies everywhere, from H(0.2) = 0.047 to 0.95),
 # a smooth displacement (det ∇ξ ≥ 1 − 2π·0.08 = 0.50) and a velocity that vanishes on the walls,
 # every effect of the solid-mechanics residual on (relaxation, SRI, convection, background
-# viscosity, gravity). The test refines the mesh with dt ∝ h² (the time error is O(h⁴)).
+# viscosity, gravity). The test refines the mesh with dt ∝ h (BDF2's O(dt²) is then O(h²)).
 name: mms-space
 domain: {lower: [0.0, 0.0], upper: [1.0, 1.0]}
 mesh: {cells: [8, 8]}
