@@ -282,4 +282,19 @@ fn bad_input_is_rejected_before_any_run() {
         Some(&file),
         &["quantities[0].stat", "`last`", "allowed: final"],
     );
+    let file = format!(
+        "case: {c}\nladders: [\"refine=0,1\"]\nquantities: [{{column: phase_volume, scal: change}}]\n"
+    );
+    bad(
+        "study-file-unknown-quantity-key",
+        &["study.yaml"],
+        Some(&file),
+        &[
+            "study.yaml: quantities[0].scal:",
+            "did you mean `scale`?",
+            "allowed: column, stat, at, exact, scale",
+        ],
+    );
+    let file = format!("case: {c}\nladders: [\"refine=0,1\"]\nquantities: [phase_volume]\nranks: two\n");
+    bad("study-file-bad-ranks", &["study.yaml"], Some(&file), &["study.yaml: ranks:", "`two`", ">= 1"]);
 }
