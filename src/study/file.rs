@@ -282,7 +282,14 @@ fn strings<'de, D: Deserializer<'de>>(d: D, v: Strings) -> Result<Option<Vec<Str
 
 fn sets<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Vec<String>>, D::Error> {
     let one = |s: &str| vec![s.to_string()];
-    strings(d, Strings { expecting: "a mapping {key.path: value}, or a list of key=value", one, map: true })
+    strings(
+        d,
+        Strings {
+            expecting: "a mapping {key.path: value}, a list of key=value or one key=value",
+            one,
+            map: true,
+        },
+    )
 }
 
 fn petsc<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Vec<String>>, D::Error> {
@@ -388,7 +395,9 @@ impl Spec for Ladder {
 
 impl Spec for Quantity {
     type Map = QuantityMap;
-    const EXPECTING: &'static str = "a quantity: \"COLUMN[:STAT|@T][=EXACT][/SCALE]\" or a mapping with keys column, stat, at, exact, scale";
+    const EXPECTING: &'static str =
+        "a quantity: \"COLUMN[:STAT|@T][=EXACT][/SCALE]\" or a mapping with keys \
+                                     column, stat, at, exact, scale";
 
     fn parse(spec: &str) -> Result<Quantity, String> {
         Quantity::parse(spec)

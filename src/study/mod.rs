@@ -8,11 +8,10 @@
 //! and observed orders) and `study.png` (error against wall time, log–log) into the study
 //! directory. See README.md ("Studies") for the interface.
 //!
-//! The module is split by concern: [`spec`] (the study: ladders, reference, command line),
-//! [`file`] (the study file, read through serde), [`quantity`] (quantities and their
-//! statistics), [`diagnostics`] (reading diagnostics.csv), [`runner`] (planning and running one
-//! rung of a ladder), [`report`] (study.csv, study.md, orders, recommendations) and [`plot`]
-//! (study.png).
+//! The module is split by concern: `spec` (the study: ladders, reference, command line),
+//! `file` (the study file, read through serde), `quantity` (quantities and their statistics),
+//! `diagnostics` (reading diagnostics.csv), `runner` (planning and running one rung of a
+//! ladder), `report` (study.csv, study.md, orders, recommendations) and `plot` (study.png).
 use crate::case;
 use clap::{Args, Parser};
 use std::path::PathBuf;

@@ -1,5 +1,5 @@
 //! What a study is: its ladders, its reference and its settings, from the command line and the
-//! study file (read in [`super::file`]).
+//! study file (read in `file.rs`).
 use super::quantity::Quantity;
 use super::StudyArgs;
 use std::path::PathBuf;
