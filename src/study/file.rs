@@ -397,7 +397,7 @@ impl Spec for Quantity {
     type Map = QuantityMap;
     const EXPECTING: &'static str =
         "a quantity: \"COLUMN[:STAT|@T][=EXACT][/SCALE]\" or a mapping with keys \
-                                     column, stat, at, exact, scale";
+         column, stat, at, exact, scale";
 
     fn parse(spec: &str) -> Result<Quantity, String> {
         Quantity::parse(spec)
