@@ -3,6 +3,7 @@
 //! The solid is marked by a phase field φ and its deformation recovered from the reference map
 //! ξ (`F = (∇ξ)⁻¹`); see `docs/formulation.md`. Rust computes element residuals and exact
 //! Jacobians; PETSc's SNES, TS (BDF2, adaptive) and DMPlex do the rest.
+pub mod amr;
 pub mod case;
 pub mod cli;
 pub mod diagnostics;
