@@ -181,8 +181,11 @@ pub fn mark(forest: &Forest, topo: &Topology, phi: &[f64], params: &MarkParams) 
 }
 
 /// The forest adapted to the phase field `phi(x)` given as a function (an initial condition):
-/// mark and rebuild from the base, evaluating `phi` at the vertices of the previous forest,
-/// until the forest stops changing (at most `levels + 2` passes).
+/// mark and rebuild from the base, evaluating `phi` at the vertices of the previous forest.
+/// Pass `k` caps the target at level `k + 1`, so the band is found one level at a time on
+/// small meshes (marking a base cell that the interface crosses straight to the finest level
+/// would refine the whole cell first); it stops once at `levels` the forest no longer changes
+/// (at most `levels + 2` passes).
 pub fn adapt_to_function(
     cells: [u32; 2],
     lower: [f64; 2],
@@ -193,13 +196,15 @@ pub fn adapt_to_function(
     phi: impl Fn([f64; 2]) -> f64,
 ) -> Result<Forest, ForestError> {
     let mut forest = Forest::build(cells, lower, upper, params.levels, balance, max_cells, |_| 0)?;
-    for _ in 0..params.levels + 2 {
+    for pass in 0..params.levels + 2 {
+        let cap = (pass + 1).min(params.levels);
         let topo = Topology::new(&forest);
         let values: Vec<f64> = topo.coords.iter().map(|x| phi(*x)).collect();
         let target = mark(&forest, &topo, &values, params);
-        let next =
-            Forest::build(cells, lower, upper, params.levels, balance, max_cells, |l| target.level(l))?;
-        if next.leaves == forest.leaves {
+        let next = Forest::build(cells, lower, upper, params.levels, balance, max_cells, |l| {
+            target.level(l).min(cap)
+        })?;
+        if cap == params.levels && next.leaves == forest.leaves {
             break;
         }
         forest = next;

@@ -5,7 +5,8 @@
 //! always built from scratch from a target-level function (adaptation = rebuild from the base
 //! with a new target), so refining and coarsening are the same operation and the result depends
 //! only on the target, never on the history.
-use std::collections::{HashMap, HashSet, VecDeque};
+use super::{FastMap, FastSet};
+use std::collections::VecDeque;
 
 /// The deepest level a forest may have: lattice coordinates at the finest level must fit in
 /// `u32` for any base up to 2^16 cells a side.
@@ -86,7 +87,7 @@ pub struct Forest {
     pub balance: Balance,
     /// Leaves in base-cell row-major order, Morton order within each base cell.
     pub leaves: Vec<Leaf>,
-    index: HashMap<Leaf, usize>,
+    index: FastMap<Leaf, usize>,
 }
 
 /// The directions to neighbours: the 4 edge neighbours first, then the 4 corners.
@@ -114,7 +115,7 @@ impl Forest {
         if (cells[0] as usize) * (cells[1] as usize) > max_cells {
             return Err(too_many);
         }
-        let mut set: HashSet<Leaf> = HashSet::new();
+        let mut set: FastSet<Leaf> = FastSet::default();
         let mut stack = Vec::new();
         for j in 0..cells[1] {
             for i in 0..cells[0] {
@@ -181,7 +182,7 @@ impl Forest {
     /// Whether every pair of leaves sharing an edge (and a corner, for `Balance::Corner`)
     /// differs by at most one level.
     pub fn is_balanced(&self, balance: Balance) -> bool {
-        let set: HashSet<Leaf> = self.leaves.iter().copied().collect();
+        let set: FastSet<Leaf> = self.leaves.iter().copied().collect();
         self.leaves.iter().all(|l| {
             directions(balance).iter().all(|d| match covering(&set, l, *d, self.cells) {
                 Some(n) => n.level + 1 >= l.level,
@@ -222,7 +223,7 @@ fn directions(balance: Balance) -> &'static [[i64; 2]] {
 
 /// The leaf of `set` covering the same-level neighbour of `leaf` in direction `d`, if that
 /// neighbour is inside the domain and is covered by a leaf of the same or a coarser level.
-fn covering(set: &HashSet<Leaf>, leaf: &Leaf, d: [i64; 2], cells: [u32; 2]) -> Option<Leaf> {
+fn covering(set: &FastSet<Leaf>, leaf: &Leaf, d: [i64; 2], cells: [u32; 2]) -> Option<Leaf> {
     let (i, j) = (leaf.i as i64 + d[0], leaf.j as i64 + d[1]);
     let n = [(cells[0] as i64) << leaf.level, (cells[1] as i64) << leaf.level];
     if i < 0 || j < 0 || i >= n[0] || j >= n[1] {
@@ -235,7 +236,7 @@ fn covering(set: &HashSet<Leaf>, leaf: &Leaf, d: [i64; 2], cells: [u32; 2]) -> O
 /// Splits leaves until neighbours (per `balance`) differ by at most one level. The result is
 /// the coarsest balanced refinement of the input, so it does not depend on the visiting order.
 fn balance_set(
-    set: &mut HashSet<Leaf>,
+    set: &mut FastSet<Leaf>,
     cells: [u32; 2],
     balance: Balance,
     max_cells: usize,
@@ -313,7 +314,7 @@ pub(crate) mod tests {
     fn leaves_tile_the_base_and_are_ordered() {
         let f = point_forest(4, 5, 0.3, 0.6, Balance::Edge);
         assert_eq!(area(&f), 16 << 10);
-        let set: HashSet<Leaf> = f.leaves.iter().copied().collect();
+        let set: FastSet<Leaf> = f.leaves.iter().copied().collect();
         assert_eq!(set.len(), f.leaves.len());
         // No leaf has an ancestor that is also a leaf.
         assert!(f.leaves.iter().all(|l| (0..l.level).all(|m| !set.contains(&l.ancestor(m)))));

@@ -11,7 +11,7 @@
 //!   traversed along their cone (orientation 0), the top and left against it (orientation -1,
 //!   PETSc's reflection of a segment), so the closure of a cell lists its vertices CCW.
 use super::quadtree::Forest;
-use std::collections::HashMap;
+use super::FastMap;
 
 /// Orientation of a cell's edges (bottom, right, top, left) in its cone: see the module doc.
 pub const CELL_EDGE_ORIENTATION: [i32; 4] = [0, 0, -1, -1];
@@ -50,7 +50,7 @@ pub struct Topology {
     pub hanging: Vec<Hanging>,
     /// Split coarse edges, sorted by coarse edge (one per hanging vertex).
     pub splits: Vec<EdgeSplit>,
-    vertex_index: HashMap<[u32; 2], usize>,
+    vertex_index: FastMap<[u32; 2], usize>,
 }
 
 /// The arrays of `DMPlexCreateFromDAG(dm, depth, numPoints, coneSize, cones, coneOrientations,
@@ -90,9 +90,10 @@ impl Topology {
             cell_edges: Vec::with_capacity(n),
             hanging: Vec::new(),
             splits: Vec::new(),
-            vertex_index: HashMap::with_capacity(n + n / 2),
+            vertex_index: FastMap::with_capacity_and_hasher(n + n / 2, Default::default()),
         };
-        let mut edge_index: HashMap<[usize; 2], usize> = HashMap::with_capacity(2 * n);
+        let mut edge_index: FastMap<[usize; 2], usize> =
+            FastMap::with_capacity_and_hasher(2 * n, Default::default());
         for leaf in &forest.leaves {
             let (lo, hi) = leaf.lattice_box(forest.levels);
             let corners = [[lo[0], lo[1]], [hi[0], lo[1]], [hi[0], hi[1]], [lo[0], hi[1]]];
@@ -298,6 +299,23 @@ mod tests {
         assert!(d.tree_children.windows(2).all(|w| w[0] < w[1]));
         assert!(d.tree_parents.iter().all(|p| edges.contains(p)));
         assert!(!t.splits.is_empty());
+        // Edge supports: 2 cells inside, 1 on the boundary and on both sides of a split (the
+        // coarse edge on the coarse side, each half on the fine side).
+        let mut support = vec![0; ne];
+        t.cell_edges.iter().flatten().for_each(|&e| support[e] += 1);
+        let n = [(2u32 << f.levels), (2u32 << f.levels)];
+        let mut split = vec![false; ne];
+        for s in &t.splits {
+            split[s.coarse] = true;
+            split[s.halves[0]] = true;
+            split[s.halves[1]] = true;
+        }
+        for (e, &[a, b]) in t.edges.iter().enumerate() {
+            let (pa, pb) = (t.lattice[a], t.lattice[b]);
+            let on_boundary = (0..2).any(|d| pa[d] == pb[d] && (pa[d] == 0 || pa[d] == n[d]));
+            let expected = if on_boundary || split[e] { 1 } else { 2 };
+            assert_eq!(support[e], expected, "edge {e} from {pa:?} to {pb:?}");
+        }
     }
 
     #[test]
