@@ -306,6 +306,20 @@ pub(crate) mod tests {
         .unwrap()
     }
 
+    /// A forest whose target is pseudo-random per leaf: refinement patterns no geometry gives.
+    pub(crate) fn random_forest(cells: u32, levels: u8, seed: u64, balance: Balance) -> Forest {
+        Forest::build([cells, cells], [0.0, 0.0], [1.0, 1.0], levels, balance, usize::MAX, |l| {
+            let h = (l.i as u64 * 73856093) ^ (l.j as u64 * 19349663) ^ (l.level as u64 * 83492791) ^ seed;
+            let h = h.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 59; // 0..32
+            if h < 10 {
+                levels
+            } else {
+                l.level
+            }
+        })
+        .unwrap()
+    }
+
     fn area(f: &Forest) -> u64 {
         f.leaves.iter().map(|l| 1u64 << (2 * (f.levels - l.level))).sum()
     }
@@ -334,6 +348,14 @@ pub(crate) mod tests {
             assert!(e.is_balanced(Balance::Edge));
             assert!(c.is_balanced(Balance::Corner));
             assert!(c.leaves.len() >= e.leaves.len());
+        }
+        for seed in 0..8 {
+            for balance in [Balance::Edge, Balance::Corner] {
+                let f = random_forest(3, 5, seed, balance);
+                assert!(f.is_balanced(balance));
+                assert_eq!(area(&f), 9 << 10);
+                assert!(f.leaves.iter().any(|l| l.level >= 4));
+            }
         }
         // Grading, not uniform refinement: far base cells stay at level 0.
         let e = point_forest(3, 6, 0.3, 0.6, Balance::Edge);

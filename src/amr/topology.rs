@@ -208,7 +208,7 @@ impl Topology {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::amr::quadtree::tests::point_forest;
+    use crate::amr::quadtree::tests::{point_forest, random_forest};
     use crate::amr::quadtree::{Balance, Forest};
 
     /// The vertices of a cell as PETSc's closure lists them: each edge of the cone in order,
@@ -321,8 +321,9 @@ mod tests {
     #[test]
     fn hanging_vertices_and_splits() {
         for balance in [Balance::Edge, Balance::Corner] {
-            for (x, y) in [(0.3, 0.6), (0.5, 0.5), (0.0, 1.0)] {
-                let f = point_forest(3, 5, x, y, balance);
+            let points = [(0.3, 0.6), (0.5, 0.5), (0.0, 1.0)].map(|(x, y)| point_forest(3, 5, x, y, balance));
+            let random = (0..4).map(|seed| random_forest(3, 4, seed, balance));
+            for f in points.into_iter().chain(random) {
                 let t = Topology::new(&f);
                 assert!(!t.splits.is_empty());
                 assert_eq!(t.hanging.len(), t.splits.len());
