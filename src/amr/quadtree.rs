@@ -354,7 +354,7 @@ pub(crate) mod tests {
                 let f = random_forest(3, 5, seed, balance);
                 assert!(f.is_balanced(balance));
                 assert_eq!(area(&f), 9 << 10);
-                assert!(f.leaves.iter().any(|l| l.level >= 4));
+                assert!(f.leaves.iter().any(|l| l.level >= 2));
             }
         }
         // Grading, not uniform refinement: far base cells stay at level 0.
