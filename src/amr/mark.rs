@@ -247,14 +247,19 @@ mod tests {
 
     #[test]
     fn disc_band_is_finest_with_buffer_and_far_cells_stay_coarse() {
+        for balance in [Balance::Edge, Balance::Corner] {
+            disc_band(balance);
+        }
+    }
+
+    fn disc_band(balance: Balance) {
         let (cells, levels, buffer) = (16u32, 4u8, 3u32);
         let h = 1.0 / (cells << levels) as f64;
         let h0 = 1.0 / cells as f64;
         let w = h;
         let p = params(levels, buffer, None);
-        let f = adapt_to_function([cells; 2], [0.0; 2], [1.0; 2], &p, Balance::Edge, usize::MAX, disc(w))
-            .unwrap();
-        assert!(f.is_balanced(Balance::Edge));
+        let f = adapt_to_function([cells; 2], [0.0; 2], [1.0; 2], &p, balance, usize::MAX, disc(w)).unwrap();
+        assert!(f.is_balanced(balance));
         let (r1, r2) = band(w, p.eps_a);
         // Any cell within buffer cells of the band's core (whose cells have all vertices in the
         // band) is at the finest level.
@@ -330,6 +335,23 @@ mod tests {
     }
 
     #[test]
+    fn leaf_boxes_at_coarser_and_finer_scales() {
+        let l = Leaf { level: 2, i: 5, j: 2 };
+        assert_eq!(leaf_box(&l, 4), ([20, 8], [24, 12]));
+        assert_eq!(leaf_box(&l, 2), ([5, 2], [6, 3]));
+        // Finer than the target's lattice: rounded outwards to the cells it touches.
+        assert_eq!(leaf_box(&l, 1), ([2, 1], [3, 2]));
+        assert_eq!(leaf_box(&Leaf { level: 3, i: 7, j: 0 }, 1), ([1, 0], [2, 1]));
+        let mut t = Target::new([2, 1], 2);
+        t.add_box([-3, 1], [5, 2], 9); // clipped to the domain, level capped at 2
+        assert_eq!(t.level(&Leaf { level: 0, i: 0, j: 0 }), 2);
+        assert_eq!(t.level(&Leaf { level: 0, i: 1, j: 0 }), 2);
+        assert_eq!(t.level(&Leaf { level: 2, i: 6, j: 1 }), 0);
+        assert_eq!(t.level(&Leaf { level: 2, i: 4, j: 0 }), 0);
+        assert_eq!(t.level(&Leaf { level: 2, i: 4, j: 1 }), 2);
+    }
+
+    #[test]
     fn bad_settings_are_refused_with_the_key() {
         let mut p = params(20, 1, None);
         assert!(p.validate().unwrap_err().starts_with("mesh.adapt.levels"));
@@ -354,6 +376,14 @@ mod tests {
             adapt_to_function([cells; 2], [0.0; 2], [1.0; 2], &p, Balance::Edge, usize::MAX, disc(2.0 * h))
                 .unwrap();
         let initial = t.elapsed();
+        let corner =
+            adapt_to_function([cells; 2], [0.0; 2], [1.0; 2], &p, Balance::Corner, usize::MAX, disc(2.0 * h))
+                .unwrap();
+        println!(
+            "initial adaptation: {} cells edge-balanced, {} corner-balanced",
+            f.leaves.len(),
+            corner.leaves.len()
+        );
         let topo = Topology::new(&f);
         let phi: Vec<f64> = topo.coords.iter().map(|x| disc(2.0 * h)([x[0] - 3.0 * h, x[1]])).collect();
         let t = std::time::Instant::now();

@@ -51,7 +51,8 @@ pub enum Balance {
     /// Across edges only: enough for Q1 hanging vertices never to depend on one another (each
     /// hanging vertex's parent-edge ends are regular vertices).
     Edge,
-    /// Across edges and corners: smoother grading, about 10 % more cells.
+    /// Across edges and corners: smoother grading at the cost of more cells (+1.8 % for the
+    /// 64² disc with 5 levels, up to +20 % on irregular patterns).
     Corner,
 }
 
