@@ -7,7 +7,7 @@ manufactured solutions (issue 4).
 
 Each exact family gives φ*, v*, ξ* (and ρ*) as closed forms in (x, y, t). The source of each
 equation is its STRONG residual at the exact fields, derived here by sympy (no derivative is
-typed by hand), with the formulation's equations exactly as src/solid.rs and src/transport.rs
+typed by hand), with the formulation's equations exactly as src/model/solid/ and src/model/transport.rs
 discretize them (docs/formulation.md):
 
   S_φ = φ_t + v·∇φ + L (W'(φ) − ε² Δφ)                          (§3, §5 R_φ)
@@ -21,7 +21,7 @@ with W'(φ) = 2φ(1 − φ)(1 − 2φ); H the smooth Heaviside ½[tanh((φ − a
 σ_s = G J^{-5/3} dev B + κ (J − 1) I, F = (∇ξ)⁻¹, J = 1/det ∇ξ, B = F Fᵀ,
 dev B = B − (tr B + 1)/3 I (3D trace, B₃₃ = 1); ρ = H ρ_s det ∇ξ + (1 − H) ρ_b (the pointwise
 mixture density; as a field, ρ* is defined to equal it, so S_ρ = 0); c = 1 with the convective
-term, 0 without. The solid stress weight H c(H) of src/solid.rs equals H where H ≥ 2 H_tol;
+term, 0 without. The solid stress weight H c(H) of src/model/solid/ equals H where H ≥ 2 H_tol;
 the Rust side rejects parameters for which the exact φ reaches below that (the ramp is then
 never active at the exact solution).
 

@@ -115,7 +115,7 @@ impl Scene {
             (eps, how)
         });
         if case.stabilization == case::Stabilization::Supg {
-            // τ's time scale is the run's, not the step's (src/stabilization.rs says why)
+            // τ's time scale is the run's, not the step's (src/model/stabilization.rs says why)
             let (t, mobility) =
                 (case.time.t_end, case.phase_field.relaxation.as_ref().map_or(0.0, |r| r.mobility));
             let epsilon = epsilon.map_or(0.0, |e| e.0);

@@ -38,7 +38,7 @@ fn lagrangian_jacobian_matches_finite_differences() {
         let worst = errs.iter().cloned().fold(0.0, f64::max);
         // measured ≤ 4.7e-7 (bar) and 3.2e-7 (beam, full integration): the noise of PETSc's
         // forward differences; the element Jacobians pass central differences at 1e-7 in the
-        // unit tests (src/lagrangian/terms.rs)
+        // unit tests (src/model/lagrangian.rs)
         assert!(worst < 1e-6, "{name}: ||J - Jfd||/||J|| = {worst:e}");
     }
 }

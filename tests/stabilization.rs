@@ -1,4 +1,4 @@
-//! SUPG on the φ and ξ transport equations (formulation §6, `src/stabilization.rs`) through the
+//! SUPG on the φ and ξ transport equations (formulation §6, `src/model/stabilization.rs`) through the
 //! real binary: the assembled Jacobian with SUPG equals PETSc's finite differences (both
 //! problems, 1 and 2 ranks), and a sharp interface carried a long way stays within
 //! [−0.05, 1.05] with SUPG where plain Galerkin leaves it (the negative control).

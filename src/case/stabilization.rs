@@ -2,7 +2,7 @@
 
 use super::*;
 
-/// Stabilization of the φ and ξ transport equations (formulation §6; `src/stabilization.rs`).
+/// Stabilization of the φ and ξ transport equations (formulation §6; `src/model/stabilization.rs`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Stabilization {

@@ -241,7 +241,7 @@ mod tests {
                         150.0,
                         0.1,
                     );
-                    // the threshold of the Eulerian terms' check (src/solid.rs)
+                    // the threshold of the Eulerian terms' check (src/model/solid/)
                     assert!(err < 1e-7, "{name} on {kind:?}, seed {seed}: Jacobian error {err}");
                 }
             }
