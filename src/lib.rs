@@ -3,13 +3,17 @@
 //! The solid is marked by a phase field φ and its deformation recovered from the reference map
 //! ξ (`F = (∇ξ)⁻¹`); see `docs/formulation.md`. Rust computes element residuals and exact
 //! Jacobians; PETSc's SNES, TS (BDF2, adaptive) and DMPlex do the rest.
+#![deny(unsafe_code)]
 pub mod case;
 pub mod cli;
+pub mod comm;
 pub mod diagnostics;
 pub mod error;
 pub mod fem;
 pub mod mesh;
 pub mod output;
+// The one module tree allowed `unsafe` code (the FFI layer); every block there says why it is sound.
+#[allow(unsafe_code)]
 pub mod petsc;
 pub mod physics;
 pub mod problem;

@@ -3,7 +3,7 @@
 //! Rebuilding the [`Discretization`] on a new DM (after refinement) is a normal operation: it
 //! only needs the [`Mesh`] and the [`FieldLayout`].
 use crate::fem::ElementKind;
-use crate::petsc::{self, check, ffi, Dm, Section};
+use crate::petsc::{self, ffi, Dm, Section};
 
 /// The mesh as the element loop sees it: local cells with counter-clockwise vertices.
 pub struct Mesh {
@@ -35,8 +35,11 @@ impl Mesh {
         let serial = match kind {
             ElementKind::Quad4 => Dm::plex_box_quads(comm, [cells[0] as i32, cells[1] as i32], lower, upper)?,
             ElementKind::Tri3 => {
-                let (cells, coords) =
-                    if rank(comm)? == 0 { triangulated_box(cells, lower, upper) } else { (vec![], vec![]) };
+                let (cells, coords) = if crate::comm::rank(&*comm.mpi()) == 0 {
+                    triangulated_box(cells, lower, upper)
+                } else {
+                    (vec![], vec![])
+                };
                 Dm::plex_from_cells(comm, 3, &cells, &coords)?
             }
         };
@@ -98,12 +101,6 @@ impl Mesh {
             *o = self.coords[v];
         }
     }
-}
-
-fn rank(comm: ffi::MPI_Comm) -> petsc::Result<i32> {
-    let mut r = 0;
-    unsafe { check(mpi::ffi::MPI_Comm_rank(comm, &mut r))? };
-    Ok(r)
 }
 
 /// Sorts a convex cell's vertices counter-clockwise around their centroid (independent of
@@ -183,45 +180,34 @@ impl Discretization {
         let nc = layout.per_node();
         let (p_start, p_end) = mesh.dm.chart()?;
         let nv = mesh.coords.len();
-        let section = Section::create(comm)?;
-        let s = section.as_raw();
         let bc_comps: usize = layout.dirichlet.iter().map(|&f| layout.components[f]).sum();
-        unsafe {
-            check(ffi::PetscSectionSetNumFields(s, layout.names.len() as i32))?;
-            for (f, (name, ncomp)) in layout.names.iter().zip(&layout.components).enumerate() {
-                check(ffi::PetscSectionSetFieldComponents(s, f as i32, *ncomp as i32))?;
-                check(ffi::PetscSectionSetFieldName(s, f as i32, petsc::cstr(name).as_ptr()))?;
+        let named: Vec<(&str, usize)> =
+            layout.names.iter().copied().zip(layout.components.iter().copied()).collect();
+        let mut b = Section::builder(comm, &named)?;
+        b.chart(p_start, p_end)?;
+        for v in 0..nv {
+            let p = mesh.v_start + v as i32;
+            b.dof(p, nc)?;
+            for (f, ncomp) in layout.components.iter().enumerate() {
+                b.field_dof(p, f, *ncomp)?;
             }
-            check(ffi::PetscSectionSetChart(s, p_start, p_end))?;
-            for v in 0..nv {
-                let p = mesh.v_start + v as i32;
-                check(ffi::PetscSectionSetDof(s, p, nc as i32))?;
-                for (f, ncomp) in layout.components.iter().enumerate() {
-                    check(ffi::PetscSectionSetFieldDof(s, p, f as i32, *ncomp as i32))?;
-                }
-                if mesh.on_boundary[v] && bc_comps > 0 {
-                    check(ffi::PetscSectionSetConstraintDof(s, p, bc_comps as i32))?;
-                    for &f in &layout.dirichlet {
-                        check(ffi::PetscSectionSetFieldConstraintDof(
-                            s,
-                            p,
-                            f as i32,
-                            layout.components[f] as i32,
-                        ))?;
-                    }
-                }
-            }
-            check(ffi::PetscSectionSetUp(s))?;
-            for v in (0..nv).filter(|&v| mesh.on_boundary[v] && bc_comps > 0) {
-                let p = mesh.v_start + v as i32;
-                let mut all = Vec::with_capacity(bc_comps);
+            if mesh.on_boundary[v] && bc_comps > 0 {
+                b.constraint_dof(p, bc_comps)?;
                 for &f in &layout.dirichlet {
-                    let comps: Vec<i32> = (0..layout.components[f] as i32).collect();
-                    check(ffi::PetscSectionSetFieldConstraintIndices(s, p, f as i32, comps.as_ptr()))?;
-                    all.extend(comps.iter().map(|c| c + layout.offset(f) as i32));
+                    b.field_constraint_dof(p, f, layout.components[f])?;
                 }
-                check(ffi::PetscSectionSetConstraintIndices(s, p, all.as_ptr()))?;
             }
+        }
+        let mut section = b.set_up()?;
+        for v in (0..nv).filter(|&v| mesh.on_boundary[v] && bc_comps > 0) {
+            let p = mesh.v_start + v as i32;
+            let mut all = Vec::with_capacity(bc_comps);
+            for &f in &layout.dirichlet {
+                let comps: Vec<i32> = (0..layout.components[f] as i32).collect();
+                section.set_field_constraint_indices(p, f as i32, &comps)?;
+                all.extend(comps.iter().map(|c| c + layout.offset(f) as i32));
+            }
+            section.set_constraint_indices(p, &all)?;
         }
         mesh.dm.set_local_section(&section)?;
         let local = section.as_ref();
@@ -269,10 +255,7 @@ impl Discretization {
 impl Mesh {
     /// Cells over all ranks.
     pub fn global_cells(&self) -> usize {
-        use mpi::collective::{CommunicatorCollectives, SystemOperation};
         let world = mpi::topology::SimpleCommunicator::world();
-        let mut total = 0u64;
-        world.all_reduce_into(&(self.local_cells() as u64), &mut total, SystemOperation::sum());
-        total as usize
+        crate::comm::sum(&world, self.local_cells() as u64) as usize
     }
 }

@@ -1,7 +1,7 @@
 //! Output: `fields.h5` (PETSc's HDF5 viewer: mesh once, fields at each output time),
 //! `fields.xmf` (a ParaView time series over it), `diagnostics.csv`, `summary.json`.
 use crate::mesh::Mesh;
-use crate::petsc::{self, check, ffi, Dm, Section, Vector, Viewer};
+use crate::petsc::{self, ffi, Dm, Section, Vector, Viewer};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -30,30 +30,21 @@ struct Part {
 impl Part {
     fn create(mesh: &Mesh, fields: Vec<OutField>, on_cells: bool) -> petsc::Result<Part> {
         let comm = mesh.dm.comm()?;
-        let mut raw = std::ptr::null_mut();
-        unsafe { check(ffi::DMClone(mesh.dm.as_raw(), &mut raw))? };
-        let dm = unsafe { Dm::from_raw(raw) };
+        let dm = mesh.dm.shallow_clone()?;
         dm.set_name("mesh")?;
-        let section = Section::create(comm)?;
-        let s = section.as_raw();
+        let named: Vec<(&str, usize)> = fields.iter().map(|f| (f.name, f.components)).collect();
+        let mut b = Section::builder(comm, &named)?;
         let per_point: usize = fields.iter().map(|f| f.components).sum();
         let (p0, p1) = dm.chart()?;
         let (q0, q1) = if on_cells { dm.height_stratum(0)? } else { dm.depth_stratum(0)? };
-        unsafe {
-            check(ffi::PetscSectionSetNumFields(s, fields.len() as i32))?;
+        b.chart(p0, p1)?;
+        for p in q0..q1 {
+            b.dof(p, per_point)?;
             for (i, f) in fields.iter().enumerate() {
-                check(ffi::PetscSectionSetFieldComponents(s, i as i32, f.components as i32))?;
-                check(ffi::PetscSectionSetFieldName(s, i as i32, petsc::cstr(f.name).as_ptr()))?;
+                b.field_dof(p, i, f.components)?;
             }
-            check(ffi::PetscSectionSetChart(s, p0, p1))?;
-            for p in q0..q1 {
-                check(ffi::PetscSectionSetDof(s, p, per_point as i32))?;
-                for (i, f) in fields.iter().enumerate() {
-                    check(ffi::PetscSectionSetFieldDof(s, p, i as i32, f.components as i32))?;
-                }
-            }
-            check(ffi::PetscSectionSetUp(s))?;
         }
+        let section = b.set_up()?;
         dm.set_local_section(&section)?;
         let global = dm.create_global_vector()?;
         let vec_name = if on_cells { "cellfields" } else { "fields" };
@@ -80,14 +71,12 @@ impl Part {
                 fill(q, &mut a[o..o + self.per_point]);
             }
         }
-        self.dm.local_to_global_insert(local.raw(), self.global.as_raw())
+        self.dm.local_to_global_insert(local.as_ref(), self.global.vec_ref())
     }
 
     fn view(&self, step: usize, t: f64, viewer: &Viewer) -> petsc::Result<()> {
-        unsafe {
-            check(ffi::DMSetOutputSequenceNumber(self.dm.as_raw(), step as i32, t))?;
-            check(ffi::VecView(self.global.as_raw(), viewer.as_raw()))
-        }
+        self.dm.set_output_sequence_number(step as i32, t)?;
+        self.global.view_in(viewer)
     }
 }
 
@@ -117,7 +106,7 @@ impl FieldWriter {
         let path = dir.join("fields.h5");
         let viewer = Viewer::hdf5_create(mesh.dm.comm()?, &path)?;
         viewer.push_format(ffi::PETSC_VIEWER_HDF5_XDMF)?;
-        unsafe { check(ffi::DMView(vertex.dm.as_raw(), viewer.as_raw()))? };
+        vertex.dm.view_in(&viewer)?;
         Ok(FieldWriter {
             cells: mesh.global_cells(),
             corners: mesh.kind.nodes(),

@@ -1,7 +1,6 @@
 //! Material points: where the material that started at `X` is now, found by inverting ξ.
 use crate::fields::comp::{PHI, XI};
 use crate::mesh::{Discretization, Mesh};
-use mpi::collective::{CommunicatorCollectives, SystemOperation};
 use mpi::topology::SimpleCommunicator;
 
 /// Solves `ξ(x) = X` inside the cells of this rank; `None` if no solid cell holds `X`.
@@ -39,7 +38,7 @@ pub fn locate_local(
             x[1] += n[a] * xa[1];
             phi += n[a] * at(a, PHI);
         }
-        if best.map_or(true, |(_, p)| phi > p) {
+        if best.is_none_or(|(_, p)| phi > p) {
             best = Some((x, phi));
         }
     }
@@ -58,10 +57,7 @@ pub fn locate(
     let local: Vec<Option<([f64; 2], f64)>> =
         targets.iter().map(|t| locate_local(mesh, disc, u, *t)).collect();
     let q: Vec<f64> = local.iter().map(|c| c.map_or(-1.0, |(_, p)| p)).collect();
-    let mut qmax = vec![0.0; q.len()];
-    if !q.is_empty() {
-        world.all_reduce_into(&q[..], &mut qmax[..], SystemOperation::max());
-    }
+    let qmax = crate::comm::max_all(world, &q);
     let mut mine = vec![0.0; 3 * targets.len()];
     for (i, c) in local.iter().enumerate() {
         if let Some((x, p)) = c {
@@ -72,10 +68,7 @@ pub fn locate(
             }
         }
     }
-    let mut sum = vec![0.0; mine.len()];
-    if !mine.is_empty() {
-        world.all_reduce_into(&mine[..], &mut sum[..], SystemOperation::sum());
-    }
+    let sum = crate::comm::sum_all(world, &mine);
     (0..targets.len())
         .map(|i| {
             let k = sum[3 * i + 2];

@@ -76,8 +76,8 @@ impl Assembler {
 
     /// Scatters a global vector into a local one and sets its constrained dofs to the boundary
     /// values (`rate = false`) or their time derivatives (`rate = true`).
-    pub fn to_local(&self, global: VecRef, local: VecRef, t: f64, rate: bool) -> petsc::Result<()> {
-        self.mesh.dm.global_to_local(global.0, local.0)?;
+    pub fn to_local(&self, global: VecRef<'_>, local: VecRef<'_>, t: f64, rate: bool) -> petsc::Result<()> {
+        self.mesh.dm.global_to_local(global, local)?;
         let mut l = local;
         let mut a = l.write()?;
         for &(off, v, comp) in &self.disc.constrained {
@@ -104,7 +104,7 @@ impl Assembler {
         u_t: &[f64],
         shift: f64,
         mut f_local: Option<&mut [f64]>,
-        jac: Option<MatRef>,
+        jac: Option<MatRef<'_>>,
     ) -> Result<bool, CallbackError> {
         let nn = self.mesh.kind.nodes();
         let nc = self.disc.per_node();
@@ -170,19 +170,7 @@ impl Assembler {
     /// and SNES would take different branches on different ranks.
     fn collective(&mut self, local: bool) -> Result<(), CallbackError> {
         let comm = self.mesh.dm.comm()?;
-        let (mine, mut any) = (local as i32, 0i32);
-        // SAFETY: one int, a valid communicator, called by every rank of it.
-        unsafe {
-            petsc::check(mpi::ffi::MPI_Allreduce(
-                &mine as *const i32 as *const std::ffi::c_void,
-                &mut any as *mut i32 as *mut std::ffi::c_void,
-                1,
-                mpi::ffi::RSMPI_INT32_T,
-                mpi::ffi::RSMPI_MAX,
-                comm,
-            ))?
-        };
-        if any == 0 {
+        if !crate::comm::any(&*comm.mpi(), local) {
             return Ok(());
         }
         if !local {
@@ -196,7 +184,13 @@ impl Assembler {
     }
 
     /// `F(t, U, U_t)` into the global vector `f`.
-    pub fn residual(&mut self, t: f64, u: VecRef, u_t: VecRef, f: VecRef) -> Result<(), CallbackError> {
+    pub fn residual(
+        &mut self,
+        t: f64,
+        u: VecRef<'_>,
+        u_t: VecRef<'_>,
+        f: VecRef<'_>,
+    ) -> Result<(), CallbackError> {
         let dm = self.mesh.dm.share()?;
         let (ul, utl, fl) = (dm.get_local_vector()?, dm.get_local_vector()?, dm.get_local_vector()?);
         self.to_local(u, ul.as_ref(), t, false)?;
@@ -212,7 +206,7 @@ impl Assembler {
         }
         let mut fg = f;
         fg.set_all(0.0)?;
-        dm.local_to_global_add(fl.raw(), f.0)?;
+        dm.local_to_global_add(fl.as_ref(), f)?;
         self.collective(bad)
     }
 
@@ -220,11 +214,11 @@ impl Assembler {
     pub fn jacobian(
         &mut self,
         t: f64,
-        u: VecRef,
-        u_t: VecRef,
+        u: VecRef<'_>,
+        u_t: VecRef<'_>,
         shift: f64,
-        a: MatRef,
-        p: MatRef,
+        a: MatRef<'_>,
+        p: MatRef<'_>,
     ) -> Result<(), CallbackError> {
         let dm = self.mesh.dm.share()?;
         let (ul, utl) = (dm.get_local_vector()?, dm.get_local_vector()?);
@@ -238,7 +232,7 @@ impl Assembler {
             bad = self.assemble(t, &ua, &uta, shift, None, Some(p))?;
         }
         p.assemble()?;
-        if a.0 != p.0 {
+        if a != p {
             a.assemble()?;
         }
         self.collective(bad)

@@ -6,12 +6,11 @@ use crate::fem::ElementKind;
 use crate::fields::comp;
 use crate::mesh::{Discretization, Mesh};
 use crate::output::{write_atomically, FieldWriter, OutField};
-use crate::petsc::ts::{self, CallbackError, Implicit, StepSettings, Stepper};
+use crate::petsc::ts::{CallbackError, Implicit, StepSettings, Stepper, TsRef};
 use crate::petsc::{self, ffi, MatRef, VecRef, Vector};
 use crate::problem::Assembler;
 use crate::scene::{Physics, Scene};
 use crate::solid::grad_xi;
-use mpi::collective::{CommunicatorCollectives, SystemOperation};
 use mpi::topology::{Communicator, SimpleCommunicator};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -46,9 +45,7 @@ pub fn load_case(opts: &RunOptions) -> Result<Case, Error> {
 
 /// True on every rank iff `ok` on every rank (so that all ranks fail together, never hang).
 pub(crate) fn all_ok(world: &SimpleCommunicator, ok: bool) -> bool {
-    let mut g = 0i32;
-    world.all_reduce_into(&(ok as i32), &mut g, SystemOperation::min());
-    g == 1
+    crate::comm::all(world, ok)
 }
 
 /// Runs a case to its end. Call after [`petsc::Runtime::init`], with the case-file PETSc
@@ -115,7 +112,7 @@ pub fn run(world: &SimpleCommunicator, case: &Case, progress: bool) -> Result<Ru
                 }
             }
         }
-        dm.local_to_global_insert(local.raw(), u.as_raw())?;
+        dm.local_to_global_insert(local.as_ref(), u.vec_ref())?;
     }
 
     let dofs = u.global_size()?;
@@ -239,7 +236,7 @@ pub fn run(world: &SimpleCommunicator, case: &Case, progress: bool) -> Result<Ru
     let solved = stepper.solve(&mut u);
     let solve_s = solve_start.elapsed().as_secs_f64();
     let outcome = stepper.outcome()?;
-    let (newton, linear) = ts::iteration_counts(stepper.raw())?;
+    let (newton, linear) = stepper.ts().iteration_counts()?;
     let d = stepper.problem();
     let (complete, reason) = match &solved {
         Ok(o) if o.converged && (o.time - case.time.t_end).abs() <= 1e-9 * case.time.t_end => {
@@ -258,7 +255,7 @@ pub fn run(world: &SimpleCommunicator, case: &Case, progress: bool) -> Result<Ru
         let mut d = stepper.problem_mut();
         if d.writer.as_ref().is_some_and(|w| !frame_at(w, outcome.time)) {
             let k = d.next_output;
-            d.write_fields(k, outcome.time, VecRef(u.as_raw()))?;
+            d.write_fields(k, outcome.time, u.vec_ref())?;
         }
     }
     let d = stepper.problem();
@@ -271,7 +268,7 @@ pub fn run(world: &SimpleCommunicator, case: &Case, progress: bool) -> Result<Ru
     let mms_errors = match &mms {
         Some(m) => {
             let local = dm.get_local_vector()?;
-            d.asm.to_local(VecRef(u.as_raw()), local.as_ref(), outcome.time, false)?;
+            d.asm.to_local(u.vec_ref(), local.as_ref(), outcome.time, false)?;
             let lr = local.as_ref();
             let a = lr.read()?;
             let errs = crate::mms::errors(world, &d.asm, &a, outcome.time, m);
@@ -701,14 +698,14 @@ impl Implicit for Driver {
         ));
     }
 
-    fn monitor(&mut self, ts_raw: ffi::TS, step: i32, t: f64, u: VecRef) -> Result<(), CallbackError> {
+    fn monitor(&mut self, ts: TsRef, step: i32, t: f64, u: VecRef) -> Result<(), CallbackError> {
         // TSSolve monitors the last state again after a failed step: one row per accepted step
         if self.last.as_ref().and_then(|r| r.get("step")) == Some(step as f64) {
             return Ok(());
         }
         // a domain error of a retried, then accepted step is not this run's failure
         self.asm.last_domain_error = None;
-        let (newton, linear) = ts::iteration_counts(ts_raw)?;
+        let (newton, linear) = ts.iteration_counts()?;
         let dt = t - self.prev_t;
         let out_start = Instant::now();
         // Field outputs at the requested times inside the step just taken (dense output).
@@ -720,9 +717,9 @@ impl Implicit for Driver {
             if (t_out - t).abs() <= 1e-12 * self.t_end.max(t) {
                 self.write_fields(k, t_out, u)?;
             } else {
-                ts::interpolate(ts_raw, t_out, &mut self.scratch)?;
-                let s = VecRef(self.scratch.as_raw());
-                self.write_fields(k, t_out, s)?;
+                ts.interpolate(t_out, &mut self.scratch)?;
+                let scratch = self.scratch.share()?;
+                self.write_fields(k, t_out, scratch.vec_ref())?;
             }
             self.next_output += 1;
         }

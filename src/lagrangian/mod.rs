@@ -31,7 +31,7 @@ use crate::error::Error;
 use crate::fem::ElementKind;
 use crate::mesh::{Discretization, FieldLayout};
 use crate::output::{FieldWriter, OutField};
-use crate::petsc::ts::{self, CallbackError, Implicit, StepSettings, Stepper};
+use crate::petsc::ts::{CallbackError, Implicit, StepSettings, Stepper, TsRef};
 use crate::petsc::{self, ffi, MatRef, VecRef, Vector};
 use crate::physics::neohookean::{deformation, NeoHookean};
 use crate::problem::{Assembler, Boundary, Term};
@@ -251,7 +251,7 @@ pub fn run(world: &SimpleCommunicator, case: &Case, progress: bool) -> Result<Ru
     let solved = stepper.solve(&mut u);
     let solve_s = solve_start.elapsed().as_secs_f64();
     let outcome = stepper.outcome()?;
-    let (newton, linear) = ts::iteration_counts(stepper.raw())?;
+    let (newton, linear) = stepper.ts().iteration_counts()?;
     let d = stepper.problem();
     let (complete, reason) = match &solved {
         Ok(o) if o.converged && (o.time - case.time.t_end).abs() <= 1e-9 * case.time.t_end => {
@@ -509,8 +509,8 @@ impl Implicit for Driver {
         self.asm.jacobian(t, u, u_t, shift, a, p)
     }
 
-    fn monitor(&mut self, ts_raw: ffi::TS, step: i32, t: f64, u: VecRef) -> Result<(), CallbackError> {
-        let (newton, linear) = ts::iteration_counts(ts_raw)?;
+    fn monitor(&mut self, ts: TsRef, step: i32, t: f64, u: VecRef) -> Result<(), CallbackError> {
+        let (newton, linear) = ts.iteration_counts()?;
         let dt = t - self.prev_t;
         let out_start = Instant::now();
         while let Some(t_out) = self.output_time(self.next_output) {
@@ -521,9 +521,9 @@ impl Implicit for Driver {
             if (t_out - t).abs() <= 1e-12 * self.t_end.max(t) {
                 self.write_fields(k, t_out, u)?;
             } else {
-                ts::interpolate(ts_raw, t_out, &mut self.scratch)?;
-                let s = VecRef(self.scratch.as_raw());
-                self.write_fields(k, t_out, s)?;
+                ts.interpolate(t_out, &mut self.scratch)?;
+                let scratch = self.scratch.share()?;
+                self.write_fields(k, t_out, scratch.vec_ref())?;
             }
             self.next_output += 1;
         }

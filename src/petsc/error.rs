@@ -35,6 +35,7 @@ fn message_for(ierr: ffi::PetscErrorCode) -> String {
     // SAFETY: PetscErrorMessage only writes the two out-pointers (to static strings).
     let ok = unsafe { ffi::PetscErrorMessage(ierr, &mut text, &mut specific) } == 0;
     let read = |p: *const std::os::raw::c_char| {
+        // SAFETY: a non-null pointer from PetscErrorMessage is a static NUL-terminated string.
         (!p.is_null()).then(|| unsafe { CStr::from_ptr(p) }.to_string_lossy().trim().to_string())
     };
     let generic = if ok { read(text) } else { None };
@@ -57,7 +58,7 @@ pub fn raise(code: i32, msg: &str) -> ffi::PetscErrorCode {
     // left (percent signs are escaped).
     unsafe {
         ffi::PetscError(
-            super::comm_self(),
+            super::comm_self().raw(),
             line!() as i32,
             func.as_ptr(),
             file.as_ptr(),

@@ -1,5 +1,10 @@
-//! Owning wrappers (one reference each, destroyed in `Drop`) and RAII array views.
-use super::{check, cstr, ffi, Result};
+//! Owning wrappers (one reference each, destroyed in `Drop`), borrowed views with lifetimes
+//! ([`VecRef`], [`MatRef`], [`SectionRef`]) and RAII array views.
+//!
+//! No raw handle leaves this module tree: `as_raw` is private to `crate::petsc`, and the views are
+//! constructed only here, from an owner they borrow or from a handle PETSc passes to a callback.
+use super::{check, cstr, ffi, Comm, Result};
+use std::marker::PhantomData;
 use std::ops::{Deref, DerefMut};
 use std::ptr;
 
@@ -17,12 +22,14 @@ macro_rules! owned {
             pub unsafe fn from_raw(raw: $raw) -> Self {
                 Self { raw }
             }
-            pub fn as_raw(&self) -> $raw {
+            #[allow(dead_code)] // reason: not every wrapped type needs its handle passed on
+            pub(in crate::petsc) fn as_raw(&self) -> $raw {
                 self.raw
             }
             /// A second owning handle to the same object (PetscObjectReference).
             pub fn share(&self) -> Result<Self> {
-                // SAFETY: raw is valid while self lives.
+                // SAFETY: raw is a valid object while self lives; the new reference is owned by
+                // the returned wrapper.
                 unsafe { check(ffi::PetscObjectReference(self.raw as ffi::PetscObject))? };
                 Ok(Self { raw: self.raw })
             }
@@ -70,15 +77,20 @@ owned!(
 );
 
 /// Sets the PETSc object name (used by viewers as the dataset name).
-pub fn set_name(obj: ffi::PetscObject, name: &str) -> Result<()> {
+///
+/// # Safety
+/// `obj` must be a live PETSc object.
+pub(in crate::petsc) unsafe fn set_name(obj: ffi::PetscObject, name: &str) -> Result<()> {
     let n = cstr(name);
-    // SAFETY: PETSc copies the name.
+    // SAFETY: obj is live (the caller's contract); PETSc copies the NUL-terminated name.
     unsafe { check(ffi::PetscObjectSetName(obj, n.as_ptr())) }
 }
 
 impl Vector {
     pub fn duplicate(&self) -> Result<Vector> {
         let mut v = ptr::null_mut();
+        // SAFETY: self.raw is live; VecDuplicate creates a new vector whose one reference the
+        // returned wrapper owns.
         unsafe {
             check(ffi::VecDuplicate(self.raw, &mut v))?;
             Ok(Vector::from_raw(v))
@@ -86,19 +98,22 @@ impl Vector {
     }
     pub fn local_size(&self) -> Result<usize> {
         let mut n = 0;
+        // SAFETY: self.raw is live; PETSc writes one PetscInt.
         unsafe { check(ffi::VecGetLocalSize(self.raw, &mut n))? };
         Ok(n as usize)
     }
     pub fn global_size(&self) -> Result<usize> {
         let mut n = 0;
+        // SAFETY: self.raw is live; PETSc writes one PetscInt.
         unsafe { check(ffi::VecGetSize(self.raw, &mut n))? };
         Ok(n as usize)
     }
     pub fn set_all(&mut self, a: f64) -> Result<()> {
-        unsafe { check(ffi::VecSet(self.raw, a)) }
+        self.vec_ref().set_all(a)
     }
     pub fn set_name(&self, name: &str) -> Result<()> {
-        set_name(self.raw as ffi::PetscObject, name)
+        // SAFETY: self.raw is a live Vec (a PETSc object).
+        unsafe { set_name(self.raw as ffi::PetscObject, name) }
     }
     pub fn read(&self) -> Result<ArrayRead<'_>> {
         ArrayRead::new(self.raw)
@@ -106,21 +121,43 @@ impl Vector {
     pub fn write(&mut self) -> Result<ArrayWrite<'_>> {
         ArrayWrite::new(self.raw)
     }
+    /// A borrowed view of this vector (for APIs that also take PETSc's callback arguments).
+    pub fn vec_ref(&self) -> VecRef<'_> {
+        VecRef::new(self.raw)
+    }
+    /// `VecView` into `viewer` (collective).
+    pub fn view_in(&self, viewer: &Viewer) -> Result<()> {
+        // SAFETY: both objects are live for the duration of the call.
+        unsafe { check(ffi::VecView(self.raw, viewer.raw)) }
+    }
 }
 
-/// A borrowed `Vec` handed to a callback by PETSc (no ownership, no destroy).
+/// A borrowed `Vec`: one handed to a callback by PETSc, or a view of an owner that outlives `'a`
+/// (no ownership, no destroy).
 #[derive(Clone, Copy)]
-pub struct VecRef(pub ffi::Vec);
+pub struct VecRef<'a> {
+    raw: ffi::Vec,
+    _borrow: PhantomData<&'a ()>,
+}
 
-impl VecRef {
+impl VecRef<'_> {
+    /// A view of `raw`, which must stay valid for the view's lifetime (the callers in this module
+    /// tree borrow the owner or are inside the PETSc callback that passed `raw`).
+    pub(in crate::petsc) fn new(raw: ffi::Vec) -> Self {
+        VecRef { raw, _borrow: PhantomData }
+    }
+    pub(in crate::petsc) fn as_raw(&self) -> ffi::Vec {
+        self.raw
+    }
     pub fn read(&self) -> Result<ArrayRead<'_>> {
-        ArrayRead::new(self.0)
+        ArrayRead::new(self.raw)
     }
     pub fn write(&mut self) -> Result<ArrayWrite<'_>> {
-        ArrayWrite::new(self.0)
+        ArrayWrite::new(self.raw)
     }
     pub fn set_all(&mut self, a: f64) -> Result<()> {
-        unsafe { check(ffi::VecSet(self.0, a)) }
+        // SAFETY: the view's vector is live for its lifetime.
+        unsafe { check(ffi::VecSet(self.raw, a)) }
     }
 }
 
@@ -130,10 +167,12 @@ pub struct ArrayRead<'a> {
     data: &'a [f64],
 }
 
-impl<'a> ArrayRead<'a> {
+impl ArrayRead<'_> {
     fn new(vec: ffi::Vec) -> Result<Self> {
         let mut n = 0;
         let mut p: *const f64 = ptr::null();
+        // SAFETY: vec is live (borrowed by the caller for the view's lifetime); PETSc hands out
+        // its local array of `n` doubles until VecRestoreArrayRead in Drop.
         unsafe {
             check(ffi::VecGetLocalSize(vec, &mut n))?;
             check(ffi::VecGetArrayRead(vec, &mut p))?;
@@ -153,6 +192,8 @@ impl Deref for ArrayRead<'_> {
 impl Drop for ArrayRead<'_> {
     fn drop(&mut self) {
         let mut p = self.data.as_ptr();
+        // SAFETY: gives back the array obtained in `new` (the pointer PETSc returned, or a
+        // dangling one for an empty vector, which PETSc only compares).
         unsafe {
             ffi::VecRestoreArrayRead(self.vec, &mut p);
         }
@@ -165,10 +206,12 @@ pub struct ArrayWrite<'a> {
     data: &'a mut [f64],
 }
 
-impl<'a> ArrayWrite<'a> {
+impl ArrayWrite<'_> {
     fn new(vec: ffi::Vec) -> Result<Self> {
         let mut n = 0;
         let mut p: *mut f64 = ptr::null_mut();
+        // SAFETY: vec is live (borrowed mutably by the caller for the view's lifetime); PETSc
+        // hands out its local array of `n` doubles until VecRestoreArray in Drop.
         unsafe {
             check(ffi::VecGetLocalSize(vec, &mut n))?;
             check(ffi::VecGetArray(vec, &mut p))?;
@@ -194,26 +237,50 @@ impl DerefMut for ArrayWrite<'_> {
 impl Drop for ArrayWrite<'_> {
     fn drop(&mut self) {
         let mut p = self.data.as_mut_ptr();
+        // SAFETY: gives back the array obtained in `new`.
         unsafe {
             ffi::VecRestoreArray(self.vec, &mut p);
         }
     }
 }
 
-/// A borrowed `Mat` handed to a callback.
+/// A borrowed `Mat` handed to a callback (or a view of an owned [`Matrix`]).
 #[derive(Clone, Copy)]
-pub struct MatRef(pub ffi::Mat);
+pub struct MatRef<'a> {
+    raw: ffi::Mat,
+    _borrow: PhantomData<&'a ()>,
+}
 
-impl MatRef {
+/// Two views are equal when they are the same matrix.
+impl PartialEq for MatRef<'_> {
+    fn eq(&self, other: &Self) -> bool {
+        self.raw == other.raw
+    }
+}
+
+impl Matrix {
+    pub fn mat_ref(&self) -> MatRef<'_> {
+        MatRef::new(self.raw)
+    }
+}
+
+impl MatRef<'_> {
+    /// A view of `raw`, valid for the view's lifetime (see [`VecRef::new`]).
+    pub(in crate::petsc) fn new(raw: ffi::Mat) -> Self {
+        MatRef { raw, _borrow: PhantomData }
+    }
     pub fn zero(&self) -> Result<()> {
-        unsafe { check(ffi::MatZeroEntries(self.0)) }
+        // SAFETY: the view's matrix is live for its lifetime.
+        unsafe { check(ffi::MatZeroEntries(self.raw)) }
     }
     /// Adds a dense row-major block; negative indices (constrained dofs) are ignored by PETSc.
     pub fn add_block(&self, rows: &[i32], cols: &[i32], vals: &[f64]) -> Result<()> {
-        debug_assert_eq!(vals.len(), rows.len() * cols.len());
+        assert_eq!(vals.len(), rows.len() * cols.len(), "add_block: values do not fill the block");
+        // SAFETY: the matrix is live; PETSc reads rows.len() and cols.len() indices and
+        // rows.len() * cols.len() values (checked above), all from live slices.
         unsafe {
             check(ffi::MatSetValues(
-                self.0,
+                self.raw,
                 rows.len() as i32,
                 rows.as_ptr(),
                 cols.len() as i32,
@@ -224,67 +291,190 @@ impl MatRef {
         }
     }
     pub fn assemble(&self) -> Result<()> {
+        // SAFETY: the view's matrix is live for its lifetime.
         unsafe {
-            check(ffi::MatAssemblyBegin(self.0, ffi::MAT_FINAL_ASSEMBLY))?;
-            check(ffi::MatAssemblyEnd(self.0, ffi::MAT_FINAL_ASSEMBLY))
+            check(ffi::MatAssemblyBegin(self.raw, ffi::MAT_FINAL_ASSEMBLY))?;
+            check(ffi::MatAssemblyEnd(self.raw, ffi::MAT_FINAL_ASSEMBLY))
         }
     }
 }
 
 /// Borrowed `PetscSection` queries (local or global layouts).
 #[derive(Clone, Copy)]
-pub struct SectionRef(pub ffi::PetscSection);
+pub struct SectionRef<'a> {
+    raw: ffi::PetscSection,
+    _borrow: PhantomData<&'a ()>,
+}
 
-impl SectionRef {
+impl SectionRef<'_> {
+    /// A view of `raw`, valid for the view's lifetime (see [`VecRef::new`]).
+    pub(in crate::petsc) fn new(raw: ffi::PetscSection) -> Self {
+        SectionRef { raw, _borrow: PhantomData }
+    }
     pub fn dof(&self, p: i32) -> Result<i32> {
         let mut d = 0;
-        unsafe { check(ffi::PetscSectionGetDof(self.0, p, &mut d))? };
+        // SAFETY: the section is live for the view's lifetime; PETSc writes one PetscInt.
+        unsafe { check(ffi::PetscSectionGetDof(self.raw, p, &mut d))? };
         Ok(d)
     }
     pub fn offset(&self, p: i32) -> Result<i32> {
         let mut o = 0;
-        unsafe { check(ffi::PetscSectionGetOffset(self.0, p, &mut o))? };
+        // SAFETY: as in `dof`.
+        unsafe { check(ffi::PetscSectionGetOffset(self.raw, p, &mut o))? };
         Ok(o)
     }
     pub fn field_offset(&self, p: i32, f: i32) -> Result<i32> {
         let mut o = 0;
-        unsafe { check(ffi::PetscSectionGetFieldOffset(self.0, p, f, &mut o))? };
+        // SAFETY: as in `dof`.
+        unsafe { check(ffi::PetscSectionGetFieldOffset(self.raw, p, f, &mut o))? };
         Ok(o)
     }
     pub fn constraint_indices(&self, p: i32) -> Result<Vec<i32>> {
         let mut n = 0;
         let mut idx: *const i32 = ptr::null();
+        // SAFETY: the section is live; PETSc's constraint array of point p holds `n` indices
+        // (its constraint dof count) and stays valid while the section is unchanged; it is
+        // copied out at once.
         unsafe {
-            check(ffi::PetscSectionGetConstraintDof(self.0, p, &mut n))?;
+            check(ffi::PetscSectionGetConstraintDof(self.raw, p, &mut n))?;
             if n == 0 {
                 return Ok(Vec::new());
             }
-            check(ffi::PetscSectionGetConstraintIndices(self.0, p, &mut idx))?;
+            check(ffi::PetscSectionGetConstraintIndices(self.raw, p, &mut idx))?;
             Ok(std::slice::from_raw_parts(idx, n as usize).to_vec())
         }
+    }
+    fn field_constraint_dof(&self, p: i32, f: i32) -> Result<i32> {
+        let mut n = 0;
+        // SAFETY: as in `dof`.
+        unsafe { check(ffi::PetscSectionGetFieldConstraintDof(self.raw, p, f, &mut n))? };
+        Ok(n)
+    }
+    fn constraint_dof(&self, p: i32) -> Result<i32> {
+        let mut n = 0;
+        // SAFETY: as in `dof`.
+        unsafe { check(ffi::PetscSectionGetConstraintDof(self.raw, p, &mut n))? };
+        Ok(n)
     }
 }
 
 impl Section {
-    pub fn as_ref(&self) -> SectionRef {
-        SectionRef(self.raw)
+    pub fn as_ref(&self) -> SectionRef<'_> {
+        SectionRef::new(self.raw)
+    }
+
+    /// Starts a section on `comm` with one named field per `(name, components)`
+    /// (`PetscSectionCreate`, `SetNumFields`, `SetFieldComponents`, `SetFieldName`).
+    pub fn builder(comm: Comm, fields: &[(&str, usize)]) -> Result<SectionBuilder> {
+        let mut s = ptr::null_mut();
+        // SAFETY: comm is a live communicator; the new section's one reference is owned by the
+        // wrapper at once (destroyed in Drop on every error path below).
+        let section = unsafe {
+            check(ffi::PetscSectionCreate(comm.raw(), &mut s))?;
+            Section::from_raw(s)
+        };
+        // SAFETY: the section is live and not set up; field numbers are below the count just set;
+        // PETSc copies the names.
+        unsafe {
+            check(ffi::PetscSectionSetNumFields(s, fields.len() as i32))?;
+            for (i, (name, components)) in fields.iter().enumerate() {
+                check(ffi::PetscSectionSetFieldComponents(s, i as i32, *components as i32))?;
+                check(ffi::PetscSectionSetFieldName(s, i as i32, cstr(name).as_ptr()))?;
+            }
+        }
+        Ok(SectionBuilder { section })
+    }
+
+    /// `PetscSectionSetConstraintIndices` after set-up: `idx` must hold exactly the constraint dof
+    /// count of `p` (an error otherwise).
+    pub fn set_constraint_indices(&mut self, p: i32, idx: &[i32]) -> Result<()> {
+        let n = self.as_ref().constraint_dof(p)?;
+        length_matches(n, idx.len(), "PetscSectionSetConstraintIndices")?;
+        // SAFETY: the section is live and owned; PETSc copies `n` = idx.len() indices.
+        unsafe { check(ffi::PetscSectionSetConstraintIndices(self.raw, p, idx.as_ptr())) }
+    }
+
+    /// `PetscSectionSetFieldConstraintIndices` after set-up: `idx` must hold exactly the
+    /// constraint dof count of field `f` at `p`.
+    pub fn set_field_constraint_indices(&mut self, p: i32, f: i32, idx: &[i32]) -> Result<()> {
+        let n = self.as_ref().field_constraint_dof(p, f)?;
+        length_matches(n, idx.len(), "PetscSectionSetFieldConstraintIndices")?;
+        // SAFETY: the section is live and owned; PETSc copies `n` = idx.len() indices.
+        unsafe { check(ffi::PetscSectionSetFieldConstraintIndices(self.raw, p, f, idx.as_ptr())) }
+    }
+}
+
+fn length_matches(expected: i32, got: usize, call: &str) -> Result<()> {
+    if expected as usize == got && expected >= 0 {
+        return Ok(());
+    }
+    Err(super::PetscError {
+        code: ffi::PETSC_ERR_ARG_SIZ as i32,
+        message: format!("{call}: {got} indices for {expected} constrained dofs"),
+    })
+}
+
+/// A `PetscSection` being laid out: chart, dofs and constraint counts, then [`Self::set_up`].
+/// Dropping it unfinished destroys the section.
+pub struct SectionBuilder {
+    section: Section,
+}
+
+impl SectionBuilder {
+    fn raw(&self) -> ffi::PetscSection {
+        self.section.raw
+    }
+    /// `PetscSectionSetChart`: points `[start, end)`.
+    pub fn chart(&mut self, start: i32, end: i32) -> Result<()> {
+        // SAFETY: the section is live, owned and not set up yet.
+        unsafe { check(ffi::PetscSectionSetChart(self.raw(), start, end)) }
+    }
+    /// `PetscSectionSetDof`.
+    pub fn dof(&mut self, p: i32, dof: usize) -> Result<()> {
+        // SAFETY: as in `chart`; PETSc checks p against the chart.
+        unsafe { check(ffi::PetscSectionSetDof(self.raw(), p, dof as i32)) }
+    }
+    /// `PetscSectionSetFieldDof`.
+    pub fn field_dof(&mut self, p: i32, f: usize, dof: usize) -> Result<()> {
+        // SAFETY: as in `chart`; PETSc checks p and f.
+        unsafe { check(ffi::PetscSectionSetFieldDof(self.raw(), p, f as i32, dof as i32)) }
+    }
+    /// `PetscSectionSetConstraintDof`.
+    pub fn constraint_dof(&mut self, p: i32, n: usize) -> Result<()> {
+        // SAFETY: as in `chart`.
+        unsafe { check(ffi::PetscSectionSetConstraintDof(self.raw(), p, n as i32)) }
+    }
+    /// `PetscSectionSetFieldConstraintDof`.
+    pub fn field_constraint_dof(&mut self, p: i32, f: usize, n: usize) -> Result<()> {
+        // SAFETY: as in `chart`.
+        unsafe { check(ffi::PetscSectionSetFieldConstraintDof(self.raw(), p, f as i32, n as i32)) }
+    }
+    /// `PetscSectionSetUp`: the finished layout (constraint indices may still be set on it).
+    pub fn set_up(self) -> Result<Section> {
+        // SAFETY: the section is live and owned.
+        unsafe { check(ffi::PetscSectionSetUp(self.raw()))? };
+        Ok(self.section)
     }
 }
 
 impl Viewer {
     /// `PetscViewerHDF5Open` in write mode.
-    pub fn hdf5_create(comm: ffi::MPI_Comm, path: &std::path::Path) -> Result<Viewer> {
+    pub fn hdf5_create(comm: Comm, path: &std::path::Path) -> Result<Viewer> {
         let p = cstr(&path.to_string_lossy());
         let mut v = ptr::null_mut();
+        // SAFETY: comm is live, p a NUL-terminated path; the viewer's one reference is owned by
+        // the returned wrapper.
         unsafe {
-            check(ffi::PetscViewerHDF5Open(comm, p.as_ptr(), ffi::FILE_MODE_WRITE, &mut v))?;
+            check(ffi::PetscViewerHDF5Open(comm.raw(), p.as_ptr(), ffi::FILE_MODE_WRITE, &mut v))?;
             Ok(Viewer::from_raw(v))
         }
     }
     pub fn push_format(&self, fmt: ffi::PetscViewerFormat) -> Result<()> {
+        // SAFETY: the viewer is live; PETSc checks the format value.
         unsafe { check(ffi::PetscViewerPushFormat(self.raw, fmt)) }
     }
     pub fn flush(&self) -> Result<()> {
+        // SAFETY: the viewer is live.
         unsafe { check(ffi::PetscViewerFlush(self.raw)) }
     }
 }

@@ -24,7 +24,8 @@ impl Runtime {
         let argv: &'static mut [*mut c_char] = Box::leak(argv.into_boxed_slice());
         let argc: &'static mut c_int = Box::leak(Box::new(petsc_args.len() as c_int));
         let mut argv_ptr: *mut *mut c_char = argv.as_mut_ptr();
-        // SAFETY: argc/argv live forever; no options file, no help text.
+        // SAFETY: argc/argv live forever (leaked above) and argv is NULL-terminated; no options
+        // file, no help text.
         let ierr = unsafe { ffi::PetscInitialize(argc, &mut argv_ptr, std::ptr::null(), std::ptr::null()) };
         check(ierr).map_err(|e| format!("PetscInitialize failed: {e}"))?;
         // SAFETY: the return handler only returns the code; messages stay retrievable.
@@ -88,6 +89,7 @@ pub fn options_value(name: &str) -> Result<Option<String>> {
     if set == 0 {
         return Ok(None);
     }
+    // SAFETY: PETSc NUL-terminated the string within the buffer (zero-filled besides).
     let s = unsafe { std::ffi::CStr::from_ptr(buf.as_ptr()) };
     Ok(Some(s.to_string_lossy().into_owned()))
 }

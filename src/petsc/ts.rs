@@ -5,6 +5,7 @@
 //! rejects the step and retries it smaller.
 use super::{check, ffi, raise, Dm, MatRef, Matrix, Result, Ts, VecRef, Vector};
 use std::cell::RefCell;
+use std::marker::PhantomData;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::ptr;
 
@@ -28,28 +29,28 @@ pub trait Implicit {
     fn ifunction(
         &mut self,
         t: f64,
-        u: VecRef,
-        u_t: VecRef,
-        f: VecRef,
+        u: VecRef<'_>,
+        u_t: VecRef<'_>,
+        f: VecRef<'_>,
     ) -> std::result::Result<(), CallbackError>;
     fn ijacobian(
         &mut self,
         t: f64,
-        u: VecRef,
-        u_t: VecRef,
+        u: VecRef<'_>,
+        u_t: VecRef<'_>,
         shift: f64,
-        a: MatRef,
-        p: MatRef,
+        a: MatRef<'_>,
+        p: MatRef<'_>,
     ) -> std::result::Result<(), CallbackError>;
     /// The step from `t` was cut below `dt_min` after failed attempts: the solve stops here.
     fn below_dt_min(&mut self, _t: f64, _dt: f64, _dt_min: f64) {}
     /// After each accepted step (and once at the start with `step = 0`).
     fn monitor(
         &mut self,
-        ts: ffi::TS,
+        ts: TsRef<'_>,
         step: i32,
         t: f64,
-        u: VecRef,
+        u: VecRef<'_>,
     ) -> std::result::Result<(), CallbackError>;
 }
 
@@ -60,12 +61,18 @@ pub struct Stepper<P: Implicit> {
     ctx: Box<RefCell<P>>,
 }
 
-fn guard<P: Implicit>(
+/// Runs `f` on the problem behind `ctx`, turning errors and panics into PETSc error codes.
+///
+/// # Safety
+/// `ctx` must be the `RefCell<P>` context a [`Stepper<P>`] registered, and `ts` its live TS.
+unsafe fn guard<P: Implicit>(
     ctx: *mut std::ffi::c_void,
     ts: ffi::TS,
     jac: bool,
     f: impl FnOnce(&mut P) -> std::result::Result<(), CallbackError>,
 ) -> ffi::PetscErrorCode {
+    // SAFETY: ctx is the boxed RefCell<P> of the Stepper that registered this callback; the box
+    // outlives the TS (it is dropped after it), so the reference is valid for this call.
     let cell = unsafe { &*(ctx as *const RefCell<P>) };
     let out = catch_unwind(AssertUnwindSafe(|| match cell.try_borrow_mut() {
         Ok(mut p) => f(&mut p),
@@ -75,6 +82,7 @@ fn guard<P: Implicit>(
         Ok(Ok(())) => 0,
         Ok(Err(CallbackError::Domain(_))) => {
             let mut snes = ptr::null_mut();
+            // SAFETY: ts is the live TS calling back; the SNES is borrowed from it.
             unsafe {
                 if ffi::TSGetSNES(ts, &mut snes) != 0 {
                     return raise(ffi::PETSC_ERR_LIB as i32, "TSGetSNES failed in callback");
@@ -102,9 +110,12 @@ fn guard<P: Implicit>(
 /// `dt_min` and is not the final step cut short to land on `t_end`. PETSc halves the step after
 /// every failed Newton solve with no floor of its own, so without this check a run that cannot
 /// continue would retry forever with ever smaller steps.
-fn below_floor(ts: ffi::TS) -> Result<Option<(f64, f64, f64)>> {
+fn below_floor(ts: TsRef<'_>) -> Result<Option<(f64, f64, f64)>> {
+    let ts = ts.raw;
     let (mut t, mut dt, mut t_end, mut dt_min, mut dt_max) = (0.0, 0.0, 0.0, 0.0, 0.0);
     let mut adapt = ptr::null_mut();
+    // SAFETY: ts is live for the view's lifetime; the TSAdapt is borrowed from it; PETSc writes
+    // plain numbers.
     unsafe {
         check(ffi::TSGetTime(ts, &mut t))?;
         check(ffi::TSGetTimeStep(ts, &mut dt))?;
@@ -124,15 +135,19 @@ unsafe extern "C" fn ifunction_tramp<P: Implicit>(
     f: ffi::Vec,
     ctx: *mut std::ffi::c_void,
 ) -> ffi::PetscErrorCode {
-    guard::<P>(ctx, ts, false, |p| {
-        if let Some((t0, dt, dt_min)) = below_floor(ts)? {
+    let body = |p: &mut P| {
+        if let Some((t0, dt, dt_min)) = below_floor(TsRef::new(ts))? {
             // The same on every rank (TS state is collective): stop, and fail this solve fast.
+            // SAFETY: ts is the live TS calling back.
             unsafe { check(ffi::TSSetConvergedReason(ts, ffi::TS_DIVERGED_STEP_REJECTED))? };
             p.below_dt_min(t0, dt, dt_min);
             return Err(CallbackError::Domain(format!("time step {dt:.3e} below dt_min {dt_min:.3e}")));
         }
-        p.ifunction(t, VecRef(u), VecRef(u_t), VecRef(f))
-    })
+        p.ifunction(t, VecRef::new(u), VecRef::new(u_t), VecRef::new(f))
+    };
+    // SAFETY: PETSc calls this with the context and the live TS a Stepper<P> registered; the
+    // vectors are live for the duration of the call, which the views do not outlive.
+    unsafe { guard::<P>(ctx, ts, false, body) }
 }
 
 unsafe extern "C" fn ijacobian_tramp<P: Implicit>(
@@ -145,7 +160,12 @@ unsafe extern "C" fn ijacobian_tramp<P: Implicit>(
     pm: ffi::Mat,
     ctx: *mut std::ffi::c_void,
 ) -> ffi::PetscErrorCode {
-    guard::<P>(ctx, ts, true, |p| p.ijacobian(t, VecRef(u), VecRef(u_t), shift, MatRef(a), MatRef(pm)))
+    // SAFETY: as in `ifunction_tramp`; the matrices are live for the call too.
+    unsafe {
+        guard::<P>(ctx, ts, true, |p| {
+            p.ijacobian(t, VecRef::new(u), VecRef::new(u_t), shift, MatRef::new(a), MatRef::new(pm))
+        })
+    }
 }
 
 unsafe extern "C" fn monitor_tramp<P: Implicit>(
@@ -155,7 +175,8 @@ unsafe extern "C" fn monitor_tramp<P: Implicit>(
     u: ffi::Vec,
     ctx: *mut std::ffi::c_void,
 ) -> ffi::PetscErrorCode {
-    guard::<P>(ctx, ts, false, |p| p.monitor(ts, step, t, VecRef(u)))
+    // SAFETY: as in `ifunction_tramp`.
+    unsafe { guard::<P>(ctx, ts, false, |p| p.monitor(TsRef::new(ts), step, t, VecRef::new(u))) }
 }
 
 /// Time-stepping settings applied before `TSSetFromOptions` (so the command line wins).
@@ -187,11 +208,17 @@ impl<P: Implicit> Stepper<P> {
     pub fn new(dm: &Dm, jac: &Matrix, problem: P, s: &StepSettings) -> Result<Self> {
         let comm = dm.comm()?;
         let mut raw = ptr::null_mut();
-        unsafe { check(ffi::TSCreate(comm, &mut raw))? };
-        let ts = unsafe { Ts::from_raw(raw) };
+        // SAFETY: comm is live; the new TS's one reference is owned by `ts` at once.
+        let ts = unsafe {
+            check(ffi::TSCreate(comm.raw(), &mut raw))?;
+            Ts::from_raw(raw)
+        };
         let ctx = Box::new(RefCell::new(problem));
         let cp = &*ctx as *const RefCell<P> as *mut std::ffi::c_void;
         let t = ts.as_raw();
+        // SAFETY: t, dm and jac are live; cp points to the boxed context, which the Stepper keeps
+        // (at a fixed address) until after the TS is destroyed, so PETSc never calls back with a
+        // dangling context; the trampolines match the callback signatures for P.
         unsafe {
             check(ffi::TSSetDM(t, dm.as_raw()))?;
             check(ffi::TSSetProblemType(t, ffi::TS_NONLINEAR))?;
@@ -221,8 +248,9 @@ impl<P: Implicit> Stepper<P> {
         Ok(Stepper { ts, ctx })
     }
 
-    pub fn raw(&self) -> ffi::TS {
-        self.ts.as_raw()
+    /// A borrowed view of the TS (iteration counts, dense output).
+    pub fn ts(&self) -> TsRef<'_> {
+        TsRef::new(self.ts.as_raw())
     }
 
     pub fn problem(&self) -> std::cell::Ref<'_, P> {
@@ -238,6 +266,7 @@ impl<P: Implicit> Stepper<P> {
     /// error) is returned; a diverged solve is reported in the [`Outcome`].
     pub fn solve(&self, u: &mut Vector) -> Result<Outcome> {
         let t = self.ts.as_raw();
+        // SAFETY: the TS and u are live; callbacks reach the context through RefCell borrows.
         unsafe {
             check(ffi::TSSolve(t, u.as_raw()))?;
         }
@@ -247,6 +276,7 @@ impl<P: Implicit> Stepper<P> {
     pub fn outcome(&self) -> Result<Outcome> {
         let t = self.ts.as_raw();
         let (mut reason, mut steps, mut rej, mut fails, mut time) = (0, 0, 0, 0, 0.0);
+        // SAFETY: the TS is live; PETSc writes plain numbers.
         unsafe {
             check(ffi::TSGetConvergedReason(t, &mut reason))?;
             check(ffi::TSGetStepNumber(t, &mut steps))?;
@@ -268,17 +298,34 @@ impl<P: Implicit> Stepper<P> {
     }
 }
 
-/// Cumulative nonlinear and linear iteration counts of a TS.
-pub fn iteration_counts(ts: ffi::TS) -> Result<(i32, i32)> {
-    let (mut n, mut l) = (0, 0);
-    unsafe {
-        check(ffi::TSGetSNESIterations(ts, &mut n))?;
-        check(ffi::TSGetKSPIterations(ts, &mut l))?;
-    }
-    Ok((n, l))
+/// A borrowed `TS`: the one calling back into a monitor, or a [`Stepper`]'s.
+#[derive(Clone, Copy)]
+pub struct TsRef<'a> {
+    raw: ffi::TS,
+    _borrow: PhantomData<&'a ()>,
 }
 
-/// `TSInterpolate`: the solution at `t` inside the last step (dense output).
-pub fn interpolate(ts: ffi::TS, t: f64, out: &mut Vector) -> Result<()> {
-    unsafe { check(ffi::TSInterpolate(ts, t, out.as_raw())) }
+impl TsRef<'_> {
+    /// A view of `raw`, which must stay valid for the view's lifetime (a callback's argument, or
+    /// the TS of a borrowed Stepper).
+    fn new(raw: ffi::TS) -> Self {
+        TsRef { raw, _borrow: PhantomData }
+    }
+
+    /// Cumulative nonlinear and linear iteration counts.
+    pub fn iteration_counts(&self) -> Result<(i32, i32)> {
+        let (mut n, mut l) = (0, 0);
+        // SAFETY: the TS is live for the view's lifetime; PETSc writes two ints.
+        unsafe {
+            check(ffi::TSGetSNESIterations(self.raw, &mut n))?;
+            check(ffi::TSGetKSPIterations(self.raw, &mut l))?;
+        }
+        Ok((n, l))
+    }
+
+    /// `TSInterpolate`: the solution at `t` inside the last step (dense output).
+    pub fn interpolate(&self, t: f64, out: &mut Vector) -> Result<()> {
+        // SAFETY: the TS and out are live; PETSc checks out's layout.
+        unsafe { check(ffi::TSInterpolate(self.raw, t, out.as_raw())) }
+    }
 }
