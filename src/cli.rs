@@ -96,37 +96,6 @@ pub fn split_args(args: &[String]) -> (Vec<String>, Vec<String>) {
     (mine, petsc)
 }
 
-#[cfg(test)]
-mod tests {
-    use super::split_args;
-
-    fn split(s: &str) -> (Vec<String>, Vec<String>) {
-        split_args(&s.split_whitespace().map(String::from).collect::<Vec<_>>())
-    }
-
-    #[test]
-    fn own_options_are_found_anywhere() {
-        let (m, p) =
-            split("rmt case.yaml -ts_type beuler --out dir -snes_monitor -q --set a.b=1 -pc_type lu");
-        assert_eq!(m, ["rmt", "case.yaml", "--out", "dir", "-q", "--set", "a.b=1"]);
-        assert_eq!(p, ["rmt", "-ts_type", "beuler", "-snes_monitor", "-pc_type", "lu"]);
-    }
-
-    #[test]
-    fn double_dash_hands_the_rest_to_petsc() {
-        let (m, p) = split("rmt case.yaml -- -q -x 1");
-        assert_eq!(m, ["rmt", "case.yaml"]);
-        assert_eq!(p, ["rmt", "-q", "-x", "1"]);
-    }
-
-    #[test]
-    fn check_subcommand_is_ours() {
-        let (m, p) = split("rmt check case.yaml --set time.dt=-1");
-        assert_eq!(m, ["rmt", "check", "case.yaml", "--set", "time.dt=-1"]);
-        assert_eq!(p, ["rmt"]);
-    }
-}
-
 /// The whole program; returns the process exit code.
 pub fn main(args: Vec<String>) -> i32 {
     if std::env::var_os("SCOTCH_PTHREAD_NUMBER").is_none() {
@@ -205,4 +174,35 @@ pub fn main(args: Vec<String>) -> i32 {
     drop(world);
     drop(rt);
     code
+}
+
+#[cfg(test)]
+mod tests {
+    use super::split_args;
+
+    fn split(s: &str) -> (Vec<String>, Vec<String>) {
+        split_args(&s.split_whitespace().map(String::from).collect::<Vec<_>>())
+    }
+
+    #[test]
+    fn own_options_are_found_anywhere() {
+        let (m, p) =
+            split("rmt case.yaml -ts_type beuler --out dir -snes_monitor -q --set a.b=1 -pc_type lu");
+        assert_eq!(m, ["rmt", "case.yaml", "--out", "dir", "-q", "--set", "a.b=1"]);
+        assert_eq!(p, ["rmt", "-ts_type", "beuler", "-snes_monitor", "-pc_type", "lu"]);
+    }
+
+    #[test]
+    fn double_dash_hands_the_rest_to_petsc() {
+        let (m, p) = split("rmt case.yaml -- -q -x 1");
+        assert_eq!(m, ["rmt", "case.yaml"]);
+        assert_eq!(p, ["rmt", "-q", "-x", "1"]);
+    }
+
+    #[test]
+    fn check_subcommand_is_ours() {
+        let (m, p) = split("rmt check case.yaml --set time.dt=-1");
+        assert_eq!(m, ["rmt", "check", "case.yaml", "--set", "time.dt=-1"]);
+        assert_eq!(p, ["rmt"]);
+    }
 }

@@ -3,6 +3,7 @@
 /// Deterministic xorshift generator (seed must be non-zero).
 pub struct Rng(pub u64);
 impl Rng {
+    #[allow(clippy::should_implement_trait)] // reason: an endless generator, not an Iterator
     pub fn next(&mut self) -> u64 {
         self.0 ^= self.0 << 13;
         self.0 ^= self.0 >> 7;

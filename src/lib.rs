@@ -4,6 +4,8 @@
 //! ξ (`F = (∇ξ)⁻¹`); see `docs/formulation.md`. Rust computes element residuals and exact
 //! Jacobians; PETSc's SNES, TS (BDF2, adaptive) and DMPlex do the rest.
 #![deny(unsafe_code)]
+// reason: index loops over 2×2 tensors mirror the index notation of docs/formulation.md
+#![allow(clippy::needless_range_loop)]
 pub mod case;
 pub mod cli;
 pub mod comm;

@@ -141,7 +141,7 @@ impl Assembler {
                     &ue_t,
                     shift,
                     &mut re,
-                    k.as_deref_mut(),
+                    k,
                 );
             }
             if let Err(e) = res {

@@ -495,7 +495,7 @@ impl Driver {
         let mut vol = 0.0;
         match &self.physics {
             Physics::Transport { .. } => {
-                self.asm.for_each_point(&a, |_x, uq, _g, jxw| vol += uq[comp::PHI] * jxw);
+                self.asm.for_each_point(a, |_x, uq, _g, jxw| vol += uq[comp::PHI] * jxw);
                 p.add("phase_volume", vol, Reduce::Sum);
                 p.add("xi_error_max", xi_err, Reduce::Max);
             }
@@ -519,7 +519,7 @@ impl Driver {
                 // (the solver's choice, not "some term is one-point": the background's bulk
                 // viscosity is one too)
                 let sri = *reduced_volumetric;
-                self.asm.for_each_point(&a, |x, uq, gq, jxw| {
+                self.asm.for_each_point(a, |x, uq, gq, jxw| {
                     let phi = uq[comp::PHI];
                     let h = s.heaviside.value(phi);
                     let pt = crate::fem::Point { t, x, h: 0.0, u: uq, u_t: uq, grad: gq };
@@ -559,7 +559,7 @@ impl Driver {
                     }
                 });
                 if sri {
-                    self.asm.for_each_point_of(true, &a, |x, uq, gq, jxw| {
+                    self.asm.for_each_point_of(true, a, |x, uq, gq, jxw| {
                         let h = s.heaviside.value(uq[comp::PHI]);
                         let hw = s.stress_weight(uq[comp::PHI]).0;
                         let pt = crate::fem::Point { t, x, h: 0.0, u: uq, u_t: uq, grad: gq };

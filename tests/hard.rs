@@ -71,6 +71,7 @@ fn violations(r: &Run, m: &Measured, b: &Bounds) -> Vec<String> {
     if m.phi.0 < -0.05 || m.phi.1 > 1.05 {
         v.push(format!("phi left [-0.05, 1.05]: {:?}", m.phi));
     }
+    #[allow(clippy::neg_cmp_op_on_partial_ord)] // reason: a NaN J must fail this check too
     if !(m.j.0 > 0.0) || m.folded > 0.0 {
         v.push(format!("J not > 0 in the solid: J_min {}", m.j.0));
     }

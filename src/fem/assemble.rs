@@ -216,6 +216,7 @@ pub(crate) mod testing {
     use crate::fem::{ElementKind, Geometry};
 
     /// Largest |K − K_fd| / max(1, |K|) over the element, with `ue_t = (ue − u_old) · shift`.
+    #[allow(clippy::too_many_arguments)] // reason: a test helper mirroring element_residual_jacobian's inputs
     pub fn max_jacobian_error(
         kind: ElementKind,
         xe: &[[f64; 2]],

@@ -178,6 +178,7 @@ impl Geometry {
                 }
             }
             let det = jac[0][0] * jac[1][1] - jac[0][1] * jac[1][0];
+            #[allow(clippy::neg_cmp_op_on_partial_ord)] // reason: NaN must fail this test too
             if !(det > 0.0) {
                 return None;
             }

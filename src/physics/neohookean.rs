@@ -238,6 +238,9 @@ mod tests {
     use super::super::kinematics::test_util::*;
     use super::*;
 
+    /// A stress-and-tangent function of F, as the tangent checks compare them.
+    type PiolaTangent<'a> = dyn Fn(&Matrix2<f64>) -> (Matrix2<f64>, Tangent) + 'a;
+
     const MAT: NeoHookean = NeoHookean { shear: 1.0, bulk: 100.0 };
 
     fn tangent_close(fd: &Tangent, t: &Tangent, rel: f64) -> bool {
@@ -399,7 +402,7 @@ mod tests {
         for mat in [MAT, NeoHookean::new(3.0, 7.0)] {
             for _ in 0..8 {
                 let f = rng.near_identity(0.45);
-                let cases: [(&dyn Fn(&Matrix2<f64>) -> (Matrix2<f64>, Tangent), &str); 3] = [
+                let cases: [(&PiolaTangent<'_>, &str); 3] = [
                     (&|x| mat.piola_deviatoric_tangent(x).unwrap(), "deviatoric"),
                     (&|x| mat.piola_volumetric_tangent(x).unwrap(), "volumetric"),
                     (&|x| mat.piola_tangent(x).unwrap(), "full"),

@@ -463,7 +463,7 @@ mod tests {
         for run in 1..300usize {
             x = x.wrapping_mul(1103515245).wrapping_add(12345);
             let v = (x >> 16) as u8;
-            data.extend(std::iter::repeat(v).take(run * 3));
+            data.extend(std::iter::repeat_n(v, run * 3));
             data.extend_from_slice(&[v, v.wrapping_add(1), 7]);
         }
         let row: Vec<u8> = data[..1000].to_vec();
