@@ -27,10 +27,19 @@ impl Comm {
 
     /// This communicator as an rsmpi communicator (rank, size, collectives; see `crate::comm`).
     pub fn mpi(&self) -> MpiComm<'_> {
-        // SAFETY: the handle is a live intra-communicator (PETSc objects live on
-        // intra-communicators); ManuallyDrop keeps rsmpi from ever freeing it, so ownership stays
-        // with whoever created it.
-        let inner = ManuallyDrop::new(unsafe { SimpleCommunicator::from_raw(self.raw) });
+        // SAFETY: plain reads of rsmpi's constant handles (set before main).
+        let (world, me) = unsafe { (mpi::ffi::RSMPI_COMM_WORLD, mpi::ffi::RSMPI_COMM_SELF) };
+        // rsmpi's own handles for world and self (from_raw must not be given them)
+        let inner = ManuallyDrop::new(if self.raw == world {
+            SimpleCommunicator::world()
+        } else if self.raw == me {
+            SimpleCommunicator::self_comm()
+        } else {
+            // SAFETY: the handle is a live intra-communicator other than world and self (PETSc
+            // objects live on intra-communicators); ManuallyDrop keeps rsmpi from ever freeing
+            // it, so ownership stays with whoever created it.
+            unsafe { SimpleCommunicator::from_raw(self.raw) }
+        });
         MpiComm { inner, _borrow: PhantomData }
     }
 }

@@ -11,7 +11,8 @@ pub struct LocalVector<'a> {
 
 impl LocalVector<'_> {
     pub fn as_ref(&self) -> VecRef<'_> {
-        VecRef::new(self.vec)
+        // SAFETY: the view borrows self; the vector is lent by the DM until self is dropped.
+        unsafe { VecRef::new(self.vec) }
     }
 }
 
@@ -195,9 +196,9 @@ impl Dm {
         unsafe {
             check(ffi::DMGetCoordinateSection(self.as_raw(), &mut sec))?;
             check(ffi::DMGetCoordinatesLocal(self.as_raw(), &mut v))?;
+            let data = VecRef::new(v).read()?.to_vec();
+            Ok((SectionRef::new(sec), data))
         }
-        let data = VecRef::new(v).read()?.to_vec();
-        Ok((SectionRef::new(sec), data))
     }
 
     pub fn set_local_section(&self, s: &Section) -> Result<()> {
@@ -208,15 +209,19 @@ impl Dm {
     pub fn local_section(&self) -> Result<SectionRef<'_>> {
         let mut s = ptr::null_mut();
         // SAFETY: self is live; the section is borrowed from it for the view's lifetime.
-        unsafe { check(ffi::DMGetLocalSection(self.as_raw(), &mut s))? };
-        Ok(SectionRef::new(s))
+        unsafe {
+            check(ffi::DMGetLocalSection(self.as_raw(), &mut s))?;
+            Ok(SectionRef::new(s))
+        }
     }
 
     pub fn global_section(&self) -> Result<SectionRef<'_>> {
         let mut s = ptr::null_mut();
         // SAFETY: self is live; the section is borrowed from it for the view's lifetime.
-        unsafe { check(ffi::DMGetGlobalSection(self.as_raw(), &mut s))? };
-        Ok(SectionRef::new(s))
+        unsafe {
+            check(ffi::DMGetGlobalSection(self.as_raw(), &mut s))?;
+            Ok(SectionRef::new(s))
+        }
     }
 
     pub fn create_global_vector(&self) -> Result<Vector> {

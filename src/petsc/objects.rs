@@ -116,14 +116,17 @@ impl Vector {
         unsafe { set_name(self.raw as ffi::PetscObject, name) }
     }
     pub fn read(&self) -> Result<ArrayRead<'_>> {
-        ArrayRead::new(self.raw)
+        // SAFETY: the array view borrows self, whose vector is live for that long.
+        unsafe { ArrayRead::new(self.raw) }
     }
     pub fn write(&mut self) -> Result<ArrayWrite<'_>> {
-        ArrayWrite::new(self.raw)
+        // SAFETY: the array view borrows self mutably, whose vector is live for that long.
+        unsafe { ArrayWrite::new(self.raw) }
     }
     /// A borrowed view of this vector (for APIs that also take PETSc's callback arguments).
     pub fn vec_ref(&self) -> VecRef<'_> {
-        VecRef::new(self.raw)
+        // SAFETY: the view borrows self, which owns the vector.
+        unsafe { VecRef::new(self.raw) }
     }
     /// `VecView` into `viewer` (collective).
     pub fn view_in(&self, viewer: &Viewer) -> Result<()> {
@@ -141,19 +144,24 @@ pub struct VecRef<'a> {
 }
 
 impl VecRef<'_> {
-    /// A view of `raw`, which must stay valid for the view's lifetime (the callers in this module
-    /// tree borrow the owner or are inside the PETSc callback that passed `raw`).
-    pub(in crate::petsc) fn new(raw: ffi::Vec) -> Self {
+    /// A view of `raw`.
+    ///
+    /// # Safety
+    /// `raw` must be a live `Vec` for the view's lifetime (the caller borrows its owner, or is
+    /// inside the PETSc callback that passed `raw`).
+    pub(in crate::petsc) unsafe fn new(raw: ffi::Vec) -> Self {
         VecRef { raw, _borrow: PhantomData }
     }
     pub(in crate::petsc) fn as_raw(&self) -> ffi::Vec {
         self.raw
     }
     pub fn read(&self) -> Result<ArrayRead<'_>> {
-        ArrayRead::new(self.raw)
+        // SAFETY: the array view borrows self, whose vector is live for that long.
+        unsafe { ArrayRead::new(self.raw) }
     }
     pub fn write(&mut self) -> Result<ArrayWrite<'_>> {
-        ArrayWrite::new(self.raw)
+        // SAFETY: the array view borrows self mutably, whose vector is live for that long.
+        unsafe { ArrayWrite::new(self.raw) }
     }
     pub fn set_all(&mut self, a: f64) -> Result<()> {
         // SAFETY: the view's vector is live for its lifetime.
@@ -168,7 +176,9 @@ pub struct ArrayRead<'a> {
 }
 
 impl ArrayRead<'_> {
-    fn new(vec: ffi::Vec) -> Result<Self> {
+    /// # Safety
+    /// `vec` must be a live `Vec` for the view's lifetime.
+    unsafe fn new(vec: ffi::Vec) -> Result<Self> {
         let mut n = 0;
         let mut p: *const f64 = ptr::null();
         // SAFETY: vec is live (borrowed by the caller for the view's lifetime); PETSc hands out
@@ -207,7 +217,9 @@ pub struct ArrayWrite<'a> {
 }
 
 impl ArrayWrite<'_> {
-    fn new(vec: ffi::Vec) -> Result<Self> {
+    /// # Safety
+    /// `vec` must be a live `Vec` for the view's lifetime, not otherwise accessed meanwhile.
+    unsafe fn new(vec: ffi::Vec) -> Result<Self> {
         let mut n = 0;
         let mut p: *mut f64 = ptr::null_mut();
         // SAFETY: vec is live (borrowed mutably by the caller for the view's lifetime); PETSc
@@ -260,13 +272,17 @@ impl PartialEq for MatRef<'_> {
 
 impl Matrix {
     pub fn mat_ref(&self) -> MatRef<'_> {
-        MatRef::new(self.raw)
+        // SAFETY: the view borrows self, which owns the matrix.
+        unsafe { MatRef::new(self.raw) }
     }
 }
 
 impl MatRef<'_> {
-    /// A view of `raw`, valid for the view's lifetime (see [`VecRef::new`]).
-    pub(in crate::petsc) fn new(raw: ffi::Mat) -> Self {
+    /// A view of `raw`.
+    ///
+    /// # Safety
+    /// `raw` must be a live `Mat` for the view's lifetime (as in [`VecRef::new`]).
+    pub(in crate::petsc) unsafe fn new(raw: ffi::Mat) -> Self {
         MatRef { raw, _borrow: PhantomData }
     }
     pub fn zero(&self) -> Result<()> {
@@ -307,8 +323,11 @@ pub struct SectionRef<'a> {
 }
 
 impl SectionRef<'_> {
-    /// A view of `raw`, valid for the view's lifetime (see [`VecRef::new`]).
-    pub(in crate::petsc) fn new(raw: ffi::PetscSection) -> Self {
+    /// A view of `raw`.
+    ///
+    /// # Safety
+    /// `raw` must be a live `PetscSection` for the view's lifetime (as in [`VecRef::new`]).
+    pub(in crate::petsc) unsafe fn new(raw: ffi::PetscSection) -> Self {
         SectionRef { raw, _borrow: PhantomData }
     }
     pub fn dof(&self, p: i32) -> Result<i32> {
@@ -360,7 +379,8 @@ impl SectionRef<'_> {
 
 impl Section {
     pub fn as_ref(&self) -> SectionRef<'_> {
-        SectionRef::new(self.raw)
+        // SAFETY: the view borrows self, which owns the section.
+        unsafe { SectionRef::new(self.raw) }
     }
 
     /// Starts a section on `comm` with one named field per `(name, components)`

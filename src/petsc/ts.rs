@@ -136,14 +136,18 @@ unsafe extern "C" fn ifunction_tramp<P: Implicit>(
     ctx: *mut std::ffi::c_void,
 ) -> ffi::PetscErrorCode {
     let body = |p: &mut P| {
-        if let Some((t0, dt, dt_min)) = below_floor(TsRef::new(ts))? {
+        // SAFETY: ts and the vectors are live during this callback, which the views do not
+        // outlive.
+        let (ts_ref, u, u_t, f) =
+            unsafe { (TsRef::new(ts), VecRef::new(u), VecRef::new(u_t), VecRef::new(f)) };
+        if let Some((t0, dt, dt_min)) = below_floor(ts_ref)? {
             // The same on every rank (TS state is collective): stop, and fail this solve fast.
             // SAFETY: ts is the live TS calling back.
             unsafe { check(ffi::TSSetConvergedReason(ts, ffi::TS_DIVERGED_STEP_REJECTED))? };
             p.below_dt_min(t0, dt, dt_min);
             return Err(CallbackError::Domain(format!("time step {dt:.3e} below dt_min {dt_min:.3e}")));
         }
-        p.ifunction(t, VecRef::new(u), VecRef::new(u_t), VecRef::new(f))
+        p.ifunction(t, u, u_t, f)
     };
     // SAFETY: PETSc calls this with the context and the live TS a Stepper<P> registered; the
     // vectors are live for the duration of the call, which the views do not outlive.
@@ -250,7 +254,8 @@ impl<P: Implicit> Stepper<P> {
 
     /// A borrowed view of the TS (iteration counts, dense output).
     pub fn ts(&self) -> TsRef<'_> {
-        TsRef::new(self.ts.as_raw())
+        // SAFETY: the view borrows self, which owns the TS.
+        unsafe { TsRef::new(self.ts.as_raw()) }
     }
 
     pub fn problem(&self) -> std::cell::Ref<'_, P> {
@@ -306,9 +311,12 @@ pub struct TsRef<'a> {
 }
 
 impl TsRef<'_> {
-    /// A view of `raw`, which must stay valid for the view's lifetime (a callback's argument, or
-    /// the TS of a borrowed Stepper).
-    fn new(raw: ffi::TS) -> Self {
+    /// A view of `raw`.
+    ///
+    /// # Safety
+    /// `raw` must be a live TS for the view's lifetime (a callback's argument, or the TS of a
+    /// borrowed Stepper).
+    unsafe fn new(raw: ffi::TS) -> Self {
         TsRef { raw, _borrow: PhantomData }
     }
 
