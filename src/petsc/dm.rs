@@ -1,6 +1,8 @@
 //! DMPlex: creation, distribution, refinement, vectors and the RAII closure view.
 use super::Section;
-use super::{check, ffi, Comm, Dm, IndexSet, Matrix, Result, SectionRef, VecRef, Vector, Viewer};
+use super::{
+    check, ffi, readable, writable, Comm, Dm, IndexSet, Matrix, Result, SectionRef, VecRef, Vector, Viewer,
+};
 use std::ptr;
 
 /// `DMGetLocalVector` … `DMRestoreLocalVector`.
@@ -242,7 +244,10 @@ impl Dm {
     }
 
     pub fn global_to_local(&self, g: VecRef<'_>, l: VecRef<'_>) -> Result<()> {
-        // SAFETY: the DM and both vectors are live (borrowed); PETSc checks their layouts.
+        readable(g.as_raw())?;
+        writable(l.as_raw())?;
+        // SAFETY: the DM and both vectors are live (borrowed), with no conflicting array view
+        // out (checked above); PETSc checks their layouts.
         unsafe {
             check(ffi::DMGlobalToLocalBegin(self.as_raw(), g.as_raw(), ffi::INSERT_VALUES, l.as_raw()))?;
             check(ffi::DMGlobalToLocalEnd(self.as_raw(), g.as_raw(), ffi::INSERT_VALUES, l.as_raw()))
@@ -251,6 +256,8 @@ impl Dm {
 
     /// Copies owned local values into the global vector (`INSERT_VALUES`).
     pub fn local_to_global_insert(&self, l: VecRef<'_>, g: VecRef<'_>) -> Result<()> {
+        readable(l.as_raw())?;
+        writable(g.as_raw())?;
         // SAFETY: as in `global_to_local`.
         unsafe {
             check(ffi::DMLocalToGlobalBegin(self.as_raw(), l.as_raw(), ffi::INSERT_VALUES, g.as_raw()))?;
@@ -260,6 +267,8 @@ impl Dm {
 
     /// Sums local contributions into the global vector (`ADD_VALUES`).
     pub fn local_to_global_add(&self, l: VecRef<'_>, g: VecRef<'_>) -> Result<()> {
+        readable(l.as_raw())?;
+        writable(g.as_raw())?;
         // SAFETY: as in `global_to_local`.
         unsafe {
             check(ffi::DMLocalToGlobalBegin(self.as_raw(), l.as_raw(), ffi::ADD_VALUES, g.as_raw()))?;

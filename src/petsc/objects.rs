@@ -164,10 +164,72 @@ impl VecRef<'_> {
         unsafe { ArrayWrite::new(self.raw) }
     }
     pub fn set_all(&mut self, a: f64) -> Result<()> {
-        // SAFETY: the view's vector is live for its lifetime.
+        writable(self.raw)?;
+        // SAFETY: the view's vector is live for its lifetime, with no array view out.
         unsafe { check(ffi::VecSet(self.raw, a)) }
     }
 }
+
+/// Array views checked out per vector, so that copies of one [`VecRef`] never hand out a
+/// mutable slice that aliases another view of the same array (PETSc itself does not check this
+/// in an optimised build). `> 0`: that many readers; `-1`: one writer.
+mod checkout {
+    use super::ffi;
+    use std::cell::RefCell;
+    use std::collections::HashMap;
+
+    thread_local! {
+        static VIEWS: RefCell<HashMap<usize, i32>> = RefCell::new(HashMap::new());
+    }
+
+    fn state(vec: ffi::Vec) -> i32 {
+        VIEWS.with(|v| v.borrow().get(&(vec as usize)).copied().unwrap_or(0))
+    }
+
+    fn set(vec: ffi::Vec, s: i32) {
+        VIEWS.with(|v| {
+            let mut v = v.borrow_mut();
+            if s == 0 {
+                v.remove(&(vec as usize));
+            } else {
+                v.insert(vec as usize, s);
+            }
+        })
+    }
+
+    fn busy(what: &str) -> super::super::PetscError {
+        super::super::PetscError {
+            code: ffi::PETSC_ERR_ARG_WRONGSTATE as i32,
+            message: format!("the vector's array is checked out {what}"),
+        }
+    }
+
+    /// Before PETSc or a view reads `vec`: no writer may be out.
+    pub(in crate::petsc) fn readable(vec: ffi::Vec) -> super::Result<()> {
+        if state(vec) < 0 {
+            return Err(busy("for writing"));
+        }
+        Ok(())
+    }
+
+    /// Before PETSc or a view writes `vec`: no view at all may be out.
+    pub(in crate::petsc) fn writable(vec: ffi::Vec) -> super::Result<()> {
+        match state(vec) {
+            0 => Ok(()),
+            s if s < 0 => Err(busy("for writing")),
+            _ => Err(busy("for reading")),
+        }
+    }
+
+    pub(super) fn begin(vec: ffi::Vec, write: bool) {
+        set(vec, if write { -1 } else { state(vec) + 1 });
+    }
+
+    pub(super) fn end(vec: ffi::Vec, write: bool) {
+        set(vec, if write { 0 } else { state(vec) - 1 });
+    }
+}
+pub(in crate::petsc) use checkout::{readable, writable};
 
 /// `VecGetArrayRead` … `VecRestoreArrayRead`.
 pub struct ArrayRead<'a> {
@@ -183,10 +245,12 @@ impl ArrayRead<'_> {
         let mut p: *const f64 = ptr::null();
         // SAFETY: vec is live (borrowed by the caller for the view's lifetime); PETSc hands out
         // its local array of `n` doubles until VecRestoreArrayRead in Drop.
+        readable(vec)?;
         unsafe {
             check(ffi::VecGetLocalSize(vec, &mut n))?;
             check(ffi::VecGetArrayRead(vec, &mut p))?;
             let data = if n == 0 { &[][..] } else { std::slice::from_raw_parts(p, n as usize) };
+            checkout::begin(vec, false);
             Ok(Self { vec, data })
         }
     }
@@ -207,6 +271,7 @@ impl Drop for ArrayRead<'_> {
         unsafe {
             ffi::VecRestoreArrayRead(self.vec, &mut p);
         }
+        checkout::end(self.vec, false);
     }
 }
 
@@ -218,16 +283,18 @@ pub struct ArrayWrite<'a> {
 
 impl ArrayWrite<'_> {
     /// # Safety
-    /// `vec` must be a live `Vec` for the view's lifetime, not otherwise accessed meanwhile.
+    /// `vec` must be a live `Vec` for the view's lifetime (other views are checked for here).
     unsafe fn new(vec: ffi::Vec) -> Result<Self> {
         let mut n = 0;
         let mut p: *mut f64 = ptr::null_mut();
         // SAFETY: vec is live (borrowed mutably by the caller for the view's lifetime); PETSc
         // hands out its local array of `n` doubles until VecRestoreArray in Drop.
+        writable(vec)?;
         unsafe {
             check(ffi::VecGetLocalSize(vec, &mut n))?;
             check(ffi::VecGetArray(vec, &mut p))?;
             let data = if n == 0 { &mut [][..] } else { std::slice::from_raw_parts_mut(p, n as usize) };
+            checkout::begin(vec, true);
             Ok(Self { vec, data })
         }
     }
@@ -253,6 +320,7 @@ impl Drop for ArrayWrite<'_> {
         unsafe {
             ffi::VecRestoreArray(self.vec, &mut p);
         }
+        checkout::end(self.vec, true);
     }
 }
 
