@@ -9,9 +9,8 @@ use crate::diagnostics::Row;
 use crate::error::Error;
 use crate::method::{Adapted, Method};
 use crate::output::{write_atomically, FieldWriter};
-use crate::petsc::ts::{self, CallbackError, Implicit, Outcome, StepSettings, Stepper};
+use crate::petsc::ts::{CallbackError, Implicit, Outcome, StepSettings, Stepper, TsRef};
 use crate::petsc::{self, ffi, MatRef, VecRef, Vector};
-use mpi::collective::{CommunicatorCollectives, SystemOperation};
 use mpi::topology::{Communicator, SimpleCommunicator};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -113,9 +112,7 @@ pub fn load_case(opts: &RunOptions) -> Result<Case, Error> {
 
 /// True on every rank iff `ok` on every rank (so that all ranks fail together, never hang).
 pub(crate) fn all_ok(world: &SimpleCommunicator, ok: bool) -> bool {
-    let mut g = 0i32;
-    world.all_reduce_into(&(ok as i32), &mut g, SystemOperation::min());
-    g == 1
+    crate::comm::all(world, ok)
 }
 
 /// Runs a case to its end with the method it asks for. Call after [`petsc::Runtime::init`],
@@ -257,7 +254,7 @@ fn drive(
         stepper.set_max_time(stop.unwrap_or(t_end))?;
         let solved = stepper.solve(&mut u);
         let outcome = stepper.outcome()?;
-        totals.add(&outcome, ts::iteration_counts(stepper.raw())?);
+        totals.add(&outcome, stepper.ts().iteration_counts()?);
         let reached = matches!(&solved, Ok(o) if o.converged)
             && stop.is_some_and(|ta| (o_time(&solved) - ta).abs() <= 1e-9 * t_end);
         if !reached {
@@ -295,7 +292,7 @@ fn drive(
         let mut d = stepper.problem_mut();
         if d.writer.as_ref().is_some_and(|w| !frame_at(w, outcome.time)) {
             let k = d.next_output;
-            d.write_fields(k, outcome.time, VecRef(u.as_raw()))?;
+            d.write_fields(k, outcome.time, u.vec_ref())?;
         }
     }
     let mut d = stepper.problem_mut();
@@ -308,7 +305,7 @@ fn drive(
     {
         let dm = d.method.assembler().dm().share()?;
         let local = dm.get_local_vector()?;
-        d.method.assembler().to_local(VecRef(u.as_raw()), local.as_ref(), outcome.time, false)?;
+        d.method.assembler().to_local(u.vec_ref(), local.as_ref(), outcome.time, false)?;
         let lr = local.as_ref();
         let a = lr.read()?;
         if let Some((k, v)) = d.method.finish(world, outcome.time, &a) {
@@ -543,7 +540,7 @@ impl Implicit for Driver {
         ));
     }
 
-    fn monitor(&mut self, ts_raw: ffi::TS, step: i32, t: f64, u: VecRef) -> Result<(), CallbackError> {
+    fn monitor(&mut self, ts: TsRef, step: i32, t: f64, u: VecRef) -> Result<(), CallbackError> {
         // TSSolve monitors the last state again after a failed step, and a new stepper (after
         // an adaptation) its first: one row per accepted step
         if self.last.as_ref().and_then(|r| r.get("step")) == Some(step as f64) {
@@ -551,7 +548,7 @@ impl Implicit for Driver {
         }
         // a domain error of a retried, then accepted step is not this run's failure
         self.method.assembler_mut().last_domain_error = None;
-        let (newton, linear) = ts::iteration_counts(ts_raw)?;
+        let (newton, linear) = ts.iteration_counts()?;
         let dt = t - self.prev_t;
         let out_start = Instant::now();
         // Field outputs at the requested times inside the step just taken (dense output).
@@ -563,9 +560,9 @@ impl Implicit for Driver {
             if (t_out - t).abs() <= 1e-12 * self.t_end.max(t) {
                 self.write_fields(k, t_out, u)?;
             } else {
-                ts::interpolate(ts_raw, t_out, &mut self.scratch)?;
-                let s = VecRef(self.scratch.as_raw());
-                self.write_fields(k, t_out, s)?;
+                ts.interpolate(t_out, &mut self.scratch)?;
+                let scratch = self.scratch.share()?;
+                self.write_fields(k, t_out, scratch.vec_ref())?;
             }
             self.next_output += 1;
         }

@@ -139,7 +139,7 @@ impl Method for Eulerian {
                 }
             }
         }
-        dm.local_to_global_insert(local.raw(), u.as_raw())?;
+        dm.local_to_global_insert(local.as_ref(), u.vec_ref())?;
         Ok(())
     }
 

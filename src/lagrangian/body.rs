@@ -6,7 +6,6 @@ use crate::error::Error;
 use crate::fem::ElementKind;
 use crate::mesh::Mesh;
 use crate::petsc::{self, Dm};
-use mpi::collective::{CommunicatorCollectives, SystemOperation};
 use mpi::topology::{Communicator, SimpleCommunicator};
 
 /// What was meshed, for the run log and summary.json.
@@ -199,10 +198,7 @@ pub fn locate_all(
 ) -> Result<(Vec<Option<Probe>>, Vec<f64>), Error> {
     let probes: Vec<Option<Probe>> = points.iter().map(|p| locate_local(mesh, p.1)).collect();
     let mine: Vec<f64> = probes.iter().map(|p| p.is_some() as i32 as f64).collect();
-    let mut count = vec![0.0; mine.len()];
-    if !mine.is_empty() {
-        world.all_reduce_into(&mine[..], &mut count[..], SystemOperation::sum());
-    }
+    let count = crate::comm::sum_all(world, &mine);
     if let Some(i) = count.iter().position(|c| *c == 0.0) {
         return Err(Error::Input(format!(
             "points[{i}].at: ({}, {}) is not in the meshed body (solver.method: lagrangian meshes the part of bodies[0] inside the domain)",

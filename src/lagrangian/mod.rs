@@ -39,7 +39,6 @@ use crate::physics::neohookean::{deformation, NeoHookean};
 use crate::problem::{Assembler, Boundary, Term};
 use crate::run::all_ok;
 use body::Probe;
-use mpi::collective::{CommunicatorCollectives, SystemOperation};
 use mpi::topology::{Communicator, SimpleCommunicator};
 use nalgebra::Matrix2;
 
@@ -122,8 +121,7 @@ impl Lagrangian {
         }
         // a vertex shared by ranks counts once per rank: only whether any is clamped matters here
         let local_clamped = mesh.on_boundary.iter().filter(|b| **b).count() as u64;
-        let mut clamped = 0u64;
-        world.all_reduce_into(&local_clamped, &mut clamped, SystemOperation::sum());
+        let clamped = crate::comm::sum(world, local_clamped);
         let falls = case.gravity.is_some_and(|g| g != [0.0, 0.0]);
         if clamped == 0 && falls {
             return Err(Error::Input(
@@ -291,10 +289,7 @@ impl Method for Lagrangian {
                 mine[2 * i + 1] += n[k] * a[o + U + 1];
             }
         }
-        let mut sum = vec![0.0; mine.len()];
-        if !mine.is_empty() {
-            world.all_reduce_into(&mine[..], &mut sum[..], SystemOperation::sum());
-        }
+        let sum = crate::comm::sum_all(world, &mine);
         self.points
             .iter()
             .enumerate()

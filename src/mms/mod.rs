@@ -18,7 +18,6 @@ use crate::model::layout::eulerian::{FIELD_PHI, FIELD_V, FIELD_XI};
 use crate::model::Layout;
 use crate::problem::{Assembler, Boundary};
 use generated::{Exact, Params};
-use mpi::collective::{CommunicatorCollectives, SystemOperation};
 use mpi::topology::SimpleCommunicator;
 
 /// The family of exact solutions.
@@ -209,8 +208,7 @@ pub fn errors(
         }
     }
     debug_assert!(fields.iter().all(|f| f.1 + f.2 <= nc));
-    let mut total = vec![0.0f64; sums.len()];
-    world.all_reduce_into(&sums[..], &mut total[..], SystemOperation::sum());
+    let total = crate::comm::sum_all(world, &sums);
     fields
         .iter()
         .enumerate()
