@@ -7,7 +7,6 @@
 //! integrals, the output fields and the material points. Two implement it:
 //! [`crate::eulerian::Eulerian`] (the phase-field / reference-map method) and
 //! [`crate::lagrangian::Lagrangian`] (the total-Lagrangian reference solver).
-use crate::case::Case;
 use crate::diagnostics::Partial;
 use crate::error::Error;
 use crate::output::{FieldWriter, OutField};
@@ -88,13 +87,5 @@ pub trait Method {
     /// harness then restarts the time integrator there (BDF2 restarts with one first-order step).
     fn adapt(&mut self, _t: f64, _u: &Vector) -> Result<Option<Adapted>, Error> {
         Ok(None)
-    }
-}
-
-/// Case-dependent diagnostics columns of a method (between `ksp_its` and the harness's own).
-pub fn method_columns(case: &Case) -> Vec<String> {
-    match case.solver.method {
-        crate::case::Method::Eulerian => crate::eulerian::columns(case),
-        crate::case::Method::Lagrangian => crate::lagrangian::columns(case),
     }
 }

@@ -259,15 +259,7 @@ impl Assembler {
             self.gather(c, u, &mut ue);
             let geo = if reduced { &self.geo_reduced[c] } else { &self.geo_full[c] };
             for q in 0..geo.points() {
-                uq.iter_mut().for_each(|v| *v = 0.0);
-                gq.iter_mut().for_each(|v| *v = [0.0; 2]);
-                for a in 0..nn {
-                    for i in 0..nc {
-                        uq[i] += geo.n[q][a] * ue[a * nc + i];
-                        gq[i][0] += geo.dn[q][a][0] * ue[a * nc + i];
-                        gq[i][1] += geo.dn[q][a][1] * ue[a * nc + i];
-                    }
-                }
+                crate::fem::interp::interpolate(&geo.n[q], &geo.dn[q], nn, &ue, &mut uq, &mut gq);
                 f(geo.x[q], &uq, &gq, geo.jxw[q]);
             }
         }

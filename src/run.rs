@@ -632,7 +632,10 @@ impl Implicit for Driver {
 pub fn diagnostics_columns(case: &Case) -> Vec<String> {
     let mut c: Vec<String> =
         ["step", "t", "dt", "snes_its", "ksp_its"].iter().map(|s| s.to_string()).collect();
-    let method = crate::method::method_columns(case);
+    let method = match case.solver.method {
+        case::Method::Eulerian => crate::eulerian::columns(case),
+        case::Method::Lagrangian => crate::lagrangian::columns(case),
+    };
     let mass = method.iter().any(|m| m == "mass");
     c.extend(method);
     if mass {

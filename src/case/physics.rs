@@ -21,6 +21,16 @@ impl Heaviside {
     }
 }
 
+impl Element {
+    /// The finite element of this mesh.
+    pub fn kind(self) -> crate::fem::ElementKind {
+        match self {
+            Element::Quad => crate::fem::ElementKind::Quad4,
+            Element::Tri => crate::fem::ElementKind::Tri3,
+        }
+    }
+}
+
 impl Body {
     /// Signed distance from `x` to the body's boundary, in m (negative inside).
     pub fn signed_distance(&self, x: [f64; 2]) -> f64 {

@@ -1,6 +1,6 @@
 //! The Eulerian method (formulation §1–§8): φ, v, ξ (and ρ) on a fixed box mesh, the terms of
 //! [`Scene::from_case`], the diagnostics of §8, material points found by inverting ξ.
-use crate::case::{self, Case};
+use crate::case::Case;
 use crate::diagnostics::{Partial, Reduce};
 use crate::error::Error;
 use crate::fem::ElementKind;
@@ -15,7 +15,6 @@ use crate::model::solid::grad_xi;
 use crate::output::{FieldWriter, OutField};
 use crate::petsc::{self, Vector};
 use crate::problem::Assembler;
-use crate::run::all_ok;
 use crate::scene::{Physics, Scene};
 use mpi::topology::{Communicator, SimpleCommunicator};
 
@@ -32,20 +31,13 @@ pub struct Eulerian {
     points: Vec<[f64; 2]>,
 }
 
-pub(crate) fn element_kind(e: case::Element) -> ElementKind {
-    match e {
-        case::Element::Quad => ElementKind::Quad4,
-        case::Element::Tri => ElementKind::Tri3,
-    }
-}
-
 impl Eulerian {
     /// The box mesh of `mesh.cells` refined `mesh.refine` times, distributed, and the scene's terms.
     pub fn setup(world: &SimpleCommunicator, case: &Case) -> Result<Eulerian, Error> {
-        let kind = element_kind(case.mesh.element);
+        let kind = case.mesh.element.kind();
         let cells = [case.mesh.cells[0] as usize, case.mesh.cells[1] as usize];
         let mesh = Mesh::boxed(kind, cells, case.domain.lower, case.domain.upper, case.mesh.refine)?;
-        if !all_ok(world, mesh.local_cells() > 0) {
+        if !crate::comm::all(world, mesh.local_cells() > 0) {
             let total = mesh.global_cells();
             return Err(Error::Input(format!(
                 "mesh.cells: {:?} with refine {} gives {total} cells, fewer than some of the {} ranks can own; use fewer ranks or more cells",

@@ -37,7 +37,6 @@ use crate::output::{FieldWriter, OutField};
 use crate::petsc::{self, Vector};
 use crate::physics::neohookean::{deformation, NeoHookean};
 use crate::problem::{Assembler, Boundary, Term};
-use crate::run::all_ok;
 use body::Probe;
 use mpi::topology::{Communicator, SimpleCommunicator};
 use nalgebra::Matrix2;
@@ -110,9 +109,9 @@ impl Lagrangian {
                 "contact: not modelled by solver.method: lagrangian (its mesh is the body, which it does not bring near a wall, so a bouncing ball is not supported); remove `contact` or use the eulerian method".into(),
             ));
         }
-        let kind = crate::eulerian::element_kind(case.mesh.element);
+        let kind = case.mesh.element.kind();
         let (mesh, info) = body::mesh_body(case, kind)?;
-        if !all_ok(world, mesh.local_cells() > 0) {
+        if !crate::comm::all(world, mesh.local_cells() > 0) {
             return Err(Error::Input(format!(
                 "mesh.cells: the Lagrangian mesh of bodies[0] has {} cells, fewer than some of the {} ranks can own; use fewer ranks or more cells",
                 mesh.global_cells(),
