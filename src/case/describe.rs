@@ -136,7 +136,7 @@ mod tests {
     fn unknown_keys_get_suggestions() {
         assert_eq!(
             err(&VALID.replace("  cells:", "  cels:"), &[]),
-            "mesh.cels: unknown key `cels`; did you mean `cells`? allowed: cells, element, refine"
+            "mesh.cels: unknown key `cels`; did you mean `cells`? allowed: cells, element, refine, adapt"
         );
         assert_eq!(
             err(&VALID.replace("time:", "tiem:"), &[]),

@@ -32,6 +32,118 @@ pub struct Mesh {
     /// Number of uniform refinement levels (each halves the cell size). Default: 0; 0..=6.
     #[serde(default)]
     pub refine: u32,
+    /// Interface-driven adaptive refinement, adapted once at t = 0 to the initial interface.
+    /// Optional; not together with `refine` > 0. Absent: the uniform mesh.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub adapt: Option<Adapt>,
+}
+
+/// Largest number of adaptive refinement levels.
+pub const MAX_ADAPT_LEVELS: u32 = 8;
+
+/// Default and largest `mesh.adapt.max_cells`.
+pub const DEFAULT_ADAPT_MAX_CELLS: u64 = 2_000_000;
+pub const MAX_ADAPT_MAX_CELLS: u64 = 50_000_000;
+
+/// `mesh.adapt`: a 2:1-balanced quadtree over the base grid `mesh.cells`, refined to `levels`
+/// around the initial interface, built once at t = 0.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Adapt {
+    /// The finest level (each level halves the cell size) in the interface band (dimensionless).
+    /// Required; 1..=8.
+    pub levels: u32,
+    /// Width of the band around the interface kept at the finest level, in finest cells
+    /// (dimensionless). Default: 4; at least 1 and at least the initial interface width in finest
+    /// cells.
+    #[serde(default = "default_buffer")]
+    pub buffer: u32,
+    /// The interface is where `eps < φ < 1 − eps` (dimensionless). Default: 0.01; in (0, 0.5).
+    #[serde(default = "default_eps")]
+    pub eps: f64,
+    /// The level of the solid's interior (`φ ≥ 1 − eps`), if it is refined (dimensionless).
+    /// Optional; 1..=`levels`. Default: the base level (0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub interior_level: Option<u32>,
+    /// Largest number of cells accepted: the base cells × 4^`levels` (the mesh if every cell
+    /// were refined) must not exceed it (dimensionless). Default: 2000000; 1..=50000000.
+    #[serde(default = "default_max_cells")]
+    pub max_cells: u64,
+}
+
+fn default_buffer() -> u32 {
+    4
+}
+
+fn default_eps() -> f64 {
+    0.01
+}
+
+fn default_max_cells() -> u64 {
+    DEFAULT_ADAPT_MAX_CELLS
+}
+
+impl Adapt {
+    /// Checks the ranges that do not depend on the rest of the case. `key` is `mesh.adapt`;
+    /// `cells` the base grid.
+    pub fn validate(&self, key: &str, cells: [u32; 2]) -> Result<(), CaseError> {
+        if !(1..=MAX_ADAPT_LEVELS).contains(&self.levels) {
+            return Err(CaseError::new(
+                format!("{key}.levels"),
+                format!("{} is not allowed; must be in 1..={MAX_ADAPT_LEVELS}", self.levels),
+            ));
+        }
+        if !(1..=MAX_ADAPT_MAX_CELLS).contains(&self.max_cells) {
+            return Err(CaseError::new(
+                format!("{key}.max_cells"),
+                format!("{} is not allowed; must be in 1..={MAX_ADAPT_MAX_CELLS}", self.max_cells),
+            ));
+        }
+        let full = cells[0] as u64 * cells[1] as u64 * (1u64 << (2 * self.levels));
+        if full > self.max_cells {
+            return Err(CaseError::new(
+                format!("{key}.max_cells"),
+                format!(
+                    "the mesh may have up to {full} cells ({} × {} base cells × 4^{}), more than \
+                     {key}.max_cells = {}; lower {key}.levels or mesh.cells, or raise \
+                     {key}.max_cells (at most {MAX_ADAPT_MAX_CELLS})",
+                    cells[0], cells[1], self.levels, self.max_cells
+                ),
+            ));
+        }
+        if self.buffer < 1 {
+            return Err(CaseError::new(
+                format!("{key}.buffer"),
+                format!("{} is not allowed; must be at least 1 (finest cells)", self.buffer),
+            ));
+        }
+        if !(self.eps > 0.0 && self.eps < 0.5) {
+            return Err(CaseError::new(
+                format!("{key}.eps"),
+                format!("{} is not allowed; must be in (0, 0.5)", self.eps),
+            ));
+        }
+        if let Some(l) = self.interior_level {
+            if !(1..=self.levels).contains(&l) {
+                return Err(CaseError::new(
+                    format!("{key}.interior_level"),
+                    format!("{l} is not allowed; must be in 1..={} ({key}.levels)", self.levels),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The marking parameters of [`crate::amr::mark`].
+    pub fn mark_params(&self) -> crate::amr::MarkParams {
+        crate::amr::MarkParams {
+            levels: self.levels as u8,
+            eps_a: self.eps,
+            buffer: self.buffer,
+            interior_level: self.interior_level.map(|l| l as u8),
+            regions: vec![],
+        }
+    }
 }
 
 impl Mesh {
@@ -51,6 +163,19 @@ impl Mesh {
                 format!("{} is not allowed; must be in 0..={MAX_REFINE}", self.refine),
             ));
         }
+        if let Some(a) = &self.adapt {
+            if self.refine > 0 {
+                return Err(CaseError::new(
+                    format!("{key}.adapt"),
+                    format!(
+                        "is not allowed together with {key}.refine = {} (both set the finest cell); \
+                         give the finest level as {key}.adapt.levels and remove {key}.refine",
+                        self.refine
+                    ),
+                ));
+            }
+            a.validate(&format!("{key}.adapt"), self.cells)?;
+        }
         if self.element == Element::Tri {
             return Err(CaseError::new(
                 format!("{key}.element"),
@@ -61,9 +186,11 @@ impl Mesh {
         Ok(())
     }
 
-    /// Cells per direction after refinement.
+    /// Cells per direction of the finest cell size (after uniform refinement, or at the finest
+    /// adaptive level).
     pub fn fine_cells(&self) -> [f64; 2] {
-        let f = 2f64.powi(self.refine.min(1000) as i32);
+        let levels = self.adapt.as_ref().map_or(self.refine, |a| a.levels);
+        let f = 2f64.powi(levels.min(1000) as i32);
         [self.cells[0] as f64 * f, self.cells[1] as f64 * f]
     }
 }
@@ -78,6 +205,65 @@ mod tests {
             err(&VALID.replace("element: quad", "element: tri"), &[]),
             "mesh.element: `tri` is not available yet (triangles arrive with interface-driven \
              refinement); allowed: quad"
+        );
+    }
+
+    const ADAPT: &str = "mesh.adapt={levels: 2, buffer: 4, eps: 0.01}";
+
+    #[test]
+    fn adapt_is_accepted_and_sets_the_finest_cell() {
+        let c = crate::case::parse(&VALID.replace("refine: 1", "refine: 0"), "test", &s(&[ADAPT]));
+        let c = c.expect("valid");
+        let a = c.mesh.adapt.as_ref().expect("adapt");
+        assert_eq!((a.levels, a.buffer, a.max_cells), (2, 4, 2_000_000));
+        assert_eq!(c.mesh.fine_cells(), [128.0, 128.0]);
+        assert!(c.to_yaml().contains("adapt:"), "{}", c.to_yaml());
+    }
+
+    fn adapt_err(set: &str) -> String {
+        err(&VALID.replace("refine: 1", "refine: 0"), &[ADAPT, set])
+    }
+
+    #[test]
+    fn adapt_refusals_name_the_key_and_the_range() {
+        assert_eq!(adapt_err("mesh.adapt.levels=0"), "mesh.adapt.levels: 0 is not allowed; must be in 1..=8");
+        assert_eq!(adapt_err("mesh.adapt.levels=9"), "mesh.adapt.levels: 9 is not allowed; must be in 1..=8");
+        assert_eq!(
+            adapt_err("mesh.adapt.eps=0.5"),
+            "mesh.adapt.eps: 0.5 is not allowed; must be in (0, 0.5)"
+        );
+        assert_eq!(adapt_err("mesh.adapt.eps=0"), "mesh.adapt.eps: 0 is not allowed; must be in (0, 0.5)");
+        assert_eq!(
+            adapt_err("mesh.adapt.buffer=0"),
+            "mesh.adapt.buffer: 0 is not allowed; must be at least 1 (finest cells)"
+        );
+        assert_eq!(
+            adapt_err("mesh.adapt.interior_level=3"),
+            "mesh.adapt.interior_level: 3 is not allowed; must be in 1..=2 (mesh.adapt.levels)"
+        );
+        assert!(adapt_err("mesh.adapt.levels=8").starts_with(
+            "mesh.adapt.max_cells: the mesh may have up to 67108864 cells (32 × 32 base cells × 4^8), \
+             more than mesh.adapt.max_cells = 2000000"
+        ));
+        assert!(adapt_err("mesh.adapt.colour=1").starts_with("mesh.adapt.colour: unknown key"));
+    }
+
+    #[test]
+    fn adapt_band_narrower_than_the_interface_is_refused() {
+        // width_cells 1.5 (in finest cells): a buffer of 1 is narrower.
+        assert_eq!(
+            adapt_err("mesh.adapt.buffer=1"),
+            "mesh.adapt.buffer: 1 is not allowed; the band must be at least as wide as the initial \
+             interface, 1.500 finest cells (phase_field width / finest cell size): give at least 2"
+        );
+    }
+
+    #[test]
+    fn adapt_and_refine_together_are_refused() {
+        assert_eq!(
+            err(VALID, &[ADAPT]),
+            "mesh.adapt: is not allowed together with mesh.refine = 1 (both set the finest cell); \
+             give the finest level as mesh.adapt.levels and remove mesh.refine"
         );
     }
 }

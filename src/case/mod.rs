@@ -313,6 +313,22 @@ impl Case {
             body.validate(&format!("bodies[{i}]"), &self.domain)?;
         }
         self.phase_field.validate("phase_field")?;
+        if let Some(a) = &self.mesh.adapt {
+            let h = self.cell_size();
+            let width = self.interface_width() / h[0].min(h[1]);
+            if (a.buffer as f64) < width {
+                return Err(CaseError::new(
+                    "mesh.adapt.buffer",
+                    format!(
+                        "{} is not allowed; the band must be at least as wide as the initial \
+                         interface, {width:.3} finest cells (phase_field width / finest cell \
+                         size): give at least {}",
+                        a.buffer,
+                        width.ceil()
+                    ),
+                ));
+            }
+        }
         match (&self.velocity, &self.material) {
             (Some(_), Some(_)) => return Err(both_problems_error()),
             (None, None) => {
