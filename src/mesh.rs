@@ -20,6 +20,31 @@ pub struct Mesh {
     pub on_boundary: Vec<bool>,
     /// `cell_vertices[c * nodes + a]`: local vertex index of node `a` of local cell `c`.
     pub cell_vertices: Vec<usize>,
+    /// First cell point; local cell `c` is point `c_start + c`.
+    pub c_start: i32,
+    /// `closure_position[c * nodes + a]`: where node `a` (counter-clockwise) of local cell `c`
+    /// comes among the cell's vertices in PETSc's closure order.
+    pub closure_position: Vec<u8>,
+    /// Whether a local vertex is hanging (constrained to its anchors by the plex tree).
+    pub hanging: Vec<bool>,
+    /// The adapted mesh's description; `None` for a uniform mesh.
+    pub adapt: Option<AdaptInfo>,
+}
+
+/// What [`Mesh::adapted`] built, for `summary.json` (global numbers, equal on every rank).
+#[derive(Clone, Debug, PartialEq)]
+pub struct AdaptInfo {
+    pub levels: u32,
+    pub cells: usize,
+    pub hanging_vertices: usize,
+    /// Forest, topology and DAG on rank 0, plus `DMPlexCreateFromDAG` and `DMPlexSetTree`, in s.
+    pub build_s: f64,
+    /// Both `DMPlexDistribute` calls, in s.
+    pub distribute_s: f64,
+    /// Largest over mean cells per rank after the second distribution.
+    pub max_over_avg_cells: f64,
+    /// Refinement level of each local cell.
+    pub cell_level: Vec<u8>,
 }
 
 impl Mesh {
@@ -52,6 +77,116 @@ impl Mesh {
         Mesh::from_dm(dm, kind, lower, upper)
     }
 
+    /// A quadrilateral mesh adapted once to the function `phi` (the initial phase field): the
+    /// 2:1 edge-balanced forest over `cells` base cells marked by `params` is built on rank 0
+    /// (at most `max_cells` leaves), written as a DAG with its tree of hanging vertices,
+    /// distributed, and distributed again to rebalance the cells over the ranks.
+    pub fn adapted(
+        cells: [u32; 2],
+        lower: [f64; 2],
+        upper: [f64; 2],
+        params: &crate::amr::MarkParams,
+        max_cells: usize,
+        phi: impl Fn([f64; 2]) -> f64,
+    ) -> petsc::Result<Mesh> {
+        use crate::amr::{adapt_to_function, Balance, Dag, Topology};
+        let comm = petsc::comm_world();
+        let world = mpi::topology::SimpleCommunicator::world();
+        let t0 = std::time::Instant::now();
+        let mut failure = None;
+        let dag = if crate::comm::rank(&world) == 0 {
+            match adapt_to_function(cells, lower, upper, params, Balance::Edge, max_cells, phi) {
+                Ok(forest) => Some(Topology::new(&forest).dag()),
+                Err(e) => {
+                    failure = Some(format!("mesh.adapt: {e}"));
+                    None
+                }
+            }
+        } else {
+            None
+        };
+        if crate::comm::any(&world, failure.is_some()) {
+            return Err(petsc::PetscError {
+                code: ffi::PETSC_ERR_ARG_OUTOFRANGE as i32,
+                message: failure.unwrap_or_else(|| "mesh.adapt: the forest failed on rank 0".into()),
+            });
+        }
+        let empty = Dag {
+            depth: 2,
+            num_points: [0, 0, 0],
+            cone_sizes: vec![],
+            cones: vec![],
+            cone_orientations: vec![],
+            vertex_coords: vec![],
+            tree_children: vec![],
+            tree_parents: vec![],
+            tree_child_ids: vec![],
+        };
+        let d = dag.as_ref().unwrap_or(&empty);
+        let serial = Dm::plex_from_dag(
+            comm,
+            d.num_points,
+            &d.cone_sizes,
+            &d.cones,
+            &d.cone_orientations,
+            &d.vertex_coords,
+        )?;
+        serial.set_tree(&d.tree_children, &d.tree_parents, &d.tree_child_ids)?;
+        drop(dag);
+        let build_s = crate::comm::max(&world, t0.elapsed().as_secs_f64());
+        let t1 = std::time::Instant::now();
+        // The first distribution partitions the serial mesh; the second rebalances the
+        // distributed one (amr-petsc318.md: max/avg 1.34 → 1.00).
+        let dm = serial.distribute()?.distribute()?;
+        let distribute_s = crate::comm::max(&world, t1.elapsed().as_secs_f64());
+        dm.set_adjacency_use_anchors(true)?;
+        dm.prepare_coordinate_constraints()?;
+        dm.set_name("mesh")?;
+        let mut mesh = Mesh::from_dm(dm, ElementKind::Quad4, lower, upper)?;
+        let local = mesh.local_cells();
+        let total = crate::comm::sum(&world, local as u64) as usize;
+        let most = crate::comm::max(&world, local as u64) as f64;
+        let avg = total as f64 / crate::comm::size(&world) as f64;
+        let owned_hanging = mesh.owned_hanging_vertices()?;
+        let h0 = (upper[0] - lower[0]) / cells[0] as f64;
+        let mut xe = [[0.0; 2]; 4];
+        let cell_level = (0..local)
+            .map(|c| {
+                mesh.cell_coords(c, &mut xe);
+                let dx = xe.iter().map(|x| x[0]).fold(f64::NEG_INFINITY, f64::max)
+                    - xe.iter().map(|x| x[0]).fold(f64::INFINITY, f64::min);
+                (h0 / dx).log2().round().max(0.0) as u8
+            })
+            .collect();
+        mesh.adapt = Some(AdaptInfo {
+            levels: params.levels as u32,
+            cells: total,
+            hanging_vertices: crate::comm::sum(&world, owned_hanging as u64) as usize,
+            build_s,
+            distribute_s,
+            max_over_avg_cells: if avg > 0.0 { most / avg } else { 1.0 },
+            cell_level,
+        });
+        Ok(mesh)
+    }
+
+    /// Hanging vertices this rank owns (so their sum over ranks counts each once).
+    fn owned_hanging_vertices(&self) -> petsc::Result<usize> {
+        let mut n = 0;
+        let ghosts = self.dm.ghost_points()?;
+        for (v, &h) in self.hanging.iter().enumerate() {
+            if h && ghosts.binary_search(&(self.v_start + v as i32)).is_err() {
+                n += 1;
+            }
+        }
+        Ok(n)
+    }
+
+    /// Whether the mesh has a tree (hanging vertices on some rank).
+    pub fn has_tree(&self) -> bool {
+        self.adapt.is_some()
+    }
+
     /// Reads local cells, vertex coordinates and the boundary from a distributed DMPlex.
     pub fn from_dm(dm: Dm, kind: ElementKind, lower: [f64; 2], upper: [f64; 2]) -> petsc::Result<Mesh> {
         let (c_start, c_end) = dm.height_stratum(0)?;
@@ -69,6 +204,7 @@ impl Mesh {
             .collect();
         let nn = kind.nodes();
         let mut cell_vertices = Vec::with_capacity((c_end - c_start) as usize * nn);
+        let mut closure_position = Vec::with_capacity((c_end - c_start) as usize * nn);
         for c in c_start..c_end {
             let cl = dm.closure(c)?;
             let mut vs: Vec<usize> = cl
@@ -82,10 +218,33 @@ impl Mesh {
                     message: format!("cell {c} has {} vertices; a {kind:?} mesh needs {nn}", vs.len()),
                 });
             }
+            let in_closure = vs.clone();
             order_counter_clockwise(&mut vs, &coords);
+            for v in &vs {
+                closure_position.push(in_closure.iter().position(|w| w == v).unwrap_or(0) as u8);
+            }
             cell_vertices.extend(vs);
         }
-        Ok(Mesh { dm, kind, lower, upper, v_start, coords, on_boundary, cell_vertices })
+        let mut hanging = vec![false; coords.len()];
+        for (p, _) in dm.anchors()?.points {
+            if (v_start..v_end).contains(&p) {
+                hanging[(p - v_start) as usize] = true;
+            }
+        }
+        Ok(Mesh {
+            dm,
+            kind,
+            lower,
+            upper,
+            v_start,
+            coords,
+            on_boundary,
+            cell_vertices,
+            c_start,
+            closure_position,
+            hanging,
+            adapt: None,
+        })
     }
 
     pub fn local_cells(&self) -> usize {
@@ -151,7 +310,8 @@ pub struct Discretization {
     pub vertex_offset: Vec<usize>,
     /// Global row of each element dof, `cell * nodes * nc + a * nc + i`; −1 for constrained dofs.
     pub global_rows: Vec<i32>,
-    /// Local-vector offsets of all constrained dofs with their vertex and component.
+    /// Local-vector offsets of the Dirichlet-constrained dofs with their vertex and component
+    /// (hanging vertices' dofs are constrained through the constraint matrix instead).
     pub constrained: Vec<(usize, usize, usize)>,
 }
 
@@ -172,7 +332,13 @@ impl Discretization {
             for (f, ncomp) in layout.components.iter().enumerate() {
                 b.field_dof(p, f, *ncomp)?;
             }
-            if mesh.on_boundary[v] && bc_comps > 0 {
+            if mesh.hanging[v] {
+                // a hanging vertex: every dof follows its anchors (the constraint matrix)
+                b.constraint_dof(p, nc)?;
+                for (f, ncomp) in layout.components.iter().enumerate() {
+                    b.field_constraint_dof(p, f, *ncomp)?;
+                }
+            } else if mesh.on_boundary[v] && bc_comps > 0 {
                 b.constraint_dof(p, bc_comps)?;
                 for &f in &layout.dirichlet {
                     b.field_constraint_dof(p, f, layout.components[f])?;
@@ -180,7 +346,15 @@ impl Discretization {
             }
         }
         let mut section = b.set_up()?;
-        for v in (0..nv).filter(|&v| mesh.on_boundary[v] && bc_comps > 0) {
+        for v in (0..nv).filter(|&v| mesh.hanging[v]) {
+            let p = mesh.v_start + v as i32;
+            for (f, &ncomp) in layout.components.iter().enumerate() {
+                let comps: Vec<i32> = (0..ncomp as i32).collect();
+                section.set_field_constraint_indices(p, f as i32, &comps)?;
+            }
+            section.set_constraint_indices(p, &(0..nc as i32).collect::<Vec<_>>())?;
+        }
+        for v in (0..nv).filter(|&v| !mesh.hanging[v] && mesh.on_boundary[v] && bc_comps > 0) {
             let p = mesh.v_start + v as i32;
             let mut all = Vec::with_capacity(bc_comps);
             for &f in &layout.dirichlet {
@@ -190,7 +364,11 @@ impl Discretization {
             }
             section.set_constraint_indices(p, &all)?;
         }
-        mesh.dm.set_local_section(&section)?;
+        if mesh.has_tree() {
+            mesh.dm.set_local_section_on_tree(&section, true)?;
+        } else {
+            mesh.dm.set_local_section(&section)?;
+        }
         let local = section.as_ref();
         let global = mesh.dm.global_section()?;
         let mut vertex_offset = Vec::with_capacity(nv);
@@ -213,7 +391,9 @@ impl Discretization {
             for i in 0..nc {
                 if cind.contains(&(i as i32)) {
                     vertex_rows.push(-1);
-                    constrained.push((off + i, v, i));
+                    if !mesh.hanging[v] {
+                        constrained.push((off + i, v, i));
+                    }
                 } else {
                     vertex_rows.push(g + k);
                     k += 1;

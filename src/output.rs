@@ -45,7 +45,12 @@ impl Part {
             }
         }
         let section = b.set_up()?;
-        dm.set_local_section(&section)?;
+        if mesh.has_tree() {
+            // hanging vertices are plain dofs here, written with the values C u of the state
+            dm.set_local_section_on_tree(&section, false)?;
+        } else {
+            dm.set_local_section(&section)?;
+        }
         let global = dm.create_global_vector()?;
         let vec_name = if on_cells { "cellfields" } else { "fields" };
         global.set_name(vec_name)?;

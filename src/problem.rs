@@ -28,6 +28,10 @@ pub struct Assembler {
     geo_full: Vec<Geometry>,
     geo_reduced: Vec<Geometry>,
     ws: Workspace,
+    /// On a mesh with a tree: for each element dof (`cell * ndof + a * nc + i`), its index in
+    /// PETSc's closure order; empty otherwise.
+    closure_perm: Vec<usize>,
+    ke_closure: Vec<f64>,
     /// The last domain error seen (for the failure report).
     pub last_domain_error: Option<DomainError>,
 }
@@ -57,6 +61,25 @@ impl Assembler {
             geo_reduced.push(Geometry::new(kind, &qr, &xe).ok_or_else(bad)?);
         }
         let ws = Workspace::new(disc.per_node());
+        let (nn, nc) = (kind.nodes(), disc.per_node());
+        let mut closure_perm = Vec::new();
+        if mesh.has_tree() {
+            let comps = &disc.layout.components;
+            for c in 0..mesh.local_cells() {
+                for a in 0..nn {
+                    let k = mesh.closure_position[c * nn + a] as usize;
+                    for (f, &ncomp) in comps.iter().enumerate() {
+                        let off = disc.layout.offset(f);
+                        for q in 0..ncomp {
+                            // node-major (ours) → field-major, closure vertex order (PETSc's)
+                            closure_perm.push(nn * off + k * ncomp + q);
+                        }
+                    }
+                }
+            }
+            debug_assert_eq!(closure_perm.len(), mesh.local_cells() * nn * nc);
+        }
+        let ke_closure = vec![0.0; if mesh.has_tree() { (nn * nc).pow(2) } else { 0 }];
         Ok(Assembler {
             mesh,
             disc,
@@ -66,6 +89,8 @@ impl Assembler {
             geo_full,
             geo_reduced,
             ws,
+            closure_perm,
+            ke_closure,
             last_domain_error: None,
         })
     }
@@ -74,17 +99,20 @@ impl Assembler {
         &self.mesh.dm
     }
 
-    /// Scatters a global vector into a local one and sets its constrained dofs to the boundary
-    /// values (`rate = false`) or their time derivatives (`rate = true`).
+    /// Sets the Dirichlet dofs of a local vector to the boundary values (`rate = false`) or their
+    /// time derivatives (`rate = true`), then scatters the global vector into the others. The
+    /// values go in first because the scatter applies the hanging-vertex constraints, which read
+    /// them where an anchor is on the boundary (the scatter does not touch Dirichlet dofs).
     pub fn to_local(&self, global: VecRef<'_>, local: VecRef<'_>, t: f64, rate: bool) -> petsc::Result<()> {
-        self.mesh.dm.global_to_local(global, local)?;
-        let mut l = local;
-        let mut a = l.write()?;
-        for &(off, v, comp) in &self.disc.constrained {
-            let x = self.mesh.coords[v];
-            a[off] = if rate { self.boundary.rate(x, t, comp) } else { self.boundary.value(x, t, comp) };
+        {
+            let mut l = local;
+            let mut a = l.write()?;
+            for &(off, v, comp) in &self.disc.constrained {
+                let x = self.mesh.coords[v];
+                a[off] = if rate { self.boundary.rate(x, t, comp) } else { self.boundary.value(x, t, comp) };
+            }
         }
-        Ok(())
+        self.mesh.dm.global_to_local(global, local)
     }
 
     fn gather(&self, c: usize, src: &[f64], out: &mut [f64]) {
@@ -158,8 +186,20 @@ impl Assembler {
                 }
             }
             if let Some(m) = jac {
-                let rows = &self.disc.global_rows[c * ndof..(c + 1) * ndof];
-                m.add_block(rows, rows, &ke)?;
+                if self.mesh.has_tree() {
+                    // PETSc's closure order (field by field, vertices in closure order) so that
+                    // DMPlexMatSetClosure applies the hanging-vertex constraints: Cᵀ K C.
+                    let perm = &self.closure_perm[c * ndof..(c + 1) * ndof];
+                    for (i, &pi) in perm.iter().enumerate() {
+                        for (j, &pj) in perm.iter().enumerate() {
+                            self.ke_closure[pi * ndof + pj] = ke[i * ndof + j];
+                        }
+                    }
+                    m.add_closure(&self.mesh.dm, self.mesh.c_start + c as i32, &self.ke_closure)?;
+                } else {
+                    let rows = &self.disc.global_rows[c * ndof..(c + 1) * ndof];
+                    m.add_block(rows, rows, &ke)?;
+                }
             }
         }
         Ok(false)

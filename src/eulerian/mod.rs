@@ -44,7 +44,17 @@ impl Eulerian {
     pub fn setup(world: &SimpleCommunicator, case: &Case) -> Result<Eulerian, Error> {
         let kind = element_kind(case.mesh.element);
         let cells = [case.mesh.cells[0] as usize, case.mesh.cells[1] as usize];
-        let mesh = Mesh::boxed(kind, cells, case.domain.lower, case.domain.upper, case.mesh.refine)?;
+        let mesh = match &case.mesh.adapt {
+            None => Mesh::boxed(kind, cells, case.domain.lower, case.domain.upper, case.mesh.refine)?,
+            Some(a) => Mesh::adapted(
+                case.mesh.cells,
+                case.domain.lower,
+                case.domain.upper,
+                &a.mark_params(),
+                a.max_cells as usize,
+                |x| case.initial_phase(x),
+            )?,
+        };
         if !all_ok(world, mesh.local_cells() > 0) {
             let total = mesh.global_cells();
             return Err(Error::Input(format!(
@@ -88,6 +98,19 @@ impl Method for Eulerian {
     fn describe(&self) -> Description {
         let mut summary = serde_json::Map::new();
         summary.insert("interface_width".into(), self.case.interface_width().into());
+        if let Some(a) = &self.asm.mesh.adapt {
+            summary.insert(
+                "adapt".into(),
+                serde_json::json!({
+                    "levels": a.levels,
+                    "cells": a.cells,
+                    "hanging_vertices": a.hanging_vertices,
+                    "build_s": a.build_s,
+                    "distribute_s": a.distribute_s,
+                    "max_over_avg_cells": a.max_over_avg_cells,
+                }),
+            );
+        }
         summary.insert(
             "epsilon".into(),
             self.epsilon.map(|(e, how)| serde_json::json!({"value": e, "chosen": how})).into(),
@@ -280,12 +303,15 @@ impl Method for Eulerian {
             OutField { name: "u", components: 2 },
             OutField { name: "H", components: 1 },
         ];
-        let cell = match self.physics {
+        let mut cell = match self.physics {
             Physics::Transport { .. } => vec![],
             Physics::Solid { .. } => {
                 vec![OutField { name: "J", components: 1 }, OutField { name: "von_mises", components: 1 }]
             }
         };
+        if self.asm.mesh.adapt.is_some() {
+            cell.push(OutField { name: "level", components: 1 });
+        }
         Fields { vertex, cell }
     }
 
@@ -298,11 +324,17 @@ impl Method for Eulerian {
             w.vertex_offset(3),
             w.vertex_offset(4),
         );
-        let (o_j, o_vm) = (w.cell_offset(0), w.cell_offset(1));
         let solid = match &self.physics {
             Physics::Solid { solid, .. } => Some(*solid),
             Physics::Transport { .. } => None,
         };
+        let (o_j, o_vm) = if solid.is_some() { (w.cell_offset(0), w.cell_offset(1)) } else { (0, 0) };
+        let level = self
+            .asm
+            .mesh
+            .adapt
+            .as_ref()
+            .map(|a| (&a.cell_level, w.cell_offset(if solid.is_some() { 2 } else { 0 })));
         let hv = solid.map(|s| s.heaviside).unwrap_or_default();
         w.write(
             step,
@@ -318,6 +350,9 @@ impl Method for Eulerian {
                 out[o_h] = hv.value(a[o + comp::PHI]);
             },
             |c, out| {
+                if let Some((levels, o_level)) = level {
+                    out[o_level] = levels[c] as f64;
+                }
                 // J and von Mises stress at the cell centre (∇ξ is one value there for Q1/P1);
                 // 0 where there is no solid or the map is folded (never NaN in the output).
                 let Some(s) = solid else { return };

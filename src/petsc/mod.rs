@@ -24,7 +24,9 @@ pub fn cstr(s: &str) -> std::ffi::CString {
 }
 
 mod dm;
+mod tree;
 pub use dm::{Closure, LocalVector};
+pub use tree::Anchors;
 
 /// The communicator of any PETSc object.
 ///

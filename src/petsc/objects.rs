@@ -353,6 +353,9 @@ impl MatRef<'_> {
     pub(in crate::petsc) unsafe fn new(raw: ffi::Mat) -> Self {
         MatRef { raw, _borrow: PhantomData }
     }
+    pub(in crate::petsc) fn as_raw(&self) -> ffi::Mat {
+        self.raw
+    }
     pub fn zero(&self) -> Result<()> {
         // SAFETY: the view's matrix is live for its lifetime.
         unsafe { check(ffi::MatZeroEntries(self.raw)) }
@@ -409,6 +412,9 @@ impl SectionRef<'_> {
         // SAFETY: as in `dof`.
         unsafe { check(ffi::PetscSectionGetOffset(self.raw, p, &mut o))? };
         Ok(o)
+    }
+    pub(in crate::petsc) fn as_raw(&self) -> ffi::PetscSection {
+        self.raw
     }
     pub fn field_offset(&self, p: i32, f: i32) -> Result<i32> {
         let mut o = 0;
