@@ -46,8 +46,10 @@ impl Part {
         }
         let section = b.set_up()?;
         if mesh.has_tree() {
-            // hanging vertices are plain dofs here, written with the values C u of the state
-            dm.set_local_section_on_tree(&section, false)?;
+            // PETSc's HDF5 VecView scatters global-to-local, which applies C: with means, a
+            // hanging vertex is written as the mean of its parent edge's ends, which is the
+            // state's value there (C u; for derived fields, their Q1-conforming value)
+            dm.set_local_section_on_tree(&section, true)?;
         } else {
             dm.set_local_section(&section)?;
         }

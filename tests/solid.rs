@@ -2,14 +2,6 @@
 mod common;
 use common::*;
 
-/// `||J − J_fd||_F / ||J||_F` values printed by `-snes_test_jacobian`.
-fn jacobian_errors(out: &str) -> Vec<f64> {
-    out.lines()
-        .filter_map(|l| l.split("||J - Jfd||_F/||J||_F = ").nth(1))
-        .filter_map(|r| r.split(',').next()?.trim().parse::<f64>().ok())
-        .collect()
-}
-
 /// The assembled Jacobian of every term at once (incl. the density-field variant and the exact
 /// wall values) agrees with PETSc's finite differences at every Newton iterate of two time
 /// steps, on 1 and 2 ranks.
@@ -90,40 +82,9 @@ fn clamped_beam_locks_without_reduced_integration() {
 /// The same mechanics scene on 1 and 2 ranks gives the same diagnostics to solver tolerance.
 #[test]
 fn mechanics_same_on_1_and_2_ranks() {
-    let args = [
-        "--set",
-        "time.t_end=0.3",
-        "--set",
-        "solver.background_map=transport",
-        "-snes_rtol",
-        "1e-12",
-        "-snes_atol",
-        "1e-13",
-    ];
-    let one = Run::new("mech-1", 1, &test_case("jacobian.yaml"), &args);
-    let two = Run::new("mech-2", 2, &test_case("jacobian.yaml"), &args);
-    one.assert_success();
-    two.assert_success();
-    let (a, b) = (one.diagnostics(), two.diagnostics());
-    for col in [
-        "t",
-        "mass",
-        "phase_volume",
-        "J_min",
-        "J_max",
-        "kinetic_energy",
-        "elastic_energy",
-        "contact_energy",
-        "external_work",
-        "phi_min",
-        "phi_max",
-    ] {
-        let (x, y) = (a.col(col), b.col(col));
-        assert_eq!(x.len(), y.len(), "{col}: step counts differ");
-        for (i, (p, q)) in x.iter().zip(&y).enumerate() {
-            assert!(close(*p, *q, 1e-7, 1e-10), "{col} at row {i}: {p} (1 rank) vs {q} (2 ranks)");
-        }
-    }
+    let mut args = vec!["--set", "time.t_end=0.3"];
+    args.extend(MECH_TIGHT);
+    mechanics_same_on_1_and_2("mech", &test_case("jacobian.yaml"), &args, 1e-7);
 }
 
 /// Plane-strain uniaxial stress (formulation §9): `σ_yy = 0` with `λ₃ = 1` gives

@@ -113,9 +113,9 @@ impl Dm {
     }
 
     /// `DMSetLocalSection` on a DM with a tree, with its constraint matrix C created and, with
-    /// `mean`, filled by [`Dm::fill_mean_constraints`] (returns the constrained points; without
-    /// `mean` C stays zero, for a DM whose section does not constrain the hanging vertices and
-    /// that is never scattered global-to-local, such as an output clone).
+    /// `mean`, filled by [`Dm::fill_mean_constraints`] (returns the constrained points). Without
+    /// `mean` C stays zero: only for a DM that is never scattered global-to-local (the scatter
+    /// would set the constrained points to 0; PETSc's HDF5 `VecView` does scatter).
     ///
     /// `DMSetLocalSection` gives the DM one placeholder field per section field, and with DM
     /// fields `DMGetDefaultConstraints` tries to compute C from PetscFE discretizations and

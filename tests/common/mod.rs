@@ -250,3 +250,55 @@ pub fn disc_phase_volume(center: [f64; 2], radius: f64, w: f64, n: usize) -> f64
     }
     sum * h * h
 }
+
+/// `||J − J_fd||_F / ||J||_F` values printed by `-snes_test_jacobian`.
+pub fn jacobian_errors(out: &str) -> Vec<f64> {
+    out.lines()
+        .filter_map(|l| l.split("||J - Jfd||_F/||J||_F = ").nth(1))
+        .filter_map(|r| r.split(',').next()?.trim().parse::<f64>().ok())
+        .collect()
+}
+
+/// The diagnostics columns `cols` of a 1-rank and a 2-rank run agree row by row to `rel`
+/// (relative) or 1e-10 (absolute).
+pub fn assert_same_columns(one: &Diagnostics, two: &Diagnostics, cols: &[&str], rel: f64) {
+    for col in cols {
+        let (x, y) = (one.col(col), two.col(col));
+        assert_eq!(x.len(), y.len(), "{col}: step counts differ");
+        for (i, (a, b)) in x.iter().zip(&y).enumerate() {
+            assert!(close(*a, *b, rel, 1e-10), "{col} at row {i}: {a} (1 rank) vs {b} (2 ranks)");
+        }
+    }
+}
+
+/// The mechanics diagnostics compared between 1 and 2 ranks.
+pub const MECH_COLUMNS: [&str; 11] = [
+    "t",
+    "mass",
+    "phase_volume",
+    "J_min",
+    "J_max",
+    "kinetic_energy",
+    "elastic_energy",
+    "contact_energy",
+    "external_work",
+    "phi_min",
+    "phi_max",
+];
+
+/// Arguments of the 1-vs-2-rank mechanics comparisons: the transported background map and tight
+/// Newton tolerances, so that the runs agree to solver tolerance.
+pub const MECH_TIGHT: [&str; 6] =
+    ["--set", "solver.background_map=transport", "-snes_rtol", "1e-12", "-snes_atol", "1e-13"];
+
+/// Runs `case` with `args` on 1 and 2 ranks (`name-1`, `name-2`), asserts both succeed and
+/// give the same [`MECH_COLUMNS`] to `rel`; returns the 1-rank diagnostics.
+pub fn mechanics_same_on_1_and_2(name: &str, case: &Path, args: &[&str], rel: f64) -> Diagnostics {
+    let one = Run::new(&format!("{name}-1"), 1, case, args);
+    let two = Run::new(&format!("{name}-2"), 2, case, args);
+    one.assert_success();
+    two.assert_success();
+    let (a, b) = (one.diagnostics(), two.diagnostics());
+    assert_same_columns(&a, &b, &MECH_COLUMNS, rel);
+    a
+}

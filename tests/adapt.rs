@@ -1,0 +1,151 @@
+//! The mesh adapted once at t = 0 (`mesh.adapt`, hanging vertices through the plex tree),
+//! through the real binary on 1 and 2 ranks: exact reproduction of a linear field through the
+//! hanging-vertex constraints, the assembled Jacobian against finite differences, 1 vs 2 ranks,
+//! and refused settings. Runs take 1–3 s each in a release build.
+mod common;
+
+use common::*;
+use std::sync::OnceLock;
+
+/// tests/cases/adapt_translate.yaml: base cells.
+const AT_BASE_CELLS: usize = 12 * 12;
+
+fn adapt_translate(ranks: u32) -> &'static Run {
+    static R1: OnceLock<Run> = OnceLock::new();
+    static R2: OnceLock<Run> = OnceLock::new();
+    let cell = if ranks == 1 { &R1 } else { &R2 };
+    cell.get_or_init(|| {
+        Run::new(&format!("adapt-translate-n{ranks}"), ranks, &test_case("adapt_translate.yaml"), &[])
+    })
+    .assert_success()
+}
+
+/// tests/cases/jacobian.yaml (every mechanics effect) on a 5 × 5 base adapted 2 levels around
+/// the disc: 388 cells, 8 hanging vertices (the uniform 20 × 20 mesh of the same finest cell has
+/// 400). `eps` 0.1 keeps the corners coarse. Small: `-snes_test_jacobian` costs one residual per
+/// dof per Newton iterate.
+const ADAPT_JACOBIAN: [&str; 4] =
+    ["--set", "mesh.cells=[5, 5]", "--set", "mesh.adapt={levels: 2, buffer: 2, eps: 0.1}"];
+
+/// The adapted mesh has hanging vertices, more cells than the base and fewer than the uniform
+/// mesh of the same finest cell, and is described in summary.json.
+#[test]
+fn adapted_mesh_has_hanging_vertices() {
+    for ranks in [1, 2] {
+        let s = adapt_translate(ranks).summary();
+        let a = &s["adapt"];
+        let cells = a["cells"].as_u64().expect("adapt.cells") as usize;
+        assert!(cells > AT_BASE_CELLS && cells < AT_BASE_CELLS * 16, "{ranks} ranks: {cells} cells");
+        assert_eq!(s["cells"].as_u64(), Some(cells as u64), "summary cells vs adapt.cells");
+        assert!(a["hanging_vertices"].as_u64().unwrap_or(0) > 0, "no hanging vertices: {a}");
+        assert_eq!(a["levels"].as_u64(), Some(2));
+        let balance = a["max_over_avg_cells"].as_f64().expect("max_over_avg_cells");
+        assert!((1.0..1.1).contains(&balance), "{ranks} ranks: max/avg cells {balance}");
+        for key in ["build_s", "distribute_s"] {
+            assert!(a[key].as_f64().is_some_and(|t| t >= 0.0), "{key}: {a}");
+        }
+    }
+    // the same mesh on 1 and 2 ranks
+    let (one, two) = (adapt_translate(1).summary(), adapt_translate(2).summary());
+    assert_eq!(one["adapt"]["cells"], two["adapt"]["cells"]);
+    assert_eq!(one["adapt"]["hanging_vertices"], two["adapt"]["hanging_vertices"]);
+}
+
+/// Q1 + BDF2 reproduce ξ = x − c t exactly, so through the hanging vertices too: the
+/// constraints reproduce linear fields exactly (measured 1e-15 on 1 rank, 2e-14 on 2).
+#[test]
+fn adapted_translation_reproduces_the_linear_map_exactly() {
+    for ranks in [1, 2] {
+        let d = adapt_translate(ranks).diagnostics();
+        assert!(d.rows.len() > 5, "too few steps");
+        for (i, e) in d.col("xi_error_max").iter().enumerate() {
+            assert!(*e < 1e-9, "{ranks} ranks, row {i}: xi_error_max = {e:e}");
+        }
+    }
+}
+
+/// tests/cases/adapt_translate.yaml: the uniform velocity.
+const AT_C: [f64; 2] = [0.3, 0.1];
+
+/// fields.h5 holds every vertex of the leaves, hanging ones included, with the constrained
+/// values C u: ξ = x − c t at every vertex and output time; and the refinement level as a cell
+/// field (0 to 2), named in fields.xmf.
+#[test]
+fn adapted_output_has_exact_hanging_values_and_the_level_field() {
+    let run = adapt_translate(2);
+    let path = run.out.join("fields.h5");
+    let f = hdf5::File::open(&path).unwrap_or_else(|e| panic!("open {}: {e}", path.display()));
+    let x: Vec<f64> = f.dataset("geometry/vertices").unwrap().read_raw().unwrap();
+    let times: Vec<f64> = f.dataset("time").unwrap().read_raw().unwrap();
+    let xi: Vec<f64> = f.dataset("vertex_fields/fields_xi").unwrap().read_raw().unwrap();
+    let nv = x.len() / 2;
+    assert_eq!(xi.len(), times.len() * nv * 2);
+    for (k, t) in times.iter().enumerate() {
+        for v in 0..nv {
+            for d in 0..2 {
+                let e = (xi[(k * nv + v) * 2 + d] - (x[2 * v + d] - AT_C[d] * t)).abs();
+                assert!(e < 1e-9, "t = {t}, vertex {v} at {:?}: ξ error {e:e}", &x[2 * v..2 * v + 2]);
+            }
+        }
+    }
+    let cells = run.summary()["adapt"]["cells"].as_u64().unwrap() as usize;
+    let level: Vec<f64> = f.dataset("cell_fields/cellfields_level").unwrap().read_raw().unwrap();
+    assert_eq!(level.len(), times.len() * cells);
+    assert!(level.iter().all(|l| [0.0, 1.0, 2.0].contains(l)), "levels outside 0..=2");
+    assert!(level.contains(&0.0) && level.contains(&2.0), "expected base and finest cells");
+    let xmf = std::fs::read_to_string(run.out.join("fields.xmf")).expect("fields.xmf");
+    assert!(xmf.contains("level"), "no level field in fields.xmf");
+}
+
+/// The Jacobian assembled through DMPlexMatSetClosure (Cᵀ K C at hanging vertices) agrees with
+/// finite differences of the residual (assembled through Cᵀ) with every effect on, on 1 and 2
+/// ranks, over one time step. Measured 4.7e-7 (2 ranks); forward-difference noise grows as the
+/// cells shrink and matches the uniform mesh of the same finest cell (6.0e-7 adapted against
+/// 6.2e-7 uniform at 1/24); the bound is tests/solid.rs's.
+#[test]
+fn adapted_jacobian_matches_finite_differences() {
+    for ranks in [1, 2] {
+        let mut args = ADAPT_JACOBIAN.to_vec();
+        args.extend(["-ts_max_steps", "1", "-snes_test_jacobian"]);
+        let run = Run::new(&format!("adapt-jacobian-n{ranks}"), ranks, &test_case("jacobian.yaml"), &args);
+        let text = format!("{}{}", run.proc.stdout, run.proc.stderr);
+        let errs = jacobian_errors(&text);
+        assert!(errs.len() >= 2, "expected a Jacobian test per Newton iterate:\n{}", run.proc.dump());
+        let worst = errs.iter().cloned().fold(0.0, f64::max);
+        assert!(worst < 1e-6, "{ranks} ranks: ||J - Jfd||/||J|| = {worst:e}");
+        let hanging = run.summary()["adapt"]["hanging_vertices"].as_u64().unwrap_or(0);
+        assert!(hanging > 0, "the Jacobian case has no hanging vertices");
+    }
+}
+
+/// An adapted solid case gives the same diagnostics on 1 and 2 ranks to solver tolerance.
+#[test]
+fn adapted_mechanics_same_on_1_and_2_ranks() {
+    let mut args = ADAPT_JACOBIAN.to_vec();
+    args.extend(["--set", "time.t_end=0.2"]);
+    args.extend(MECH_TIGHT);
+    let a = mechanics_same_on_1_and_2("adapt-mech", &test_case("jacobian.yaml"), &args, 1e-8);
+    assert!(a.rows.len() >= 4, "too few steps");
+}
+
+/// Bad `mesh.adapt` values exit with 2 before any output, with one error line naming the key.
+#[test]
+fn bad_adapt_settings_exit_2_naming_the_key() {
+    let case = test_case("adapt_translate.yaml");
+    for (set, key) in [
+        ("mesh.adapt.levels=0", "mesh.adapt.levels: 0 is not allowed; must be in 1..=8"),
+        ("mesh.adapt.levels=9", "mesh.adapt.levels: 9 is not allowed; must be in 1..=8"),
+        ("mesh.adapt.buffer=1", "mesh.adapt.buffer: 1 is not allowed; the band must be at least as wide"),
+        ("mesh.adapt.eps=0.7", "mesh.adapt.eps: 0.7 is not allowed; must be in (0, 0.5)"),
+        ("mesh.adapt.levels=7", "mesh.adapt.max_cells: the mesh may have up to 2359296 cells"),
+        ("mesh.refine=1", "mesh.adapt: is not allowed together with mesh.refine = 1"),
+    ] {
+        let dir = scratch(&format!("adapt-bad-{}", set.replace(['.', '='], "-")));
+        let p = run_direct(&[case.to_str().unwrap(), "--out", "o", "--set", set], &dir);
+        assert_eq!(p.code, Some(2), "{set}: {}", p.dump());
+        let lines = p.error_lines();
+        assert_eq!(lines.len(), 1, "{set}: {}", p.dump());
+        assert!(lines[0].contains(key), "{set}: `{}` does not contain `{key}`", lines[0]);
+        assert!(!dir.join("o").exists(), "{set}: bad input created the output directory");
+    }
+}
