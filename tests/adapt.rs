@@ -67,6 +67,24 @@ fn adapted_translation_reproduces_the_linear_map_exactly() {
 /// tests/cases/adapt_translate.yaml: the uniform velocity.
 const AT_C: [f64; 2] = [0.3, 0.1];
 
+/// The same with the disc at the inflow wall (x = 0), so the refined band meets the wall and
+/// hanging vertices next to it have an anchor with Dirichlet values (which must be in the local
+/// vector before the global-to-local scatter applies the constraints): still exact.
+#[test]
+fn adapted_band_at_the_inflow_wall_stays_exact() {
+    let run = Run::new(
+        "adapt-translate-wall",
+        1,
+        &test_case("adapt_translate.yaml"),
+        &["--set", "bodies=[{disc: {center: [0.12, 0.45], radius: 0.1}}]", "--set", "output.fields=false"],
+    );
+    run.assert_success();
+    assert!(run.summary()["adapt"]["hanging_vertices"].as_u64().unwrap_or(0) > 0);
+    for (i, e) in run.diagnostics().col("xi_error_max").iter().enumerate() {
+        assert!(*e < 1e-9, "row {i}: xi_error_max = {e:e}");
+    }
+}
+
 /// fields.h5 holds every vertex of the leaves, hanging ones included, with the constrained
 /// values C u: ξ = x − c t at every vertex and output time; and the refinement level as a cell
 /// field (0 to 2), named in fields.xmf.
