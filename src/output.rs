@@ -45,7 +45,14 @@ impl Part {
             }
         }
         let section = b.set_up()?;
-        dm.set_local_section(&section)?;
+        if mesh.has_tree() {
+            // PETSc's HDF5 VecView scatters global-to-local, which applies C: with means, a
+            // hanging vertex is written as the mean of its parent edge's ends, which is the
+            // state's value there (C u; for derived fields, their Q1-conforming value)
+            dm.set_local_section_on_tree(&section, true)?;
+        } else {
+            dm.set_local_section(&section)?;
+        }
         let global = dm.create_global_vector()?;
         let vec_name = if on_cells { "cellfields" } else { "fields" };
         global.set_name(vec_name)?;
