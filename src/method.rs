@@ -18,8 +18,6 @@ use mpi::topology::SimpleCommunicator;
 pub struct Description {
     /// Shown after the version in the banner (`None` for the default, Eulerian, method).
     pub label: Option<&'static str>,
-    /// The element kind, as the summary names it (`Quad4`, `Tri3`).
-    pub element: String,
     /// The effects assembled, in order (banner and `active_effects`).
     pub effects: Vec<String>,
     /// Method-specific summary entries (merged into `summary.json` at the top level).
@@ -32,11 +30,6 @@ pub struct Description {
 pub struct Fields {
     pub vertex: Vec<OutField>,
     pub cell: Vec<OutField>,
-}
-
-/// A method's state after an adaptation: the new global state on the method's new mesh.
-pub struct Adapted {
-    pub state: Vector,
 }
 
 /// A discretization method, driven by the run harness between and inside TS steps.
@@ -83,9 +76,10 @@ pub trait Method {
     }
 
     /// Replaces the mesh between two steps: given the global state `u` at `t` on the current
-    /// mesh, build the new mesh (and assembler) and return the state transferred onto it. The
-    /// harness then restarts the time integrator there (BDF2 restarts with one first-order step).
-    fn adapt(&mut self, _t: f64, _u: &Vector) -> Result<Option<Adapted>, Error> {
+    /// mesh, build the new mesh (and assembler) and return the state transferred onto it
+    /// (`None`: the mesh stays). The harness then restarts the time integrator on the new mesh
+    /// (BDF2 restarts with one first-order step).
+    fn adapt(&mut self, _t: f64, _u: &Vector) -> Result<Option<Vector>, Error> {
         Ok(None)
     }
 }

@@ -280,13 +280,13 @@ impl Assembler {
 
     /// Calls `f(x, u, grad_u, jxw)` at every full-rule quadrature point of the local cells
     /// (each cell belongs to exactly one rank: sums over ranks are integrals over Ω).
-    pub fn for_each_point(&mut self, u: &[f64], f: impl FnMut([f64; 2], &[f64], &[[f64; 2]], f64)) {
+    pub fn for_each_point(&self, u: &[f64], f: impl FnMut([f64; 2], &[f64], &[[f64; 2]], f64)) {
         self.for_each_point_of(false, u, f)
     }
 
     /// [`Self::for_each_point`] with the full (`reduced = false`) or the one-point rule.
     pub fn for_each_point_of(
-        &mut self,
+        &self,
         reduced: bool,
         u: &[f64],
         mut f: impl FnMut([f64; 2], &[f64], &[[f64; 2]], f64),

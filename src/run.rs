@@ -7,7 +7,7 @@
 use crate::case::{self, Case};
 use crate::diagnostics::Row;
 use crate::error::Error;
-use crate::method::{Adapted, Method};
+use crate::method::Method;
 use crate::output::{write_atomically, FieldWriter};
 use crate::petsc::ts::{CallbackError, Implicit, Outcome, StepSettings, Stepper, TsRef};
 use crate::petsc::{self, ffi, MatRef, VecRef, Vector};
@@ -153,6 +153,7 @@ fn drive(
 ) -> Result<RunReport, Error> {
     let rank = world.rank();
     let desc = method.describe();
+    let element = format!("{:?}", method.assembler().mesh.kind);
     let dm = method.assembler().dm().share()?;
     let mut u = dm.create_global_vector()?;
     u.set_name("solution")?;
@@ -164,7 +165,7 @@ fn drive(
         ranks: world.size(),
         cells,
         dofs,
-        element: desc.element.clone(),
+        element: element.clone(),
         active_effects: desc.effects.clone(),
         version: env!("CARGO_PKG_VERSION"),
         git: env!("RMT_GIT_VERSION"),
@@ -236,7 +237,7 @@ fn drive(
             case.name,
             world.size(),
             cells,
-            desc.element,
+            element,
             dofs,
             desc.effects.join("; ")
         );
@@ -256,17 +257,13 @@ fn drive(
         let outcome = stepper.outcome()?;
         totals.add(&outcome, stepper.ts().iteration_counts()?);
         let reached = matches!(&solved, Ok(o) if o.converged)
-            && stop.is_some_and(|ta| (o_time(&solved) - ta).abs() <= 1e-9 * t_end);
+            && stop.is_some_and(|ta| (outcome.time - ta).abs() <= 1e-9 * t_end);
         if !reached {
             break (solved, outcome);
         }
-        // the method adapts between two steps; the stepper restarts on its new mesh
+        // the method adapts between two steps; on a new mesh a new stepper continues
+        let Some(state) = stepper.problem_mut().method.adapt(outcome.time, &u)? else { continue };
         let mut driver = stepper.into_problem()?;
-        let Some(Adapted { state }) = driver.method.adapt(outcome.time, &u)? else {
-            stepper = Stepper::new(&dm, &jac, driver, &settings)?;
-            stepper.restart_at(outcome.time, outcome.steps)?;
-            continue;
-        };
         u = state;
         driver.scratch = u.duplicate()?;
         driver.prev_its = (0, 0);
@@ -337,10 +334,6 @@ fn drive(
         write_json(&out_dir.join("summary.json"), &summary)?;
     }
     Ok(RunReport { complete, reason, out_dir, summary })
-}
-
-fn o_time(s: &petsc::Result<Outcome>) -> f64 {
-    s.as_ref().map(|o| o.time).unwrap_or(f64::NAN)
 }
 
 /// Step and iteration counts over all the steppers of a run (one per mesh).

@@ -3,7 +3,6 @@
 use crate::case::Case;
 use crate::diagnostics::{Partial, Reduce};
 use crate::error::Error;
-use crate::fem::ElementKind;
 use crate::mesh::{Discretization, Mesh};
 use crate::method::{Description, Fields, Method};
 use crate::mms::Manufactured;
@@ -24,7 +23,6 @@ pub struct Eulerian {
     mms: Option<Manufactured>,
     /// The case, for the initial phase field φ₀ (its bodies and interface width).
     case: Box<Case>,
-    kind: ElementKind,
     effects: Vec<String>,
     epsilon: Option<(f64, &'static str)>,
     /// Last located position of each material point (a point that leaves the solid keeps it).
@@ -63,7 +61,6 @@ impl Eulerian {
             physics,
             mms: Manufactured::from_case(case),
             case: Box::new(case.clone()),
-            kind,
             effects,
             epsilon,
             points: case.points.iter().map(|p| p.at).collect(),
@@ -107,13 +104,7 @@ impl Method for Eulerian {
             "epsilon".into(),
             self.epsilon.map(|(e, how)| serde_json::json!({"value": e, "chosen": how})).into(),
         );
-        Description {
-            label: None,
-            element: format!("{:?}", self.kind),
-            effects: self.effects.clone(),
-            summary,
-            progress_field: "phi",
-        }
+        Description { label: None, effects: self.effects.clone(), summary, progress_field: "phi" }
     }
 
     fn assembler(&self) -> &Assembler {
@@ -196,9 +187,7 @@ impl Method for Eulerian {
                 let (mut mass, mut ke, mut ee, mut power, mut ce) = (0.0, 0.0, 0.0, 0.0, 0.0);
                 let mut js = JStats::default();
                 let mut bad = false;
-                let (s, rho_b, g, drives, field) =
-                    (*solid, *background_density, *gravity, drives.clone(), *density_field);
-                let contact = contact.clone();
+                let (s, rho_b, g, field) = (*solid, *background_density, *gravity, *density_field);
                 // The volumetric energy and J are measured with the rule the volumetric stress is
                 // integrated with: at 2×2 points they would see the modes SRI leaves free.
                 // (the solver's choice, not "some term is one-point": the background's bulk
@@ -230,11 +219,11 @@ impl Method for Eulerian {
                     if let Some(g) = g {
                         power += m * diag::power(g, v) * jxw;
                     }
-                    if let Some(c) = &contact {
+                    if let Some(c) = contact {
                         // on the mass the repulsion acts on (solid::WallContact)
                         ce += s.stress_weight(phi).0 * s.density * det * c.potential(x) * jxw;
                     }
-                    for d in &drives {
+                    for d in drives {
                         power += diag::power(d.force(&pt), v) * jxw;
                     }
                 });

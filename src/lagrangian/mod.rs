@@ -27,7 +27,6 @@ pub mod body;
 use crate::case::{self, Case};
 use crate::diagnostics::{Partial, Reduce};
 use crate::error::Error;
-use crate::fem::ElementKind;
 use crate::mesh::Discretization;
 use crate::method::{Description, Fields, Method};
 use crate::model::diagnostics::{self as diag, kinetic_energy, strain_energy, EnergyPart, JStats};
@@ -54,7 +53,6 @@ impl Boundary for Clamped {
 }
 
 /// The physical constants the diagnostics need.
-#[derive(Clone)]
 struct Model {
     material: NeoHookean,
     density: f64,
@@ -67,7 +65,6 @@ struct Model {
 pub struct Lagrangian {
     asm: Assembler,
     model: Model,
-    kind: ElementKind,
     effects: Vec<String>,
     body: serde_json::Value,
     /// The case's material points (reference positions).
@@ -176,7 +173,6 @@ impl Lagrangian {
         Ok(Lagrangian {
             asm,
             model,
-            kind,
             effects,
             body: info.json,
             points: case.points.iter().map(|p| p.at).collect(),
@@ -196,13 +192,7 @@ impl Method for Lagrangian {
         let mut summary = serde_json::Map::new();
         summary.insert("method".into(), "lagrangian".into());
         summary.insert("body".into(), self.body.clone());
-        Description {
-            label: Some("lagrangian"),
-            element: format!("{:?}", self.kind),
-            effects: self.effects.clone(),
-            summary,
-            progress_field: "J",
-        }
+        Description { label: Some("lagrangian"), effects: self.effects.clone(), summary, progress_field: "J" }
     }
 
     fn assembler(&self) -> &Assembler {
@@ -224,7 +214,7 @@ impl Method for Lagrangian {
     /// one-point rule under SRI, as the Eulerian run), power of gravity and drives.
     fn diagnostics(&mut self, t: f64, a: &[f64]) -> Partial {
         let finite = a.iter().all(|z| z.is_finite());
-        let m = self.model.clone();
+        let m = &self.model;
         let (mut mass, mut ke, mut ee, mut power, mut bad) = (0.0, 0.0, 0.0, 0.0, false);
         let mut js = JStats::default();
         let grad_f =
