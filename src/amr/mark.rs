@@ -27,6 +27,8 @@ pub struct MarkParams {
     pub buffer: u32,
     /// The level of the solid's interior (`φ ≥ 1 − eps_a`), if it is refined.
     pub interior_level: Option<u8>,
+    /// Whether the interface band is refined (false: only the interior and the regions).
+    pub interface: bool,
     pub regions: Vec<Region>,
 }
 
@@ -155,7 +157,7 @@ pub fn mark(forest: &Forest, topo: &Topology, phi: &[f64], params: &MarkParams) 
         let v = cell.map(|k| phi[k]);
         let (min, max) = v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
         let in_band = v.iter().any(|&x| lo_band < x && x < hi_band) || (min < 0.5 && max > 0.5);
-        let level = if in_band {
+        let level = if in_band && params.interface {
             params.levels
         } else if min >= hi_band {
             params.interior_level.unwrap_or(0)
@@ -242,7 +244,7 @@ mod tests {
     }
 
     fn params(levels: u8, buffer: u32, interior_level: Option<u8>) -> MarkParams {
-        MarkParams { levels, eps_a: 0.05, buffer, interior_level, regions: vec![] }
+        MarkParams { levels, eps_a: 0.05, buffer, interior_level, interface: true, regions: vec![] }
     }
 
     #[test]

@@ -32,8 +32,8 @@ pub struct Mesh {
     /// Number of uniform refinement levels (each halves the cell size). Default: 0; 0..=6.
     #[serde(default)]
     pub refine: u32,
-    /// Interface-driven adaptive refinement, adapted once at t = 0 to the initial interface.
-    /// Optional; not together with `refine` > 0. Absent: the uniform mesh.
+    /// Interface-driven adaptive refinement: adapted at t = 0 to the initial interface, then
+    /// re-adapted as it moves. Optional; not together with `refine` > 0. Absent: the uniform mesh.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub adapt: Option<Adapt>,
 }
@@ -46,7 +46,9 @@ pub const DEFAULT_ADAPT_MAX_CELLS: u64 = 2_000_000;
 pub const MAX_ADAPT_MAX_CELLS: u64 = 50_000_000;
 
 /// `mesh.adapt`: a 2:1-balanced quadtree over the base grid `mesh.cells`, refined to `levels`
-/// around the initial interface, built once at t = 0.
+/// around the interface (and optionally the solid's interior and named regions), built at t = 0
+/// and rebuilt, with the state transferred onto it, when the interface nears its band's edge or
+/// every `interval`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Adapt {
@@ -69,6 +71,35 @@ pub struct Adapt {
     /// were refined) must not exceed it (dimensionless). Default: 2000000; 1..=50000000.
     #[serde(default = "default_max_cells")]
     pub max_cells: u64,
+    /// Whether the band around the interface is refined to `levels` (switch). Default: true;
+    /// false refines only `interior_level` and `regions` (a fixed tree, e.g. for a
+    /// manufactured solution).
+    #[serde(default = "super::default_true")]
+    pub interface: bool,
+    /// Whether the mesh is re-adapted whenever the interface comes within half the `buffer` of
+    /// its band's edge, checked after every step (switch). Default: the value of `interface`;
+    /// needs `interface`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub follow: Option<bool>,
+    /// Re-adapt every `interval` of simulated time as well (s). Optional; > 0. Adaptations at
+    /// fixed times keep BDF2 second order (each restarts it with one first-order step).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub interval: Option<f64>,
+    /// Rectangles refined to their own level whatever the phase field. Default: none.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub regions: Vec<AdaptRegion>,
+}
+
+/// `mesh.adapt.regions[k]`: a rectangle of the domain kept at `level`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AdaptRegion {
+    /// Lower-left corner (m). Required; below `upper` in x and y.
+    pub lower: [f64; 2],
+    /// Upper-right corner (m). Required.
+    pub upper: [f64; 2],
+    /// Refinement level inside (dimensionless). Required; 1..=`mesh.adapt.levels`.
+    pub level: u32,
 }
 
 fn default_buffer() -> u32 {
@@ -131,7 +162,45 @@ impl Adapt {
                 ));
             }
         }
+        if self.follow == Some(true) && !self.interface {
+            return Err(CaseError::new(
+                format!("{key}.follow"),
+                format!("true is not allowed with {key}.interface = false (there is no band to follow)"),
+            ));
+        }
+        if let Some(dt) = self.interval {
+            if !(dt.is_finite() && dt > 0.0) {
+                return Err(CaseError::new(
+                    format!("{key}.interval"),
+                    format!("{dt} is not allowed; must be a positive time (s)"),
+                ));
+            }
+        }
+        for (k, r) in self.regions.iter().enumerate() {
+            let rk = format!("{key}.regions[{k}]");
+            if !(1..=self.levels).contains(&r.level) {
+                return Err(CaseError::new(
+                    format!("{rk}.level"),
+                    format!("{} is not allowed; must be in 1..={} ({key}.levels)", r.level, self.levels),
+                ));
+            }
+            let finite = r.lower.iter().chain(&r.upper).all(|x| x.is_finite());
+            if !(finite && r.lower[0] < r.upper[0] && r.lower[1] < r.upper[1]) {
+                return Err(CaseError::new(
+                    rk,
+                    format!(
+                        "lower {:?} and upper {:?} are not allowed; lower must be below upper in x and y",
+                        r.lower, r.upper
+                    ),
+                ));
+            }
+        }
         Ok(())
+    }
+
+    /// Whether the mesh follows the interface (re-adapts when it nears its band's edge).
+    pub fn follows(&self) -> bool {
+        self.follow.unwrap_or(self.interface)
     }
 
     /// The marking parameters of [`crate::amr::mark`].
@@ -141,7 +210,12 @@ impl Adapt {
             eps_a: self.eps,
             buffer: self.buffer,
             interior_level: self.interior_level.map(|l| l as u8),
-            regions: vec![],
+            interface: self.interface,
+            regions: self
+                .regions
+                .iter()
+                .map(|r| crate::amr::Region { lower: r.lower, upper: r.upper, level: r.level as u8 })
+                .collect(),
         }
     }
 }

@@ -316,7 +316,7 @@ impl Case {
         if let Some(a) = &self.mesh.adapt {
             let h = self.cell_size();
             let width = self.interface_width() / h[0].min(h[1]);
-            if (a.buffer as f64) < width {
+            if a.interface && (a.buffer as f64) < width {
                 return Err(CaseError::new(
                     "mesh.adapt.buffer",
                     format!(
