@@ -74,3 +74,70 @@ pub fn min_all<C: Communicator, T: Equivalence + Copy>(comm: &C, xs: &[T]) -> Ve
 pub fn max_all<C: Communicator, T: Equivalence + Copy>(comm: &C, xs: &[T]) -> Vec<T> {
     reduce_all(comm, xs, SystemOperation::max())
 }
+
+/// A lookup served by rank 0: every rank sends its `keys` (`key_width` entries per key), rank 0
+/// computes the answers to all of them at once with `answer` (given the keys of every rank, one
+/// after the other, it returns `answer_width` values per key, in order) and each rank gets back
+/// the answers to its own keys. `answer` runs on rank 0 only. Used to move data between a
+/// serial structure on rank 0 (the adaptive forest) and a distributed mesh.
+pub fn ask_root<C: Communicator>(
+    comm: &C,
+    keys: &[u32],
+    key_width: usize,
+    answer_width: usize,
+    answer: impl FnOnce(&[u32]) -> Vec<f64>,
+) -> Vec<f64> {
+    use mpi::datatype::{Partition, PartitionMut};
+    use mpi::traits::Root;
+    let root = comm.process_at_rank(0);
+    let n = (keys.len() / key_width) as i32;
+    let mut out = vec![0.0; n as usize * answer_width];
+    if comm.rank() == 0 {
+        let mut counts = vec![0i32; comm.size() as usize];
+        root.gather_into_root(&n, &mut counts[..]);
+        let displs = |w: i32| -> (Vec<i32>, Vec<i32>) {
+            let c: Vec<i32> = counts.iter().map(|&k| k * w).collect();
+            let d = c.iter().scan(0, |s, &k| Some(std::mem::replace(s, *s + k))).collect();
+            (c, d)
+        };
+        let (kc, kd) = displs(key_width as i32);
+        let mut all = vec![0u32; kc.iter().sum::<i32>() as usize];
+        {
+            let mut part = PartitionMut::new(&mut all[..], &kc[..], &kd[..]);
+            root.gather_varcount_into_root(keys, &mut part);
+        }
+        let values = answer(&all);
+        assert_eq!(values.len(), all.len() / key_width * answer_width, "ask_root: answer length");
+        let (vc, vd) = displs(answer_width as i32);
+        let part = Partition::new(&values[..], &vc[..], &vd[..]);
+        root.scatter_varcount_into_root(&part, &mut out[..]);
+    } else {
+        root.gather_into(&n);
+        root.gather_varcount_into(keys);
+        root.scatter_varcount_into(&mut out[..]);
+    }
+    out
+}
+
+/// Every rank's `local` concatenated in rank order, on rank 0 (empty elsewhere).
+pub fn gather_to_root<C: Communicator, T: Equivalence + Default + Clone>(comm: &C, local: &[T]) -> Vec<T> {
+    use mpi::datatype::PartitionMut;
+    use mpi::traits::Root;
+    let root = comm.process_at_rank(0);
+    let n = local.len() as i32;
+    if comm.rank() == 0 {
+        let mut counts = vec![0i32; comm.size() as usize];
+        root.gather_into_root(&n, &mut counts[..]);
+        let displs: Vec<i32> = counts.iter().scan(0, |s, &k| Some(std::mem::replace(s, *s + k))).collect();
+        let mut all = vec![T::default(); counts.iter().sum::<i32>() as usize];
+        {
+            let mut part = PartitionMut::new(&mut all[..], &counts[..], &displs[..]);
+            root.gather_varcount_into_root(local, &mut part);
+        }
+        all
+    } else {
+        root.gather_into(&n);
+        root.gather_varcount_into(local);
+        Vec::new()
+    }
+}

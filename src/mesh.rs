@@ -31,10 +31,38 @@ pub struct Mesh {
     pub adapt: Option<AdaptInfo>,
 }
 
+/// Rank 0's forest of an adapted mesh and its topology (vertex numbering, hanging vertices).
+pub struct Tree {
+    pub forest: crate::amr::Forest,
+    pub topo: crate::amr::Topology,
+}
+
+/// The forest rank 0 built, or its error on every rank (as a PETSc out-of-range error naming
+/// `mesh.adapt`).
+pub fn forest_or_error(
+    world: &mpi::topology::SimpleCommunicator,
+    forest: Option<Result<crate::amr::Forest, crate::amr::ForestError>>,
+) -> petsc::Result<Option<crate::amr::Forest>> {
+    let (forest, failure) = match forest {
+        Some(Ok(f)) => (Some(f), None),
+        Some(Err(e)) => (None, Some(format!("mesh.adapt: {e}"))),
+        None => (None, None),
+    };
+    if crate::comm::any(world, failure.is_some()) {
+        return Err(petsc::PetscError {
+            code: ffi::PETSC_ERR_ARG_OUTOFRANGE as i32,
+            message: failure.unwrap_or_else(|| "mesh.adapt: the forest failed on rank 0".into()),
+        });
+    }
+    Ok(forest)
+}
+
 /// What [`Mesh::adapted`] built, for `summary.json` (global numbers, equal on every rank).
 #[derive(Clone, Debug, PartialEq)]
 pub struct AdaptInfo {
     pub levels: u32,
+    /// The base grid.
+    pub base: [u32; 2],
     pub cells: usize,
     pub hanging_vertices: usize,
     /// Forest, topology and DAG on rank 0, plus `DMPlexCreateFromDAG` and `DMPlexSetTree`, in s.
@@ -77,10 +105,9 @@ impl Mesh {
         Mesh::from_dm(dm, kind, lower, upper)
     }
 
-    /// A quadrilateral mesh adapted once to the function `phi` (the initial phase field): the
-    /// 2:1 edge-balanced forest over `cells` base cells marked by `params` is built on rank 0
-    /// (at most `max_cells` leaves), written as a DAG with its tree of hanging vertices,
-    /// distributed, and distributed again to rebalance the cells over the ranks.
+    /// A quadrilateral mesh adapted to the function `phi` (the initial phase field): the 2:1
+    /// edge-balanced forest over `cells` base cells marked by `params` is built on rank 0 (at
+    /// most `max_cells` leaves) and made a distributed mesh by [`Mesh::from_forest`].
     pub fn adapted(
         cells: [u32; 2],
         lower: [f64; 2],
@@ -88,29 +115,39 @@ impl Mesh {
         params: &crate::amr::MarkParams,
         max_cells: usize,
         phi: impl Fn([f64; 2]) -> f64,
-    ) -> petsc::Result<Mesh> {
-        use crate::amr::{adapt_to_function, Balance, Dag, Topology};
-        let comm = petsc::comm_world();
+    ) -> petsc::Result<(Mesh, Option<Tree>)> {
+        use crate::amr::{adapt_to_function, Balance};
         let world = mpi::topology::SimpleCommunicator::world();
         let t0 = std::time::Instant::now();
-        let mut failure = None;
-        let dag = if crate::comm::rank(&world) == 0 {
-            match adapt_to_function(cells, lower, upper, params, Balance::Edge, max_cells, phi) {
-                Ok(forest) => Some(Topology::new(&forest).dag()),
-                Err(e) => {
-                    failure = Some(format!("mesh.adapt: {e}"));
-                    None
-                }
-            }
+        let forest = if crate::comm::rank(&world) == 0 {
+            Some(adapt_to_function(cells, lower, upper, params, Balance::Edge, max_cells, phi))
         } else {
             None
         };
-        if crate::comm::any(&world, failure.is_some()) {
-            return Err(petsc::PetscError {
-                code: ffi::PETSC_ERR_ARG_OUTOFRANGE as i32,
-                message: failure.unwrap_or_else(|| "mesh.adapt: the forest failed on rank 0".into()),
-            });
-        }
+        let tree = forest_or_error(&world, forest)?.map(|forest| {
+            let topo = crate::amr::Topology::new(&forest);
+            Tree { forest, topo }
+        });
+        Mesh::from_forest(tree, lower, upper, params.levels as u32, t0)
+    }
+
+    /// The distributed mesh of rank 0's forest and topology (`None` on the other ranks): its DAG
+    /// with the tree of hanging vertices, distributed, and distributed again to rebalance the
+    /// cells over the ranks. Returns the tree with it (for marking and transfer at the next
+    /// adaptation). `t0` is when the forest's build started.
+    pub fn from_forest(
+        tree: Option<Tree>,
+        lower: [f64; 2],
+        upper: [f64; 2],
+        levels: u32,
+        t0: std::time::Instant,
+    ) -> petsc::Result<(Mesh, Option<Tree>)> {
+        use crate::amr::Dag;
+        let comm = petsc::comm_world();
+        let world = mpi::topology::SimpleCommunicator::world();
+        let dag = tree.as_ref().map(|t| t.topo.dag());
+        let cells = crate::comm::max(&world, tree.as_ref().map_or([0, 0], |t| t.forest.cells)[0]);
+        let cells = [cells, crate::comm::max(&world, tree.as_ref().map_or(0, |t| t.forest.cells[1]))];
         let empty = Dag {
             depth: 2,
             num_points: [0, 0, 0],
@@ -159,7 +196,8 @@ impl Mesh {
             })
             .collect();
         mesh.adapt = Some(AdaptInfo {
-            levels: params.levels as u32,
+            levels,
+            base: cells,
             cells: total,
             hanging_vertices: crate::comm::sum(&world, owned_hanging as u64) as usize,
             build_s,
@@ -167,7 +205,23 @@ impl Mesh {
             max_over_avg_cells: if avg > 0.0 { most / avg } else { 1.0 },
             cell_level,
         });
-        Ok(mesh)
+        Ok((mesh, tree))
+    }
+
+    /// The lattice point (of the finest level's lattice) of local vertex `v` of an adapted mesh.
+    pub fn vertex_lattice(&self, v: usize) -> [u32; 2] {
+        let a = self.adapt.as_ref().expect("an adapted mesh");
+        crate::amr::lattice_point(a.base, self.lower, self.upper, a.levels as u8, self.coords[v])
+    }
+
+    /// The centre of local cell `c` of an adapted mesh, in the lattice one level finer than the
+    /// finest (where it is a lattice point).
+    pub fn cell_lattice(&self, c: usize) -> [u32; 2] {
+        let a = self.adapt.as_ref().expect("an adapted mesh");
+        let mut xe = [[0.0; 2]; 4];
+        self.cell_coords(c, &mut xe);
+        let centre = [0.25 * xe.iter().map(|x| x[0]).sum::<f64>(), 0.25 * xe.iter().map(|x| x[1]).sum::<f64>()];
+        crate::amr::lattice_point(a.base, self.lower, self.upper, a.levels as u8 + 1, centre)
     }
 
     /// Hanging vertices this rank owns (so their sum over ranks counts each once).

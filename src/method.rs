@@ -55,7 +55,7 @@ pub trait Method {
     fn fields(&self) -> Fields;
 
     /// Writes one output frame of the local state `a` through `w` (one `w.write` call).
-    fn write_fields(&self, w: &mut FieldWriter, step: usize, t: f64, a: &[f64]) -> petsc::Result<()>;
+    fn write_fields(&self, w: &mut FieldWriter, t: f64, a: &[f64]) -> petsc::Result<()>;
 
     /// At the end of a run: method-specific results for `summary.json` (key, value), given the
     /// final local state.
@@ -75,11 +75,58 @@ pub trait Method {
         None
     }
 
-    /// Replaces the mesh between two steps: given the global state `u` at `t` on the current
-    /// mesh, build the new mesh (and assembler) and return the state transferred onto it
-    /// (`None`: the mesh stays). The harness then restarts the time integrator on the new mesh
-    /// (BDF2 restarts with one first-order step).
-    fn adapt(&mut self, _t: f64, _u: &Vector) -> Result<Option<Vector>, Error> {
+    /// Whether the method checks after every step that its mesh still suits the state
+    /// ([`Method::needs_adaptation`]).
+    fn follows(&self) -> bool {
+        false
+    }
+
+    /// Whether the local state `a` (at an accepted step) has left what the mesh was made for
+    /// (the interface near its band's edge), on this rank; the harness reduces over the ranks
+    /// and, if any rank says so, adapts after this step.
+    fn needs_adaptation(&self, _a: &[f64]) -> bool {
+        false
+    }
+
+    /// Replaces the mesh between two steps: given the global state `u` at `t` (step `step`) on
+    /// the current mesh, build the new mesh (and assembler) and return the state transferred
+    /// onto it with what was done (`None`: the mesh stays). The harness then restarts the time
+    /// integrator on the new mesh (BDF2 restarts with one first-order step).
+    fn adapt(
+        &mut self,
+        _t: f64,
+        _step: i32,
+        _why: &'static str,
+        _u: &Vector,
+    ) -> Result<Option<(Vector, Adaptation)>, Error> {
         Ok(None)
     }
+}
+
+/// One adaptation of the mesh, for `diagnostics.csv` and `summary.json` (global values).
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Adaptation {
+    pub t: f64,
+    /// The last step on the old mesh.
+    pub step: i32,
+    /// `interval` (the schedule) or `band edge` (the interface neared its band's edge).
+    pub reason: &'static str,
+    pub cells_before: usize,
+    pub cells: usize,
+    pub dofs: usize,
+    pub hanging_vertices: usize,
+    pub max_over_avg_cells: f64,
+    /// The solid mass (transport: the phase volume ∫φ) of the state before and after the
+    /// transfer.
+    pub mass_before: f64,
+    pub mass_after: f64,
+    /// Gathering the old state and marking the new forest, on rank 0.
+    pub mark_s: f64,
+    /// Forest, topology and DAG on rank 0, `DMPlexCreateFromDAG` and `DMPlexSetTree`.
+    pub build_s: f64,
+    /// Both `DMPlexDistribute` calls.
+    pub distribute_s: f64,
+    /// The new discretization and assembler, the transfer and the new state.
+    pub transfer_s: f64,
+    pub total_s: f64,
 }

@@ -1,5 +1,5 @@
 //! Output: `fields.h5` (PETSc's HDF5 viewer: mesh once, fields at each output time),
-//! `fields.xmf` (a ParaView time series over it), `diagnostics.csv`, `summary.json`.
+//! `fields.xmf` (a ParaView time series over it; a new file per mesh when the mesh adapts), `diagnostics.csv`, `summary.json`.
 use crate::mesh::Mesh;
 use crate::petsc::{self, ffi, Dm, Section, Vector, Viewer};
 use std::fmt::Write as _;
@@ -20,10 +20,6 @@ struct Part {
     fields: Vec<OutField>,
     per_point: usize,
     global: Vector,
-    /// vertex_fields or cell_fields
-    group: &'static str,
-    /// `fields` or `cellfields`: PETSc names datasets `<vec>_<field>`
-    vec_name: &'static str,
     count: usize,
 }
 
@@ -54,11 +50,10 @@ impl Part {
             dm.set_local_section(&section)?;
         }
         let global = dm.create_global_vector()?;
-        let vec_name = if on_cells { "cellfields" } else { "fields" };
-        global.set_name(vec_name)?;
+        // PETSc names the datasets `/vertex_fields/fields_<field>`, `/cell_fields/cellfields_<field>`
+        global.set_name(if on_cells { "cellfields" } else { "fields" })?;
         let count = global.global_size()? / per_point.max(1);
-        let group = if on_cells { "cell_fields" } else { "vertex_fields" };
-        Ok(Part { dm, _section: section, fields, per_point, global, group, vec_name, count })
+        Ok(Part { dm, _section: section, fields, per_point, global, count })
     }
 
     fn offset(&self, field: usize) -> usize {
@@ -81,20 +76,37 @@ impl Part {
         self.dm.local_to_global_insert(local.as_ref(), self.global.vec_ref())
     }
 
-    fn view(&self, step: usize, t: f64, viewer: &Viewer) -> petsc::Result<()> {
-        self.dm.set_output_sequence_number(step as i32, t)?;
+    /// Writes the frame with index `k` of its file.
+    fn view(&self, k: usize, t: f64, viewer: &Viewer) -> petsc::Result<()> {
+        self.dm.set_output_sequence_number(k as i32, t)?;
         self.global.view_in(viewer)
     }
 }
 
+/// One HDF5 file of the output: one mesh and its frames.
+#[derive(Debug, Clone)]
+struct MeshFile {
+    name: String,
+    vertices: usize,
+    cells: usize,
+    times: Vec<f64>,
+}
+
 /// `fields.h5` through PETSc's HDF5 viewer (XDMF layout: mesh once, fields at each output time)
-/// and the `fields.xmf` that ParaView opens as one time series.
+/// and the `fields.xmf` that ParaView opens as one time series. A run whose mesh changes (an
+/// adaptive mesh) writes each new mesh with its frames to a file of its own, `fields_<k>.h5`
+/// (`k` = 1, 2, …, opened at the new mesh's first frame), and `fields.xmf` lists every frame on
+/// its own mesh.
 pub struct FieldWriter {
+    vertex_fields: Vec<OutField>,
+    cell_fields: Vec<OutField>,
     vertex: Part,
     cell: Option<Part>,
-    viewer: Viewer,
-    path: PathBuf,
+    /// The file of the current mesh, once its first frame is written.
+    viewer: Option<Viewer>,
+    dir: PathBuf,
     xdmf: PathBuf,
+    files: Vec<MeshFile>,
     times: Vec<f64>,
     cells: usize,
     corners: usize,
@@ -108,40 +120,72 @@ impl FieldWriter {
         cell_fields: Vec<OutField>,
         dir: &Path,
     ) -> petsc::Result<FieldWriter> {
-        let vertex = Part::create(mesh, vertex_fields, false)?;
-        let cell = if cell_fields.is_empty() { None } else { Some(Part::create(mesh, cell_fields, true)?) };
-        let path = dir.join("fields.h5");
-        let viewer = Viewer::hdf5_create(mesh.dm.comm()?, &path)?;
-        viewer.push_format(ffi::PETSC_VIEWER_HDF5_XDMF)?;
-        vertex.dm.view_in(&viewer)?;
-        Ok(FieldWriter {
+        let vertex = Part::create(mesh, vertex_fields.clone(), false)?;
+        let cell =
+            if cell_fields.is_empty() { None } else { Some(Part::create(mesh, cell_fields.clone(), true)?) };
+        let mut w = FieldWriter {
             cells: mesh.global_cells(),
             corners: mesh.kind.nodes(),
+            vertex_fields,
+            cell_fields,
             vertex,
             cell,
-            viewer,
-            path,
+            viewer: None,
+            dir: dir.to_path_buf(),
             xdmf: dir.join("fields.xmf"),
+            files: Vec::new(),
             times: Vec::new(),
-        })
+        };
+        w.open()?;
+        Ok(w)
+    }
+
+    /// Opens the current mesh's file and writes the mesh into it.
+    fn open(&mut self) -> petsc::Result<()> {
+        let name =
+            if self.files.is_empty() { "fields.h5".to_string() } else { format!("fields_{}.h5", self.files.len()) };
+        let viewer = Viewer::hdf5_create(self.vertex.dm.comm()?, &self.dir.join(&name))?;
+        viewer.push_format(ffi::PETSC_VIEWER_HDF5_XDMF)?;
+        self.vertex.dm.view_in(&viewer)?;
+        self.files.push(MeshFile { name, vertices: self.vertex.count, cells: self.cells, times: Vec::new() });
+        self.viewer = Some(viewer);
+        Ok(())
+    }
+
+    /// The mesh changed (an adaptation): the next frame goes to a new file with the new mesh.
+    /// The current file is closed now (complete); a mesh that gets no frame writes no file.
+    pub fn remesh(&mut self, mesh: &Mesh) -> petsc::Result<()> {
+        self.viewer = None;
+        self.vertex = Part::create(mesh, self.vertex_fields.clone(), false)?;
+        self.cell =
+            if self.cell_fields.is_empty() { None } else { Some(Part::create(mesh, self.cell_fields.clone(), true)?) };
+        self.cells = mesh.global_cells();
+        Ok(())
     }
 
     /// Writes one output time: `fill_vertex(v, out)` for local vertex `v`, `fill_cell(c, out)`
     /// for local cell `c`, each writing its fields one after the other.
     pub fn write(
         &mut self,
-        step: usize,
         t: f64,
         fill_vertex: impl FnMut(usize, &mut [f64]),
         fill_cell: impl FnMut(usize, &mut [f64]),
     ) -> petsc::Result<()> {
+        if self.viewer.is_none() {
+            self.open()?;
+        }
+        let file = self.files.last_mut().expect("a file is open");
+        // the frame's index in its own file
+        let k = file.times.len();
+        let viewer = self.viewer.as_ref().expect("a file is open");
         self.vertex.fill(false, fill_vertex)?;
-        self.vertex.view(step, t, &self.viewer)?;
+        self.vertex.view(k, t, viewer)?;
         if let Some(c) = self.cell.as_mut() {
             c.fill(true, fill_cell)?;
-            c.view(step, t, &self.viewer)?;
+            c.view(k, t, viewer)?;
         }
-        self.viewer.flush()?;
+        viewer.flush()?;
+        file.times.push(t);
         self.times.push(t);
         Ok(())
     }
@@ -156,10 +200,14 @@ impl FieldWriter {
         self.cell.as_ref().map_or(0, |c| c.offset(i))
     }
 
+    /// The files written so far, in order (`fields.h5`, then `fields_1.h5`, …).
+    pub fn files(&self) -> Vec<String> {
+        self.files.iter().map(|f| f.name.clone()).collect()
+    }
+
     /// Rewrites `fields.xmf` for the times written so far (rank 0 only).
     pub fn write_xdmf(&self) -> std::io::Result<()> {
-        let h5 = self.path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-        let (nt, nv, nc, corners) = (self.times.len(), self.vertex.count, self.cells, self.corners);
+        let corners = self.corners;
         let topo = if corners == 3 { "Triangle" } else { "Quadrilateral" };
         let mut x = String::new();
         let _ = writeln!(
@@ -167,55 +215,68 @@ impl FieldWriter {
             r#"<?xml version="1.0" ?>
 <!DOCTYPE Xdmf SYSTEM "Xdmf.dtd" []>
 <Xdmf xmlns:xi="http://www.w3.org/2001/XInclude" Version="2.2">
-  <Domain>
-    <DataItem Name="cells" ItemType="Uniform" Format="HDF" NumberType="Int" Precision="4" Dimensions="{nc} {corners}">{h5}:/viz/topology/cells</DataItem>
-    <DataItem Name="vertices" Format="HDF" NumberType="Float" Precision="8" Dimensions="{nv} 2">{h5}:/geometry/vertices</DataItem>
-    <Grid Name="TimeSeries" GridType="Collection" CollectionType="Temporal">"#
+  <Domain>"#
         );
-        for (k, t) in self.times.iter().enumerate() {
+        for (m, f) in self.files.iter().enumerate() {
+            let (h5, nv, nc) = (&f.name, f.vertices, f.cells);
             let _ = writeln!(
                 x,
-                r#"      <Grid Name="mesh" GridType="Uniform">
+                r#"    <DataItem Name="cells{m}" ItemType="Uniform" Format="HDF" NumberType="Int" Precision="4" Dimensions="{nc} {corners}">{h5}:/viz/topology/cells</DataItem>
+    <DataItem Name="vertices{m}" Format="HDF" NumberType="Float" Precision="8" Dimensions="{nv} 2">{h5}:/geometry/vertices</DataItem>"#
+            );
+        }
+        let _ = writeln!(x, r#"    <Grid Name="TimeSeries" GridType="Collection" CollectionType="Temporal">"#);
+        for (m, f) in self.files.iter().enumerate() {
+            let (h5, nc, nt) = (&f.name, f.cells, f.times.len());
+            for (k, t) in f.times.iter().enumerate() {
+                let _ = writeln!(
+                    x,
+                    r#"      <Grid Name="mesh" GridType="Uniform">
         <Topology TopologyType="{topo}" NumberOfElements="{nc}">
-          <xi:include xpointer="xpointer(/Xdmf/Domain/DataItem[@Name='cells'])"/>
+          <xi:include xpointer="xpointer(/Xdmf/Domain/DataItem[@Name='cells{m}'])"/>
         </Topology>
         <Geometry GeometryType="XY">
-          <xi:include xpointer="xpointer(/Xdmf/Domain/DataItem[@Name='vertices'])"/>
+          <xi:include xpointer="xpointer(/Xdmf/Domain/DataItem[@Name='vertices{m}'])"/>
         </Geometry>
         <Time Value="{t:e}"/>"#
-            );
-            for (part, center) in
-                std::iter::once((&self.vertex, "Node")).chain(self.cell.iter().map(|c| (c, "Cell")))
-            {
-                for f in &part.fields {
-                    let n = part.count;
-                    let (kind, tail, rank, start, stride, count) = if f.components == 1 {
-                        ("Scalar", String::new(), 2, format!("{k} 0"), "1 1", format!("1 {n}"))
-                    } else {
-                        (
-                            "Vector",
-                            format!(" {}", f.components),
-                            3,
-                            format!("{k} 0 0"),
-                            "1 1 1",
-                            format!("1 {n} {}", f.components),
-                        )
-                    };
-                    let _ = writeln!(
-                        x,
-                        r#"        <Attribute Name="{name}" Type="{kind}" Center="{center}">
+                );
+                let parts = [(&self.vertex_fields, "Node", "vertex_fields", "fields", f.vertices)]
+                    .into_iter()
+                    .chain((!self.cell_fields.is_empty()).then_some((
+                        &self.cell_fields,
+                        "Cell",
+                        "cell_fields",
+                        "cellfields",
+                        nc,
+                    )));
+                for (fields, center, group, vec, n) in parts {
+                    for fd in fields {
+                        let (kind, tail, rank, start, stride, count) = if fd.components == 1 {
+                            ("Scalar", String::new(), 2, format!("{k} 0"), "1 1", format!("1 {n}"))
+                        } else {
+                            (
+                                "Vector",
+                                format!(" {}", fd.components),
+                                3,
+                                format!("{k} 0 0"),
+                                "1 1 1",
+                                format!("1 {n} {}", fd.components),
+                            )
+                        };
+                        let _ = writeln!(
+                            x,
+                            r#"        <Attribute Name="{name}" Type="{kind}" Center="{center}">
           <DataItem ItemType="HyperSlab" Dimensions="1 {n}{tail}" Type="HyperSlab">
             <DataItem Dimensions="3 {rank}" Format="XML">{start} {stride} {count}</DataItem>
             <DataItem Dimensions="{nt} {n}{tail}" Format="HDF" NumberType="Float" Precision="8">{h5}:/{group}/{vec}_{name}</DataItem>
           </DataItem>
         </Attribute>"#,
-                        name = f.name,
-                        group = part.group,
-                        vec = part.vec_name
-                    );
+                            name = fd.name,
+                        );
+                    }
                 }
+                let _ = writeln!(x, "      </Grid>");
             }
-            let _ = writeln!(x, "      </Grid>");
         }
         let _ = writeln!(x, "    </Grid>\n  </Domain>\n</Xdmf>");
         write_atomically(&self.xdmf, x.as_bytes())

@@ -7,7 +7,7 @@
 use crate::case::{self, Case};
 use crate::diagnostics::Row;
 use crate::error::Error;
-use crate::method::Method;
+use crate::method::{Adaptation, Method};
 use crate::output::{write_atomically, FieldWriter};
 use crate::petsc::ts::{CallbackError, Implicit, Outcome, StepSettings, Stepper, TsRef};
 use crate::petsc::{self, ffi, MatRef, VecRef, Vector};
@@ -75,9 +75,26 @@ pub struct EndOfRun {
     #[serde(rename = "final")]
     pub last: Option<serde_json::Value>,
     pub timings: Timings,
+    /// An adaptive mesh's adaptations during the run (`null` for a fixed mesh).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub adaptations: Option<Adaptations>,
     /// The method's results (a manufactured solution's `mms` errors).
     #[serde(flatten)]
     pub results: serde_json::Map<String, serde_json::Value>,
+}
+
+/// `summary.json`'s `adaptations`.
+#[derive(Debug, Clone, Serialize)]
+pub struct Adaptations {
+    pub count: usize,
+    /// Σ (mass after − mass before) over the transfers (transport: of the phase volume).
+    pub mass_change: f64,
+    /// Seconds spent adapting (mark, build, distribute, transfer) over the run.
+    pub total_s: f64,
+    /// The cells and dofs of the final mesh.
+    pub final_cells: usize,
+    pub final_dofs: usize,
+    pub list: Vec<Adaptation>,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -197,6 +214,11 @@ fn drive(
         first: None,
         last: None,
         failure: None,
+        adaptive: case.mesh.adapt.is_some() && case.solver.method == case::Method::Eulerian,
+        cells,
+        dofs,
+        adaptations: Vec::new(),
+        band_stop: false,
     };
     let mut stepper = Stepper::new(&dm, &jac, driver, &settings).map_err(|e| option_error(case, e))?;
     // Every solver object has read its options now: one that nothing read is a typo or belongs
@@ -256,21 +278,46 @@ fn drive(
         let solved = stepper.solve(&mut u);
         let outcome = stepper.outcome()?;
         totals.add(&outcome, stepper.ts().iteration_counts()?);
-        let reached = matches!(&solved, Ok(o) if o.converged)
-            && stop.is_some_and(|ta| (outcome.time - ta).abs() <= 1e-9 * t_end);
-        if !reached {
+        let band = std::mem::take(&mut stepper.problem_mut().band_stop);
+        let scheduled = stop.is_some_and(|ta| (outcome.time - ta).abs() <= 1e-9 * t_end);
+        let go_on = matches!(&solved, Ok(o) if o.converged) && outcome.time < t_end * (1.0 - 1e-9);
+        if !(go_on && (scheduled || band)) {
             break (solved, outcome);
         }
         // the method adapts between two steps; on a new mesh a new stepper continues
-        let Some(state) = stepper.problem_mut().method.adapt(outcome.time, &u)? else { continue };
+        let why = if scheduled { "interval" } else { "band edge" };
+        // BDF restarts with a first-order step, whose larger error estimate would reject the
+        // step TSAdapt proposed for second order: an adaptive run restarts at half of it
+        let dt_next = stepper.time_step()? * if case.time.adaptive { 0.5 } else { 1.0 };
+        let adapted = stepper.problem_mut().method.adapt(outcome.time, outcome.steps, why, &u)?;
+        let Some((state, record)) = adapted else { continue };
         let mut driver = stepper.into_problem()?;
         u = state;
         driver.scratch = u.duplicate()?;
         driver.prev_its = (0, 0);
+        driver.cells = record.cells;
+        driver.dofs = record.dofs;
+        if let Some(w) = driver.writer.as_mut() {
+            w.remesh(&driver.method.assembler().mesh)?;
+        }
+        if rank == 0 && progress {
+            println!(
+                "  adapted at t = {:.6e} (step {}, {why}): {} -> {} cells, {} dofs, mass {:.9e} -> {:.9e}, {:.3} s",
+                record.t,
+                record.step,
+                record.cells_before,
+                record.cells,
+                record.dofs,
+                record.mass_before,
+                record.mass_after,
+                record.total_s
+            );
+        }
+        driver.adaptations.push(record);
         let new_dm = driver.method.assembler().dm().share()?;
         let new_jac = new_dm.create_matrix()?;
         stepper = Stepper::new(&new_dm, &new_jac, driver, &settings)?;
-        stepper.restart_at(outcome.time, outcome.steps)?;
+        stepper.restart_at(outcome.time, outcome.steps, dt_next)?;
     };
     let solve_s = solve_start.elapsed().as_secs_f64();
     let d = stepper.problem();
@@ -288,8 +335,7 @@ fn drive(
     if !complete && solved.is_ok() {
         let mut d = stepper.problem_mut();
         if d.writer.as_ref().is_some_and(|w| !frame_at(w, outcome.time)) {
-            let k = d.next_output;
-            d.write_fields(k, outcome.time, u.vec_ref())?;
+            d.write_fields(outcome.time, u.vec_ref())?;
         }
     }
     let mut d = stepper.problem_mut();
@@ -327,6 +373,14 @@ fn drive(
         initial: d.first.as_ref().map(Row::to_json),
         last: d.last.as_ref().map(Row::to_json),
         timings: Timings { setup_s, solve_s, output_s: d.output_s, total_s: t0.elapsed().as_secs_f64() },
+        adaptations: d.adaptive.then(|| Adaptations {
+            count: d.adaptations.len(),
+            mass_change: d.adaptations.iter().map(|a| a.mass_after - a.mass_before).sum(),
+            total_s: d.adaptations.iter().map(|a| a.total_s).sum(),
+            final_cells: d.cells,
+            final_dofs: d.dofs,
+            list: d.adaptations.clone(),
+        }),
         results,
     });
     let summary = summary.to_json()?;
@@ -429,6 +483,19 @@ pub(crate) fn prepare_dir(dir: &Path) -> Result<(), String> {
     for f in ["summary.json", "diagnostics.csv", "fields.h5", "fields.xmf"] {
         let _ = std::fs::remove_file(dir.join(f));
     }
+    // an adaptive run's further meshes (fields_1.h5, …)
+    if let Ok(entries) = std::fs::read_dir(dir) {
+        for e in entries.flatten() {
+            let name = e.file_name().to_string_lossy().into_owned();
+            let numbered = name
+                .strip_prefix("fields_")
+                .and_then(|r| r.strip_suffix(".h5"))
+                .is_some_and(|k| !k.is_empty() && k.bytes().all(|b| b.is_ascii_digit()));
+            if numbered {
+                let _ = std::fs::remove_file(e.path());
+            }
+        }
+    }
     Ok(())
 }
 
@@ -462,6 +529,14 @@ struct Driver {
     last: Option<Row>,
     scratch: Vector,
     failure: Option<String>,
+    /// Whether the mesh adapts (the adaptation columns are written).
+    adaptive: bool,
+    /// The current mesh's cells and dofs.
+    cells: usize,
+    dofs: usize,
+    adaptations: Vec<Adaptation>,
+    /// Set by the post-step check: the method wants a new mesh after this step.
+    band_stop: bool,
 }
 
 impl Driver {
@@ -486,7 +561,7 @@ impl Driver {
     }
 
     /// One output frame of the global state `u` at `t`, and the XDMF index that lists it.
-    fn write_fields(&mut self, step: usize, t: f64, u: VecRef) -> petsc::Result<()> {
+    fn write_fields(&mut self, t: f64, u: VecRef) -> petsc::Result<()> {
         let Some(w) = self.writer.as_mut() else { return Ok(()) };
         let asm = self.method.assembler();
         let dm = asm.dm().share()?;
@@ -494,7 +569,7 @@ impl Driver {
         asm.to_local(u, local.as_ref(), t, false)?;
         let lr = local.as_ref();
         let a = lr.read()?;
-        self.method.write_fields(w, step, t, &a)?;
+        self.method.write_fields(w, t, &a)?;
         if self.world.rank() == 0 {
             w.write_xdmf().map_err(|e| petsc::PetscError {
                 code: ffi::PETSC_ERR_FILE_WRITE as i32,
@@ -533,6 +608,22 @@ impl Implicit for Driver {
         ));
     }
 
+    /// After every accepted step of a method that follows its state: ask it (on every rank)
+    /// whether the mesh must change now.
+    fn post_step(&mut self, t: f64, u: VecRef) -> Result<bool, CallbackError> {
+        if !self.method.follows() {
+            return Ok(false);
+        }
+        let dm = self.method.assembler().dm().share()?;
+        let local = dm.get_local_vector()?;
+        self.method.assembler().to_local(u, local.as_ref(), t, false)?;
+        let lr = local.as_ref();
+        let a = lr.read()?;
+        let wants = crate::comm::any(&self.world, self.method.needs_adaptation(&a));
+        self.band_stop |= wants;
+        Ok(wants)
+    }
+
     fn monitor(&mut self, ts: TsRef, step: i32, t: f64, u: VecRef) -> Result<(), CallbackError> {
         // TSSolve monitors the last state again after a failed step, and a new stepper (after
         // an adaptation) its first: one row per accepted step
@@ -549,13 +640,12 @@ impl Implicit for Driver {
             if t_out > t * (1.0 + 1e-12) + 1e-300 {
                 break;
             }
-            let k = self.next_output;
             if (t_out - t).abs() <= 1e-12 * self.t_end.max(t) {
-                self.write_fields(k, t_out, u)?;
+                self.write_fields(t_out, u)?;
             } else {
                 ts.interpolate(t_out, &mut self.scratch)?;
                 let scratch = self.scratch.share()?;
-                self.write_fields(k, t_out, scratch.vec_ref())?;
+                self.write_fields(t_out, scratch.vec_ref())?;
             }
             self.next_output += 1;
         }
@@ -579,6 +669,21 @@ impl Implicit for Driver {
         let reduced = partial.reduce(&self.world);
         for (n, v) in &reduced.columns {
             row.push(n.clone(), *v);
+        }
+        if self.adaptive {
+            row.push("cells", self.cells as f64);
+            row.push("dofs", self.dofs as f64);
+            row.push("adaptations", self.adaptations.len() as f64);
+            if let Some(mass) = reduced.get("mass") {
+                // the last transfer's (before the first: the state's own mass, twice)
+                let last = self.adaptations.last();
+                row.push("adapt_mass_before", last.map_or(mass, |a| a.mass_before));
+                row.push("adapt_mass_after", last.map_or(mass, |a| a.mass_after));
+                row.push(
+                    "adapt_mass_change",
+                    self.adaptations.iter().map(|a| a.mass_after - a.mass_before).sum::<f64>(),
+                );
+            }
         }
         if let Some(mass) = reduced.get("mass") {
             let m0 = *self.mass0.get_or_insert(mass);
@@ -631,6 +736,12 @@ pub fn diagnostics_columns(case: &Case) -> Vec<String> {
     };
     let mass = method.iter().any(|m| m == "mass");
     c.extend(method);
+    if case.mesh.adapt.is_some() && case.solver.method == case::Method::Eulerian {
+        c.extend(["cells", "dofs", "adaptations"].iter().map(|s| s.to_string()));
+        if mass {
+            c.extend(["adapt_mass_before", "adapt_mass_after", "adapt_mass_change"].iter().map(|s| s.to_string()));
+        }
+    }
     if mass {
         c.extend(["mass_drift", "external_work", "total_energy"].iter().map(|s| s.to_string()));
     }

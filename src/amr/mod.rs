@@ -12,7 +12,7 @@ pub mod topology;
 pub mod transfer;
 
 pub use mark::{adapt_to_function, mark, MarkParams, Region, Target};
-pub use quadtree::{Balance, Forest, ForestError, Leaf};
+pub use quadtree::{lattice_point, Balance, Forest, ForestError, Leaf};
 pub use topology::{Dag, EdgeSplit, Hanging, Topology};
 pub use transfer::{eval_lattice, transfer};
 

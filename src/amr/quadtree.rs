@@ -288,6 +288,16 @@ fn interleave(x: u32) -> u64 {
     x
 }
 
+/// The point of level `scale`'s lattice over `cells` base cells of the box `[lower, upper]`
+/// nearest to `x` (vertex coordinates of a forest's mesh are exact lattice points, so rounding
+/// recovers them; see [`Forest::coordinates`]).
+pub fn lattice_point(cells: [u32; 2], lower: [f64; 2], upper: [f64; 2], scale: u8, x: [f64; 2]) -> [u32; 2] {
+    std::array::from_fn(|d| {
+        let n = ((cells[d] as u64) << scale) as f64;
+        ((x[d] - lower[d]) / (upper[d] - lower[d]) * n).round().clamp(0.0, n) as u32
+    })
+}
+
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
@@ -400,3 +410,4 @@ pub(crate) mod tests {
         }
     }
 }
+

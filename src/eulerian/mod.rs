@@ -1,10 +1,12 @@
 //! The Eulerian method (formulation §1–§8): φ, v, ξ (and ρ) on a fixed box mesh, the terms of
 //! [`Scene::from_case`], the diagnostics of §8, material points found by inverting ξ.
+mod adapt;
+
 use crate::case::Case;
 use crate::diagnostics::{Partial, Reduce};
 use crate::error::Error;
 use crate::mesh::{Discretization, Mesh};
-use crate::method::{Description, Fields, Method};
+use crate::method::{Adaptation, Description, Fields, Method};
 use crate::mms::Manufactured;
 use crate::model::diagnostics::{
     self as diag, kinetic_energy, solid_mass, strain_energy, EnergyPart, JStats,
@@ -27,6 +29,8 @@ pub struct Eulerian {
     epsilon: Option<(f64, &'static str)>,
     /// Last located position of each material point (a point that leaves the solid keeps it).
     points: Vec<[f64; 2]>,
+    /// The adaptive mesh's settings and state (`mesh.adapt`).
+    adaptive: Option<adapt::Adaptive>,
 }
 
 impl Eulerian {
@@ -34,8 +38,8 @@ impl Eulerian {
     pub fn setup(world: &SimpleCommunicator, case: &Case) -> Result<Eulerian, Error> {
         let kind = case.mesh.element.kind();
         let cells = [case.mesh.cells[0] as usize, case.mesh.cells[1] as usize];
-        let mesh = match &case.mesh.adapt {
-            None => Mesh::boxed(kind, cells, case.domain.lower, case.domain.upper, case.mesh.refine)?,
+        let (mesh, tree) = match &case.mesh.adapt {
+            None => (Mesh::boxed(kind, cells, case.domain.lower, case.domain.upper, case.mesh.refine)?, None),
             Some(a) => Mesh::adapted(
                 case.mesh.cells,
                 case.domain.lower,
@@ -52,10 +56,8 @@ impl Eulerian {
                 case.mesh.cells, case.mesh.refine, world.size()
             )));
         }
-        let scene = Scene::from_case(case);
-        let disc = Discretization::new(&mesh, scene.layout.clone())?;
-        let Scene { physics, terms, boundary, effects, epsilon, .. } = scene;
-        let asm = Assembler::new(mesh, disc, terms, boundary).map_err(Error::Run)?;
+        let adaptive = case.mesh.adapt.as_ref().map(|a| adapt::Adaptive::new(a, tree, &mesh, world));
+        let (asm, (physics, effects, epsilon)) = assembler(mesh, case)?;
         Ok(Eulerian {
             asm,
             physics,
@@ -64,8 +66,145 @@ impl Eulerian {
             effects,
             epsilon,
             points: case.points.iter().map(|p| p.at).collect(),
+            adaptive,
         })
     }
+
+    fn adapt_with(
+        &mut self,
+        ad: &mut adapt::Adaptive,
+        t: f64,
+        step: i32,
+        why: &'static str,
+        u: &Vector,
+    ) -> Result<(Vector, Adaptation), Error> {
+        let world = SimpleCommunicator::world();
+        let t0 = std::time::Instant::now();
+        let nc = self.asm.disc.per_node();
+        let cells_before = self.asm.mesh.global_cells();
+        // the old state with its boundary values, at the owned vertices that carry dofs
+        let (keys, values, mass_before) = {
+            let dm = self.asm.dm().share()?;
+            let local = dm.get_local_vector()?;
+            self.asm.to_local(u.vec_ref(), local.as_ref(), t, false)?;
+            let lr = local.as_ref();
+            let a = lr.read()?;
+            let mass = self.conserved(t, &a);
+            let mesh = &self.asm.mesh;
+            let ghosts = mesh.dm.ghost_points()?;
+            let (mut keys, mut values) = (Vec::new(), Vec::new());
+            for v in 0..mesh.coords.len() {
+                let owned = ghosts.binary_search(&(mesh.v_start + v as i32)).is_err();
+                if owned && !mesh.hanging[v] {
+                    keys.extend(mesh.vertex_lattice(v));
+                    let o = self.asm.disc.vertex_offset[v];
+                    values.extend_from_slice(&a[o..o + nc]);
+                }
+            }
+            (keys, values, mass)
+        };
+        let all_keys = crate::comm::gather_to_root(&world, &keys);
+        let all_values = crate::comm::gather_to_root(&world, &values);
+        let rebuilt = (world.rank() == 0).then(|| adapt::rebuild(ad, &all_keys, &all_values, nc, comp::PHI));
+        drop((all_keys, all_values));
+        let rebuilt = adapt::shared(&world, rebuilt).map_err(|e| Error::Run(format!("adaptation at t = {t:.6e}: {e}")))?;
+        let mark_s = crate::comm::max(&world, t0.elapsed().as_secs_f64());
+        let (tree, new_values) = match rebuilt {
+            Some(r) => (Some(r.tree), r.values),
+            None => (None, Vec::new()),
+        };
+        let (mesh, tree) = Mesh::from_forest(
+            tree,
+            self.case.domain.lower,
+            self.case.domain.upper,
+            ad.params.levels as u32,
+            std::time::Instant::now(),
+        )?;
+        let info = mesh.adapt.clone().expect("an adapted mesh");
+        let t1 = std::time::Instant::now();
+        // every rank's vertices' values from rank 0's transfer
+        let keys: Vec<u32> = (0..mesh.coords.len()).flat_map(|v| mesh.vertex_lattice(v)).collect();
+        let new_tree = tree.as_ref();
+        let mine = crate::comm::ask_root(&world, &keys, 2, nc, |all| {
+            let topo = &new_tree.expect("rank 0 has the new tree").topo;
+            let mut out = Vec::with_capacity(all.len() / 2 * nc);
+            for p in all.chunks_exact(2) {
+                // every vertex of the new mesh is a vertex of the new topology
+                let k = topo.vertex_at([p[0], p[1]]).unwrap_or(usize::MAX);
+                if k == usize::MAX {
+                    out.extend(std::iter::repeat(f64::NAN).take(nc));
+                } else {
+                    out.extend_from_slice(&new_values[k * nc..(k + 1) * nc]);
+                }
+            }
+            out
+        });
+        if !crate::comm::all(&world, mine.iter().all(|x| x.is_finite())) {
+            return Err(Error::Run(format!(
+                "adaptation at t = {t:.6e}: a vertex of the new mesh is not in its forest"
+            )));
+        }
+        ad.tree = tree;
+        ad.near_edge = ad.edge_flags(&world, &mesh);
+        let (asm, _) = assembler(mesh, &self.case)?;
+        self.asm = asm;
+        let dm = self.asm.dm().share()?;
+        let state = dm.create_global_vector()?;
+        state.set_name("solution")?;
+        let local = dm.get_local_vector()?;
+        {
+            let mut l = local.as_ref();
+            let mut a = l.write()?;
+            for v in 0..self.asm.mesh.coords.len() {
+                let o = self.asm.disc.vertex_offset[v];
+                a[o..o + nc].copy_from_slice(&mine[v * nc..(v + 1) * nc]);
+            }
+        }
+        dm.local_to_global_insert(local.as_ref(), state.vec_ref())?;
+        let mass_after = {
+            self.asm.to_local(state.vec_ref(), local.as_ref(), t, false)?;
+            let lr = local.as_ref();
+            let a = lr.read()?;
+            self.conserved(t, &a)
+        };
+        let transfer_s = crate::comm::max(&world, t1.elapsed().as_secs_f64());
+        let record = Adaptation {
+            t,
+            step,
+            reason: why,
+            cells_before,
+            cells: info.cells,
+            dofs: state.global_size()?,
+            hanging_vertices: info.hanging_vertices,
+            max_over_avg_cells: info.max_over_avg_cells,
+            mass_before,
+            mass_after,
+            mark_s,
+            build_s: info.build_s,
+            distribute_s: info.distribute_s,
+            transfer_s,
+            total_s: crate::comm::max(&world, t0.elapsed().as_secs_f64()),
+        };
+        Ok((state, record))
+    }
+
+    /// The solid mass (transport: the phase volume) of the local state `a` (collective).
+    fn conserved(&mut self, t: f64, a: &[f64]) -> f64 {
+        let world = SimpleCommunicator::world();
+        let row = self.diagnostics(t, a).reduce(&world);
+        row.get("mass").or_else(|| row.get("phase_volume")).unwrap_or(0.0)
+    }
+}
+
+/// The physics, effects and ε of the scene.
+type SceneInfo = (Physics, Vec<String>, Option<(f64, &'static str)>);
+
+/// The scene's terms assembled on `mesh` (at set-up and after each adaptation).
+fn assembler(mesh: Mesh, case: &Case) -> Result<(Assembler, SceneInfo), Error> {
+    let Scene { physics, layout, terms, boundary, effects, epsilon } = Scene::from_case(case);
+    let disc = Discretization::new(&mesh, layout)?;
+    let asm = Assembler::new(mesh, disc, terms, boundary).map_err(Error::Run)?;
+    Ok((asm, (physics, effects, epsilon)))
 }
 
 /// The Eulerian method's diagnostics columns for `case` (formulation §8).
@@ -296,7 +435,7 @@ impl Method for Eulerian {
         Fields { vertex, cell }
     }
 
-    fn write_fields(&self, w: &mut FieldWriter, step: usize, t: f64, a: &[f64]) -> petsc::Result<()> {
+    fn write_fields(&self, w: &mut FieldWriter, t: f64, a: &[f64]) -> petsc::Result<()> {
         let (asm, o_phi, o_v, o_xi, o_u, o_h) = (
             &self.asm,
             w.vertex_offset(0),
@@ -318,7 +457,6 @@ impl Method for Eulerian {
             .map(|a| (&a.cell_level, w.cell_offset(if solid.is_some() { 2 } else { 0 })));
         let hv = solid.map(|s| s.heaviside).unwrap_or_default();
         w.write(
-            step,
             t,
             |v, out| {
                 let o = asm.disc.vertex_offset[v];
@@ -346,6 +484,41 @@ impl Method for Eulerian {
                     if s.stress_weight(phi).0 > 0.0 { s.material.von_mises(&gx).unwrap_or(0.0) } else { 0.0 };
             },
         )
+    }
+
+    fn next_adaptation(&self, t: f64) -> Option<f64> {
+        self.adaptive.as_ref()?.next_time(t)
+    }
+
+    fn follows(&self) -> bool {
+        self.adaptive.as_ref().is_some_and(|a| a.follow)
+    }
+
+    /// The interface inside a local cell within half the buffer of its band's edge.
+    fn needs_adaptation(&self, a: &[f64]) -> bool {
+        let Some(ad) = self.adaptive.as_ref().filter(|ad| ad.follow) else { return false };
+        let mut phi = [0.0; 4];
+        (0..self.asm.mesh.local_cells()).filter(|&c| ad.near_edge[c]).any(|c| {
+            for (p, &v) in phi.iter_mut().zip(self.asm.mesh.cell(c)) {
+                *p = a[self.asm.disc.vertex_offset[v] + comp::PHI];
+            }
+            adapt::holds_interface(&phi, ad.params.eps_a)
+        })
+    }
+
+    /// Marks, builds and distributes the new mesh and transfers φ, v, ξ (and ρ) onto it
+    /// (formulation §10).
+    fn adapt(
+        &mut self,
+        t: f64,
+        step: i32,
+        why: &'static str,
+        u: &Vector,
+    ) -> Result<Option<(Vector, Adaptation)>, Error> {
+        let Some(mut ad) = self.adaptive.take() else { return Ok(None) };
+        let out = self.adapt_with(&mut ad, t, step, why, u);
+        self.adaptive = Some(ad);
+        out.map(Some)
     }
 
     /// A manufactured solution's error norms of every field at the final time (crate::mms).

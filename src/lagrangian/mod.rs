@@ -293,11 +293,10 @@ impl Method for Lagrangian {
         }
     }
 
-    fn write_fields(&self, w: &mut FieldWriter, step: usize, t: f64, a: &[f64]) -> petsc::Result<()> {
+    fn write_fields(&self, w: &mut FieldWriter, t: f64, a: &[f64]) -> petsc::Result<()> {
         let asm = &self.asm;
         let (o_u, o_v, o_j) = (w.vertex_offset(0), w.vertex_offset(1), w.cell_offset(0));
         w.write(
-            step,
             t,
             |v, out| {
                 let o = asm.disc.vertex_offset[v];

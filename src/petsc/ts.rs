@@ -44,6 +44,11 @@ pub trait Implicit {
     ) -> std::result::Result<(), CallbackError>;
     /// The step from `t` was cut below `dt_min` after failed attempts: the solve stops here.
     fn below_dt_min(&mut self, _t: f64, _dt: f64, _dt_min: f64) {}
+    /// After each accepted step, before its monitor: `true` ends the solve after this step
+    /// (`CONVERGED_USER`), e.g. to change the mesh.
+    fn post_step(&mut self, _t: f64, _u: VecRef<'_>) -> std::result::Result<bool, CallbackError> {
+        Ok(false)
+    }
     /// After each accepted step (and once at the start with `step = 0`).
     fn monitor(
         &mut self,
@@ -183,6 +188,39 @@ unsafe extern "C" fn monitor_tramp<P: Implicit>(
     unsafe { guard::<P>(ctx, ts, false, |p| p.monitor(TsRef::new(ts), step, t, VecRef::new(u))) }
 }
 
+unsafe extern "C" fn post_step_tramp<P: Implicit>(ts: ffi::TS) -> ffi::PetscErrorCode {
+    let mut ctx: *mut std::ffi::c_void = ptr::null_mut();
+    let (mut t, mut u) = (0.0, ptr::null_mut());
+    // SAFETY: ts is the live TS calling back; its application context is the Stepper's boxed
+    // RefCell<P> (set with the other callbacks); the solution is borrowed from the TS.
+    unsafe {
+        let ierr = ffi::TSGetApplicationContext(ts, &mut ctx as *mut *mut std::ffi::c_void as *mut _);
+        if ierr != 0 || ctx.is_null() {
+            return raise(ffi::PETSC_ERR_LIB as i32, "TSGetApplicationContext failed in post-step");
+        }
+        if ffi::TSGetTime(ts, &mut t) != 0 || ffi::TSGetSolution(ts, &mut u) != 0 {
+            return raise(ffi::PETSC_ERR_LIB as i32, "TSGetTime/TSGetSolution failed in post-step");
+        }
+        let mut stop = false;
+        let ierr = guard::<P>(ctx, ts, false, |p| {
+            stop = p.post_step(t, VecRef::new(u))?;
+            Ok(())
+        });
+        if ierr != 0 || !stop {
+            return ierr;
+        }
+        let mut reason = 0;
+        if ffi::TSGetConvergedReason(ts, &mut reason) != 0 {
+            return raise(ffi::PETSC_ERR_LIB as i32, "TSGetConvergedReason failed in post-step");
+        }
+        // a step that ended the solve for its own reason (t_end, a failure) keeps it
+        if reason == ffi::TS_CONVERGED_ITERATING {
+            return ffi::TSSetConvergedReason(ts, ffi::TS_CONVERGED_USER);
+        }
+        0
+    }
+}
+
 /// Time-stepping settings applied before `TSSetFromOptions` (so the command line wins).
 #[derive(Debug, Clone)]
 pub struct StepSettings {
@@ -231,6 +269,8 @@ impl<P: Implicit> Stepper<P> {
             check(ffi::TSSetIFunction(t, ptr::null_mut(), Some(ifunction_tramp::<P>), cp))?;
             check(ffi::TSSetIJacobian(t, jac.as_raw(), jac.as_raw(), Some(ijacobian_tramp::<P>), cp))?;
             check(ffi::TSMonitorSet(t, Some(monitor_tramp::<P>), cp, None))?;
+            check(ffi::TSSetApplicationContext(t, cp))?;
+            check(ffi::TSSetPostStep(t, Some(post_step_tramp::<P>)))?;
             check(ffi::TSSetTime(t, 0.0))?;
             check(ffi::TSSetTimeStep(t, s.dt))?;
             check(ffi::TSSetMaxTime(t, s.t_end))?;
@@ -348,13 +388,23 @@ impl<P: Implicit> Stepper<P> {
     }
 
     /// Continue from time `t` at step number `step` (the last accepted step of the previous
-    /// stepper); BDF starts again with one first-order step.
-    pub fn restart_at(&mut self, t: f64, step: i32) -> Result<()> {
+    /// stepper) with the step `dt` the previous stepper would have taken next; BDF starts again
+    /// with one first-order step.
+    pub fn restart_at(&mut self, t: f64, step: i32, dt: f64) -> Result<()> {
         // SAFETY: a live TS owned by self; plain setters.
         unsafe {
             check(ffi::TSSetTime(self.ts.as_raw(), t))?;
-            check(ffi::TSSetStepNumber(self.ts.as_raw(), step))
+            check(ffi::TSSetStepNumber(self.ts.as_raw(), step))?;
+            check(ffi::TSSetTimeStep(self.ts.as_raw(), dt))
         }
+    }
+
+    /// The step the TS would take next.
+    pub fn time_step(&self) -> Result<f64> {
+        let mut dt = 0.0;
+        // SAFETY: a live TS owned by self; PETSc writes one number.
+        unsafe { check(ffi::TSGetTimeStep(self.ts.as_raw(), &mut dt))? };
+        Ok(dt)
     }
 
     /// Destroys the TS (so that PETSc calls back no more) and returns the problem.
