@@ -219,6 +219,9 @@ pub fn columns(case: &Case) -> Vec<String> {
     } else {
         c.extend(["phase_volume", "xi_error_max", "nonfinite"]);
     }
+    if case.mesh.adapt.as_ref().is_some_and(|a| a.interface) {
+        c.push("coarse_interface_cells");
+    }
     c.into_iter().map(String::from).collect()
 }
 
@@ -397,6 +400,20 @@ impl Method for Eulerian {
             }
         }
         p.add("nonfinite", if finite { 0.0 } else { 1.0 }, Reduce::Max);
+        if let (Some(ad), Some(info)) = (self.adaptive.as_ref().filter(|a| a.params.interface), &self.asm.mesh.adapt) {
+            // cells holding the interface below the finest level: 0 while the mesh keeps up
+            let mut phi = [0.0; 4];
+            let coarse = (0..self.asm.mesh.local_cells())
+                .filter(|&c| (info.cell_level[c] as u32) < info.levels)
+                .filter(|&c| {
+                    for (p, &v) in phi.iter_mut().zip(self.asm.mesh.cell(c)) {
+                        *p = a[self.asm.disc.vertex_offset[v] + comp::PHI];
+                    }
+                    adapt::holds_interface(&phi, ad.params.eps_a)
+                })
+                .count();
+            p.add("coarse_interface_cells", coarse as f64, Reduce::Sum);
+        }
         p
     }
 
