@@ -3,6 +3,7 @@
 
     cargo test --release --test convergence      # runs keep their outputs in target/tmp/rmt-tests/
     python3 scripts/mms_reference.py             # measured orders and finest errors -> reference
+    python3 scripts/mms_reference.py space_tree  # only the named studies (the others are kept)
 
 Each study's order is log2(e_k / e_{k+1}) of its two finest runs (each halves h or dt), and its
 error is the finest run's. Review the diff before committing: the references must stay within
@@ -11,6 +12,7 @@ the tolerance of the theoretical orders (the test checks that as well).
 import json
 import math
 import os
+import sys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 RUNS = os.path.join(ROOT, "target", "tmp", "rmt-tests")
@@ -19,10 +21,16 @@ STUDIES = {
     "space_pointwise": ("mms-space-pointwise", ["phi", "v", "xi"]),
     "space_field": ("mms-space-field", ["phi", "v", "xi", "rho"]),
     "time_bdf2": ("mms-time-bdf2", ["phi", "v", "xi"]),
+    "space_tree": ("mms-space-tree", ["phi", "v", "xi"]),
 }
 
 
 def main():
+    only = sys.argv[1:]
+    unknown = [s for s in only if s not in STUDIES]
+    if unknown:
+        sys.exit("unknown studies %s; known: %s" % (unknown, list(STUDIES)))
+    old = json.load(open(OUT)) if only and os.path.exists(OUT) else {}
     ref = {
         "note": "Observed orders (finest pair) and finest errors of tests/convergence.rs, measured "
                 "with scripts/mms_reference.py from its outputs; tolerance: allowed |order - reference|; "
@@ -31,6 +39,10 @@ def main():
         "error_rtol": 0.05,
     }
     for study, (name, fields) in STUDIES.items():
+        if only and study not in only:
+            if study in old:
+                ref[study] = old[study]
+            continue
         ms = [json.load(open(os.path.join(RUNS, "%s-%d" % (name, i), "out", "summary.json")))["mms"] for i in range(3)]
         ref[study] = {}
         for f in fields:

@@ -16,8 +16,8 @@ fn reference() -> Value {
     read_json(&repo().join("tests").join("reference").join("convergence.json"))
 }
 
-/// The `mms` object of each run's summary.json.
-fn errors(name: &str, ranks: u32, case: &str, runs: &[Vec<String>]) -> Vec<Value> {
+/// Each run's summary.json (runs `{name}-{i}`, each asserted to succeed and complete).
+fn summaries(name: &str, ranks: u32, case: &str, runs: &[Vec<String>]) -> Vec<Value> {
     runs.iter()
         .enumerate()
         .map(|(i, extra)| {
@@ -26,9 +26,14 @@ fn errors(name: &str, ranks: u32, case: &str, runs: &[Vec<String>]) -> Vec<Value
             run.assert_success();
             let s = run.summary();
             assert_eq!(s["complete"], true, "{name}-{i}: {}", run.proc.dump());
-            s["mms"].clone()
+            s
         })
         .collect()
+}
+
+/// The `mms` object of each run's summary.json.
+fn errors(name: &str, ranks: u32, case: &str, runs: &[Vec<String>]) -> Vec<Value> {
+    summaries(name, ranks, case, runs).into_iter().map(|s| s["mms"].clone()).collect()
 }
 
 /// Observed orders per field and norm: log₂(e_{k}/e_{k+1}) for each pair of consecutive runs
@@ -128,6 +133,57 @@ fn space_convergence_density_field() {
     reference_matches_theory("space_field", &fields, 2.0, 1.0);
     let fails = compare("space_field", &orders(&errs, &fields));
     assert!(fails.is_empty(), "space convergence (density field) off the reference:\n{}", fails.join("\n"));
+}
+
+/// Base grids of the fixed-tree ladder (tests/cases/mms_tree.yaml, dt ∝ h as in [`space_runs`]).
+const TREE_BASE: [u32; 3] = [8, 16, 32];
+
+/// Q1 on a fixed non-conforming quadtree (issue 12): the `bump` family of the space study on
+/// the base grids 8², 16², 32², each with the same two rectangles refined once (hanging vertices
+/// on x- and y-edges, constrained to the mean of their parent edge's ends), and the mesh never
+/// re-adapted. Order 2 in L2 and 1 in H1 for φ, v and ξ, as on the uniform ladder; the 16²
+/// rung on 2 ranks gives the same errors. MUMPS: PETSc's own LU orders the adapted graph badly
+/// (README), and it is the solver of the 2-rank run as well.
+#[test]
+fn space_convergence_fixed_tree() {
+    let mumps = ["-pc_factor_mat_solver_type", "mumps"];
+    let runs = space_runs(&mumps);
+    assert_eq!(runs.len(), TREE_BASE.len());
+    let sums = summaries("mms-space-tree", 1, "mms_tree.yaml", &runs);
+    for ((s, run), n) in sums.iter().zip(&runs).zip(TREE_BASE) {
+        assert!(run.contains(&format!("mesh.cells=[{n},{n}]")), "{run:?} is not the {n}² rung");
+        // the same refinement on every rung: 18 of each 64 base cells (8² units) are split in
+        // four, and 21 hanging vertices per 8 base cells of edge (12 around the inner
+        // rectangle, 9 around the one on the top wall); the mesh is that of t = 0 at the end
+        let k = (n / 8) as u64;
+        let a = &s["adapt"];
+        let hanging =
+            a["hanging_vertices"].as_u64().unwrap_or_else(|| panic!("no adapt.hanging_vertices in {a}"));
+        assert!(hanging > 0, "{n}²: no hanging vertices: {a}");
+        assert_eq!(hanging, 21 * k, "{n}²: hanging vertices {a}");
+        assert_eq!(a["levels"], 1, "{n}²: {a}");
+        assert_eq!(a["cells"].as_u64(), Some(118 * k * k), "{n}²: cells {a}");
+        assert_eq!(s["cells"], a["cells"], "{n}²: the final mesh is not the mesh of t = 0");
+    }
+    let errs: Vec<Value> = sums.iter().map(|s| s["mms"].clone()).collect();
+    reference_matches_theory("space_tree", &FIELDS, 2.0, 1.0);
+    let fails = compare("space_tree", &orders(&errs, &FIELDS));
+    assert!(fails.is_empty(), "space convergence on a fixed tree off the reference:\n{}", fails.join("\n"));
+
+    // the 16² rung on 2 ranks: the same mesh (hanging vertices counted once each) and errors
+    // (the 32² rung on 2 ranks takes 10 to 25 s on a busy 2-core machine, the 16² one 1.5 s)
+    let two = summaries("mms-space-tree-ranks-2", 2, "mms_tree.yaml", &runs[1..2]).remove(0);
+    let one = &sums[1];
+    assert_eq!(two["ranks"], 2);
+    for key in ["cells", "hanging_vertices"] {
+        assert_eq!(two["adapt"][key], one["adapt"][key], "adapt.{key} on 2 ranks");
+    }
+    for f in FIELDS {
+        for n in ["l2", "h1", "exact_l2", "exact_h1"] {
+            let (a, b) = (one["mms"][f][n].as_f64().unwrap(), two["mms"][f][n].as_f64().unwrap());
+            assert!(close(a, b, 1e-9, 0.0), "{f} {n}: {a} on 1 rank, {b} on 2");
+        }
+    }
 }
 
 /// The `affine` family (Q1-exact in space) with fixed steps dt = 0.0125, 0.00625, 0.003125.
