@@ -220,7 +220,8 @@ impl Mesh {
         let a = self.adapt.as_ref().expect("an adapted mesh");
         let mut xe = [[0.0; 2]; 4];
         self.cell_coords(c, &mut xe);
-        let centre = [0.25 * xe.iter().map(|x| x[0]).sum::<f64>(), 0.25 * xe.iter().map(|x| x[1]).sum::<f64>()];
+        let centre =
+            [0.25 * xe.iter().map(|x| x[0]).sum::<f64>(), 0.25 * xe.iter().map(|x| x[1]).sum::<f64>()];
         crate::amr::lattice_point(a.base, self.lower, self.upper, a.levels as u8 + 1, centre)
     }
 

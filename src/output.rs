@@ -142,8 +142,11 @@ impl FieldWriter {
 
     /// Opens the current mesh's file and writes the mesh into it.
     fn open(&mut self) -> petsc::Result<()> {
-        let name =
-            if self.files.is_empty() { "fields.h5".to_string() } else { format!("fields_{}.h5", self.files.len()) };
+        let name = if self.files.is_empty() {
+            "fields.h5".to_string()
+        } else {
+            format!("fields_{}.h5", self.files.len())
+        };
         let viewer = Viewer::hdf5_create(self.vertex.dm.comm()?, &self.dir.join(&name))?;
         viewer.push_format(ffi::PETSC_VIEWER_HDF5_XDMF)?;
         self.vertex.dm.view_in(&viewer)?;
@@ -157,8 +160,11 @@ impl FieldWriter {
     pub fn remesh(&mut self, mesh: &Mesh) -> petsc::Result<()> {
         self.viewer = None;
         self.vertex = Part::create(mesh, self.vertex_fields.clone(), false)?;
-        self.cell =
-            if self.cell_fields.is_empty() { None } else { Some(Part::create(mesh, self.cell_fields.clone(), true)?) };
+        self.cell = if self.cell_fields.is_empty() {
+            None
+        } else {
+            Some(Part::create(mesh, self.cell_fields.clone(), true)?)
+        };
         self.cells = mesh.global_cells();
         Ok(())
     }
@@ -225,7 +231,8 @@ impl FieldWriter {
     <DataItem Name="vertices{m}" Format="HDF" NumberType="Float" Precision="8" Dimensions="{nv} 2">{h5}:/geometry/vertices</DataItem>"#
             );
         }
-        let _ = writeln!(x, r#"    <Grid Name="TimeSeries" GridType="Collection" CollectionType="Temporal">"#);
+        let _ =
+            writeln!(x, r#"    <Grid Name="TimeSeries" GridType="Collection" CollectionType="Temporal">"#);
         for (m, f) in self.files.iter().enumerate() {
             let (h5, nc, nt) = (&f.name, f.cells, f.times.len());
             for (k, t) in f.times.iter().enumerate() {

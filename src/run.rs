@@ -739,7 +739,9 @@ pub fn diagnostics_columns(case: &Case) -> Vec<String> {
     if case.mesh.adapt.is_some() && case.solver.method == case::Method::Eulerian {
         c.extend(["cells", "dofs", "adaptations"].iter().map(|s| s.to_string()));
         if mass {
-            c.extend(["adapt_mass_before", "adapt_mass_after", "adapt_mass_change"].iter().map(|s| s.to_string()));
+            c.extend(
+                ["adapt_mass_before", "adapt_mass_after", "adapt_mass_change"].iter().map(|s| s.to_string()),
+            );
         }
     }
     if mass {

@@ -410,4 +410,3 @@ pub(crate) mod tests {
         }
     }
 }
-

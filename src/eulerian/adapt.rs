@@ -34,7 +34,12 @@ pub(super) fn holds_interface(phi: &[f64], eps: f64) -> bool {
 }
 
 impl Adaptive {
-    pub fn new(a: &crate::case::Adapt, tree: Option<Tree>, mesh: &Mesh, world: &SimpleCommunicator) -> Adaptive {
+    pub fn new(
+        a: &crate::case::Adapt,
+        tree: Option<Tree>,
+        mesh: &Mesh,
+        world: &SimpleCommunicator,
+    ) -> Adaptive {
         let mut ad = Adaptive {
             params: a.mark_params(),
             max_cells: a.max_cells as usize,
@@ -131,15 +136,19 @@ pub(super) fn rebuild(
     }
     let phis: Vec<f64> = (0..nv).map(|k| old[k * nc + phi]).collect();
     let target = amr::mark(f, topo, &phis, &ad.params);
-    let forest = Forest::build(f.cells, f.lower, f.upper, f.levels, Balance::Edge, ad.max_cells, |l| target.level(l))
-        .map_err(|e| format!("mesh.adapt: {e}"))?;
+    let forest =
+        Forest::build(f.cells, f.lower, f.upper, f.levels, Balance::Edge, ad.max_cells, |l| target.level(l))
+            .map_err(|e| format!("mesh.adapt: {e}"))?;
     let new_topo = Topology::new(&forest);
     let values = amr::transfer(f, topo, &old, nc, &forest, &new_topo);
     Ok(Rebuilt { tree: Tree { forest, topo: new_topo }, values })
 }
 
 /// The error of rank 0's `rebuild` on every rank.
-pub(super) fn shared(world: &SimpleCommunicator, r: Option<Result<Rebuilt, String>>) -> Result<Option<Rebuilt>, String> {
+pub(super) fn shared(
+    world: &SimpleCommunicator,
+    r: Option<Result<Rebuilt, String>>,
+) -> Result<Option<Rebuilt>, String> {
     let (ok, err) = match r {
         Some(Ok(r)) => (Some(r), None),
         Some(Err(e)) => (None, Some(e)),

@@ -107,7 +107,8 @@ impl Eulerian {
         let all_values = crate::comm::gather_to_root(&world, &values);
         let rebuilt = (world.rank() == 0).then(|| adapt::rebuild(ad, &all_keys, &all_values, nc, comp::PHI));
         drop((all_keys, all_values));
-        let rebuilt = adapt::shared(&world, rebuilt).map_err(|e| Error::Run(format!("adaptation at t = {t:.6e}: {e}")))?;
+        let rebuilt = adapt::shared(&world, rebuilt)
+            .map_err(|e| Error::Run(format!("adaptation at t = {t:.6e}: {e}")))?;
         let mark_s = crate::comm::max(&world, t0.elapsed().as_secs_f64());
         let (tree, new_values) = match rebuilt {
             Some(r) => (Some(r.tree), r.values),
@@ -400,7 +401,9 @@ impl Method for Eulerian {
             }
         }
         p.add("nonfinite", if finite { 0.0 } else { 1.0 }, Reduce::Max);
-        if let (Some(ad), Some(info)) = (self.adaptive.as_ref().filter(|a| a.params.interface), &self.asm.mesh.adapt) {
+        if let (Some(ad), Some(info)) =
+            (self.adaptive.as_ref().filter(|a| a.params.interface), &self.asm.mesh.adapt)
+        {
             // cells holding the interface below the finest level: 0 while the mesh keeps up
             let mut phi = [0.0; 4];
             let coarse = (0..self.asm.mesh.local_cells())
