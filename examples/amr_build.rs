@@ -16,7 +16,8 @@ fn disc(w: f64) -> impl Fn([f64; 2]) -> f64 {
 fn main() {
     let (cells, levels, buffer) = (64u32, 5u8, 4u32);
     let h = 1.0 / (cells << levels) as f64;
-    let p = MarkParams { levels, eps_a: 0.05, buffer, interior_level: Some(2), interface: true, regions: vec![] };
+    let p =
+        MarkParams { levels, eps_a: 0.05, buffer, interior_level: Some(2), interface: true, regions: vec![] };
     let t = Instant::now();
     let f = adapt_to_function([cells; 2], [0.0; 2], [1.0; 2], &p, Balance::Edge, usize::MAX, disc(2.0 * h))
         .expect("initial adaptation");
