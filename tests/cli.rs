@@ -387,3 +387,65 @@ fn bad_contact_names_key_and_value() {
         assert!(listing(&dir).is_empty(), "{:?}", listing(&dir));
     }
 }
+
+/// Set in the child of [`time_limit_fails_with_its_own_message`] only.
+const TIME_LIMIT_CHILD: &str = "RMT_TEST_TIME_LIMIT_CHILD";
+
+/// Not a check by itself: with [`TIME_LIMIT_CHILD`] set (by
+/// [`time_limit_fails_with_its_own_message`], in a child process of this test binary) it runs
+/// `sleep 5` through the harness's [`run_limited`], which reads `RMT_TEST_TIMEOUT_S`; otherwise
+/// it does nothing.
+#[test]
+fn time_limit_child() {
+    if std::env::var_os(TIME_LIMIT_CHILD).is_none() {
+        return;
+    }
+    let p = run_limited(&["sleep", "5"], &scratch("time-limit-child"));
+    // not reached when the limit works: run_limited panics first
+    println!("sleep 5 returned to its caller: {}", p.dump());
+}
+
+/// A run that reaches the harness's time limit fails with a message that says so (names the
+/// limit, `RMT_TEST_TIMEOUT_S` and the command) before a caller could inspect its results; a
+/// bad value of the variable fails naming it. Runs this test binary again as the child, with the
+/// variable set.
+#[test]
+fn time_limit_fails_with_its_own_message() {
+    let child = |limit: &str| {
+        let t0 = std::time::Instant::now();
+        let o = std::process::Command::new(std::env::current_exe().unwrap())
+            .args(["--exact", "time_limit_child", "--nocapture", "--test-threads=1"])
+            .env(TIME_LIMIT_CHILD, "1")
+            .env(TIMEOUT_VAR, limit)
+            .output()
+            .expect("run this test binary again");
+        let text = format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+        (o.status.code(), text, t0.elapsed().as_secs_f64())
+    };
+
+    let (code, text, wall) = child("1");
+    assert_eq!(code, Some(101), "the child test must fail:\n{text}");
+    assert!(text.contains("TIME LIMIT: `sleep 5` did not finish within 1 s"), "{text}");
+    assert!(text.contains("not a wrong result"), "{text}");
+    assert!(text.contains("RMT_TEST_TIMEOUT_S=<seconds> (now 1; default 1800)"), "{text}");
+    assert!(!text.contains("returned to its caller"), "the caller saw the timed-out run:\n{text}");
+    assert!(wall < 4.5, "stopped after 1 s, not after sleep 5 ended: {wall:.1} s\n{text}");
+
+    for bad in ["0", "ten", "-5", "1.5", ""] {
+        let (code, text, _) = child(bad);
+        assert_eq!(code, Some(101), "{TIMEOUT_VAR}=`{bad}` must fail:\n{text}");
+        assert!(
+            text.contains(&format!("RMT_TEST_TIMEOUT_S=`{bad}` is not allowed: it must be a whole number")),
+            "{text}"
+        );
+    }
+
+    assert_eq!(parse_timeout(None), Ok(DEFAULT_TIMEOUT_S));
+    assert_eq!(parse_timeout(Some("3600")), Ok(3600));
+    // `timeout` itself dies by SIGKILL when the command ignored SIGTERM for --kill-after seconds
+    let killed =
+        Proc { code: None, signal: Some(9), stdout: String::new(), stderr: String::new(), wall_s: 11.0 };
+    assert!(timed_out(&killed, 1));
+    let quick = Proc { wall_s: 0.5, ..killed };
+    assert!(!timed_out(&quick, 1), "killed before the limit: not the limit");
+}

@@ -1,20 +1,33 @@
 //! Shared helpers of the integration tests: spawn the real `rmt-petsc` binary (directly, or
 //! under `timeout … mpirun -n N`), and read what a run wrote (diagnostics.csv, summary.json).
+//! Every child runs under `timeout` with the limit `RMT_TEST_TIMEOUT_S` ([`timeout_s`]).
 //!
 //! The test process never initialises MPI or PETSc itself: every solver run is a child process.
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
-use std::sync::Mutex;
+use std::sync::{Mutex, OnceLock};
 use std::time::Instant;
 
 /// The binary under test (built by cargo for the integration tests).
 pub const BIN: &str = env!("CARGO_BIN_EXE_rmt-petsc");
 
-/// Seconds after which `timeout` stops an `mpirun` (a hung MPI job must fail the test, not the
-/// suite). Each test run takes a few seconds; 300 s is generous even for a debug build.
-pub const MPI_TIMEOUT_S: u32 = 300;
+/// The environment variable that sets the time limit of every child run (seconds, a whole
+/// number ≥ 1), e.g. `RMT_TEST_TIMEOUT_S=3600 cargo test --release`. README "Tests" names it.
+pub const TIMEOUT_VAR: &str = "RMT_TEST_TIMEOUT_S";
+
+/// The time limit of a child run when [`TIMEOUT_VAR`] is not set. The longest single run of the
+/// suite (tests/hard.rs's ball) took 177 s on 2 cores with other work on them, and at load
+/// average 5–10 several runs passed 300 s; 1800 s leaves room for a machine several times
+/// slower than that, and a hung MPI job still fails its test instead of hanging the suite.
+pub const DEFAULT_TIMEOUT_S: u64 = 1800;
+
+/// Seconds `timeout` waits after its SIGTERM before it sends SIGKILL.
+const KILL_AFTER_S: u64 = 10;
+
+/// The exit code of coreutils `timeout` when the command reached the limit.
+const TIMED_OUT: i32 = 124;
 
 /// At most one MPI job at a time per test binary: the machine may have only 2 cores, and two
 /// 2-rank jobs at once would oversubscribe it and make the runs slow and noisy.
@@ -53,6 +66,9 @@ fn child_env(cmd: &mut Command) -> &mut Command {
 #[derive(Debug)]
 pub struct Proc {
     pub code: Option<i32>,
+    /// The signal that ended the process (`timeout` itself dies by SIGKILL when it had to send
+    /// SIGKILL after [`KILL_AFTER_S`]), `None` if it exited.
+    pub signal: Option<i32>,
     pub stdout: String,
     pub stderr: String,
     pub wall_s: f64,
@@ -60,8 +76,10 @@ pub struct Proc {
 
 impl Proc {
     fn from(o: Output, wall_s: f64) -> Proc {
+        use std::os::unix::process::ExitStatusExt;
         Proc {
             code: o.status.code(),
+            signal: o.status.signal(),
             stdout: String::from_utf8_lossy(&o.stdout).into_owned(),
             stderr: String::from_utf8_lossy(&o.stderr).into_owned(),
             wall_s,
@@ -70,9 +88,13 @@ impl Proc {
 
     /// Everything the process printed, for assertion messages.
     pub fn dump(&self) -> String {
+        let ended = match (self.code, self.signal) {
+            (None, Some(sig)) => format!("killed by signal {sig}"),
+            (code, _) => format!("exit code {code:?}"),
+        };
         format!(
-            "exit code {:?} after {:.1} s\n--- stdout ---\n{}\n--- stderr ---\n{}",
-            self.code, self.wall_s, self.stdout, self.stderr
+            "{ended} after {:.1} s\n--- stdout ---\n{}\n--- stderr ---\n{}",
+            self.wall_s, self.stdout, self.stderr
         )
     }
 
@@ -82,44 +104,90 @@ impl Proc {
     }
 }
 
-/// Runs the binary directly (no mpirun; MPI then starts as a singleton), in `cwd`.
-pub fn run_direct(args: &[&str], cwd: &Path) -> Proc {
+/// The time limit of a child run, in seconds: [`TIMEOUT_VAR`] if set, else [`DEFAULT_TIMEOUT_S`].
+/// Panics, naming the variable, when the value is not a whole number of seconds ≥ 1.
+pub fn timeout_s() -> u64 {
+    static LIMIT: OnceLock<u64> = OnceLock::new();
+    *LIMIT.get_or_init(|| {
+        let value = std::env::var_os(TIMEOUT_VAR).map(|v| v.to_string_lossy().into_owned());
+        parse_timeout(value.as_deref()).unwrap_or_else(|e| panic!("{e}"))
+    })
+}
+
+/// Parses the value of [`TIMEOUT_VAR`] (`None`: not set).
+pub fn parse_timeout(value: Option<&str>) -> Result<u64, String> {
+    let Some(v) = value else { return Ok(DEFAULT_TIMEOUT_S) };
+    match v.trim().parse::<u64>() {
+        Ok(s) if s >= 1 => Ok(s),
+        _ => Err(format!(
+            "{TIMEOUT_VAR}=`{v}` is not allowed: it must be a whole number of seconds >= 1 (the time \
+             limit of each run the tests spawn; unset, it is {DEFAULT_TIMEOUT_S})"
+        )),
+    }
+}
+
+/// Whether `p`, a process run under `timeout LIMIT`, was stopped by that limit: `timeout`
+/// exits with 124, or dies by SIGKILL itself when the command ignored SIGTERM.
+pub fn timed_out(p: &Proc, limit_s: u64) -> bool {
+    p.code == Some(TIMED_OUT) || (p.code.is_none() && p.signal == Some(9) && p.wall_s >= limit_s as f64)
+}
+
+/// The failure message of a run that reached the time limit.
+pub fn timeout_message(limit_s: u64, argv: &[&str], p: &Proc) -> String {
+    format!(
+        "TIME LIMIT: `{}` did not finish within {limit_s} s and was stopped; this is the time limit \
+         of the test harness, not a wrong result. On a slow or busy machine raise it with \
+         {TIMEOUT_VAR}=<seconds> (now {limit_s}; default {DEFAULT_TIMEOUT_S}).\n{}",
+        argv.join(" "),
+        p.dump()
+    )
+}
+
+/// Runs `argv` (a program and its arguments) in `cwd` under `timeout` with the time limit
+/// [`timeout_s`] and the environment of [`child_env`]. Every child process of the tests goes
+/// through here (or [`run_with_limit`]), so a run that reaches the limit fails its test with
+/// [`timeout_message`] before the caller looks at any result.
+pub fn run_limited(argv: &[&str], cwd: &Path) -> Proc {
+    run_with_limit(timeout_s(), argv, cwd)
+}
+
+/// [`run_limited`] with the time limit `limit_s` given.
+pub fn run_with_limit(limit_s: u64, argv: &[&str], cwd: &Path) -> Proc {
+    let (program, args) = argv.split_first().expect("a program to run");
     let t0 = Instant::now();
     let mut cmd = Command::new("timeout");
-    cmd.arg("--kill-after=10").arg("120").arg(BIN).args(args).current_dir(cwd);
-    let o = child_env(&mut cmd).output().expect("spawn `timeout` (coreutils) to run rmt-petsc");
+    cmd.arg(format!("--kill-after={KILL_AFTER_S}"))
+        .arg(limit_s.to_string())
+        .arg(program)
+        .args(args)
+        .current_dir(cwd);
+    let o = child_env(&mut cmd)
+        .output()
+        .unwrap_or_else(|e| panic!("spawn `timeout {program} ...` (needs coreutils' timeout on PATH): {e}"));
     let p = Proc::from(o, t0.elapsed().as_secs_f64());
-    assert_ne!(p.code, Some(124), "rmt-petsc timed out:\n{}", p.dump());
+    if timed_out(&p, limit_s) {
+        panic!("{}", timeout_message(limit_s, argv, &p));
+    }
+    if matches!(p.code, Some(126 | 127)) && p.stderr.starts_with("timeout: failed to run command") {
+        panic!("`timeout` could not start `{program}` (is it on PATH?):\n{}", p.dump());
+    }
     p
+}
+
+/// Runs the binary directly (no mpirun; MPI then starts as a singleton), in `cwd`.
+pub fn run_direct(args: &[&str], cwd: &Path) -> Proc {
+    let mut argv = vec![BIN];
+    argv.extend_from_slice(args);
+    run_limited(&argv, cwd)
 }
 
 /// Runs `mpirun -n ranks rmt-petsc args...` under `timeout`, one MPI job at a time.
 pub fn run_mpi(ranks: u32, args: &[&str], cwd: &Path) -> Proc {
     let _guard = MPI_LOCK.lock().unwrap_or_else(|e| e.into_inner());
-    let t0 = Instant::now();
-    let mut cmd = Command::new("timeout");
-    cmd.arg("--kill-after=10")
-        .arg(MPI_TIMEOUT_S.to_string())
-        .arg("mpirun")
-        .arg("-n")
-        .arg(ranks.to_string())
-        .arg("--oversubscribe")
-        .arg("--bind-to")
-        .arg("none")
-        .arg(BIN)
-        .args(args)
-        .current_dir(cwd);
-    let o = child_env(&mut cmd)
-        .output()
-        .expect("spawn `timeout mpirun` (needs coreutils and OpenMPI's mpirun on PATH)");
-    let p = Proc::from(o, t0.elapsed().as_secs_f64());
-    assert_ne!(
-        p.code,
-        Some(124),
-        "mpirun -n {ranks} rmt-petsc {args:?} did not finish within {MPI_TIMEOUT_S} s:\n{}",
-        p.dump()
-    );
-    p
+    let n = ranks.to_string();
+    let mut argv = vec!["mpirun", "-n", &n, "--oversubscribe", "--bind-to", "none", BIN];
+    argv.extend_from_slice(args);
+    run_limited(&argv, cwd)
 }
 
 /// A finished solver run: its output directory and what the process printed.
