@@ -71,6 +71,9 @@ pub struct EndOfRun {
     pub last_good_state: Option<LastGoodState>,
     /// `null` when fields are not written.
     pub output_times: Option<Vec<f64>>,
+    /// The HDF5 files of the fields, one per mesh that has frames (`fields.h5`, then
+    /// `fields_1.h5`, … on an adaptive mesh); `null` when fields are not written.
+    pub field_files: Option<Vec<String>>,
     pub initial: Option<serde_json::Value>,
     #[serde(rename = "final")]
     pub last: Option<serde_json::Value>,
@@ -370,6 +373,7 @@ fn drive(
             diagnostics_step: d.last.as_ref().and_then(|r| r.get("step")),
         }),
         output_times: d.writer.as_ref().map(|w| w.times().to_vec()),
+        field_files: d.writer.as_ref().map(FieldWriter::files),
         initial: d.first.as_ref().map(Row::to_json),
         last: d.last.as_ref().map(Row::to_json),
         timings: Timings { setup_s, solve_s, output_s: d.output_s, total_s: t0.elapsed().as_secs_f64() },

@@ -1,7 +1,9 @@
-//! The mesh adapted once at t = 0 (`mesh.adapt`, hanging vertices through the plex tree),
-//! through the real binary on 1 and 2 ranks: exact reproduction of a linear field through the
-//! hanging-vertex constraints, the assembled Jacobian against finite differences, 1 vs 2 ranks,
-//! and refused settings. Runs take 1–3 s each in a release build.
+//! The adaptive mesh (`mesh.adapt`, hanging vertices through the plex tree), through the real
+//! binary on 1 and 2 ranks: exact reproduction of a linear field through the hanging-vertex
+//! constraints and through every transfer, the mesh following a translated and a rotated disc
+//! (the interface never in a coarse cell), BDF2's order across adaptations at fixed times, the
+//! output (a file per mesh), the assembled Jacobian against finite differences, 1 vs 2 ranks,
+//! and refused settings. Runs take 1–10 s each in a release build.
 mod common;
 
 use common::*;
@@ -85,34 +87,202 @@ fn adapted_band_at_the_inflow_wall_stays_exact() {
     }
 }
 
-/// fields.h5 holds every vertex of the leaves, hanging ones included, with the constrained
-/// values C u: ξ = x − c t at every vertex and output time; and the refinement level as a cell
-/// field (0 to 2), named in fields.xmf.
+/// Every field file (one per mesh: the run adapts twice) holds every vertex of its mesh's leaves,
+/// hanging ones included, with the constrained values C u: ξ = x − c t at every vertex and output
+/// time; and the refinement level as a cell field (0 to 2). fields.xmf lists every frame on its
+/// own mesh's file.
 #[test]
 fn adapted_output_has_exact_hanging_values_and_the_level_field() {
     let run = adapt_translate(2);
-    let path = run.out.join("fields.h5");
-    let f = hdf5::File::open(&path).unwrap_or_else(|e| panic!("open {}: {e}", path.display()));
-    let x: Vec<f64> = f.dataset("geometry/vertices").unwrap().read_raw().unwrap();
-    let times: Vec<f64> = f.dataset("time").unwrap().read_raw().unwrap();
-    let xi: Vec<f64> = f.dataset("vertex_fields/fields_xi").unwrap().read_raw().unwrap();
-    let nv = x.len() / 2;
-    assert_eq!(xi.len(), times.len() * nv * 2);
-    for (k, t) in times.iter().enumerate() {
-        for v in 0..nv {
-            for d in 0..2 {
-                let e = (xi[(k * nv + v) * 2 + d] - (x[2 * v + d] - AT_C[d] * t)).abs();
-                assert!(e < 1e-9, "t = {t}, vertex {v} at {:?}: ξ error {e:e}", &x[2 * v..2 * v + 2]);
+    let s = run.summary();
+    let files: Vec<String> = s["field_files"]
+        .as_array()
+        .expect("field_files")
+        .iter()
+        .map(|f| f.as_str().unwrap().to_string())
+        .collect();
+    assert!(files.len() >= 2, "expected a file per mesh: {files:?}");
+    assert_eq!(files[0], "fields.h5");
+    let mut all_times = Vec::new();
+    let mut cell_counts = Vec::new();
+    for name in &files {
+        let path = run.out.join(name);
+        let f = hdf5::File::open(&path).unwrap_or_else(|e| panic!("open {}: {e}", path.display()));
+        let x: Vec<f64> = f.dataset("geometry/vertices").unwrap().read_raw().unwrap();
+        let times: Vec<f64> = f.dataset("time").unwrap().read_raw().unwrap();
+        let xi: Vec<f64> = f.dataset("vertex_fields/fields_xi").unwrap().read_raw().unwrap();
+        let nv = x.len() / 2;
+        assert_eq!(xi.len(), times.len() * nv * 2, "{name}");
+        for (k, t) in times.iter().enumerate() {
+            for v in 0..nv {
+                for d in 0..2 {
+                    let e = (xi[(k * nv + v) * 2 + d] - (x[2 * v + d] - AT_C[d] * t)).abs();
+                    assert!(
+                        e < 1e-9,
+                        "{name}, t = {t}, vertex {v} at {:?}: ξ error {e:e}",
+                        &x[2 * v..2 * v + 2]
+                    );
+                }
             }
         }
+        let cells: Vec<i32> = f.dataset("viz/topology/cells").unwrap().read_raw().unwrap();
+        let nc = cells.len() / 4;
+        let level: Vec<f64> = f.dataset("cell_fields/cellfields_level").unwrap().read_raw().unwrap();
+        assert_eq!(level.len(), times.len() * nc, "{name}");
+        assert!(level.iter().all(|l| [0.0, 1.0, 2.0].contains(l)), "{name}: levels outside 0..=2");
+        assert!(level.contains(&0.0) && level.contains(&2.0), "{name}: expected base and finest cells");
+        all_times.extend(times);
+        cell_counts.push(nc);
     }
-    let cells = run.summary()["adapt"]["cells"].as_u64().unwrap() as usize;
-    let level: Vec<f64> = f.dataset("cell_fields/cellfields_level").unwrap().read_raw().unwrap();
-    assert_eq!(level.len(), times.len() * cells);
-    assert!(level.iter().all(|l| [0.0, 1.0, 2.0].contains(l)), "levels outside 0..=2");
-    assert!(level.contains(&0.0) && level.contains(&2.0), "expected base and finest cells");
+    let output_times: Vec<f64> =
+        s["output_times"].as_array().unwrap().iter().map(|t| t.as_f64().unwrap()).collect();
+    assert_eq!(all_times, output_times, "the files' frames are the run's output times");
     let xmf = std::fs::read_to_string(run.out.join("fields.xmf")).expect("fields.xmf");
     assert!(xmf.contains("level"), "no level field in fields.xmf");
+    assert_eq!(xmf.matches("<Time Value=").count(), output_times.len(), "one grid per frame");
+    for (m, (name, nc)) in files.iter().zip(&cell_counts).enumerate() {
+        assert!(
+            xmf.contains(&format!(r#"Name="cells{m}" ItemType="Uniform" Format="HDF" NumberType="Int" Precision="4" Dimensions="{nc} 4">{name}:/viz/topology/cells"#)),
+            "fields.xmf does not describe {name}'s {nc} cells"
+        );
+    }
+}
+
+/// The mesh follows a translated disc: it re-adapts when the interface nears its band's edge,
+/// the interface is never in a cell coarser than the finest (`coarse_interface_cells` = 0 on
+/// every step), every transfer keeps ξ = x − c t exact, and summary.json lists the adaptations
+/// with their timings and the phase volume before and after each transfer.
+#[test]
+fn adapted_mesh_follows_a_translated_disc() {
+    for ranks in [1, 2] {
+        let run = adapt_translate(ranks);
+        let d = run.diagnostics();
+        let s = run.summary();
+        let a = &s["adaptations"];
+        let n = a["count"].as_u64().expect("adaptations.count") as usize;
+        assert!(n >= 2, "{ranks} ranks: the disc moves 3.5 finest cells per band: {n} adaptations");
+        assert_eq!(d.col("adaptations").last().copied(), Some(n as f64));
+        for (i, c) in d.col("coarse_interface_cells").iter().enumerate() {
+            assert_eq!(*c, 0.0, "{ranks} ranks, row {i}: the interface in {c} coarse cells");
+        }
+        let list = a["list"].as_array().expect("adaptations.list");
+        let mut change = 0.0;
+        for r in list {
+            assert_eq!(r["reason"], "band edge", "{r}");
+            let (before, after) = (r["mass_before"].as_f64().unwrap(), r["mass_after"].as_f64().unwrap());
+            // injection where cells coarsen moves φ's volume by ~1e-5 of it here
+            assert!(((after - before) / before).abs() < 1e-4, "phase volume {before} -> {after}");
+            change += after - before;
+            let total = r["total_s"].as_f64().unwrap();
+            let parts: f64 = ["mark_s", "build_s", "distribute_s", "transfer_s"]
+                .iter()
+                .map(|k| r[k].as_f64().unwrap())
+                .sum();
+            assert!(parts <= total * 1.01 + 1e-6, "timings {r}");
+            let balance = r["max_over_avg_cells"].as_f64().unwrap();
+            assert!(balance <= 1.05, "{ranks} ranks: max/avg cells {balance} after an adaptation");
+        }
+        assert!((a["mass_change"].as_f64().unwrap() - change).abs() < 1e-15);
+        // the cells column follows the adaptations
+        let last = list.last().unwrap();
+        assert_eq!(d.col("cells").last().copied(), last["cells"].as_f64());
+        assert_eq!(a["final_cells"], last["cells"]);
+    }
+    let (one, two) = (adapt_translate(1), adapt_translate(2));
+    let (s1, s2) = (one.summary(), two.summary());
+    let at = |s: &serde_json::Value| -> Vec<(u64, u64)> {
+        s["adaptations"]["list"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|r| (r["step"].as_u64().unwrap(), r["cells"].as_u64().unwrap()))
+            .collect()
+    };
+    assert_eq!(at(&s1), at(&s2), "adaptations differ between 1 and 2 ranks");
+    assert_same_columns(
+        &one.diagnostics(),
+        &two.diagnostics(),
+        &["t", "phase_volume", "phi_min", "phi_max", "cells", "dofs", "adaptations"],
+        1e-10,
+    );
+}
+
+/// tests/cases/rotate.yaml on a 12 × 12 base with 2 levels (finest cell 1/48), a quarter turn:
+/// the disc moves ~0.22 (10 finest cells) and the mesh follows it.
+#[test]
+fn adapted_mesh_follows_a_rotated_disc() {
+    let run = Run::new(
+        "adapt-rotate",
+        2,
+        &test_case("rotate.yaml"),
+        &[
+            "--set",
+            "mesh.cells=[12, 12]",
+            "--set",
+            "mesh.adapt={levels: 2, buffer: 3}",
+            "--set",
+            "time.t_end=0.25",
+            "--set",
+            "output.fields=false",
+        ],
+    );
+    run.assert_success();
+    let d = run.diagnostics();
+    let n = run.summary()["adaptations"]["count"].as_u64().unwrap();
+    assert!(n >= 2, "{n} adaptations for a quarter turn");
+    for (i, c) in d.col("coarse_interface_cells").iter().enumerate() {
+        assert_eq!(*c, 0.0, "row {i}: the interface in {c} coarse cells");
+    }
+    let (v0, v1) = (d.col("phase_volume")[0], *d.col("phase_volume").last().unwrap());
+    assert!(((v1 - v0) / v0).abs() < 2e-3, "phase volume {v0} -> {v1}");
+}
+
+/// ξ of a rigid rotation is linear in x, so Q1 and every transfer hold it exactly and its error
+/// is BDF2's alone. Adaptations at fixed times (`interval`) restart BDF2 with one BDF1 step
+/// each; at a fixed number of restarts that adds O(dt²): the error still falls 4× per halving
+/// of dt (measured 4.02, 3.84, 3.92 down to dt = 1/800), with a constant 1.67× that of the fixed
+/// mesh (whose run has one BDF1 step, at t = 0, where the adaptive run has four).
+#[test]
+fn adaptations_at_fixed_times_keep_bdf2_second_order() {
+    let err = |name: &str, dt: f64, adapt: &str| {
+        let run = Run::new(
+            name,
+            1,
+            &test_case("rotate.yaml"),
+            &[
+                "--set",
+                "mesh.cells=[12, 12]",
+                "--set",
+                adapt,
+                "--set",
+                "time.t_end=0.2",
+                "--set",
+                &format!("time.dt={dt}"),
+                "--set",
+                "time.adaptive=false",
+                "--set",
+                "output.fields=false",
+            ],
+        );
+        run.assert_success();
+        let n = run.summary()["adaptations"]["count"].as_u64().unwrap();
+        (*run.diagnostics().col("xi_error_max").last().unwrap(), n)
+    };
+    let scheduled = "mesh.adapt={levels: 1, buffer: 3, follow: false, interval: 0.05}";
+    let fixed = "mesh.adapt={levels: 1, buffer: 3, follow: false}";
+    let mut errs = Vec::new();
+    for (k, dt) in [0.01, 0.005, 0.0025].iter().enumerate() {
+        let (e, n) = err(&format!("adapt-order-{k}"), *dt, scheduled);
+        assert_eq!(n, 3, "dt {dt}: adaptations at 0.05, 0.1, 0.15");
+        let (e_fixed, n_fixed) = err(&format!("adapt-order-fixed-{k}"), *dt, fixed);
+        assert_eq!(n_fixed, 0);
+        assert!(e <= 2.0 * e_fixed, "dt {dt}: {e:e} with adaptations, {e_fixed:e} without");
+        errs.push(e);
+    }
+    for w in errs.windows(2) {
+        let order = (w[0] / w[1]).log2();
+        assert!(order > 1.8, "order {order:.2} across adaptations (errors {errs:?})");
+    }
 }
 
 /// The Jacobian assembled through DMPlexMatSetClosure (Cᵀ K C at hanging vertices) agrees with
