@@ -159,3 +159,71 @@ pub(super) fn shared(
     }
     Ok(ok)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::amr::Leaf;
+
+    #[test]
+    fn interface_cells_are_those_of_the_marking_rule() {
+        assert!(holds_interface(&[0.0, 0.0, 0.02, 0.0], 0.01));
+        assert!(holds_interface(&[0.0, 0.0, 1.0, 1.0], 0.01), "a sharp jump across ½");
+        assert!(!holds_interface(&[0.0, 0.005, 0.0, 0.0], 0.01));
+        assert!(!holds_interface(&[1.0, 0.995, 1.0, 1.0], 0.01));
+    }
+
+    /// A 4 × 4 base with one base cell refined to level 2 (2:1 balance refines its neighbours
+    /// to level 1): with a margin of 1, the level-2 leaves next to a level-1 leaf are near the
+    /// edge, the inner ones are not, and every coarser leaf is.
+    #[test]
+    fn edge_flags_mark_the_finest_cells_next_to_coarser_ones() {
+        let f = Forest::build([4, 4], [0.0, 0.0], [1.0, 1.0], 2, Balance::Edge, usize::MAX, |l: &Leaf| {
+            if (l.i >> l.level, l.j >> l.level) == (1, 1) {
+                2
+            } else {
+                0
+            }
+        })
+        .unwrap();
+        let t = edge_target(&f, 1);
+        let near = |l: &Leaf| t.level(l) > 0;
+        for l in f.leaves.iter().filter(|l| l.level < 2) {
+            assert!(near(l), "{l:?} is coarser than the finest");
+        }
+        // the 4 × 4 level-2 leaves of base cell (1, 1) (lattice i, j in 4..8): a margin of 1
+        // leaves the inner 2 × 2 away from the edge
+        let inner: Vec<_> = f.leaves.iter().filter(|l| l.level == 2 && !near(l)).collect();
+        assert_eq!(inner.len(), 4, "{inner:?}");
+        assert!(inner.iter().all(|l| (5..7).contains(&l.i) && (5..7).contains(&l.j)));
+        // a margin of 2 leaves none
+        let t2 = edge_target(&f, 2);
+        assert!(f.leaves.iter().all(|l| t2.level(l) > 0));
+    }
+
+    #[test]
+    fn scheduled_times_are_multiples_of_the_interval() {
+        let ad = |interval| Adaptive {
+            params: MarkParams {
+                levels: 1,
+                eps_a: 0.01,
+                buffer: 2,
+                interior_level: None,
+                interface: true,
+                regions: vec![],
+            },
+            max_cells: 100,
+            interval,
+            follow: true,
+            tree: None,
+            near_edge: vec![],
+        };
+        assert_eq!(ad(None).next_time(0.3), None);
+        let a = ad(Some(0.05));
+        assert!((a.next_time(0.0).unwrap() - 0.05).abs() < 1e-15);
+        // at a scheduled time (as TS lands on it, to rounding) the next one is one interval on
+        assert!((a.next_time(0.1 - 1e-15).unwrap() - 0.15).abs() < 1e-12);
+        assert!((a.next_time(0.1).unwrap() - 0.15).abs() < 1e-12);
+        assert!((a.next_time(0.12).unwrap() - 0.15).abs() < 1e-12);
+    }
+}
