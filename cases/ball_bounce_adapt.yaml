@@ -1,0 +1,37 @@
+# Adaptive variant of ball_bounce.yaml (same scene, same finest cell). Paper §3.4, Fig. 8: a rubber-like ball falls under gravity onto the bottom wall (v = 0),
+# deforms, bounces and comes back up, twice. Expected: the centre's vertical velocity changes sign
+# after each contact, the solid mass is conserved (drift < 1 %), J stays close to 1 (κ/G = 100)
+# and the energy never exceeds the work of gravity.
+name: ball-bounce-adapt
+domain: {lower: [0.0, 0.0], upper: [1.0, 1.0]}
+# The adaptive variant (issue 12): a 12 × 12 base refined 2 levels around the interface, so the
+# finest cell is the uniform case's 1/48; the mesh follows the ball as it falls and bounces.
+mesh:
+  cells: [12, 12]
+  adapt: {levels: 2, buffer: 4}
+bodies:
+  - disc: {center: [0.5, 0.3], radius: 0.15}
+# w = 0.047 m (2.25 cells). The mass drift is a resolution error of this interface.
+phase_field: {width: 0.047}
+material: {shear: 1.0e5, bulk: 1.0e7, density: 1000.0}
+# μ_b = 1 Pa·s (glycerol-like; μ_b/G = 1e-5 s, far below the ball's time scales). With 1e-2 the
+# interface layer, sheared by the background flow, becomes unstable near t = 0.1 s at 40².
+background: {viscosity: 1.0}
+gravity: [0.0, -9.81]
+# The walls repel the solid within d_c = 2 w, so the interface never reaches the last cell above
+# the wall (src/physics/contact.rs). Without contact (--set contact=null) the ball presses it into
+# that cell, whose crushed map creates energy: 2.6× the work of gravity at the deepest point, and
+# a drift of 0.99 %. The effective wall is d_c minus the penetration (0.025 m) above y = 0.
+contact: {distance: 0.094, stiffness: 1.5e5}
+points:
+  - {name: center, at: [0.5, 0.3]}
+  - {name: bottom, at: [0.5, 0.17]}
+time: {t_end: 0.7, dt: 1.0e-3, rtol: 1.0e-3, atol: 1.0e-3}
+output: {interval: 0.01}
+petsc:
+  ksp_type: gmres
+  pc_type: lu
+  snes_lag_preconditioner: 4
+  snes_lag_preconditioner_persists: true
+  pc_factor_mat_solver_type: mumps
+  snes_rtol: 1.0e-8

@@ -1,0 +1,25 @@
+# Adaptive variant of rotate_disc.yaml (same scene, same finest cell).
+# Transport only: a disc off the centre carried once around by a rigid rotation (ω = 2π rad/s,
+# t_end = 1 s). The exact solution returns to the start: compare phase_volume and xi_error_max.
+name: rotate-disc-adapt
+domain: {lower: [0.0, 0.0], upper: [1.0, 1.0]}
+# The adaptive variant (issue 12): a 16 × 16 base refined 2 levels around the disc (finest
+# cell 1/64, the uniform case's); the mesh follows the disc round.
+mesh:
+  cells: [16, 16]
+  adapt: {levels: 2, buffer: 4}
+bodies:
+  - disc: {center: [0.5, 0.72], radius: 0.12}
+phase_field: {width_cells: 2.0}
+velocity:
+  rotation: {center: [0.5, 0.5], omega: 6.283185307179586}
+time: {t_end: 1.0, dt: 0.002, rtol: 1.0e-4, atol: 1.0e-4}
+output: {interval: 0.05}
+petsc:
+  ksp_type: gmres
+  pc_type: bjacobi
+  # exact blocks: MUMPS orders the adapted graph far better than PETSc's own LU (README)
+  sub_pc_type: lu
+  sub_pc_factor_mat_solver_type: mumps
+  snes_rtol: 1.0e-10
+  snes_atol: 1.0e-12

@@ -1,0 +1,23 @@
+# Adaptive variant of translate_disc.yaml (same scene, same finest cell).
+# Transport only: a disc carried by a uniform velocity. Q1 holds ξ = x − c t exactly, so
+# `xi_error_max` in diagnostics.csv stays at solver tolerance.
+name: translate-disc-adapt
+domain: {lower: [0.0, 0.0], upper: [1.0, 1.0]}
+# The adaptive variant (issue 12): a 10 × 10 base refined 2 levels around the disc (finest
+# cell 1/40, the uniform case's); every transfer keeps ξ = x − c t exact.
+mesh:
+  cells: [10, 10]
+  adapt: {levels: 2, buffer: 4}
+bodies:
+  - disc: {center: [0.3, 0.5], radius: 0.15}
+phase_field: {width_cells: 1.5}
+velocity: {uniform: [0.2, 0.05]}
+time: {t_end: 1.0, dt: 0.01}
+output: {interval: 0.1}
+petsc:
+  ksp_type: gmres
+  pc_type: bjacobi
+  sub_pc_type: lu
+  sub_pc_factor_mat_solver_type: mumps
+  snes_rtol: 1.0e-10
+  snes_atol: 1.0e-12

@@ -1,0 +1,76 @@
+#!/usr/bin/env bash
+# Adaptive against uniform at the same finest cell (issue 12's benchmark), side by side in one
+# run on RANKS ranks (default 2): for each scene, the uniform case and its adaptive variant,
+# with wall time, steps, cells (adaptive: at the end and the largest), adaptations and their
+# cost, and the scene's error measure.
+#
+#   scripts/adapt_bench.sh [SCENE ...]      scenes: ball rotate translate (default: all)
+#   RANKS=2 OUT=out/adapt-bench EXTRA="--set time.t_end=0.2" scripts/adapt_bench.sh ball
+#
+# Prints one line per run and a ratio line per scene. Needs a release build.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+BIN=${BIN:-target/release/rmt-petsc}
+RANKS=${RANKS:-2}
+OUT=${OUT:-out/adapt-bench}
+EXTRA=${EXTRA:-}
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 SCOTCH_PTHREAD_NUMBER=${SCOTCH_PTHREAD_NUMBER:-1}
+scenes=("$@")
+[ ${#scenes[@]} -eq 0 ] && scenes=(ball rotate translate)
+
+run() { # name case
+    local dir="$OUT/$1"
+    rm -rf "$dir"
+    # shellcheck disable=SC2086
+    timeout 3600 mpirun -n "$RANKS" --oversubscribe "$BIN" "$2" --out "$dir" -q $EXTRA >"$dir.log" 2>&1 || true
+    python3 - "$dir" "$1" <<'PY'
+import csv, json, sys
+d, name = sys.argv[1], sys.argv[2]
+try:
+    s = json.load(open(f"{d}/summary.json"))
+    rows = list(csv.DictReader(open(f"{d}/diagnostics.csv")))
+except Exception as e:
+    print(f"{name:28s} failed: {e}"); sys.exit(0)
+last = rows[-1]
+err = {}
+if "mass_drift" in last:
+    err["max_mass_drift"] = max(float(r["mass_drift"]) for r in rows)
+if "xi_error_max" in last:
+    err["xi_error_max"] = float(last["xi_error_max"])
+    v0 = float(rows[0]["phase_volume"]); err["volume_change"] = abs(float(last["phase_volume"]) - v0) / v0
+a = s.get("adaptations") or {}
+cells = max(int(float(r.get("cells", s["cells"]))) for r in rows)
+print(f"{name:28s} complete={s['complete']!s:5s} wall={s['timings']['total_s']:8.1f}s steps={s['steps']:5d} "
+      f"cells_max={cells:7d} adaptations={a.get('count', 0):4d} adapt_s={a.get('total_s', 0.0):6.2f} "
+      + " ".join(f"{k}={v:.3e}" for k, v in err.items()))
+json.dump({"wall": s['timings']['total_s'], "steps": s['steps'], "err": err,
+           "adapt_per_step": (a.get('total_s', 0.0) / max(a.get('count', 1), 1)) / (s['timings']['solve_s'] / max(s['steps'], 1))},
+          open(f"{d}.bench.json", "w"))
+PY
+}
+
+ratio() { # uniform adaptive
+    python3 - "$OUT/$1.bench.json" "$OUT/$2.bench.json" <<'PY'
+import json, sys
+try:
+    u, a = (json.load(open(p)) for p in sys.argv[1:3])
+except Exception:
+    sys.exit(0)
+errs = " ".join(f"{k} {a['err'][k] / u['err'][k]:.2f}x" for k in u["err"] if u["err"][k] and k in a["err"])
+print(f"  -> adaptive/uniform: wall {a['wall'] / u['wall']:.3f} (speed-up {u['wall'] / a['wall']:.1f}x), "
+      f"error ratio {errs}; one adaptation costs {a['adapt_per_step']:.2f} steps")
+PY
+}
+
+mkdir -p "$OUT"
+for s in "${scenes[@]}"; do
+    case $s in
+        ball) run ball-uniform cases/ball_bounce.yaml; run ball-adapt cases/ball_bounce_adapt.yaml
+              ratio ball-uniform ball-adapt ;;
+        rotate) run rotate-uniform cases/rotate_disc.yaml; run rotate-adapt cases/rotate_disc_adapt.yaml
+              ratio rotate-uniform rotate-adapt ;;
+        translate) run translate-uniform cases/translate_disc.yaml; run translate-adapt cases/translate_disc_adapt.yaml
+              ratio translate-uniform translate-adapt ;;
+        *) echo "unknown scene $s (ball rotate translate)" >&2; exit 2 ;;
+    esac
+done
