@@ -289,9 +289,9 @@ fn drive(
         }
         // the method adapts between two steps; on a new mesh a new stepper continues
         let why = if scheduled { "interval" } else { "band edge" };
-        // BDF restarts with a first-order step, whose larger error estimate would reject the
-        // step TSAdapt proposed for second order: an adaptive run restarts at half of it
-        let dt_next = stepper.time_step()? * if case.time.adaptive { 0.5 } else { 1.0 };
+        // BDF restarts through a first-order half step, whose error would reject the step
+        // TSAdapt proposed for second order: an adaptive run restarts at a fraction of it
+        let dt_next = stepper.time_step()? * if case.time.adaptive { RESTART_STEP } else { 1.0 };
         let adapted = stepper.problem_mut().method.adapt(outcome.time, outcome.steps, why, &u)?;
         let Some((state, record)) = adapted else { continue };
         let mut driver = stepper.into_problem()?;
@@ -393,6 +393,11 @@ fn drive(
     }
     Ok(RunReport { complete, reason, out_dir, summary })
 }
+
+/// The first step after an adaptation, as a fraction of the step TSAdapt proposed: TSBDF
+/// restarts with a BDF1 half step, and TSAdapt cut the step it proposed to 0.42–0.43 of it
+/// when a restart began there (tests/cases/adapt_translate.yaml, rotate_disc_adapt.yaml).
+const RESTART_STEP: f64 = 0.4;
 
 /// Step and iteration counts over all the steppers of a run (one per mesh).
 #[derive(Default)]
