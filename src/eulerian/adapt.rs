@@ -103,7 +103,8 @@ fn edge_target(forest: &Forest, margin: u32) -> Target {
 
 /// On rank 0: the new tree marked from the old state and the state transferred onto it.
 pub(super) struct Rebuilt {
-    pub tree: Tree,
+    /// `None`: the new forest is the old one (nothing to do).
+    pub tree: Option<Tree>,
     /// `nc` values per vertex of the new topology.
     pub values: Vec<f64>,
 }
@@ -139,9 +140,12 @@ pub(super) fn rebuild(
     let forest =
         Forest::build(f.cells, f.lower, f.upper, f.levels, Balance::Edge, ad.max_cells, |l| target.level(l))
             .map_err(|e| format!("mesh.adapt: {e}"))?;
+    if forest.leaves == f.leaves {
+        return Ok(Rebuilt { tree: None, values: vec![] });
+    }
     let new_topo = Topology::new(&forest);
     let values = amr::transfer(f, topo, &old, nc, &forest, &new_topo);
-    Ok(Rebuilt { tree: Tree { forest, topo: new_topo }, values })
+    Ok(Rebuilt { tree: Some(Tree { forest, topo: new_topo }), values })
 }
 
 /// The error of rank 0's `rebuild` on every rank.

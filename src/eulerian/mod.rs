@@ -77,7 +77,7 @@ impl Eulerian {
         step: i32,
         why: &'static str,
         u: &Vector,
-    ) -> Result<(Vector, Adaptation), Error> {
+    ) -> Result<Option<(Vector, Adaptation)>, Error> {
         let world = SimpleCommunicator::world();
         let t0 = std::time::Instant::now();
         let nc = self.asm.disc.per_node();
@@ -110,8 +110,12 @@ impl Eulerian {
         let rebuilt = adapt::shared(&world, rebuilt)
             .map_err(|e| Error::Run(format!("adaptation at t = {t:.6e}: {e}")))?;
         let mark_s = crate::comm::max(&world, t0.elapsed().as_secs_f64());
+        // the state still fits the mesh it is on: keep both (and BDF2's history)
+        if crate::comm::any(&world, rebuilt.as_ref().is_some_and(|r| r.tree.is_none())) {
+            return Ok(None);
+        }
         let (tree, new_values) = match rebuilt {
-            Some(r) => (Some(r.tree), r.values),
+            Some(r) => (r.tree, r.values),
             None => (None, Vec::new()),
         };
         let (mesh, tree) = Mesh::from_forest(
@@ -186,7 +190,7 @@ impl Eulerian {
             transfer_s,
             total_s: crate::comm::max(&world, t0.elapsed().as_secs_f64()),
         };
-        Ok((state, record))
+        Ok(Some((state, record)))
     }
 
     /// The solid mass (transport: the phase volume) of the local state `a` (collective).
@@ -538,7 +542,7 @@ impl Method for Eulerian {
         let Some(mut ad) = self.adaptive.take() else { return Ok(None) };
         let out = self.adapt_with(&mut ad, t, step, why, u);
         self.adaptive = Some(ad);
-        out.map(Some)
+        out
     }
 
     /// A manufactured solution's error norms of every field at the final time (crate::mms).

@@ -1,0 +1,31 @@
+# Adaptive variant of bar_clamped.yaml (same scene, same finest cell).
+# Paper §3.1, Fig. 4: a bar clamped at the left wall (it extends past the wall, where v = 0)
+# and stretched at its right end by a material drive. Expected: the bar elongates and thins
+# laterally; in the quasi-static limit the lateral stretch follows the plane-strain uniaxial
+# λ₂(λ₁) of formulation §9 (track with the material points `top`/`bottom`).
+name: bar-clamped-adapt
+domain: {lower: [0.0, 0.0], upper: [2.0, 0.6]}
+# The adaptive variant (issue 12): a 50 × 15 base refined 1 level around the interface and through the bar (`interior_level`), so the bar and its band have the uniform case's cells (1/50 m) and the background twice their size; the mesh follows the bar's end as it is pulled.
+mesh:
+  cells: [50, 15]
+  adapt: {levels: 1, buffer: 3, interior_level: 1}
+bodies:
+  - rectangle: {lower: [-0.1, 0.2], upper: [1.0, 0.4]}
+phase_field: {width_cells: 1.5}
+material: {shear: 1.0e4, bulk: 1.0e6, density: 1000.0}
+# μ_b = 1 Pa·s (as the ball): with 1e-2 a single-node velocity mode grows in the nearly empty
+# interface tail under the clamped corner (0.3 m/s by t = 1.28 s) until the map folds there.
+background: {viscosity: 1.0}
+drives:
+  - region: {lower: [0.85, 0.1], upper: [1.1, 0.5]}
+    velocity: [0.1, 0.0]
+points:
+  - {name: tip, at: [0.95, 0.3]}
+  - {name: top, at: [0.5, 0.35]}
+  - {name: bottom, at: [0.5, 0.25]}
+time: {t_end: 5.0, dt: 1.0e-3, rtol: 1.0e-3, atol: 1.0e-3}
+output: {interval: 0.25}
+petsc:
+  pc_type: lu
+  pc_factor_mat_solver_type: mumps
+  snes_rtol: 1.0e-8

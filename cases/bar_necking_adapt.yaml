@@ -1,0 +1,30 @@
+# Adaptive variant of bar_necking.yaml (same scene, same finest cell).
+# Paper §3.1, Fig. 5: a free bar stretched equally from both ends by material drives.
+# Expected: the bar elongates symmetrically and thins most in the middle, away from the
+# driven ends ("necking").
+name: bar-necking-adapt
+domain: {lower: [0.0, 0.0], upper: [2.4, 0.6]}
+# The adaptive variant (issue 12): a 60 × 15 base refined 1 level around the interface and through the bar (`interior_level`), so the bar and its band have the uniform case's cells and the background twice their size; the mesh follows the bar as it is pulled.
+mesh:
+  cells: [60, 15]
+  adapt: {levels: 1, buffer: 3, interior_level: 1}
+bodies:
+  - rectangle: {lower: [0.6, 0.2], upper: [1.8, 0.4]}
+phase_field: {width_cells: 1.5}
+material: {shear: 1.0e4, bulk: 1.0e6, density: 1000.0}
+background: {viscosity: 1.0e-2}
+drives:
+  - region: {lower: [0.5, 0.1], upper: [0.75, 0.5]}
+    velocity: [-0.1, 0.0]
+  - region: {lower: [1.65, 0.1], upper: [1.9, 0.5]}
+    velocity: [0.1, 0.0]
+points:
+  - {name: top, at: [1.2, 0.35]}
+  - {name: bottom, at: [1.2, 0.25]}
+  - {name: right, at: [1.75, 0.3]}
+time: {t_end: 3.0, dt: 1.0e-3, rtol: 1.0e-3, atol: 1.0e-3}
+output: {interval: 0.2}
+petsc:
+  pc_type: lu
+  pc_factor_mat_solver_type: mumps
+  snes_rtol: 1.0e-8

@@ -1,0 +1,30 @@
+# Adaptive variant of beam_gravity.yaml (same scene, same finest cell).
+# Paper §3.2, Fig. 6: a beam clamped at both walls (it extends past them) sagging under its own
+# weight. Expected: zero slope at the walls and mid-span, maximum deflection at mid-span. Without
+# dissipation the mid-span oscillates about the Euler–Bernoulli + Timoshenko deflection δ of
+# formulation §9 with amplitude δ (first maximum 2δ). Here: L = 1, t = 0.1, G = 2e6, κ = 2e8,
+# ρ = 1000, g = 9.81 → δ = 4.61e-3 m (δ/t = 0.046, small-deflection regime; shear term 3.6 %).
+name: beam-gravity-adapt
+domain: {lower: [0.0, 0.0], upper: [1.0, 0.3]}
+# The adaptive variant (issue 12): a 50 × 15 base refined 1 level around the interface and through the beam (`interior_level`: bending needs cells through the thickness), so the beam and its band have the uniform case's 1/100 cells and the background 1/50.
+mesh:
+  cells: [50, 15]
+  adapt: {levels: 1, buffer: 2, interior_level: 1}
+bodies:
+  - rectangle: {lower: [-0.05, 0.1], upper: [1.05, 0.2]}
+phase_field: {width_cells: 1.0}
+material: {shear: 2.0e6, bulk: 2.0e8, density: 1000.0}
+background: {viscosity: 1.0e-3}
+gravity: [0.0, -9.81]
+points:
+  - {name: mid, at: [0.5, 0.15]}
+time: {t_end: 0.25, dt: 2.0e-4, rtol: 1.0e-4, atol: 1.0e-5}
+output: {interval: 0.01}
+solver: {background_map: transport}
+petsc:
+  ksp_type: gmres
+  pc_type: lu
+  snes_lag_preconditioner: 4
+  snes_lag_preconditioner_persists: true
+  pc_factor_mat_solver_type: mumps
+  snes_rtol: 1.0e-9
