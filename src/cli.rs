@@ -96,12 +96,31 @@ pub fn split_args(args: &[String]) -> (Vec<String>, Vec<String>) {
     (mine, petsc)
 }
 
+/// One BLAS thread (and one OpenMP thread) per MPI rank, unless the user set
+/// `OPENBLAS_NUM_THREADS` (or `OMP_NUM_THREADS`): the ranks already fill the cores, and BLAS
+/// threads on top of them (OpenBLAS starts one per core it may run on, under `mpirun --bind-to
+/// none` or without mpirun) only compete with the other ranks. The variables are set for child
+/// processes (`study` runs); this process's libraries read them before `main`, so their setters
+/// are called as well.
+fn one_thread_per_rank() {
+    if std::env::var_os("OPENBLAS_NUM_THREADS").is_none() {
+        std::env::set_var("OPENBLAS_NUM_THREADS", "1");
+        crate::petsc::threads::set_openblas_threads(1);
+    }
+    // The OpenMP runtime (of CHOLMOD and SuperLU_DIST, and of an OpenMP build of OpenBLAS).
+    if std::env::var_os("OMP_NUM_THREADS").is_none() {
+        std::env::set_var("OMP_NUM_THREADS", "1");
+        crate::petsc::threads::set_omp_threads(1);
+    }
+}
+
 /// The whole program; returns the process exit code.
 pub fn main(args: Vec<String>) -> i32 {
     if std::env::var_os("SCOTCH_PTHREAD_NUMBER").is_none() {
         // PT-Scotch can deadlock in DMPlexDistribute with its own threads.
         std::env::set_var("SCOTCH_PTHREAD_NUMBER", "1");
     }
+    one_thread_per_rank();
     if args.get(1).map(String::as_str) == Some("study") {
         return crate::study::main(&args);
     }

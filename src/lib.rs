@@ -7,6 +7,7 @@
 // reason: index loops over 2×2 tensors mirror the index notation of docs/formulation.md
 #![allow(clippy::needless_range_loop)]
 pub mod amr;
+pub mod blas;
 pub mod case;
 pub mod cli;
 pub mod comm;

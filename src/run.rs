@@ -47,6 +47,8 @@ pub struct Summary {
     pub active_effects: Vec<String>,
     pub version: &'static str,
     pub git: &'static str,
+    /// The BLAS in use (`crate::blas::in_use`), e.g. `openblas-pthread, 1 thread (/usr/lib/…)`.
+    pub blas: String,
     /// The method's own entries (Eulerian: `interface_width`, `epsilon`; Lagrangian: `method`, `body`).
     #[serde(flatten)]
     pub method: serde_json::Map<String, serde_json::Value>,
@@ -189,6 +191,7 @@ fn drive(
         active_effects: desc.effects.clone(),
         version: env!("CARGO_PKG_VERSION"),
         git: env!("RMT_GIT_VERSION"),
+        blas: crate::blas::in_use(),
         method: desc.summary.clone(),
         complete: false,
         reason: "running".into(),
@@ -256,7 +259,7 @@ fn drive(
     if rank == 0 {
         write_json(&out_dir.join("summary.json"), &summary.to_json()?)?;
         println!(
-            "rmt-petsc {}{}: case {:?}, {} ranks, {} cells ({}), {} dofs\n  effects: {}",
+            "rmt-petsc {}{}: case {:?}, {} ranks, {} cells ({}), {} dofs\n  effects: {}\n  BLAS: {}",
             env!("CARGO_PKG_VERSION"),
             desc.label.map(|l| format!(" ({l})")).unwrap_or_default(),
             case.name,
@@ -264,7 +267,8 @@ fn drive(
             cells,
             element,
             dofs,
-            desc.effects.join("; ")
+            desc.effects.join("; "),
+            summary.blas
         );
     }
 

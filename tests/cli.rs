@@ -449,3 +449,31 @@ fn time_limit_fails_with_its_own_message() {
     let quick = Proc { wall_s: 0.5, ..killed };
     assert!(!timed_out(&quick, 1), "killed before the limit: not the limit");
 }
+
+/// The run names its BLAS in the banner and in `summary.json` (`blas`), and that BLAS is
+/// OpenBLAS with one thread per rank: the set-up of README.md and `.ci/run` installs
+/// `libopenblas0-pthread`, which Debian's alternatives put in place of the reference BLAS, and
+/// rmt-petsc sets one OpenBLAS thread unless `OPENBLAS_NUM_THREADS` says otherwise. Under
+/// `mpirun --bind-to none` OpenBLAS would otherwise start one thread per core.
+#[test]
+fn run_names_its_blas() {
+    let run = Run::new("blas", 2, &test_case("translate.yaml"), &[]);
+    run.assert_success();
+    let blas = run.summary()["blas"].as_str().expect("summary.json: `blas` is a string").to_string();
+    assert!(!blas.is_empty() && !blas.starts_with("unknown"), "blas: {blas:?}");
+    assert!(
+        run.proc.stdout.contains(&format!("\n  BLAS: {blas}\n")),
+        "banner lacks `BLAS: {blas}`:\n{}",
+        run.proc.dump()
+    );
+    assert!(
+        blas.starts_with("openblas"),
+        "the run used `{blas}`, not OpenBLAS: install libopenblas0-pthread as README.md's set-up says \
+         (`update-alternatives --display libblas.so.3-x86_64-linux-gnu` shows the choice; \
+         `update-alternatives --auto libblas.so.3-x86_64-linux-gnu` and the same for \
+         liblapack.so.3-x86_64-linux-gnu restore the default)"
+    );
+    if std::env::var_os("OPENBLAS_NUM_THREADS").is_none() {
+        assert!(blas.contains(", 1 thread ("), "one BLAS thread per rank by default: {blas}");
+    }
+}

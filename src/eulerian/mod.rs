@@ -133,7 +133,7 @@ impl Eulerian {
                 // every vertex of the new mesh is a vertex of the new topology
                 let k = topo.vertex_at([p[0], p[1]]).unwrap_or(usize::MAX);
                 if k == usize::MAX {
-                    out.extend(std::iter::repeat(f64::NAN).take(nc));
+                    out.extend(std::iter::repeat_n(f64::NAN, nc));
                 } else {
                     out.extend_from_slice(&new_values[k * nc..(k + 1) * nc]);
                 }

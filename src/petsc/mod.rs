@@ -11,6 +11,7 @@ mod comm;
 mod error;
 mod objects;
 mod runtime;
+pub mod threads;
 pub mod ts;
 
 pub use comm::{comm_self, comm_world, Comm, MpiComm};
