@@ -1,14 +1,16 @@
-# Adaptive variant of ball_bounce.yaml (same scene, same finest cell). Paper §3.4, Fig. 8: a rubber-like ball falls under gravity onto the bottom wall (v = 0),
+# Adaptive variant of ball_bounce.yaml (same scene, twice as fine at the interface). Paper §3.4, Fig. 8: a rubber-like ball falls under gravity onto the bottom wall (v = 0),
 # deforms, bounces and comes back up, twice. Expected: the centre's vertical velocity changes sign
 # after each contact, the solid mass is conserved (drift < 1 %), J stays close to 1 (κ/G = 100)
 # and the energy never exceeds the work of gravity.
 name: ball-bounce-adapt
 domain: {lower: [0.0, 0.0], upper: [1.0, 1.0]}
-# The adaptive variant (issue 12): a 12 × 12 base refined 2 levels around the interface, so the
-# finest cell is the uniform case's 1/48; the mesh follows the ball as it falls and bounces.
+# The adaptive variant (issue 12): a 12 × 12 base refined 3 levels around the interface (finest
+# cell 1/96, half the uniform case's), so the same interface width w = 0.047 m spans 4.5 cells
+# and the mass drift falls; the mesh follows the ball as it falls and bounces. The buffer must
+# hold the interface (≥ 4.5 finest cells).
 mesh:
   cells: [12, 12]
-  adapt: {levels: 2, buffer: 4}
+  adapt: {levels: 3, buffer: 6}
 bodies:
   - disc: {center: [0.5, 0.3], radius: 0.15}
 # w = 0.047 m (2.25 cells). The mass drift is a resolution error of this interface.

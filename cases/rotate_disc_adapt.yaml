@@ -18,8 +18,6 @@ output: {interval: 0.05}
 petsc:
   ksp_type: gmres
   pc_type: bjacobi
-  # exact blocks: MUMPS orders the adapted graph far better than PETSc's own LU (README)
-  sub_pc_type: lu
-  sub_pc_factor_mat_solver_type: mumps
+  sub_pc_type: ilu
   snes_rtol: 1.0e-10
   snes_atol: 1.0e-12

@@ -17,7 +17,6 @@ output: {interval: 0.1}
 petsc:
   ksp_type: gmres
   pc_type: bjacobi
-  sub_pc_type: lu
-  sub_pc_factor_mat_solver_type: mumps
+  sub_pc_type: ilu
   snes_rtol: 1.0e-10
   snes_atol: 1.0e-12

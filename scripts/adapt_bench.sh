@@ -4,7 +4,7 @@
 # with wall time, steps, cells (adaptive: at the end and the largest), adaptations and their
 # cost, and the scene's error measure.
 #
-#   scripts/adapt_bench.sh [SCENE ...]      scenes: ball rotate translate (default: all)
+#   scripts/adapt_bench.sh [SCENE ...]      scenes: translate rotate ball ballfine (default: all)
 #   RANKS=2 OUT=out/adapt-bench EXTRA="--set time.t_end=0.2" scripts/adapt_bench.sh ball
 #
 # Prints one line per run and a ratio line per scene. Needs a release build.
@@ -16,13 +16,14 @@ OUT=${OUT:-out/adapt-bench}
 EXTRA=${EXTRA:-}
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 SCOTCH_PTHREAD_NUMBER=${SCOTCH_PTHREAD_NUMBER:-1}
 scenes=("$@")
-[ ${#scenes[@]} -eq 0 ] && scenes=(ball rotate translate)
+[ ${#scenes[@]} -eq 0 ] && scenes=(translate rotate ball ballfine)
 
-run() { # name case
-    local dir="$OUT/$1"
+run() { # name case [--set ...]
+    local dir="$OUT/$1" case=$2
+    shift 2
     rm -rf "$dir"
     # shellcheck disable=SC2086
-    timeout 3600 mpirun -n "$RANKS" --oversubscribe "$BIN" "$2" --out "$dir" -q $EXTRA >"$dir.log" 2>&1 || true
+    timeout 3600 mpirun -n "$RANKS" --oversubscribe "$BIN" "$case" --out "$dir" -q "$@" $EXTRA >"$dir.log" 2>&1 || true
     python3 - "$dir" "$1" <<'PY'
 import csv, json, sys
 d, name = sys.argv[1], sys.argv[2]
@@ -65,12 +66,18 @@ PY
 mkdir -p "$OUT"
 for s in "${scenes[@]}"; do
     case $s in
-        ball) run ball-uniform cases/ball_bounce.yaml; run ball-adapt cases/ball_bounce_adapt.yaml
+        # the shipped uniform ball (48²) against 12² + 2 levels
+        ball) run ball-uniform cases/ball_bounce.yaml
+              run ball-adapt cases/ball_bounce_adapt.yaml --set 'mesh.adapt={levels: 2, buffer: 4}'
               ratio ball-uniform ball-adapt ;;
+        # the shipped adaptive ball (12² + 3 levels, finest 1/96) against the uniform 96²
+        ballfine) run ballfine-uniform cases/ball_bounce.yaml --set 'mesh.cells=[96,96]'
+              run ballfine-adapt cases/ball_bounce_adapt.yaml
+              ratio ballfine-uniform ballfine-adapt ;;
         rotate) run rotate-uniform cases/rotate_disc.yaml; run rotate-adapt cases/rotate_disc_adapt.yaml
               ratio rotate-uniform rotate-adapt ;;
         translate) run translate-uniform cases/translate_disc.yaml; run translate-adapt cases/translate_disc_adapt.yaml
               ratio translate-uniform translate-adapt ;;
-        *) echo "unknown scene $s (ball rotate translate)" >&2; exit 2 ;;
+        *) echo "unknown scene $s (translate rotate ball ballfine)" >&2; exit 2 ;;
     esac
 done

@@ -60,7 +60,10 @@ pub struct Adapt {
     /// cells.
     #[serde(default = "default_buffer")]
     pub buffer: u32,
-    /// The interface is where `eps < φ < 1 − eps` (dimensionless). Default: 0.01; in (0, 0.5).
+    /// The interface is where `eps < φ < 1 − eps` (dimensionless). Default: 0.001 (the transfer
+    /// injects where cells coarsen, which changes ∫φ by about what the coarsened cells' φ
+    /// differs from 0 or 1: 8e-4 of the disc's volume per turn of rotate_disc_adapt at 0.01,
+    /// 6e-5 at 0.001); in (0, 0.5).
     #[serde(default = "default_eps")]
     pub eps: f64,
     /// The level of the solid's interior (`φ ≥ 1 − eps`), if it is refined (dimensionless).
@@ -107,7 +110,7 @@ fn default_buffer() -> u32 {
 }
 
 fn default_eps() -> f64 {
-    0.01
+    0.001
 }
 
 fn default_max_cells() -> u64 {
@@ -320,6 +323,42 @@ mod tests {
              more than mesh.adapt.max_cells = 2000000"
         ));
         assert!(adapt_err("mesh.adapt.colour=1").starts_with("mesh.adapt.colour: unknown key"));
+        assert_eq!(
+            adapt_err("mesh.adapt.interval=0"),
+            "mesh.adapt.interval: 0 is not allowed; must be a positive time (s)"
+        );
+        assert_eq!(
+            adapt_err("mesh.adapt={levels: 2, interface: false, follow: true}"),
+            "mesh.adapt.follow: true is not allowed with mesh.adapt.interface = false (there is no band to follow)"
+        );
+        assert_eq!(
+            adapt_err("mesh.adapt.regions=[{lower: [0.1, 0.1], upper: [0.2, 0.3], level: 3}]"),
+            "mesh.adapt.regions[0].level: 3 is not allowed; must be in 1..=2 (mesh.adapt.levels)"
+        );
+        assert_eq!(
+            adapt_err("mesh.adapt.regions=[{lower: [0.1, 0.4], upper: [0.2, 0.3], level: 1}]"),
+            "mesh.adapt.regions[0]: lower [0.1, 0.4] and upper [0.2, 0.3] are not allowed; lower must be below upper in x and y"
+        );
+    }
+
+    #[test]
+    fn adapt_follows_the_interface_unless_told_otherwise() {
+        let parse = |set: &str| {
+            crate::case::parse(&VALID.replace("refine: 1", "refine: 0"), "test", &s(&[ADAPT, set]))
+                .expect("valid")
+                .mesh
+                .adapt
+                .expect("adapt")
+        };
+        assert!(parse("mesh.adapt.buffer=4").follows());
+        assert!(!parse("mesh.adapt.follow=false").follows());
+        let fixed = parse("mesh.adapt={levels: 1, interface: false, regions: [{lower: [0.1, 0.1], upper: [0.5, 0.5], level: 1}]}");
+        assert!(!fixed.follows());
+        let m = fixed.mark_params();
+        assert!(!m.interface);
+        assert_eq!(m.regions, vec![crate::amr::Region { lower: [0.1, 0.1], upper: [0.5, 0.5], level: 1 }]);
+        // the default band is 0.001 < φ < 0.999
+        assert_eq!(parse("mesh.adapt={levels: 2}").eps, 0.001);
     }
 
     #[test]
