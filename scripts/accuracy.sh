@@ -3,7 +3,7 @@
 # test size, measured with `rmt-petsc study` against the total-Lagrangian reference solver.
 #   sh scripts/accuracy.sh            (after `cargo build --release`; ~10-15 min on 2 cores)
 # RANKS (default 1) sets the ranks of every run; OUT (default out/accuracy) the work directory;
-# SCENES (default "beam bar disc ball ballcontact balladapt") which studies to (re)run; the document is assembled from
+# SCENES (default "beam bar disc ball ballcontact rotateadapt") which studies to (re)run; the document is assembled from
 # every study present in OUT. REUSE=1 keeps complete runs already in OUT whose command line is
 # unchanged (study --reuse), to re-measure after a change of quantities without re-running.
 set -eu
@@ -11,7 +11,7 @@ BIN=${BIN:-target/release/rmt-petsc}
 OUT=${OUT:-out/accuracy}
 RANKS=${RANKS:-1}
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 SCOTCH_PTHREAD_NUMBER=1
-SCENES=${SCENES:-beam bar disc ball ballcontact balladapt}
+SCENES=${SCENES:-beam bar disc ball ballcontact rotateadapt}
 mkdir -p "$OUT" docs/accuracy
 wants() { case " $SCENES " in *" $1 "*) return 0;; *) return 1;; esac; }
 REUSE=${REUSE:-}
@@ -75,27 +75,24 @@ if wants ballcontact; then
     --out "$OUT/ball-contact-cells" || true
 fi
 
-if wants balladapt; then
-# The ball with wall contact on the adaptive mesh (issue 12): a 16 × 16 base refined 1, 2, 3
-# levels around the interface (finest cell 1/32, 1/64, 1/128), against the uniform meshes of
-# the same finest cell (32² and 64² are rungs of ball-contact-cells; 128² is run here).
-"$BIN" study $STUDY_REUSE --case tests/cases/ball.yaml --ranks "$RANKS" \
-    --set phase_field.width_cells=null --set phase_field.width=0.047 \
-    --set 'contact={distance: 0.094, stiffness: 1.5e5}' \
-    --set 'mesh.cells=[16,16]' --set 'mesh.adapt={levels: 1, buffer: 8}' \
-    --ladder 'levels:mesh.adapt.levels=1,2,3' \
-    --quantity mass_drift:max=0/1 --quantity center_y:min/0.15 --quantity center_y:final/0.15 \
-    --out "$OUT/ball-adapt-levels" || true
-"$BIN" study $STUDY_REUSE --case tests/cases/ball.yaml --ranks "$RANKS" \
-    --set phase_field.width_cells=null --set phase_field.width=0.047 \
-    --set 'contact={distance: 0.094, stiffness: 1.5e5}' \
+if wants rotateadapt; then
+# The rotated disc (tests/cases/rotate.yaml: one turn, interface width 2 finest cells) on
+# uniform meshes and on the adaptive mesh of the same finest cell (issue 12): a 16 × 16 base
+# refined 1, 2, 3 levels around the interface, which the mesh follows round. The phase volume
+# against the disc's area πr² and the ξ error (exact: the initial map) at the end.
+"$BIN" study $STUDY_REUSE --case tests/cases/rotate.yaml --ranks "$RANKS" --set output.fields=false \
     --ladder 'cells=[32,32],[64,64],[128,128]' \
-    --quantity mass_drift:max=0/1 --quantity center_y:min/0.15 --quantity center_y:final/0.15 \
-    --out "$OUT/ball-contact-uniform" || true
+    --quantity phase_volume=0.0452389342/0.0452389342 --quantity xi_error_max=0 \
+    --out "$OUT/rotate-uniform" || true
+"$BIN" study $STUDY_REUSE --case tests/cases/rotate.yaml --ranks "$RANKS" --set output.fields=false \
+    --set 'mesh.cells=[16,16]' --set 'mesh.adapt={levels: 1}' \
+    --ladder 'levels:mesh.adapt.levels=1,2,3' \
+    --quantity phase_volume=0.0452389342/0.0452389342 --quantity xi_error_max=0 \
+    --out "$OUT/rotate-adapt-levels" || true
 fi
 
 STUDIES=""
-for s in beam-cells beam-tol bar-cells disc-cells ball-cells ball-contact-cells ball-adapt-levels ball-contact-uniform; do
+for s in beam-cells beam-tol bar-cells disc-cells ball-cells ball-contact-cells rotate-uniform rotate-adapt-levels; do
     if [ -f "$OUT/$s/study.md" ]; then
         STUDIES="$STUDIES $s"
         cp "$OUT/$s/study.png" "docs/accuracy/$s.png"

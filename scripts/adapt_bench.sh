@@ -19,12 +19,12 @@ scenes=("$@")
 [ ${#scenes[@]} -eq 0 ] && scenes=(translate rotate ball ballfine)
 
 run() { # name case [--set ...]
-    local dir="$OUT/$1" case=$2
+    local name=$1 dir="$OUT/$1" case=$2
     shift 2
     rm -rf "$dir"
     # shellcheck disable=SC2086
     timeout 3600 mpirun -n "$RANKS" --oversubscribe "$BIN" "$case" --out "$dir" -q "$@" $EXTRA >"$dir.log" 2>&1 || true
-    python3 - "$dir" "$1" <<'PY'
+    python3 - "$dir" "$name" <<'PY'
 import csv, json, sys
 d, name = sys.argv[1], sys.argv[2]
 try:

@@ -32,6 +32,10 @@ pub struct Assembler {
     /// PETSc's closure order; empty otherwise.
     closure_perm: Vec<usize>,
     ke_closure: Vec<f64>,
+    /// Per local cell: a vertex of it is hanging, so its element matrix goes through
+    /// `DMPlexMatSetClosure` (C applied); every other cell's through its global rows (C is the
+    /// identity on its dofs), which is several times cheaper.
+    constrained_cell: Vec<bool>,
     /// The last domain error seen (for the failure report).
     pub last_domain_error: Option<DomainError>,
 }
@@ -80,6 +84,8 @@ impl Assembler {
             debug_assert_eq!(closure_perm.len(), mesh.local_cells() * nn * nc);
         }
         let ke_closure = vec![0.0; if mesh.has_tree() { (nn * nc).pow(2) } else { 0 }];
+        let constrained_cell =
+            (0..mesh.local_cells()).map(|c| mesh.cell(c).iter().any(|&v| mesh.hanging[v])).collect();
         Ok(Assembler {
             mesh,
             disc,
@@ -91,6 +97,7 @@ impl Assembler {
             ws,
             closure_perm,
             ke_closure,
+            constrained_cell,
             last_domain_error: None,
         })
     }
@@ -186,7 +193,7 @@ impl Assembler {
                 }
             }
             if let Some(m) = jac {
-                if self.mesh.has_tree() {
+                if self.constrained_cell[c] {
                     // PETSc's closure order (field by field, vertices in closure order) so that
                     // DMPlexMatSetClosure applies the hanging-vertex constraints: Cᵀ K C.
                     let perm = &self.closure_perm[c * ndof..(c + 1) * ndof];
