@@ -54,7 +54,8 @@ for rcf in sorted(glob.glob(os.path.join(old, "*.rc"))):
     for i, (x, y) in enumerate(zip(ra, rb)):
         for c in cols:
             if x[c] != y[c]: identical = False
-            u, v = float(x[c]), float(y[c])
+            # an empty field is a missing value (a material point not found)
+            u, v = (float(s) if s != "" else math.nan for s in (x[c], y[c]))
             if math.isnan(u) and math.isnan(v): continue
             d = abs(u - v) / max(abs(u), abs(v), 1e-300) if u != v else 0.0
             if d > worst: worst, where = d, f"row {i} {c}"

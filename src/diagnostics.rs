@@ -12,7 +12,8 @@ pub enum Reduce {
     None,
 }
 
-/// One row of `diagnostics.csv`: ordered, named values.
+/// One row of `diagnostics.csv`: ordered, named values. NaN is a missing value (a material
+/// point that is not found): an empty field in the CSV and `null` in JSON, never `NaN`.
 #[derive(Debug, Clone, Default)]
 pub struct Row {
     pub columns: Vec<(String, f64)>,
@@ -37,9 +38,12 @@ impl Row {
     }
 }
 
-/// Integers (step, iteration counts) as integers, everything else with 12 significant digits.
+/// Integers (step, iteration counts) as integers, everything else with 12 significant digits;
+/// a missing value (NaN) as an empty field.
 fn format_value(v: f64) -> String {
-    if v.fract() == 0.0 && v.abs() < 1e15 {
+    if v.is_nan() {
+        String::new()
+    } else if v.fract() == 0.0 && v.abs() < 1e15 {
         format!("{}", v as i64)
     } else {
         format!("{v:.12e}")
@@ -143,4 +147,21 @@ pub fn record_step(
         );
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn missing_values_are_empty_fields_and_null() {
+        let mut row = Row::default();
+        row.push("step", 3.0);
+        row.push("tip_x", f64::NAN);
+        row.push("tip_found", 0.0);
+        row.push("t", 0.25);
+        assert_eq!(row.header(), "step,tip_x,tip_found,t");
+        assert_eq!(row.line(), "3,,0,2.500000000000e-1");
+        assert_eq!(row.to_json()["tip_x"], serde_json::Value::Null);
+    }
 }

@@ -48,8 +48,9 @@ pub trait Method {
     /// [`crate::run::diagnostics_columns`] between `ksp_its` and the harness's own columns.
     fn diagnostics(&mut self, t: f64, a: &[f64]) -> Partial;
 
-    /// The current positions of the case's material points (`NaN` where none is found).
-    fn points(&mut self, world: &SimpleCommunicator, a: &[f64]) -> Vec<[f64; 2]>;
+    /// The current positions of the case's material points (collective), `None` for a point
+    /// that is not found (never a previous position).
+    fn points(&mut self, world: &SimpleCommunicator, a: &[f64]) -> Vec<Option<[f64; 2]>>;
 
     /// The fields written to `fields.h5`.
     fn fields(&self) -> Fields;

@@ -715,8 +715,11 @@ impl Implicit for Driver {
             row.push("total_energy", e);
         }
         for (name, x) in self.point_names.iter().zip(&positions) {
-            row.push(format!("{name}_x"), x[0]);
-            row.push(format!("{name}_y"), x[1]);
+            // a point not found: no position (an empty field in diagnostics.csv, null in JSON)
+            let [px, py] = x.unwrap_or([f64::NAN; 2]);
+            row.push(format!("{name}_x"), px);
+            row.push(format!("{name}_y"), py);
+            row.push(format!("{name}_found"), if x.is_some() { 1.0 } else { 0.0 });
         }
         row.push("wall_s", wall);
         let progress =
@@ -763,6 +766,7 @@ pub fn diagnostics_columns(case: &Case) -> Vec<String> {
     for p in &case.points {
         c.push(format!("{}_x", p.name));
         c.push(format!("{}_y", p.name));
+        c.push(format!("{}_found", p.name));
     }
     c.push("wall_s".into());
     c

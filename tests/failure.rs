@@ -36,7 +36,7 @@ fn assert_failed_cleanly(r: &Run) -> String {
     assert!(steps.windows(2).all(|w| w[1] == w[0] + 1.0), "one row per accepted step: {steps:?}");
     assert!(t_last < s["case"]["time"]["t_end"].as_f64().unwrap());
     for c in &d.header {
-        assert!(d.col(c).iter().all(|v| v.is_finite()), "column {c} has a non-finite value");
+        assert!(d.finite_or_not_found(c), "column {c} has a non-finite value");
     }
     reason
 }

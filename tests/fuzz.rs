@@ -77,7 +77,7 @@ fn mutated_cases_are_refused_cleanly_or_run() {
                     assert_eq!(s["complete"].as_bool(), Some(r.code == Some(0)), "{what}");
                     let d = Diagnostics::read(&out.join("diagnostics.csv"));
                     for c in &d.header {
-                        assert!(d.col(c).iter().all(|v| v.is_finite()), "column {c} not finite: {what}");
+                        assert!(d.finite_or_not_found(c), "column {c} not finite: {what}");
                     }
                 }
                 Some(2) => assert!(r.error_lines().len() == 1, "{what}"),

@@ -40,11 +40,7 @@ fn min(v: &[f64]) -> f64 {
 fn measure(r: &Run) -> Measured {
     let d = r.diagnostics();
     for c in &d.header {
-        assert!(
-            d.col(c).iter().all(|v| v.is_finite()),
-            "[{}] column {c} has a non-finite value",
-            r.out.display()
-        );
+        assert!(d.finite_or_not_found(c), "[{}] column {c} has a non-finite value", r.out.display());
     }
     let (e, w) = (d.col("total_energy"), d.col("external_work"));
     let w_max = w.iter().fold(0.0f64, |m, x| m.max(x.abs()));

@@ -27,8 +27,6 @@ pub struct Eulerian {
     case: Box<Case>,
     effects: Vec<String>,
     epsilon: Option<(f64, &'static str)>,
-    /// Last located position of each material point (a point that leaves the solid keeps it).
-    points: Vec<[f64; 2]>,
     /// The adaptive mesh's settings and state (`mesh.adapt`).
     adaptive: Option<adapt::Adaptive>,
 }
@@ -65,7 +63,6 @@ impl Eulerian {
             case: Box::new(case.clone()),
             effects,
             epsilon,
-            points: case.points.iter().map(|p| p.at).collect(),
             adaptive,
         })
     }
@@ -424,19 +421,14 @@ impl Method for Eulerian {
         p
     }
 
-    fn points(&mut self, world: &SimpleCommunicator, a: &[f64]) -> Vec<[f64; 2]> {
+    /// The material points found by inverting ξ in every cell (crate::points), whatever φ is
+    /// there; `None` where no cell of the mesh holds `ξ(x) = X`.
+    fn points(&mut self, world: &SimpleCommunicator, a: &[f64]) -> Vec<Option<[f64; 2]>> {
         if self.case.points.is_empty() {
             return vec![];
         }
         let targets: Vec<[f64; 2]> = self.case.points.iter().map(|p| p.at).collect();
-        let found = crate::points::locate(world, &self.asm.mesh, &self.asm.disc, a, &targets);
-        for (last, x) in self.points.iter_mut().zip(&found) {
-            // a point that left the solid keeps its last position (never NaN in the output)
-            if x[0].is_finite() {
-                *last = *x;
-            }
-        }
-        self.points.clone()
+        crate::points::locate(world, &self.asm.mesh, &self.asm.disc, a, &targets)
     }
 
     fn fields(&self) -> Fields {

@@ -263,8 +263,9 @@ impl Method for Lagrangian {
     }
 
     /// Current positions `x = X + u(X)` of the material points (averaged over the ranks that
-    /// hold a point, which agree: u is continuous).
-    fn points(&mut self, world: &SimpleCommunicator, a: &[f64]) -> Vec<[f64; 2]> {
+    /// hold a point, which agree: u is continuous). Always found: every point is in the
+    /// reference mesh (checked at set-up) and stays there.
+    fn points(&mut self, world: &SimpleCommunicator, a: &[f64]) -> Vec<Option<[f64; 2]>> {
         let mesh = &self.asm.mesh;
         let (kind, nn) = (mesh.kind, mesh.kind.nodes());
         let (mut n, mut dn) = ([0.0; 4], [[0.0; 2]; 4]);
@@ -282,7 +283,9 @@ impl Method for Lagrangian {
         self.points
             .iter()
             .enumerate()
-            .map(|(i, p)| [p[0] + sum[2 * i] / self.holders[i], p[1] + sum[2 * i + 1] / self.holders[i]])
+            .map(|(i, p)| {
+                Some([p[0] + sum[2 * i] / self.holders[i], p[1] + sum[2 * i + 1] / self.holders[i]])
+            })
             .collect()
     }
 

@@ -131,7 +131,10 @@ impl Quantity {
         Quantity { stat: Stat::Initial, ..self.clone() }.eval(d).ok()
     }
 
-    /// The quantity from a diagnostics table, or why it cannot be had.
+    /// The quantity from a diagnostics table, or why it cannot be had. Missing values (empty
+    /// fields: a material point not found) are skipped by `max`, `min`, `max_abs` and
+    /// `first_max`; `final`, `initial` and `@T` need the value at their time and are an error
+    /// where it is missing, as is a column without any value.
     pub fn eval(&self, d: &Diagnostics) -> Result<f64, String> {
         let i = d
             .header
@@ -145,31 +148,49 @@ impl Quantity {
         let v: Vec<f64> = d.rows.iter().map(|r| r[i]).collect();
         let t: Vec<f64> = d.rows.iter().map(|r| r[it]).collect();
         let n = v.len();
-        Ok(match self.stat {
-            Stat::Final => v[n - 1],
-            Stat::Initial => v[0],
-            Stat::Max => v.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
-            Stat::Min => v.iter().cloned().fold(f64::INFINITY, f64::min),
-            Stat::MaxAbs => v.iter().map(|x| x.abs()).fold(0.0, f64::max),
+        if v.iter().all(|x| x.is_nan()) {
+            return Err(format!("column `{}` has no values", self.column));
+        }
+        let missing = |k: usize| format!("no value of `{}` at t = {} (row {k})", self.column, t[k]);
+        let at = |k: usize| if v[k].is_nan() { Err(missing(k)) } else { Ok(v[k]) };
+        let present = || v.iter().copied().filter(|x| !x.is_nan());
+        let value = match self.stat {
+            Stat::Final => at(n - 1)?,
+            Stat::Initial => at(0)?,
+            Stat::Max => present().fold(f64::NEG_INFINITY, f64::max),
+            Stat::Min => present().fold(f64::INFINITY, f64::min),
+            Stat::MaxAbs => present().map(|x| x.abs()).fold(0.0, f64::max),
             Stat::At(ta) => {
                 if ta < t[0] - 1e-12 * t[n - 1].abs() || ta > t[n - 1] * (1.0 + 1e-12) + 1e-300 {
                     return Err(format!("t = {ta} is outside the run's times [{}, {}]", t[0], t[n - 1]));
                 }
                 let k = (1..n).find(|&k| t[k] >= ta).unwrap_or(n - 1);
                 if k == 0 || t[k] == t[k - 1] {
-                    v[k]
+                    at(k)?
                 } else {
                     let s = ((ta - t[k - 1]) / (t[k] - t[k - 1])).clamp(0.0, 1.0);
-                    v[k - 1] + s * (v[k] - v[k - 1])
+                    // a row's own time needs only that row's value
+                    if s >= 1.0 {
+                        at(k)?
+                    } else if s <= 0.0 {
+                        at(k - 1)?
+                    } else {
+                        let (a, b) = (at(k - 1)?, at(k)?);
+                        a + s * (b - a)
+                    }
                 }
             }
             Stat::FirstMax => {
+                let (t, v): (Vec<f64>, Vec<f64>) =
+                    t.iter().zip(&v).filter(|(_, x)| !x.is_nan()).map(|(a, b)| (*a, *b)).unzip();
+                let n = v.len();
                 let k = (1..n.saturating_sub(1))
                     .find(|&k| v[k] >= v[k - 1] && v[k] > v[k + 1])
                     .ok_or("no interior local maximum")?;
                 parabola_peak([t[k - 1], t[k], t[k + 1]], [v[k - 1], v[k], v[k + 1]])
             }
-        })
+        };
+        Ok(value)
     }
 }
 
@@ -247,5 +268,28 @@ mod tests {
         let d = diag(&t, &v);
         assert!((Quantity::parse("q:first_max").unwrap().eval(&d).unwrap() - 2.0).abs() < 1e-12);
         assert!(Quantity::parse("q@2").unwrap().eval(&d).is_err());
+    }
+
+    #[test]
+    fn missing_values_are_skipped_or_an_error_where_needed() {
+        let nan = f64::NAN;
+        let d = diag(&[0.0, 1.0, 2.0, 3.0, 4.0, 5.0], &[1.0, 3.0, nan, -6.0, 2.0, nan]);
+        let q = |s: &str| Quantity::parse(s).unwrap().eval(&d);
+        assert_eq!(q("q:max"), Ok(3.0));
+        assert_eq!(q("q:min"), Ok(-6.0));
+        assert_eq!(q("q:max_abs"), Ok(6.0));
+        assert_eq!(q("q:initial"), Ok(1.0));
+        assert_eq!(q("q@0.5"), Ok(2.0));
+        assert_eq!(q("q@4"), Ok(2.0));
+        // the value at the time is missing (never the last value found before it)
+        assert_eq!(q("q").unwrap_err(), "no value of `q` at t = 5 (row 5)");
+        assert_eq!(q("q@1.5").unwrap_err(), "no value of `q` at t = 2 (row 2)");
+        assert_eq!(q("q@2").unwrap_err(), "no value of `q` at t = 2 (row 2)");
+        assert_eq!(q("q@3"), Ok(-6.0));
+        // over the rows with values: 1, 3, −6, 2
+        let peak = q("q:first_max").unwrap();
+        assert!((3.0..3.01).contains(&peak), "{peak}");
+        let empty = diag(&[0.0, 1.0], &[nan, nan]);
+        assert_eq!(Quantity::parse("q:max").unwrap().eval(&empty).unwrap_err(), "column `q` has no values");
     }
 }

@@ -236,7 +236,8 @@ pub fn read_json(path: &Path) -> serde_json::Value {
 pub const CSV_HEADER: &str =
     "step,t,dt,snes_its,ksp_its,phi_min,phi_max,phase_volume,xi_error_max,nonfinite,wall_s";
 
-/// diagnostics.csv: the header and one row of numbers per accepted step.
+/// diagnostics.csv: the header and one row of numbers per accepted step; an empty field (a
+/// material point not found) reads as NaN, and `NaN` itself must never be in the file.
 #[derive(Debug, Clone)]
 pub struct Diagnostics {
     pub header: Vec<String>,
@@ -254,9 +255,11 @@ impl Diagnostics {
             .map(|(i, l)| {
                 let r: Vec<f64> = l
                     .split(',')
-                    .map(|x| {
-                        x.parse::<f64>()
-                            .unwrap_or_else(|e| panic!("{} line {}: `{x}`: {e}", path.display(), i + 2))
+                    .map(|x| match x {
+                        "" => f64::NAN,
+                        _ => x.parse::<f64>().ok().filter(|v| !v.is_nan()).unwrap_or_else(|| {
+                            panic!("{} line {}: `{x}` is not a number", path.display(), i + 2)
+                        }),
                     })
                     .collect();
                 assert_eq!(
@@ -286,6 +289,17 @@ impl Diagnostics {
     pub fn col(&self, name: &str) -> Vec<f64> {
         let i = self.idx(name);
         self.rows.iter().map(|r| r[i]).collect()
+    }
+
+    /// Whether every value of column `name` is finite, or missing where a material point is
+    /// not found (`<p>_x`, `<p>_y` empty on a row with `<p>_found` = 0).
+    pub fn finite_or_not_found(&self, name: &str) -> bool {
+        let found = name
+            .strip_suffix("_x")
+            .or_else(|| name.strip_suffix("_y"))
+            .and_then(|p| self.header.iter().position(|h| *h == format!("{p}_found")));
+        let i = self.idx(name);
+        self.rows.iter().all(|r| r[i].is_finite() || (r[i].is_nan() && found.is_some_and(|f| r[f] == 0.0)))
     }
 
     pub fn first(&self, name: &str) -> f64 {
