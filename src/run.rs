@@ -1,9 +1,10 @@
 //! The run harness: one run of a case, whatever its method ([`crate::method::Method`]).
 //!
-//! It owns the PETSc options (the case's `petsc:` section as defaults, the option-error and
-//! unused-option checks), the output directory, `fields.h5`/`fields.xmf`, `diagnostics.csv`, the
-//! banner, the stepper, the output schedule, the work and energy bookkeeping, the failure report
-//! and the typed [`Summary`]. The method owns the mesh and what the unknowns mean.
+//! It owns the PETSc options (the case's `petsc:` section as defaults; the option-error and
+//! unused-option checks, in `options`), the output directory, `fields.h5`/`fields.xmf`,
+//! `diagnostics.csv`, the banner, the stepper, the output schedule, the work and energy
+//! bookkeeping, the failure report and the typed [`Summary`]. The method owns the mesh and what
+//! the unknowns mean.
 use crate::case::{self, Case};
 use crate::diagnostics::Row;
 use crate::error::Error;
@@ -15,6 +16,9 @@ use mpi::topology::{Communicator, SimpleCommunicator};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+
+mod options;
+use options::OptionSources;
 
 /// What the command line asks of a run.
 #[derive(Debug, Clone, Default)]
@@ -141,6 +145,7 @@ pub(crate) fn all_ok(world: &SimpleCommunicator, ok: bool) -> bool {
 /// with the case-file PETSc options not yet applied.
 pub fn run(world: &SimpleCommunicator, case: &Case, progress: bool) -> Result<RunReport, Error> {
     let t0 = Instant::now();
+    let sources = OptionSources::of_process(&case.petsc)?;
     for (k, v) in &case.petsc.0 {
         petsc::options_set_default(k, v)?;
     }
@@ -148,7 +153,7 @@ pub fn run(world: &SimpleCommunicator, case: &Case, progress: bool) -> Result<Ru
         case::Method::Eulerian => Box::new(crate::eulerian::Eulerian::setup(world, case)?),
         case::Method::Lagrangian => Box::new(crate::lagrangian::Lagrangian::setup(world, case)?),
     };
-    drive(world, case, method, progress, t0)
+    drive(world, case, &sources, method, progress, t0)
 }
 
 fn settings(case: &Case) -> StepSettings {
@@ -169,6 +174,7 @@ fn settings(case: &Case) -> StepSettings {
 fn drive(
     world: &SimpleCommunicator,
     case: &Case,
+    sources: &OptionSources,
     method: Box<dyn Method>,
     progress: bool,
     t0: Instant,
@@ -226,12 +232,22 @@ fn drive(
         adaptations: Vec::new(),
         band_stop: false,
     };
-    let mut stepper = Stepper::new(&dm, &jac, driver, &settings).map_err(|e| option_error(case, e))?;
+    // what the solver objects read while they are created tells which option PETSc refused
+    let unused_before = petsc::options_unused()?;
+    let mut stepper = Stepper::new(&dm, &jac, driver, &settings)
+        .map_err(|e| options::option_error(sources, &unused_before, e))?;
     // Every solver object has read its options now: one that nothing read is a typo or belongs
-    // to a solver this run does not use. Refused before anything is written.
-    let unused = unused_options(case)?;
-    if !unused.is_empty() {
-        return Err(Error::Input(unused.join("; ")));
+    // to a solver this run does not use. From the command line it is refused before anything is
+    // written; from the case file it is a warning (a command-line choice may have made it
+    // irrelevant). Options PETSc reads later in the run are not judged.
+    let unused = options::judge_unused(sources, &petsc::options_unused()?);
+    if !unused.refused.is_empty() {
+        return Err(Error::Input(unused.refused.join("; ")));
+    }
+    if rank == 0 {
+        for w in &unused.warnings {
+            eprintln!("warning: {w}");
+        }
     }
     // Output directory: created and checked before anything is written into it.
     let out_dir = case.output.dir.clone();
@@ -327,6 +343,13 @@ fn drive(
         stepper.restart_at(outcome.time, outcome.steps, dt_next)?;
     };
     let solve_s = solve_start.elapsed().as_secs_f64();
+    // The solves are over: an option exempted above because PETSc reads it during a solve and
+    // still unread now had no effect (a typo in a monitor's name, an option PETSc lacks).
+    if solved.is_ok() && rank == 0 {
+        for w in options::unread_at_end(sources, &petsc::options_unused()?) {
+            eprintln!("warning: {w}");
+        }
+    }
     let d = stepper.problem();
     let (complete, reason) = match &solved {
         Ok(o) if o.converged && (o.time - t_end).abs() <= 1e-9 * t_end => (true, o.reason.clone()),
@@ -419,72 +442,6 @@ impl Counts {
         self.newton += newton;
         self.linear += linear;
     }
-}
-
-/// A PETSc error while the solver objects are created from their options is bad input (nothing
-/// else happens there): a value of the wrong type or out of range, an unknown solver type, a
-/// solver package that cannot do what was asked. Names the case-file entry when it is one.
-fn option_error(case: &Case, e: petsc::PetscError) -> Error {
-    let msg = e.message.trim().trim_end_matches('.').to_string();
-    let culprit = case.petsc.0.iter().find(|(_, v)| !v.is_empty() && msg.contains(v.as_str()));
-    let source = match culprit {
-        Some((k, v)) => format!("petsc.{} = {v} in the case file", k.trim_start_matches('-')),
-        None => "the PETSc options (case file `petsc:` section or command line)".to_string(),
-    };
-    Error::Input(format!(
-        "{source}: PETSc refused it: {msg}; see rmt-petsc CASE -help for each option's allowed values"
-    ))
-}
-
-/// PETSc options that no solver object read, as messages naming the option, where it came from
-/// and what to do. Options PETSc reads only later in a run (at the factorization, at the end,
-/// at PetscFinalize) are not judged here.
-fn unused_options(case: &Case) -> Result<Vec<String>, Error> {
-    // Families read after set-up: solver packages' options at MatGetFactor, sub-solvers at
-    // PCSetUp, Jacobian tests and colorings at the first Jacobian, viewers at the end of a
-    // solve, and PETSc's own at PetscFinalize.
-    const LATE_PREFIXES: [&str; 16] = [
-        "mat_mumps_",
-        "mat_superlu",
-        "mat_umfpack_",
-        "mat_cholmod_",
-        "mat_klu_",
-        "mat_strumpack_",
-        "sub_",
-        "fieldsplit_",
-        "mg_levels_",
-        "mg_coarse_",
-        "redundant_",
-        "options_",
-        "snes_test_",
-        "mat_fd_",
-        "mat_coloring_",
-        "ksp_compute_",
-    ];
-    const LATE_NAMES: [&str; 6] =
-        ["malloc_dump", "malloc_view", "objects_dump", "log_view", "memory_view", "help"];
-    let from_case: Vec<String> =
-        case.petsc.0.iter().map(|(k, _)| k.trim_start_matches('-').to_string()).collect();
-    let mut msgs = Vec::new();
-    for (name, value) in petsc::options_unused()? {
-        let late = LATE_PREFIXES.iter().any(|p| name.starts_with(p))
-            || LATE_NAMES.contains(&name.as_str())
-            || name.ends_with("_view")
-            || name.contains("_view_");
-        if late {
-            continue;
-        }
-        let source = if from_case.contains(&name) {
-            format!("petsc.{name} in the case file")
-        } else {
-            format!("-{name} on the command line")
-        };
-        let shown = value.map(|v| format!(" {v}")).unwrap_or_default();
-        msgs.push(format!(
-            "{source} (-{name}{shown}): no solver object of this run reads this PETSc option; check its spelling (rmt-petsc CASE -help lists the options each object reads) or remove it"
-        ));
-    }
-    Ok(msgs)
 }
 
 pub(crate) fn prepare_dir(dir: &Path) -> Result<(), String> {

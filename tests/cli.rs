@@ -328,10 +328,13 @@ fn own_options_after_petsc_options_not_lost() {
     }
 }
 
-/// A PETSc option that no solver object reads (a typo, or an option of a solver this run does not
-/// use) is bad input, from the command line or from the case's `petsc:` section, refused before
-/// anything is written. Options PETSc reads only later (viewers at the end of a solve, solver
-/// packages at the factorization) are accepted.
+/// A PETSc option on the command line that no solver object reads (a typo, or an option of a
+/// solver this run does not use) is bad input, refused before anything is written, also when
+/// the case file gives the same option (the command line's value is the one PETSc has). Options
+/// PETSc reads only later (viewers and converged reasons at the end of a solve, monitors,
+/// solver packages at the factorization, Jacobian tests) are accepted; one of those families
+/// that nothing read by the end of the run is a warning (`-ts_converged_reason`: PETSc 3.18 has
+/// no such option).
 #[test]
 fn unused_petsc_option_is_bad_input() {
     bad_input(
@@ -339,14 +342,17 @@ fn unused_petsc_option_is_bad_input() {
         "name:",
         "name:",
         &["-snes_rtoll", "1e-3"],
-        &["-snes_rtoll 1e-3", "no solver object"],
+        &["-snes_rtoll 1e-3 on the command line", "no solver object"],
     );
     bad_input(
-        "unused-petsc-case",
+        "unused-petsc-cli-and-case",
         "name:",
         "name:",
-        &["--set", "petsc.ksp_tpye=gmres"],
-        &["petsc.ksp_tpye in the case file", "gmres"],
+        &["--set", "petsc.foo_bar=1", "-foo_bar", "2"],
+        &[
+            "-foo_bar 2 on the command line (overriding petsc.foo_bar = 1 in the case file)",
+            "no solver object",
+        ],
     );
     let dir = scratch("late-petsc-options");
     let case = test_case("translate.yaml");
@@ -366,6 +372,232 @@ fn unused_petsc_option_is_bad_input() {
         &dir,
     );
     assert_eq!(p.code, Some(0), "{}", p.dump());
+    assert!(!p.stderr.contains("warning:"), "{}", p.dump());
+    let dir = scratch("late-petsc-option-unread");
+    let p = run_direct(
+        &[case.to_str().unwrap(), "--out", "o", "-q", "--set", "time.t_end=0.02", "-ts_converged_reason"],
+        &dir,
+    );
+    assert_eq!(p.code, Some(0), "{}", p.dump());
+    let warnings: Vec<&str> = p.stderr.lines().filter(|l| l.starts_with("warning:")).collect();
+    assert_eq!(
+        warnings,
+        ["warning: -ts_converged_reason on the command line was not read during the run, so it had no \
+          effect: nothing in this run reads it (check its spelling; it may belong to a solver or object \
+          this run does not use)"],
+        "{}",
+        p.dump()
+    );
+}
+
+/// An option of the case file's `petsc:` section that no solver object reads is a warning (one
+/// line, naming the entry and why it may be unused), not an error: a command-line choice may
+/// have made it irrelevant. The run goes on and completes.
+#[test]
+fn unused_case_file_option_is_a_warning() {
+    let (dir, case) =
+        edited_case("unused-petsc-case", "snes_atol: 1.0e-12", "snes_atol: 1.0e-12\n  ksp_tpye: gmres");
+    let p = run_direct(&[case.to_str().unwrap(), "--out", "o", "-q", "--set", "time.t_end=0.02"], &dir);
+    assert_eq!(p.code, Some(0), "{}", p.dump());
+    assert_eq!(
+        p.stderr.trim_end(),
+        "warning: petsc.ksp_tpye in the case file (-ksp_tpye gmres) is not read by any solver object of \
+         this run, so it has no effect: it is misspelt or belongs to a solver this run does not use \
+         (rmt-petsc CASE -help lists the options each object reads); the run goes on",
+        "{}",
+        p.dump()
+    );
+    assert_eq!(read_json(&dir.join("o").join("summary.json"))["complete"], true);
+}
+
+/// Every PETSc option README.md and cases/README.md name as an example of what to give runs on
+/// a small case (a few steps of tests/cases/translate.yaml) and exits 0, and the ones that print
+/// something print it. `-ksp_type preonly -pc_type lu` makes the case's `ksp_rtol` irrelevant:
+/// one warning, the run goes on. The list is checked against the READMEs, so that an example
+/// added there without a run here fails.
+#[test]
+fn readme_petsc_options_run() {
+    // (arguments, what stdout must contain, the warnings stderr must have)
+    let examples: &[(&[&str], &str, &[&str])] = &[
+        (&["-ts_monitor"], "TS dt ", &[]),
+        (&["-snes_converged_reason"], "Nonlinear solve converged due to", &[]),
+        (&["-ksp_converged_reason"], "Linear solve converged due to", &[]),
+        (&["-ts_adapt_monitor"], "TSAdapt basic", &[]),
+        (&["-log_view"], "PETSc Performance Summary", &[]),
+        (&["-ts_monitor", "-snes_converged_reason"], "Nonlinear solve converged due to", &[]),
+        (
+            &["-ksp_type", "preonly", "-pc_type", "lu"],
+            "",
+            &["warning: petsc.ksp_rtol in the case file (-ksp_rtol 1e-12) is not read by any solver \
+               object of this run, so it has no effect: the command line's -ksp_type preonly -pc_type \
+               lu may have made it irrelevant"],
+        ),
+        (&["--set", "petsc.pc_type=lu"], "", &[]),
+        (&["-snes_test_jacobian"], "||J - Jfd||_F/||J||_F = ", &[]),
+        (&["-ts_bdf_order", "1"], "", &[]),
+        (&["-sub_pc_type", "lu"], "", &[]),
+        (&["-sub_pc_factor_mat_solver_type", "mumps"], "", &[]),
+        (&["-ts_view"], "TS Object", &[]),
+        (&["-mat_mumps_icntl_14", "40"], "", &[]),
+        (&["-ksp_rtol", "1e-8"], "", &[]),
+        (&["-snes_rtol", "1e-9"], "", &[]),
+        // the families read late: one member each
+        (&["-options_left"], "There are no unused options.", &[]),
+        (&["-malloc_dump"], "", &[]),
+        (&["-draw_pause", "0"], "", &[]),
+        (&["-viewer_binary_skip_info"], "", &[]),
+        (&["-fieldsplit_ksp_type", "preonly"], "", &[]),
+        (&["-mg_levels_ksp_type", "richardson"], "", &[]),
+    ];
+    // the READMEs' examples of options refused or warned of, tested elsewhere in this file:
+    // `-snes_rtoll` and `-ts_converged_reason` in unused_petsc_option_is_bad_input, `-ts_type foo`,
+    // `-snes_rtol gmres` and `-ksp_gmres_restart -5` in
+    // refused_option_value_names_the_option_and_its_source
+    let refused = ["snes_rtoll", "ts_converged_reason", "ts_type", "ksp_gmres_restart"];
+    let tested: Vec<&str> = examples
+        .iter()
+        .flat_map(|(a, _, _)| a.iter())
+        .filter_map(|a| a.strip_prefix('-'))
+        .chain(refused)
+        .collect();
+    for readme in ["README.md", "cases/README.md"] {
+        let text = std::fs::read_to_string(repo().join(readme)).unwrap();
+        for name in readme_options(&text) {
+            // `-mat_mumps_*` is a family: one of it (`-nox`, `-help`: no `_`, not looked for)
+            let covered = tested.iter().any(|t| *t == name || (name.ends_with('_') && t.starts_with(&name)));
+            assert!(covered, "{readme} names -{name}*, which this test does not run");
+        }
+    }
+    let case = test_case("translate.yaml");
+    for (i, (extra, stdout, warnings)) in examples.iter().enumerate() {
+        let dir = scratch(&format!("readme-petsc-option-{i}"));
+        let mut a = vec![case.to_str().unwrap(), "--out", "o", "-q", "--set", "time.t_end=0.02"];
+        a.extend_from_slice(extra);
+        let p = run_direct(&a, &dir);
+        assert_eq!(p.code, Some(0), "{extra:?}: {}", p.dump());
+        assert!(p.stdout.contains(stdout), "{extra:?}: stdout lacks `{stdout}`: {}", p.dump());
+        let got: Vec<&str> = p.stderr.lines().filter(|l| !l.trim().is_empty()).collect();
+        assert_eq!(got.len(), warnings.len(), "{extra:?}: stderr: {}", p.dump());
+        for (g, w) in got.iter().zip(warnings.iter()) {
+            assert!(g.starts_with(w), "{extra:?}: `{g}` is not `{w}…`");
+        }
+    }
+}
+
+/// The PETSc option names (without `-`) a README names: `-word_word…` after a space, a
+/// backtick, a bracket or a comma.
+fn readme_options(text: &str) -> Vec<String> {
+    let mut out: Vec<String> = Vec::new();
+    let b = text.as_bytes();
+    for i in 0..b.len() {
+        let after_gap = i == 0 || matches!(b[i - 1], b' ' | b'`' | b'(' | b'[' | b'{' | b',' | b'\n');
+        if b[i] != b'-' || !after_gap || !b.get(i + 1).is_some_and(|c| c.is_ascii_lowercase()) {
+            continue;
+        }
+        let name: String = text[i + 1..]
+            .chars()
+            .take_while(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || *c == '_')
+            .collect();
+        if name.contains('_') && !out.contains(&name) {
+            out.push(name);
+        }
+    }
+    out
+}
+
+/// An option value PETSc refuses is bad input (exit 2, one line, nothing written) that names the
+/// option PETSc refused and where it came from, never another option with a similar value: the
+/// case's `ksp_type: gmres` is not blamed for `-snes_rtol gmres`, nor `sub_pc_type: lu` for
+/// an integer's "value". Given on the command line and in the case file, the command line's
+/// value is the one refused. A message that names no option and quotes no value gets the
+/// generic line.
+#[test]
+fn refused_option_value_names_the_option_and_its_source() {
+    for (test, from, to, extra, wants, not) in [
+        (
+            "refused-cli-real",
+            "name:",
+            "name:",
+            &["-snes_rtol", "gmres"][..],
+            "error: -snes_rtol gmres on the command line (overriding petsc.snes_rtol = 1e-10 in the case \
+             file): PETSc refused it: Argument out of range: Input string gmres has no numeric value; see \
+             rmt-petsc CASE -help for each option's allowed values",
+            "ksp_type",
+        ),
+        (
+            "refused-case-int",
+            "snes_atol: 1.0e-12",
+            "snes_atol: 1.0e-12\n  snes_max_it: abc",
+            &[][..],
+            "error: petsc.snes_max_it = abc in the case file: PETSc refused it: Argument out of range: \
+             Input string abc has no integer value (do not include . in it); see rmt-petsc CASE -help for \
+             each option's allowed values",
+            "pc_type",
+        ),
+        (
+            "refused-set-int",
+            "name:",
+            "name:",
+            &["--set", "petsc.snes_max_it=abc"][..],
+            "error: petsc.snes_max_it = abc in the case file: PETSc refused it",
+            "pc_type",
+        ),
+        (
+            "refused-case-real",
+            "name:",
+            "name:",
+            &["--set", "petsc.snes_rtol=gmres"][..],
+            "error: petsc.snes_rtol = gmres in the case file: PETSc refused it",
+            "ksp_type",
+        ),
+        (
+            "refused-cli-int",
+            "name:",
+            "name:",
+            &["-snes_max_it", "1.5"][..],
+            "error: -snes_max_it 1.5 on the command line: PETSc refused it",
+            "pc_type",
+        ),
+        (
+            "refused-cli-over-case",
+            "name:",
+            "name:",
+            &["--set", "petsc.snes_max_it=5", "-snes_max_it", "abc"][..],
+            "error: -snes_max_it abc on the command line (overriding petsc.snes_max_it = 5 in the case \
+             file): PETSc refused it",
+            "pc_type",
+        ),
+        (
+            "refused-cli-type",
+            "name:",
+            "name:",
+            &["-ts_type", "foo"][..],
+            "error: -ts_type foo on the command line: PETSc refused it: Unknown type",
+            "in the case file",
+        ),
+        (
+            "refused-unidentified",
+            "name:",
+            "name:",
+            &["-ksp_gmres_restart", "-5"][..],
+            "error: the PETSc options (case file `petsc:` section or command line): PETSc refused it: \
+             Argument out of range: Restart must be positive",
+            "in the case file",
+        ),
+        (
+            "refused-cli-named",
+            "name:",
+            "name:",
+            &["-ksp_norm_type", "foo"][..],
+            "error: -ksp_norm_type foo on the command line: PETSc refused it: Unknown option foo for \
+             -ksp_norm_type",
+            "in the case file",
+        ),
+    ] {
+        let line = bad_input(test, from, to, extra, &[]);
+        assert!(line.starts_with(wants), "{extra:?}: `{line}` is not `{wants}…`");
+        assert!(!line.contains(not), "{extra:?}: blames `{not}`: {line}");
+    }
 }
 
 /// A bad `contact` section is refused like any other key, before any output: exit 2, one line

@@ -241,7 +241,8 @@ fn lagrangian_disc_is_stretched_by_its_drives() {
 
 /// Both methods run through the one harness, so a PETSc option no solver object reads (a typo)
 /// and an option value PETSc refuses are bad input for the Lagrangian method as for the
-/// Eulerian one: exit 2, one `error:` line naming the option, nothing written. (Before the
+/// Eulerian one: exit 2, one `error:` line naming the option and that it came from the command
+/// line (not a case-file entry with a similar value), nothing written. (Before the
 /// harness was shared, the Lagrangian run ignored the typo and exited 1 on the bad value.)
 #[test]
 fn lagrangian_refuses_bad_petsc_options_like_eulerian() {
@@ -251,7 +252,12 @@ fn lagrangian_refuses_bad_petsc_options_like_eulerian() {
         let set = format!("solver.method={method}");
         for (extra, wants) in [
             (&["-snes_rtoll", "1e-3"][..], &["-snes_rtoll 1e-3", "no solver object"][..]),
-            (&["-snes_type", "newtonlx"][..], &["PETSc refused it", "newtonlx"][..]),
+            (
+                &["-snes_type", "newtonlx"][..],
+                &["-snes_type newtonlx on the command line", "PETSc refused it"][..],
+            ),
+            // "integer value" contains the case's `pc_type: lu`, which must not be blamed
+            (&["-snes_max_it", "abc"][..], &["-snes_max_it abc on the command line", "PETSc refused it"][..]),
         ] {
             let dir = scratch(&format!("bad-petsc-{method}-{}", extra[0].trim_start_matches('-')));
             let mut a = vec![case, "--set", &set, "--out", "o"];
@@ -263,6 +269,11 @@ fn lagrangian_refuses_bad_petsc_options_like_eulerian() {
             for w in wants {
                 assert!(lines[0].contains(w), "{method} {extra:?}: error line lacks `{w}`: {}", lines[0]);
             }
+            assert!(
+                !lines[0].contains("in the case file"),
+                "{method} {extra:?}: blames the case file: {}",
+                lines[0]
+            );
             assert!(!dir.join("o").exists(), "{method} {extra:?}: bad input created the output dir");
         }
     }

@@ -17,7 +17,9 @@ pub mod ts;
 pub use comm::{comm_self, comm_world, Comm, MpiComm};
 pub use error::{check, raise, PetscError, Result};
 pub use objects::*;
-pub use runtime::{options_set_default, options_unused, options_value, Runtime};
+pub use runtime::{
+    initial_args, options_present, options_set_default, options_unused, options_value, Runtime,
+};
 
 /// Builds a NUL-terminated string for PETSc (names, options, file paths).
 pub fn cstr(s: &str) -> std::ffi::CString {

@@ -47,27 +47,61 @@ impl Drop for Runtime {
             // SAFETY: every PETSc object is owned by a wrapper that borrows nothing from here
             // and has been dropped before the runtime (it is created first, dropped last).
             unsafe {
+                // the handler pushed in init, given back (else -malloc_dump reports its 32 bytes)
+                ffi::PetscPopErrorHandler();
                 ffi::PetscFinalize();
             }
         }
     }
 }
 
-/// Sets `-name value` in PETSc's options database unless the command line already set it, so the
-/// command line overrides the case file. `value` empty means a flag.
+/// Sets `-name value` in PETSc's options database unless it already holds `-name` (from the
+/// command line or `PETSC_OPTIONS`), so those override the case file. `value` empty means a
+/// flag. The check does not mark the option used (`PetscOptionsHasName` would), so an option
+/// given on the command line and in the case file is still reported when no object reads it.
 pub fn options_set_default(name: &str, value: &str) -> Result<()> {
-    let n = cstr(name);
-    let mut set: ffi::PetscBool = 0;
-    // SAFETY: valid C strings; NULL options object means the global database.
-    unsafe {
-        check(ffi::PetscOptionsHasName(std::ptr::null_mut(), std::ptr::null(), n.as_ptr(), &mut set))?;
-        if set == 0 {
-            let v = cstr(value);
-            let vp = if value.is_empty() { std::ptr::null() } else { v.as_ptr() };
-            check(ffi::PetscOptionsSetValue(std::ptr::null_mut(), n.as_ptr(), vp))?;
-        }
+    if options_present(name)? {
+        return Ok(());
     }
-    Ok(())
+    let n = cstr(name);
+    let v = cstr(value);
+    let vp = if value.is_empty() { std::ptr::null() } else { v.as_ptr() };
+    // SAFETY: valid C strings; NULL options object means the global database.
+    unsafe { check(ffi::PetscOptionsSetValue(std::ptr::null_mut(), n.as_ptr(), vp)) }
+}
+
+/// Whether option `-name` (with or without the `-`) is in PETSc's options database, without
+/// marking it used: either an object has read it already, or it is among the unused ones.
+pub fn options_present(name: &str) -> Result<bool> {
+    let bare = name.trim_start_matches('-');
+    // PetscOptionsUsed takes the name without its `-` (with it, the answer is always false)
+    let n = cstr(bare);
+    let mut used: ffi::PetscBool = 0;
+    // SAFETY: a valid C string; NULL options object means the global database.
+    unsafe { check(ffi::PetscOptionsUsed(std::ptr::null_mut(), n.as_ptr(), &mut used))? };
+    if used != 0 {
+        return Ok(true);
+    }
+    Ok(options_unused()?.iter().any(|(k, _)| k.eq_ignore_ascii_case(bare)))
+}
+
+/// The arguments PETSc was initialised with, without `argv[0]`: the command line's PETSc
+/// options and their values, as [`Runtime::init`] handed them over.
+pub fn initial_args() -> Result<Vec<String>> {
+    let mut argc: c_int = 0;
+    let mut argv: *mut *mut c_char = std::ptr::null_mut();
+    // SAFETY: PETSc writes its saved argc/argv (the leaked copies of Runtime::init).
+    unsafe { check(ffi::PetscGetArgs(&mut argc, &mut argv))? };
+    if argv.is_null() {
+        return Ok(Vec::new());
+    }
+    Ok((1..argc.max(0) as usize)
+        .filter_map(|i| {
+            // SAFETY: argv holds argc entries (NULL-terminated); each non-null one is a C string.
+            let a = unsafe { *argv.add(i) };
+            (!a.is_null()).then(|| unsafe { std::ffi::CStr::from_ptr(a) }.to_string_lossy().into_owned())
+        })
+        .collect())
 }
 
 /// Value of option `-name` if set (empty string for a flag).
