@@ -87,33 +87,19 @@ pub fn ask_root<C: Communicator>(
     answer_width: usize,
     answer: impl FnOnce(&[u32]) -> Vec<f64>,
 ) -> Vec<f64> {
-    use mpi::datatype::{Partition, PartitionMut};
+    use mpi::datatype::Partition;
     use mpi::traits::Root;
     let root = comm.process_at_rank(0);
-    let n = (keys.len() / key_width) as i32;
-    let mut out = vec![0.0; n as usize * answer_width];
+    let mut out = vec![0.0; keys.len() / key_width * answer_width];
+    let (all, counts) = gather_counted(comm, keys);
     if comm.rank() == 0 {
-        let mut counts = vec![0i32; comm.size() as usize];
-        root.gather_into_root(&n, &mut counts[..]);
-        let displs = |w: i32| -> (Vec<i32>, Vec<i32>) {
-            let c: Vec<i32> = counts.iter().map(|&k| k * w).collect();
-            let d = c.iter().scan(0, |s, &k| Some(std::mem::replace(s, *s + k))).collect();
-            (c, d)
-        };
-        let (kc, kd) = displs(key_width as i32);
-        let mut all = vec![0u32; kc.iter().sum::<i32>() as usize];
-        {
-            let mut part = PartitionMut::new(&mut all[..], &kc[..], &kd[..]);
-            root.gather_varcount_into_root(keys, &mut part);
-        }
         let values = answer(&all);
         assert_eq!(values.len(), all.len() / key_width * answer_width, "ask_root: answer length");
-        let (vc, vd) = displs(answer_width as i32);
+        let vc: Vec<i32> = counts.iter().map(|&k| k / key_width as i32 * answer_width as i32).collect();
+        let vd = displacements(&vc);
         let part = Partition::new(&values[..], &vc[..], &vd[..]);
         root.scatter_varcount_into_root(&part, &mut out[..]);
     } else {
-        root.gather_into(&n);
-        root.gather_varcount_into(keys);
         root.scatter_varcount_into(&mut out[..]);
     }
     out
@@ -121,6 +107,14 @@ pub fn ask_root<C: Communicator>(
 
 /// Every rank's `local` concatenated in rank order, on rank 0 (empty elsewhere).
 pub fn gather_to_root<C: Communicator, T: Equivalence + Default + Clone>(comm: &C, local: &[T]) -> Vec<T> {
+    gather_counted(comm, local).0
+}
+
+/// [`gather_to_root`] with each rank's length (on rank 0; empty elsewhere).
+fn gather_counted<C: Communicator, T: Equivalence + Default + Clone>(
+    comm: &C,
+    local: &[T],
+) -> (Vec<T>, Vec<i32>) {
     use mpi::datatype::PartitionMut;
     use mpi::traits::Root;
     let root = comm.process_at_rank(0);
@@ -128,16 +122,35 @@ pub fn gather_to_root<C: Communicator, T: Equivalence + Default + Clone>(comm: &
     if comm.rank() == 0 {
         let mut counts = vec![0i32; comm.size() as usize];
         root.gather_into_root(&n, &mut counts[..]);
-        let displs: Vec<i32> = counts.iter().scan(0, |s, &k| Some(std::mem::replace(s, *s + k))).collect();
         let mut all = vec![T::default(); counts.iter().sum::<i32>() as usize];
         {
+            let displs = displacements(&counts);
             let mut part = PartitionMut::new(&mut all[..], &counts[..], &displs[..]);
             root.gather_varcount_into_root(local, &mut part);
         }
-        all
+        (all, counts)
     } else {
         root.gather_into(&n);
         root.gather_varcount_into(local);
-        Vec::new()
+        (Vec::new(), Vec::new())
     }
+}
+
+/// The offsets of consecutive blocks of `counts` entries.
+fn displacements(counts: &[i32]) -> Vec<i32> {
+    counts.iter().scan(0, |s, &k| Some(std::mem::replace(s, *s + k))).collect()
+}
+
+/// Rank 0's outcome `r` (`None` on the other ranks) on every rank: its error if it failed, so
+/// that all ranks fail together; its value (on rank 0) otherwise.
+pub fn root_result<C: Communicator, T>(comm: &C, r: Option<Result<T, String>>) -> Result<Option<T>, String> {
+    let (ok, err) = match r {
+        Some(Ok(v)) => (Some(v), None),
+        Some(Err(e)) => (None, Some(e)),
+        None => (None, None),
+    };
+    if any(comm, err.is_some()) {
+        return Err(err.unwrap_or_else(|| "failed on rank 0".into()));
+    }
+    Ok(ok)
 }

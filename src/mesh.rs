@@ -37,26 +37,6 @@ pub struct Tree {
     pub topo: crate::amr::Topology,
 }
 
-/// The forest rank 0 built, or its error on every rank (as a PETSc out-of-range error naming
-/// `mesh.adapt`).
-pub fn forest_or_error(
-    world: &mpi::topology::SimpleCommunicator,
-    forest: Option<Result<crate::amr::Forest, crate::amr::ForestError>>,
-) -> petsc::Result<Option<crate::amr::Forest>> {
-    let (forest, failure) = match forest {
-        Some(Ok(f)) => (Some(f), None),
-        Some(Err(e)) => (None, Some(format!("mesh.adapt: {e}"))),
-        None => (None, None),
-    };
-    if crate::comm::any(world, failure.is_some()) {
-        return Err(petsc::PetscError {
-            code: ffi::PETSC_ERR_ARG_OUTOFRANGE as i32,
-            message: failure.unwrap_or_else(|| "mesh.adapt: the forest failed on rank 0".into()),
-        });
-    }
-    Ok(forest)
-}
-
 /// What [`Mesh::adapted`] built, for `summary.json` (global numbers, equal on every rank).
 #[derive(Clone, Debug, PartialEq)]
 pub struct AdaptInfo {
@@ -119,12 +99,15 @@ impl Mesh {
         use crate::amr::{adapt_to_function, Balance};
         let world = mpi::topology::SimpleCommunicator::world();
         let t0 = std::time::Instant::now();
-        let forest = if crate::comm::rank(&world) == 0 {
-            Some(adapt_to_function(cells, lower, upper, params, Balance::Edge, max_cells, phi))
-        } else {
-            None
-        };
-        let tree = forest_or_error(&world, forest)?.map(|forest| {
+        let forest = (crate::comm::rank(&world) == 0).then(|| {
+            adapt_to_function(cells, lower, upper, params, Balance::Edge, max_cells, phi)
+                .map_err(|e| e.to_string())
+        });
+        let forest = crate::comm::root_result(&world, forest).map_err(|e| petsc::PetscError {
+            code: ffi::PETSC_ERR_ARG_OUTOFRANGE as i32,
+            message: format!("mesh.adapt: {e}"),
+        })?;
+        let tree = forest.map(|forest| {
             let topo = crate::amr::Topology::new(&forest);
             Tree { forest, topo }
         });
@@ -146,8 +129,9 @@ impl Mesh {
         let comm = petsc::comm_world();
         let world = mpi::topology::SimpleCommunicator::world();
         let dag = tree.as_ref().map(|t| t.topo.dag());
-        let cells = crate::comm::max(&world, tree.as_ref().map_or([0, 0], |t| t.forest.cells)[0]);
-        let cells = [cells, crate::comm::max(&world, tree.as_ref().map_or(0, |t| t.forest.cells[1]))];
+        // the base grid, known on rank 0
+        let base = crate::comm::max_all(&world, &tree.as_ref().map_or([0, 0], |t| t.forest.cells));
+        let cells = [base[0], base[1]];
         let empty = Dag {
             depth: 2,
             num_points: [0, 0, 0],

@@ -56,6 +56,17 @@ impl Part {
         Ok(Part { dm, _section: section, fields, per_point, global, count })
     }
 
+    /// The vertex part and (unless `cell_fields` is empty) the cell part on `mesh`.
+    fn both(
+        mesh: &Mesh,
+        vertex_fields: &[OutField],
+        cell_fields: &[OutField],
+    ) -> petsc::Result<(Part, Option<Part>)> {
+        let cell =
+            if cell_fields.is_empty() { None } else { Some(Part::create(mesh, cell_fields.to_vec(), true)?) };
+        Ok((Part::create(mesh, vertex_fields.to_vec(), false)?, cell))
+    }
+
     fn offset(&self, field: usize) -> usize {
         self.fields[..field].iter().map(|f| f.components).sum()
     }
@@ -120,9 +131,7 @@ impl FieldWriter {
         cell_fields: Vec<OutField>,
         dir: &Path,
     ) -> petsc::Result<FieldWriter> {
-        let vertex = Part::create(mesh, vertex_fields.clone(), false)?;
-        let cell =
-            if cell_fields.is_empty() { None } else { Some(Part::create(mesh, cell_fields.clone(), true)?) };
+        let (vertex, cell) = Part::both(mesh, &vertex_fields, &cell_fields)?;
         let mut w = FieldWriter {
             cells: mesh.global_cells(),
             corners: mesh.kind.nodes(),
@@ -159,12 +168,7 @@ impl FieldWriter {
     /// The current file is closed now (complete); a mesh that gets no frame writes no file.
     pub fn remesh(&mut self, mesh: &Mesh) -> petsc::Result<()> {
         self.viewer = None;
-        self.vertex = Part::create(mesh, self.vertex_fields.clone(), false)?;
-        self.cell = if self.cell_fields.is_empty() {
-            None
-        } else {
-            Some(Part::create(mesh, self.cell_fields.clone(), true)?)
-        };
+        (self.vertex, self.cell) = Part::both(mesh, &self.vertex_fields, &self.cell_fields)?;
         self.cells = mesh.global_cells();
         Ok(())
     }

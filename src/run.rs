@@ -226,11 +226,10 @@ fn drive(
         first: None,
         last: None,
         failure: None,
-        adaptive: case.mesh.adapt.is_some() && case.solver.method == case::Method::Eulerian,
+        adaptive: adapts(case),
         cells,
         dofs,
         adaptations: Vec::new(),
-        band_stop: false,
     };
     // what the solver objects read while they are created tells which option PETSc refused
     let unused_before = petsc::options_unused()?;
@@ -301,7 +300,7 @@ fn drive(
         let solved = stepper.solve(&mut u);
         let outcome = stepper.outcome()?;
         totals.add(&outcome, stepper.ts().iteration_counts()?);
-        let band = std::mem::take(&mut stepper.problem_mut().band_stop);
+        let band = outcome.stopped_after_step;
         let scheduled = stop.is_some_and(|ta| (outcome.time - ta).abs() <= 1e-9 * t_end);
         let go_on = matches!(&solved, Ok(o) if o.converged) && outcome.time < t_end * (1.0 - 1e-9);
         if !(go_on && (scheduled || band)) {
@@ -505,8 +504,6 @@ struct Driver {
     cells: usize,
     dofs: usize,
     adaptations: Vec<Adaptation>,
-    /// Set by the post-step check: the method wants a new mesh after this step.
-    band_stop: bool,
 }
 
 impl Driver {
@@ -589,9 +586,7 @@ impl Implicit for Driver {
         self.method.assembler().to_local(u, local.as_ref(), t, false)?;
         let lr = local.as_ref();
         let a = lr.read()?;
-        let wants = crate::comm::any(&self.world, self.method.needs_adaptation(&a));
-        self.band_stop |= wants;
-        Ok(wants)
+        Ok(crate::comm::any(&self.world, self.method.needs_adaptation(&a)))
     }
 
     fn monitor(&mut self, ts: TsRef, step: i32, t: f64, u: VecRef) -> Result<(), CallbackError> {
@@ -697,6 +692,12 @@ impl Implicit for Driver {
     }
 }
 
+/// Whether a run of `case` adapts its mesh (and writes the adaptation columns): the Eulerian
+/// method on `mesh.adapt`.
+fn adapts(case: &Case) -> bool {
+    case.mesh.adapt.is_some() && case.solver.method == case::Method::Eulerian
+}
+
 /// The diagnostics.csv columns a run of `case` writes: the step's, the method's, the energy
 /// bookkeeping's (when the method measures a mass), the material points', the wall time. A
 /// study checks its quantities against this list and warns when a run's header differs.
@@ -709,7 +710,7 @@ pub fn diagnostics_columns(case: &Case) -> Vec<String> {
     };
     let mass = method.iter().any(|m| m == "mass");
     c.extend(method);
-    if case.mesh.adapt.is_some() && case.solver.method == case::Method::Eulerian {
+    if adapts(case) {
         c.extend(["cells", "dofs", "adaptations"].iter().map(|s| s.to_string()));
         if mass {
             c.extend(

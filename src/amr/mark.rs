@@ -141,6 +141,13 @@ fn leaf_box(leaf: &Leaf, scale: u8) -> ([i64; 2], [i64; 2]) {
     }
 }
 
+/// Whether a cell with vertex values `phi` holds the interface: a value inside
+/// `eps < φ < 1 − eps`, or φ − ½ changing sign between them (a sharp jump).
+pub fn holds_interface(phi: &[f64], eps: f64) -> bool {
+    let (min, max) = phi.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+    phi.iter().any(|&x| eps < x && x < 1.0 - eps) || (min < 0.5 && max > 0.5)
+}
+
 /// The target levels for the next forest from the nodal phase field `phi` on `topo` (the mesh
 /// of `forest`; hanging entries are recomputed from the constraints):
 /// - `params.levels` on every leaf with a vertex in the band `eps_a < φ < 1 − eps_a` or with
@@ -151,15 +158,13 @@ pub fn mark(forest: &Forest, topo: &Topology, phi: &[f64], params: &MarkParams) 
     let mut phi = phi.to_vec();
     topo.apply_constraints(&mut phi, 1);
     let mut target = Target::new(forest.cells, params.levels);
-    let (lo_band, hi_band) = (params.eps_a, 1.0 - params.eps_a);
+    let hi_band = 1.0 - params.eps_a;
     let b = params.buffer as i64;
     for (leaf, cell) in forest.leaves.iter().zip(&topo.cells) {
         let v = cell.map(|k| phi[k]);
-        let (min, max) = v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
-        let in_band = v.iter().any(|&x| lo_band < x && x < hi_band) || (min < 0.5 && max > 0.5);
-        let level = if in_band && params.interface {
+        let level = if params.interface && holds_interface(&v, params.eps_a) {
             params.levels
-        } else if min >= hi_band {
+        } else if v.iter().all(|&x| x >= hi_band) {
             params.interior_level.unwrap_or(0)
         } else {
             0
@@ -245,6 +250,14 @@ mod tests {
 
     fn params(levels: u8, buffer: u32, interior_level: Option<u8>) -> MarkParams {
         MarkParams { levels, eps_a: 0.05, buffer, interior_level, interface: true, regions: vec![] }
+    }
+
+    #[test]
+    fn interface_cells_hold_a_band_value_or_a_jump_across_one_half() {
+        assert!(holds_interface(&[0.0, 0.0, 0.02, 0.0], 0.01));
+        assert!(holds_interface(&[0.0, 0.0, 1.0, 1.0], 0.01), "a sharp jump across ½");
+        assert!(!holds_interface(&[0.0, 0.005, 0.0, 0.0], 0.01));
+        assert!(!holds_interface(&[1.0, 0.995, 1.0, 1.0], 0.01));
     }
 
     #[test]

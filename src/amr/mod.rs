@@ -11,7 +11,7 @@ pub mod quadtree;
 pub mod topology;
 pub mod transfer;
 
-pub use mark::{adapt_to_function, mark, MarkParams, Region, Target};
+pub use mark::{adapt_to_function, holds_interface, mark, MarkParams, Region, Target};
 pub use quadtree::{lattice_point, Balance, Forest, ForestError, Leaf};
 pub use topology::{Dag, EdgeSplit, Hanging, Topology};
 pub use transfer::{eval_lattice, transfer};

@@ -26,13 +26,6 @@ pub(super) struct Adaptive {
     pub near_edge: Vec<bool>,
 }
 
-/// Whether a cell with vertex values `phi` holds the interface: a value inside
-/// `eps < φ < 1 − eps`, or φ − ½ changing sign (the marking rule of [`amr::mark`]).
-pub(super) fn holds_interface(phi: &[f64], eps: f64) -> bool {
-    let (min, max) = phi.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
-    phi.iter().any(|&x| eps < x && x < 1.0 - eps) || (min < 0.5 && max > 0.5)
-}
-
 impl Adaptive {
     pub fn new(
         a: &crate::case::Adapt,
@@ -148,34 +141,10 @@ pub(super) fn rebuild(
     Ok(Rebuilt { tree: Some(Tree { forest, topo: new_topo }), values })
 }
 
-/// The error of rank 0's `rebuild` on every rank.
-pub(super) fn shared(
-    world: &SimpleCommunicator,
-    r: Option<Result<Rebuilt, String>>,
-) -> Result<Option<Rebuilt>, String> {
-    let (ok, err) = match r {
-        Some(Ok(r)) => (Some(r), None),
-        Some(Err(e)) => (None, Some(e)),
-        None => (None, None),
-    };
-    if crate::comm::any(world, err.is_some()) {
-        return Err(err.unwrap_or_else(|| "the adaptation failed on rank 0".into()));
-    }
-    Ok(ok)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::amr::Leaf;
-
-    #[test]
-    fn interface_cells_are_those_of_the_marking_rule() {
-        assert!(holds_interface(&[0.0, 0.0, 0.02, 0.0], 0.01));
-        assert!(holds_interface(&[0.0, 0.0, 1.0, 1.0], 0.01), "a sharp jump across ½");
-        assert!(!holds_interface(&[0.0, 0.005, 0.0, 0.0], 0.01));
-        assert!(!holds_interface(&[1.0, 0.995, 1.0, 1.0], 0.01));
-    }
 
     /// A 4 × 4 base with one base cell refined to level 2 (2:1 balance refines its neighbours
     /// to level 1): with a margin of 1, the level-2 leaves next to a level-1 leaf are near the

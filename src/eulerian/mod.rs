@@ -104,7 +104,7 @@ impl Eulerian {
         let all_values = crate::comm::gather_to_root(&world, &values);
         let rebuilt = (world.rank() == 0).then(|| adapt::rebuild(ad, &all_keys, &all_values, nc, comp::PHI));
         drop((all_keys, all_values));
-        let rebuilt = adapt::shared(&world, rebuilt)
+        let rebuilt = crate::comm::root_result(&world, rebuilt)
             .map_err(|e| Error::Run(format!("adaptation at t = {t:.6e}: {e}")))?;
         let mark_s = crate::comm::max(&world, t0.elapsed().as_secs_f64());
         // the state still fits the mesh it is on: keep both (and BDF2's history)
@@ -131,12 +131,10 @@ impl Eulerian {
             let topo = &new_tree.expect("rank 0 has the new tree").topo;
             let mut out = Vec::with_capacity(all.len() / 2 * nc);
             for p in all.chunks_exact(2) {
-                // every vertex of the new mesh is a vertex of the new topology
-                let k = topo.vertex_at([p[0], p[1]]).unwrap_or(usize::MAX);
-                if k == usize::MAX {
-                    out.extend(std::iter::repeat_n(f64::NAN, nc));
-                } else {
-                    out.extend_from_slice(&new_values[k * nc..(k + 1) * nc]);
+                // every vertex of the new mesh is one of the new topology's (NaN: a bug, refused below)
+                match topo.vertex_at([p[0], p[1]]) {
+                    Some(k) => out.extend_from_slice(&new_values[k * nc..(k + 1) * nc]),
+                    None => out.extend(std::iter::repeat_n(f64::NAN, nc)),
                 }
             }
             out
@@ -188,6 +186,16 @@ impl Eulerian {
             total_s: crate::comm::max(&world, t0.elapsed().as_secs_f64()),
         };
         Ok(Some((state, record)))
+    }
+
+    /// Whether local cell `c` of the local state `a` holds the interface ([`crate::amr::mark`]'s
+    /// rule on its vertices' φ).
+    fn cell_holds_interface(&self, c: usize, a: &[f64], eps: f64) -> bool {
+        let mut phi = [0.0; 4];
+        for (p, &v) in phi.iter_mut().zip(self.asm.mesh.cell(c)) {
+            *p = a[self.asm.disc.vertex_offset[v] + comp::PHI];
+        }
+        crate::amr::holds_interface(&phi, eps)
     }
 
     /// The solid mass (transport: the phase volume) of the local state `a` (collective).
@@ -406,15 +414,9 @@ impl Method for Eulerian {
             (self.adaptive.as_ref().filter(|a| a.params.interface), &self.asm.mesh.adapt)
         {
             // cells holding the interface below the finest level: 0 while the mesh keeps up
-            let mut phi = [0.0; 4];
             let coarse = (0..self.asm.mesh.local_cells())
                 .filter(|&c| (info.cell_level[c] as u32) < info.levels)
-                .filter(|&c| {
-                    for (p, &v) in phi.iter_mut().zip(self.asm.mesh.cell(c)) {
-                        *p = a[self.asm.disc.vertex_offset[v] + comp::PHI];
-                    }
-                    adapt::holds_interface(&phi, ad.params.eps_a)
-                })
+                .filter(|&c| self.cell_holds_interface(c, a, ad.params.eps_a))
                 .count();
             p.add("coarse_interface_cells", coarse as f64, Reduce::Sum);
         }
@@ -513,13 +515,9 @@ impl Method for Eulerian {
     /// The interface inside a local cell within half the buffer of its band's edge.
     fn needs_adaptation(&self, a: &[f64]) -> bool {
         let Some(ad) = self.adaptive.as_ref().filter(|ad| ad.follow) else { return false };
-        let mut phi = [0.0; 4];
-        (0..self.asm.mesh.local_cells()).filter(|&c| ad.near_edge[c]).any(|c| {
-            for (p, &v) in phi.iter_mut().zip(self.asm.mesh.cell(c)) {
-                *p = a[self.asm.disc.vertex_offset[v] + comp::PHI];
-            }
-            adapt::holds_interface(&phi, ad.params.eps_a)
-        })
+        (0..self.asm.mesh.local_cells())
+            .filter(|&c| ad.near_edge[c])
+            .any(|c| self.cell_holds_interface(c, a, ad.params.eps_a))
     }
 
     /// Marks, builds and distributes the new mesh and transfers φ, v, ξ (and ρ) onto it

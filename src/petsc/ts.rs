@@ -238,6 +238,8 @@ pub struct StepSettings {
 #[derive(Debug, Clone)]
 pub struct Outcome {
     pub converged: bool,
+    /// The solve ended because [`Implicit::post_step`] asked it to (`CONVERGED_USER`).
+    pub stopped_after_step: bool,
     pub reason: String,
     pub steps: i32,
     pub rejected: i32,
@@ -339,7 +341,15 @@ impl<P: Implicit> Stepper<P> {
             _ => "OTHER",
         }
         .to_string();
-        Ok(Outcome { converged: reason > 0, reason: name, steps, rejected: rej, snes_failures: fails, time })
+        Ok(Outcome {
+            converged: reason > 0,
+            stopped_after_step: reason == ffi::TS_CONVERGED_USER,
+            reason: name,
+            steps,
+            rejected: rej,
+            snes_failures: fails,
+            time,
+        })
     }
 }
 
