@@ -69,6 +69,13 @@ pub trait Method {
         None
     }
 
+    /// Per-dof scale of the step adaptor's absolute tolerance (`time.atol` × scale) for the
+    /// local state `a`, written into `scale` (a local array of the same layout). Default: 1 for
+    /// every dof. The harness refreshes it after every accepted step.
+    fn tolerance_scale(&self, _a: &[f64], scale: &mut [f64]) {
+        scale.fill(1.0);
+    }
+
     /// The time before `t_end` at which the method wants to replace its mesh, if any. The harness
     /// integrates up to it, then calls [`Method::adapt`]. `None` (a fixed mesh) integrates to
     /// `t_end` in one TS solve.

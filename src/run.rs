@@ -207,6 +207,10 @@ fn drive(
     let settings = settings(case);
     let driver = Driver {
         scratch: u.duplicate()?,
+        atol: None,
+        base_atol: case.time.atol,
+        adaptive_step: case.time.adaptive,
+        fixed_dt: case.time.dt,
         method,
         point_names: case.points.iter().map(|p| p.name.clone()).collect(),
         mass0: None,
@@ -235,6 +239,9 @@ fn drive(
     let unused_before = petsc::options_unused()?;
     let mut stepper = Stepper::new(&dm, &jac, driver, &settings)
         .map_err(|e| options::option_error(sources, &unused_before, e))?;
+    if case.time.adaptive {
+        weigh_errors(&mut stepper, &u, case.time.rtol)?;
+    }
     // Every solver object has read its options now: one that nothing read is a typo or belongs
     // to a solver this run does not use. From the command line it is refused before anything is
     // written; from the case file it is a warning (a command-line choice may have made it
@@ -340,6 +347,9 @@ fn drive(
         let new_jac = new_dm.create_matrix()?;
         stepper = Stepper::new(&new_dm, &new_jac, driver, &settings)?;
         stepper.restart_at(outcome.time, outcome.steps, dt_next)?;
+        if case.time.adaptive {
+            weigh_errors(&mut stepper, &u, case.time.rtol)?;
+        }
     };
     let solve_s = solve_start.elapsed().as_secs_f64();
     // The solves are over: an option exempted above because PETSc reads it during a solve and
@@ -497,6 +507,13 @@ struct Driver {
     first: Option<Row>,
     last: Option<Row>,
     scratch: Vector,
+    /// Per-dof absolute tolerances of the step adaptor (`time.atol` × the method's scale), kept
+    /// current after every accepted step; `None` at a fixed step.
+    atol: Option<Vector>,
+    base_atol: f64,
+    /// `time.adaptive` and `time.dt`: a fixed-step run grows back to `dt` after a cut.
+    adaptive_step: bool,
+    fixed_dt: f64,
     failure: Option<String>,
     /// Whether the mesh adapts (the adaptation columns are written).
     adaptive: bool,
@@ -507,6 +524,21 @@ struct Driver {
 }
 
 impl Driver {
+    /// Recomputes the step adaptor's per-dof absolute tolerances from the local state `a`
+    /// ([`Method::tolerance_scale`]); the TS holds the same vector, so the next error norm uses them.
+    fn refresh_tolerances(&mut self, a: &[f64]) -> petsc::Result<()> {
+        let Some(atol) = self.atol.as_ref() else { return Ok(()) };
+        let dm = self.method.assembler().dm().share()?;
+        let local = dm.get_local_vector()?;
+        {
+            let mut l = local.as_ref();
+            let mut w = l.write()?;
+            self.method.tolerance_scale(a, &mut w);
+            w.iter_mut().for_each(|x| *x *= self.base_atol);
+        }
+        dm.local_to_global_insert(local.as_ref(), atol.vec_ref())
+    }
+
     fn failure_detail(&self) -> String {
         match (&self.method.assembler().last_domain_error, &self.failure) {
             (_, Some(f)) => format!("; {f}"),
@@ -577,8 +609,13 @@ impl Implicit for Driver {
 
     /// After every accepted step of a method that follows its state: ask it (on every rank)
     /// whether the mesh must change now.
+    fn fixed_step(&self) -> Option<f64> {
+        (!self.adaptive_step).then_some(self.fixed_dt)
+    }
+
     fn post_step(&mut self, t: f64, u: VecRef) -> Result<bool, CallbackError> {
-        if !self.method.follows() {
+        let follows = self.method.follows();
+        if !follows && self.atol.is_none() {
             return Ok(false);
         }
         let dm = self.method.assembler().dm().share()?;
@@ -586,7 +623,8 @@ impl Implicit for Driver {
         self.method.assembler().to_local(u, local.as_ref(), t, false)?;
         let lr = local.as_ref();
         let a = lr.read()?;
-        Ok(crate::comm::any(&self.world, self.method.needs_adaptation(&a)))
+        self.refresh_tolerances(&a)?;
+        Ok(follows && crate::comm::any(&self.world, self.method.needs_adaptation(&a)))
     }
 
     fn monitor(&mut self, ts: TsRef, step: i32, t: f64, u: VecRef) -> Result<(), CallbackError> {
@@ -694,6 +732,26 @@ impl Implicit for Driver {
 
 /// Whether a run of `case` adapts its mesh (and writes the adaptation columns): the Eulerian
 /// method on `mesh.adapt`.
+/// Gives the stepper per-dof absolute tolerances, weighed by the method for the state `u`
+/// (formulation §5), and keeps them in the driver so that every accepted step refreshes them.
+fn weigh_errors(stepper: &mut Stepper<Driver>, u: &Vector, rtol: f64) -> Result<(), Error> {
+    let atol = {
+        let mut d = stepper.problem_mut();
+        let dm = d.method.assembler().dm().share()?;
+        d.atol = Some(dm.create_global_vector()?);
+        let local = dm.get_local_vector()?;
+        d.method.assembler().to_local(u.vec_ref(), local.as_ref(), 0.0, false)?;
+        let lr = local.as_ref();
+        let a = lr.read()?;
+        d.refresh_tolerances(&a)?;
+        d.atol.as_ref().map(|v| v.share()).transpose()?
+    };
+    if let Some(atol) = atol {
+        stepper.set_tolerances(&atol, rtol)?;
+    }
+    Ok(())
+}
+
 fn adapts(case: &Case) -> bool {
     case.mesh.adapt.is_some() && case.solver.method == case::Method::Eulerian
 }

@@ -195,3 +195,73 @@ fn ball_bounces_and_keeps_its_mass() {
     assert!(jdev < 0.02, "J_dev_max {jdev}");
     assert!(drift < 0.01, "mass drift {drift}");
 }
+
+/// Issue 13: with the default step tolerances the adaptor carries a light, stiff clamped beam
+/// (`cases/beam_stiff.yaml`) at steps set by its motion. Before the velocity's tolerance followed
+/// the density (formulation §5), the near-void under the beam cut the step from 2.5e-3 s to 4e-5 s
+/// after t = 0.045 s (over 200 steps by t = 0.063 s, where this run takes about 35). The motion is
+/// still resolved: the mid-span deflection agrees with a run at 10× tighter tolerances.
+#[test]
+fn stiff_beam_steps_follow_the_motion() {
+    let case = repo().join("cases/beam_stiff.yaml");
+    let short = ["--set", "time.t_end=0.1", "--set", "output.fields=false"];
+    let run = Run::new("stiff-beam", 2, &case, &short);
+    run.assert_success();
+    let d = run.diagnostics();
+    let steps = d.col("step").len() - 1;
+    assert!(
+        steps < 120,
+        "stiff beam: {steps} steps to t = 0.1 s (measured 61; 4e-5 s steps would take over 1,000)"
+    );
+    let (t, dt) = (d.col("t"), d.col("dt"));
+    // (the last two steps are shortened to land on t_end)
+    let n = t.len() - 2;
+    let dt_min =
+        t[..n].iter().zip(&dt).filter(|(t, _)| **t > 0.02).map(|(_, dt)| *dt).fold(f64::INFINITY, f64::min);
+    assert!(dt_min > 1.5e-4, "stiff beam: the step fell to {dt_min:e} s (measured 2.3e-4 s)");
+    let mut tight = short.to_vec();
+    tight.extend(["--set", "time.rtol=1e-5", "--set", "time.atol=1e-5"]);
+    let reference = Run::new("stiff-beam-tight", 2, &case, &tight);
+    reference.assert_success();
+    let r = reference.diagnostics();
+    let (y0, y, yr) = (d.first("mid_y"), d.last("mid_y"), r.last("mid_y"));
+    // measured deflection 0.0487 m at t = 0.1 s
+    assert!(y0 - yr > 0.03, "the beam sags: mid-span {y0} -> {yr}");
+    assert!(
+        ((y0 - y) - (y0 - yr)).abs() < 0.02 * (y0 - yr),
+        "deflection {} vs {} at 10x tighter tolerances",
+        y0 - y,
+        y0 - yr
+    );
+}
+
+/// Issue 13: a fixed-step run whose Newton solve fails is retried at a cut step, and the step
+/// grows back (×2 per accepted step) to `time.dt` instead of staying cut, still landing on t_end.
+/// Newton is limited to 2 iterations so that some steps of 0.01 s fail.
+#[test]
+fn fixed_step_grows_back_after_a_cut() {
+    let args = [
+        "--set",
+        "time.adaptive=false",
+        "--set",
+        "time.dt=0.01",
+        "--set",
+        "time.t_end=0.3",
+        "-snes_max_it",
+        "2",
+    ];
+    let run = Run::new("fixed-grow-back", 1, &test_case("disc.yaml"), &args);
+    run.assert_success();
+    let d = run.diagnostics();
+    let dt = d.col("dt");
+    let first_cut = dt.iter().skip(1).position(|&h| h < 0.01 * (1.0 - 1e-12)).expect("no step was cut") + 1;
+    assert!(
+        dt[first_cut..].iter().any(|&h| (h - 0.01).abs() < 1e-12),
+        "the step never grew back to 0.01 s after the cut at row {first_cut}: {dt:?}"
+    );
+    assert!(dt.iter().all(|&h| h <= 0.01 * (1.0 + 1e-12)), "a step above time.dt: {dt:?}");
+    assert!((d.last("t") - 0.3).abs() < 1e-12, "the run ends at {}, not t_end", d.last("t"));
+    // the two drives pull symmetrically: the left and right points stay mirror images
+    let mirror = d.last("left_x") + d.last("right_x") - 1.0;
+    assert!(mirror.abs() < 1e-6, "left + right - 1 = {mirror:e}");
+}

@@ -28,7 +28,8 @@ pub struct Time {
     pub t_end: f64,
     /// Initial (or, when not adaptive, fixed) time step, in s. Required; > 0 and <= `t_end`.
     pub dt: f64,
-    /// `true`: BDF2 with the basic step adaptor; `false`: fixed step `dt`. Default: true.
+    /// `true`: BDF2 with the basic step adaptor; `false`: fixed step `dt` (after a failed Newton
+    /// solve has cut it, each accepted step doubles it again up to `dt`). Default: true.
     #[serde(default = "default_true")]
     pub adaptive: bool,
     /// Smallest step the adaptor may take, in s: a step that fails and would be retried shorter
@@ -42,7 +43,8 @@ pub struct Time {
     /// Relative tolerance of the step adaptor (dimensionless). Default: 1e-4; > 0.
     #[serde(default = "default_tol")]
     pub rtol: f64,
-    /// Absolute tolerance of the step adaptor (units of the fields). Default: 1e-4; > 0.
+    /// Absolute tolerance of the step adaptor (units of the fields; the velocity's is scaled by
+    /// ρ_s / ρ at each node, so it is in m/s of solid: formulation §5). Default: 1e-4; > 0.
     #[serde(default = "default_tol")]
     pub atol: f64,
     /// Largest number of time steps. Default: 1000000; >= 1 (and, with a fixed step, at least

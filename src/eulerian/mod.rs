@@ -512,6 +512,24 @@ impl Method for Eulerian {
         self.adaptive.as_ref().is_some_and(|a| a.follow)
     }
 
+    /// v's tolerance follows the node's density (formulation §5,
+    /// [`crate::physics::mixture::velocity_tolerance_scale`]); φ, ξ and ρ keep `time.atol`.
+    fn tolerance_scale(&self, a: &[f64], scale: &mut [f64]) {
+        scale.fill(1.0);
+        let Physics::Solid { solid, background_density, density_field, .. } = &self.physics else { return };
+        for &o in &self.asm.disc.vertex_offset {
+            let rho = if *density_field {
+                a[o + comp::RHO]
+            } else {
+                let h = solid.heaviside.value(a[o + comp::PHI]);
+                h * solid.density + (1.0 - h) * background_density
+            };
+            let s = crate::physics::mixture::velocity_tolerance_scale(rho, solid.density);
+            scale[o + comp::V] = s;
+            scale[o + comp::V + 1] = s;
+        }
+    }
+
     /// The interface inside a local cell within half the buffer of its band's edge.
     fn needs_adaptation(&self, a: &[f64]) -> bool {
         let Some(ad) = self.adaptive.as_ref().filter(|ad| ad.follow) else { return false };

@@ -49,6 +49,11 @@ pub trait Implicit {
     fn post_step(&mut self, _t: f64, _u: VecRef<'_>) -> std::result::Result<bool, CallbackError> {
         Ok(false)
     }
+    /// The step of a fixed-step run (`None`: the adaptor chooses). After a failed Newton solve
+    /// has cut the step, each accepted step doubles it again, up to this.
+    fn fixed_step(&self) -> Option<f64> {
+        None
+    }
     /// After each accepted step (and once at the start with `step = 0`).
     fn monitor(
         &mut self,
@@ -201,13 +206,29 @@ unsafe extern "C" fn post_step_tramp<P: Implicit>(ts: ffi::TS) -> ffi::PetscErro
         if ffi::TSGetTime(ts, &mut t) != 0 || ffi::TSGetSolution(ts, &mut u) != 0 {
             return raise(ffi::PETSC_ERR_LIB as i32, "TSGetTime/TSGetSolution failed in post-step");
         }
-        let mut stop = false;
+        let (mut stop, mut fixed) = (false, None);
         let ierr = guard::<P>(ctx, ts, false, |p| {
             stop = p.post_step(t, VecRef::new(u))?;
+            fixed = p.fixed_step();
             Ok(())
         });
-        if ierr != 0 || !stop {
+        if ierr != 0 {
             return ierr;
+        }
+        if let Some(dt0) = fixed {
+            // a cut step grows back (x2 per accepted step) to the fixed step, still landing on
+            // the final time (TSAdapt has clipped dt to it already)
+            let (mut dt, mut t_max) = (0.0, 0.0);
+            if ffi::TSGetTimeStep(ts, &mut dt) != 0 || ffi::TSGetMaxTime(ts, &mut t_max) != 0 {
+                return raise(ffi::PETSC_ERR_LIB as i32, "TSGetTimeStep/TSGetMaxTime failed in post-step");
+            }
+            let grown = (2.0 * dt).min(dt0).min(t_max - t);
+            if dt < dt0 && grown > dt && ffi::TSSetTimeStep(ts, grown) != 0 {
+                return raise(ffi::PETSC_ERR_LIB as i32, "TSSetTimeStep failed in post-step");
+            }
+        }
+        if !stop {
+            return 0;
         }
         let mut reason = 0;
         if ffi::TSGetConvergedReason(ts, &mut reason) != 0 {
@@ -395,6 +416,13 @@ impl<P: Implicit> Stepper<P> {
     pub fn set_max_time(&mut self, t: f64) -> Result<()> {
         // SAFETY: a live TS owned by self.
         unsafe { check(ffi::TSSetMaxTime(self.ts.as_raw(), t)) }
+    }
+
+    /// Per-dof absolute tolerances of the step adaptor's error norm (`TSSetTolerances` with a
+    /// vector): each unknown is weighed on its own scale; `rtol` stays a scalar.
+    pub fn set_tolerances(&mut self, atol: &Vector, rtol: f64) -> Result<()> {
+        // SAFETY: a live TS and a live vector; PETSc takes its own reference to the vector.
+        unsafe { check(ffi::TSSetTolerances(self.ts.as_raw(), 0.0, atol.as_raw(), rtol, ptr::null_mut())) }
     }
 
     /// Continue from time `t` at step number `step` (the last accepted step of the previous

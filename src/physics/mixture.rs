@@ -39,6 +39,15 @@ pub fn mixture_density(h: f64, dh: f64, rho_s: f64, rho_b: f64, grad_xi: &Matrix
     }
 }
 
+/// Scale of the step adaptor's absolute tolerance on the velocity at a node of density `ρ`
+/// (formulation §5, "The step adaptor's error norm"): `ρ_s / ρ`, so that the error norm weighs the momentum error `ρ δv` in
+/// units of the solid's (`time.atol` in m/s of solid). A near-void background node, whose velocity
+/// carries no momentum and is only loosely determined, then no longer sets the step. Capped at
+/// 1e12 (a background without density).
+pub fn velocity_tolerance_scale(rho: f64, rho_s: f64) -> f64 {
+    (rho_s / rho.max(0.0)).min(1e12)
+}
+
 /// Background viscous stress `μ_b (∇v + ∇vᵀ)` (§4.1; the solver weights it by `1 − H`).
 pub fn viscous_stress(mu_b: f64, grad_v: &Matrix2<f64>) -> Matrix2<f64> {
     (grad_v + grad_v.transpose()) * mu_b
@@ -108,6 +117,15 @@ mod tests {
     use super::*;
 
     const FD: f64 = 1e-6;
+
+    #[test]
+    fn velocity_tolerance_follows_the_density() {
+        assert_eq!(velocity_tolerance_scale(1000.0, 1000.0), 1.0);
+        assert!((velocity_tolerance_scale(1.0, 1000.0) - 1000.0).abs() < 1e-9);
+        assert_eq!(velocity_tolerance_scale(0.0, 1000.0), 1e12);
+        // halfway through the interface, half the density: twice the tolerance
+        assert!((velocity_tolerance_scale(500.5, 1000.0) - 1000.0 / 500.5).abs() < 1e-12);
+    }
 
     #[test]
     fn density_limits() {

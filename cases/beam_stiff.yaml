@@ -1,0 +1,30 @@
+# Issue 13's stiff beam: a light, stiff beam clamped at both walls (it extends past them), sagging
+# under its own weight from rest, run with the default time tolerances. It is the case on which the
+# step adaptor used to collapse: the near-void under the beam set the step (2.5e-3 s falling to
+# 4e-5 s after t = 0.045 s, thousands of steps per period) until the velocity's tolerance followed
+# the density (formulation §5, "The step adaptor's error norm"). Expected: one period of the
+# oscillation (about 0.34 s) in about 200 steps; the mid-span swings down about 0.076 m (at this
+# resolution: 3.2 cells through the thickness) and comes back up.
+# Euler–Bernoulli + Timoshenko (formulation §9): L = 2, t = 0.1, G = 2.5e4, κ = 2.5e6, ρ = 10,
+# g = 9.81 → static δ = 0.050 m, first maximum 2δ = 0.10 m in the small-deflection theory
+# (δ/t = 0.5 is not small: the clamped beam's membrane tension stiffens it).
+name: beam-stiff
+domain: {lower: [0.0, 0.0], upper: [2.0, 0.5]}
+mesh: {cells: [64, 16]}
+bodies:
+  - rectangle: {lower: [-0.1, 0.2], upper: [2.1, 0.3]}
+material: {shear: 2.5e4, bulk: 2.5e6, density: 10.0}
+# μ_b = 1e-3 Pa·s and the default background density (1e-3 ρ_s): a near-void.
+background: {viscosity: 1.0e-3}
+gravity: [0.0, -9.81]
+points:
+  - {name: mid, at: [1.0, 0.25]}
+# The default step tolerances (rtol = atol = 1e-4).
+time: {t_end: 0.34, dt: 1.0e-3}
+output: {interval: 0.01}
+petsc:
+  ksp_type: gmres
+  pc_type: lu
+  snes_lag_preconditioner: 4
+  snes_lag_preconditioner_persists: true
+  pc_factor_mat_solver_type: mumps
