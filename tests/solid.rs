@@ -265,3 +265,40 @@ fn fixed_step_grows_back_after_a_cut() {
     let mirror = d.last("left_x") + d.last("right_x") - 1.0;
     assert!(mirror.abs() < 1e-6, "left + right - 1 = {mirror:e}");
 }
+
+/// Issue 16: identical runs give identical diagnostics, bit for bit (every column but `wall_s`):
+/// on 1 rank with MUMPS, on 2 ranks with SuperLU_dist. (Parallel MUMPS schedules its tasks
+/// dynamically: README "Repeatability".)
+#[test]
+fn runs_repeat_bit_for_bit() {
+    let text = |run: &Run| {
+        let d = std::fs::read_to_string(run.out.join("diagnostics.csv")).expect("diagnostics.csv");
+        let wall = d.lines().next().unwrap().split(',').position(|c| c == "wall_s").expect("wall_s column");
+        d.lines()
+            .map(|l| {
+                l.split(',')
+                    .enumerate()
+                    .filter(|(i, _)| *i != wall)
+                    .map(|(_, v)| v)
+                    .collect::<Vec<_>>()
+                    .join(",")
+            })
+            .collect::<Vec<_>>()
+    };
+    for (ranks, solver) in [(1, "mumps"), (2, "superlu_dist")] {
+        let args = ["--set", "time.t_end=0.05", "-pc_factor_mat_solver_type", solver];
+        let runs: Vec<Run> = (0..2)
+            .map(|k| Run::new(&format!("repeat-{ranks}-{k}"), ranks, &test_case("disc.yaml"), &args))
+            .collect();
+        runs.iter().for_each(|r| {
+            r.assert_success();
+        });
+        let (a, b) = (text(&runs[0]), text(&runs[1]));
+        assert!(a.len() > 10, "{ranks} ranks: only {} rows", a.len());
+        let first = a.iter().zip(&b).position(|(x, y)| x != y);
+        assert!(
+            first.is_none() && a.len() == b.len(),
+            "{ranks} ranks, {solver}: runs differ from row {first:?}"
+        );
+    }
+}
