@@ -13,7 +13,10 @@ override the case file's `petsc:` section. Examples:
 
 Outputs in the output directory: fields.h5 + fields.xmf (open fields.xmf in ParaView),
 diagnostics.csv (one row per accepted step), summary.json (\"complete\": true only for a run
-that reached t_end). Exit codes: 0 success, 1 run failure, 2 bad input.";
+that reached t_end). SIGTERM, SIGINT or SIGUSR1 end a run after its current step with a
+checkpoint in DIR/checkpoint; `rmt-petsc CASE.yaml --restart DIR` continues it on any number of
+ranks. Exit codes: 0 success, 1 run failure or interrupted by a signal (summary.json says which),
+2 bad input (including an output directory in use by another run).";
 
 #[derive(Parser, Debug)]
 #[command(name = "rmt-petsc", version, about = "Eulerian finite-strain solids: phase field + reference map on a fixed grid (PETSc)", after_help = AFTER_HELP, args_conflicts_with_subcommands = true)]
@@ -55,6 +58,11 @@ pub struct RunArgs {
     /// No per-step progress lines.
     #[arg(long, short)]
     pub quiet: bool,
+    /// Continue the run whose output directory is DIR from its last checkpoint, on any number
+    /// of ranks (README "Checkpoint and restart"); the case may differ only in `time.t_end`,
+    /// `output.*` and PETSc options.
+    #[arg(long, value_name = "DIR")]
+    pub restart: Option<PathBuf>,
 }
 
 /// Splits argv into rmt-petsc's arguments and PETSc's. rmt-petsc's own options (`--out`,
@@ -64,7 +72,7 @@ pub struct RunArgs {
 pub fn split_args(args: &[String]) -> (Vec<String>, Vec<String>) {
     let program = args.first().cloned().unwrap_or_else(|| "rmt-petsc".into());
     let (mut mine, mut petsc) = (vec![program.clone()], vec![program]);
-    let takes_value = |a: &str| a == "--out" || a == "--set";
+    let takes_value = |a: &str| a == "--out" || a == "--set" || a == "--restart";
     let own_flag = |a: &str| matches!(a, "-q" | "--quiet" | "-h" | "--help" | "-V" | "--version");
     let mut in_petsc = false;
     let mut it = args.iter().skip(1).peekable();
@@ -78,7 +86,7 @@ pub fn split_args(args: &[String]) -> (Vec<String>, Vec<String>) {
             mine.extend(it.next().cloned());
             continue;
         }
-        if own_flag(a) || a.starts_with("--out=") || a.starts_with("--set=") {
+        if own_flag(a) || a.starts_with("--out=") || a.starts_with("--set=") || a.starts_with("--restart=") {
             mine.push(a.clone());
             continue;
         }
@@ -153,7 +161,13 @@ pub fn main(args: Vec<String>) -> i32 {
         eprintln!("error: no case file given; usage: rmt-petsc CASE.yaml [--out DIR] [--set KEY=VALUE ...] [PETSc options] (see --help)");
         return 2;
     };
-    let opts = RunOptions { case_path, out: cli.run.out, sets: cli.run.sets, progress: !cli.run.quiet };
+    let opts = RunOptions {
+        case_path,
+        out: cli.run.out,
+        sets: cli.run.sets,
+        progress: !cli.run.quiet,
+        restart: cli.run.restart,
+    };
     // MPI first, PETSc second (the runtime drops them in reverse order).
     let rt = match crate::petsc::Runtime::init(&petsc_args) {
         Ok(rt) => rt,
@@ -162,10 +176,15 @@ pub fn main(args: Vec<String>) -> i32 {
             return 1;
         }
     };
+    // after PETSc's own handlers, which these replace for SIGTERM, SIGINT and SIGUSR1
+    if let Err(e) = crate::petsc::signals::install() {
+        eprintln!("error: cannot install the signal handlers: {e}");
+        return 1;
+    }
     let world = rt.world();
     use mpi::topology::Communicator;
     let rank = world.rank();
-    let result = load_case(&opts).and_then(|case| run(&world, &case, opts.progress));
+    let result = load_case(&opts).and_then(|case| run(&world, &case, opts.progress, opts.restart.as_deref()));
     let code = match result {
         Ok(r) if r.complete => {
             if rank == 0 && opts.progress {

@@ -128,12 +128,22 @@ pub fn record_step(
         return Err(format!("non-finite values in the state at t = {t:.6e}, step {step}"));
     }
     if let Some(f) = csv {
+        // A row is whole or absent: one write of the whole line; a failed write (a full disk,
+        // `ulimit -f`) is cut off again, so the file ends with the last whole row.
+        use std::io::Seek;
         let io = |e: std::io::Error| format!("diagnostics.csv: {e}");
+        let mut text = String::new();
         if first {
-            writeln!(f, "{}", row.header()).map_err(io)?;
+            text.push_str(&row.header());
+            text.push('\n');
         }
-        writeln!(f, "{}", row.line()).map_err(io)?;
-        f.flush().map_err(io)?;
+        text.push_str(&row.line());
+        text.push('\n');
+        let end = f.seek(std::io::SeekFrom::End(0)).map_err(io)?;
+        if let Err(e) = f.write_all(text.as_bytes()) {
+            let _ = f.set_len(end);
+            return Err(io(e));
+        }
     }
     if let Some((field, newton, linear, t_end)) = progress {
         let eta = if t > 0.0 { wall / t * (t_end - t).max(0.0) } else { f64::NAN };

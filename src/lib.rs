@@ -9,6 +9,7 @@
 pub mod amr;
 pub mod blas;
 pub mod case;
+pub mod checkpoint;
 pub mod cli;
 pub mod comm;
 pub mod diagnostics;

@@ -69,6 +69,12 @@ pub trait Method {
         None
     }
 
+    /// The leaves `(level, i, j)` of the adaptive forest of the current mesh (rank 0; `None`
+    /// elsewhere and for a mesh made from the case alone), for a checkpoint.
+    fn forest_leaves(&self) -> Option<Vec<[u32; 3]>> {
+        None
+    }
+
     /// The time before `t_end` at which the method wants to replace its mesh, if any. The harness
     /// integrates up to it, then calls [`Method::adapt`]. `None` (a fixed mesh) integrates to
     /// `t_end` in one TS solve.
@@ -105,13 +111,13 @@ pub trait Method {
 }
 
 /// One adaptation of the mesh, for `diagnostics.csv` and `summary.json` (global values).
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Adaptation {
     pub t: f64,
     /// The last step on the old mesh.
     pub step: i32,
     /// `interval` (the schedule) or `band edge` (the interface neared its band's edge).
-    pub reason: &'static str,
+    pub reason: String,
     pub cells_before: usize,
     pub cells: usize,
     pub dofs: usize,

@@ -121,7 +121,17 @@ pub struct FieldWriter {
     times: Vec<f64>,
     cells: usize,
     corners: usize,
+    /// `fields.xmf` so far (rank 0): the frames it lists and the byte length of its head and
+    /// frames (the tail after them is rewritten with each new frame).
+    xdmf_frames: usize,
+    /// The file whose frames come last in `fields.xmf` and the byte offset where they start.
+    xdmf_block: (usize, u64),
 }
+
+/// The most frames one HDF5 file holds; the next frame opens a new file on the same mesh, so
+/// that updating `fields.xmf` (which names each dataset's current shape) costs at most this
+/// many frames' entries.
+pub const FRAMES_PER_FILE: usize = 200;
 
 impl FieldWriter {
     /// Opens `dir/fields.h5` and writes the mesh. `cell_fields` may be empty.
@@ -144,9 +154,74 @@ impl FieldWriter {
             xdmf: dir.join("fields.xmf"),
             files: Vec::new(),
             times: Vec::new(),
+            xdmf_frames: 0,
+            xdmf_block: (0, 0),
         };
         w.open()?;
         Ok(w)
+    }
+
+    /// A writer that continues the field files of a checkpoint (`files`, all complete and
+    /// closed) in `dir`: the next frame opens a new file, since PETSc's HDF5 output orders the
+    /// vertices by the distribution, which a restart may change. Files after the checkpoint's
+    /// (frames of the interrupted run after it) are removed and `fields.xmf` is rewritten for
+    /// the checkpoint's frames (rank 0 only writes files).
+    pub fn resume(
+        mesh: &Mesh,
+        vertex_fields: Vec<OutField>,
+        cell_fields: Vec<OutField>,
+        dir: &Path,
+        files: &[crate::checkpoint::SavedFile],
+        rank0: bool,
+    ) -> petsc::Result<FieldWriter> {
+        let (vertex, cell) = Part::both(mesh, &vertex_fields, &cell_fields)?;
+        let mut w = FieldWriter {
+            cells: mesh.global_cells(),
+            corners: mesh.kind.nodes(),
+            vertex_fields,
+            cell_fields,
+            vertex,
+            cell,
+            viewer: None,
+            dir: dir.to_path_buf(),
+            xdmf: dir.join("fields.xmf"),
+            files: files
+                .iter()
+                .map(|f| MeshFile {
+                    name: f.name.clone(),
+                    vertices: f.vertices,
+                    cells: f.cells,
+                    times: f.times.clone(),
+                })
+                .collect(),
+            times: files.iter().flat_map(|f| f.times.iter().copied()).collect(),
+            xdmf_frames: 0,
+            xdmf_block: (0, 0),
+        };
+        if rank0 {
+            remove_field_files(dir, files.len()).map_err(|e| file_error(format!("fields: {e}")))?;
+            w.rewrite_xdmf().map_err(|e| file_error(format!("fields.xmf: {e}")))?;
+        }
+        Ok(w)
+    }
+
+    /// The field files so far, for a checkpoint.
+    pub fn saved_files(&self) -> Vec<crate::checkpoint::SavedFile> {
+        self.files
+            .iter()
+            .map(|f| crate::checkpoint::SavedFile {
+                name: f.name.clone(),
+                vertices: f.vertices,
+                cells: f.cells,
+                times: f.times.clone(),
+            })
+            .collect()
+    }
+
+    /// Closes the current file (a checkpoint: every file it lists is complete); the next frame
+    /// opens a new one on the same mesh.
+    pub fn close_file(&mut self) {
+        self.viewer = None;
     }
 
     /// Opens the current mesh's file and writes the mesh into it.
@@ -181,6 +256,9 @@ impl FieldWriter {
         fill_vertex: impl FnMut(usize, &mut [f64]),
         fill_cell: impl FnMut(usize, &mut [f64]),
     ) -> petsc::Result<()> {
+        if self.files.last().is_some_and(|f| f.times.len() >= FRAMES_PER_FILE) {
+            self.viewer = None;
+        }
         if self.viewer.is_none() {
             self.open()?;
         }
@@ -215,18 +293,68 @@ impl FieldWriter {
         self.files.iter().map(|f| f.name.clone()).collect()
     }
 
-    /// Rewrites `fields.xmf` for the times written so far (rank 0 only).
-    pub fn write_xdmf(&self) -> std::io::Result<()> {
-        let corners = self.corners;
-        let topo = if corners == 3 { "Triangle" } else { "Quadrilateral" };
+    /// The XDMF of frame `k` (in its file) at `t` of file `m`.
+    fn xdmf_frame(&self, m: usize, k: usize, t: f64) -> String {
+        let f = &self.files[m];
+        let topo = if self.corners == 3 { "Triangle" } else { "Quadrilateral" };
+        let (h5, nc, nt) = (&f.name, f.cells, f.times.len());
         let mut x = String::new();
         let _ = writeln!(
             x,
-            r#"<?xml version="1.0" ?>
-<!DOCTYPE Xdmf SYSTEM "Xdmf.dtd" []>
-<Xdmf xmlns:xi="http://www.w3.org/2001/XInclude" Version="2.2">
-  <Domain>"#
+            r#"      <Grid Name="mesh" GridType="Uniform">
+        <Topology TopologyType="{topo}" NumberOfElements="{nc}">
+          <xi:include xpointer="xpointer(/Xdmf/Domain/DataItem[@Name='cells{m}'])"/>
+        </Topology>
+        <Geometry GeometryType="XY">
+          <xi:include xpointer="xpointer(/Xdmf/Domain/DataItem[@Name='vertices{m}'])"/>
+        </Geometry>
+        <Time Value="{t:e}"/>"#
         );
+        let parts = [(&self.vertex_fields, "Node", "vertex_fields", "fields", f.vertices)].into_iter().chain(
+            (!self.cell_fields.is_empty()).then_some((
+                &self.cell_fields,
+                "Cell",
+                "cell_fields",
+                "cellfields",
+                nc,
+            )),
+        );
+        for (fields, center, group, vec, n) in parts {
+            for fd in fields {
+                let (kind, tail, rank, start, stride, count) = if fd.components == 1 {
+                    ("Scalar", String::new(), 2, format!("{k} 0"), "1 1", format!("1 {n}"))
+                } else {
+                    (
+                        "Vector",
+                        format!(" {}", fd.components),
+                        3,
+                        format!("{k} 0 0"),
+                        "1 1 1",
+                        format!("1 {n} {}", fd.components),
+                    )
+                };
+                // the dataset's time dimension: the file's frames (it is extended with each)
+                let _ = writeln!(
+                    x,
+                    r#"        <Attribute Name="{name}" Type="{kind}" Center="{center}">
+          <DataItem ItemType="HyperSlab" Dimensions="1 {n}{tail}" Type="HyperSlab">
+            <DataItem Dimensions="3 {rank}" Format="XML">{start} {stride} {count}</DataItem>
+            <DataItem Dimensions="{nt} {n}{tail}" Format="HDF" NumberType="Float" Precision="8">{h5}:/{group}/{vec}_{name}</DataItem>
+          </DataItem>
+        </Attribute>"#,
+                    name = fd.name,
+                );
+            }
+        }
+        let _ = writeln!(x, "      </Grid>");
+        x
+    }
+
+    /// The end of `fields.xmf` after its frames: the mesh of every file, as DataItems the frames
+    /// include (XInclude resolves them wherever they stand in the Domain).
+    fn xdmf_tail(&self) -> String {
+        let corners = self.corners;
+        let mut x = String::from("    </Grid>\n");
         for (m, f) in self.files.iter().enumerate() {
             let (h5, nv, nc) = (&f.name, f.vertices, f.cells);
             let _ = writeln!(
@@ -235,67 +363,97 @@ impl FieldWriter {
     <DataItem Name="vertices{m}" Format="HDF" NumberType="Float" Precision="8" Dimensions="{nv} 2">{h5}:/geometry/vertices</DataItem>"#
             );
         }
-        let _ =
-            writeln!(x, r#"    <Grid Name="TimeSeries" GridType="Collection" CollectionType="Temporal">"#);
-        for (m, f) in self.files.iter().enumerate() {
-            let (h5, nc, nt) = (&f.name, f.cells, f.times.len());
-            for (k, t) in f.times.iter().enumerate() {
-                let _ = writeln!(
-                    x,
-                    r#"      <Grid Name="mesh" GridType="Uniform">
-        <Topology TopologyType="{topo}" NumberOfElements="{nc}">
-          <xi:include xpointer="xpointer(/Xdmf/Domain/DataItem[@Name='cells{m}'])"/>
-        </Topology>
-        <Geometry GeometryType="XY">
-          <xi:include xpointer="xpointer(/Xdmf/Domain/DataItem[@Name='vertices{m}'])"/>
-        </Geometry>
-        <Time Value="{t:e}"/>"#
-                );
-                let parts = [(&self.vertex_fields, "Node", "vertex_fields", "fields", f.vertices)]
-                    .into_iter()
-                    .chain((!self.cell_fields.is_empty()).then_some((
-                        &self.cell_fields,
-                        "Cell",
-                        "cell_fields",
-                        "cellfields",
-                        nc,
-                    )));
-                for (fields, center, group, vec, n) in parts {
-                    for fd in fields {
-                        let (kind, tail, rank, start, stride, count) = if fd.components == 1 {
-                            ("Scalar", String::new(), 2, format!("{k} 0"), "1 1", format!("1 {n}"))
-                        } else {
-                            (
-                                "Vector",
-                                format!(" {}", fd.components),
-                                3,
-                                format!("{k} 0 0"),
-                                "1 1 1",
-                                format!("1 {n} {}", fd.components),
-                            )
-                        };
-                        let _ = writeln!(
-                            x,
-                            r#"        <Attribute Name="{name}" Type="{kind}" Center="{center}">
-          <DataItem ItemType="HyperSlab" Dimensions="1 {n}{tail}" Type="HyperSlab">
-            <DataItem Dimensions="3 {rank}" Format="XML">{start} {stride} {count}</DataItem>
-            <DataItem Dimensions="{nt} {n}{tail}" Format="HDF" NumberType="Float" Precision="8">{h5}:/{group}/{vec}_{name}</DataItem>
-          </DataItem>
-        </Attribute>"#,
-                            name = fd.name,
-                        );
-                    }
-                }
-                let _ = writeln!(x, "      </Grid>");
+        x.push_str("  </Domain>\n</Xdmf>\n");
+        x
+    }
+
+    const XDMF_HEAD: &'static str = r#"<?xml version="1.0" ?>
+<!DOCTYPE Xdmf SYSTEM "Xdmf.dtd" []>
+<Xdmf xmlns:xi="http://www.w3.org/2001/XInclude" Version="2.2">
+  <Domain>
+    <Grid Name="TimeSeries" GridType="Collection" CollectionType="Temporal">
+"#;
+
+    /// The frames of files `from..` as XDMF, and the offset (in that text) where the last
+    /// file's frames start.
+    fn frames_from(&self, from: usize) -> (String, usize) {
+        let mut x = String::new();
+        let mut last_start = 0;
+        for m in from..self.files.len() {
+            last_start = x.len();
+            for (k, &t) in self.files[m].times.iter().enumerate() {
+                x.push_str(&self.xdmf_frame(m, k, t));
             }
         }
-        let _ = writeln!(x, "    </Grid>\n  </Domain>\n</Xdmf>");
+        (x, last_start)
+    }
+
+    /// Writes `fields.xmf` anew for every frame written so far, atomically (a restart).
+    fn rewrite_xdmf(&mut self) -> std::io::Result<()> {
+        let (frames, last_start) = self.frames_from(0);
+        let head = Self::XDMF_HEAD.len();
+        self.xdmf_block = (self.files.len().saturating_sub(1), (head + last_start) as u64);
+        self.xdmf_frames = self.times.len();
+        let x = format!("{}{frames}{}", Self::XDMF_HEAD, self.xdmf_tail());
         write_atomically(&self.xdmf, x.as_bytes())
+    }
+
+    /// Brings `fields.xmf` up to the frames written so far (rank 0 only). Only the current
+    /// file's frames (each names its dataset's shape, which grows with every frame, at most
+    /// [`FRAMES_PER_FILE`]) and the tail are rewritten, in one write in place, so a frame
+    /// costs the same whatever the number of frames before it.
+    pub fn write_xdmf(&mut self) -> std::io::Result<()> {
+        if self.xdmf_frames == 0 || !self.xdmf.exists() {
+            return self.rewrite_xdmf();
+        }
+        if self.xdmf_frames == self.times.len() {
+            return Ok(());
+        }
+        let (file, offset) = self.xdmf_block;
+        let (frames, last_start) = self.frames_from(file);
+        let x = format!("{frames}{}", self.xdmf_tail());
+        use std::os::unix::fs::FileExt;
+        let f = std::fs::OpenOptions::new().write(true).open(&self.xdmf)?;
+        f.write_all_at(x.as_bytes(), offset)?;
+        let end = offset + x.len() as u64;
+        if f.metadata()?.len() > end {
+            f.set_len(end)?;
+        }
+        self.xdmf_block = (self.files.len() - 1, offset + last_start as u64);
+        self.xdmf_frames = self.times.len();
+        Ok(())
     }
 
     pub fn times(&self) -> &[f64] {
         &self.times
     }
+}
+
+fn file_error(message: String) -> petsc::PetscError {
+    petsc::PetscError { code: ffi::PETSC_ERR_FILE_WRITE as i32, message }
+}
+
+/// Removes `fields.h5` (when `keep` is 0) and every `fields_<k>.h5` with `k >= keep`.
+pub fn remove_field_files(dir: &Path, keep: usize) -> std::io::Result<()> {
+    let gone = |r: std::io::Result<()>| match r {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(e),
+        _ => Ok(()),
+    };
+    if keep == 0 {
+        gone(std::fs::remove_file(dir.join("fields.h5")))?;
+    }
+    if let Ok(entries) = std::fs::read_dir(dir) {
+        for e in entries.flatten() {
+            let name = e.file_name().to_string_lossy().into_owned();
+            let k = name.strip_prefix("fields_").and_then(|r| r.strip_suffix(".h5"));
+            if let Some(k) = k.filter(|k| !k.is_empty() && k.bytes().all(|b| b.is_ascii_digit())) {
+                if k.parse::<usize>().is_ok_and(|k| k >= keep) {
+                    gone(std::fs::remove_file(e.path()))?;
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Writes `path` through a temporary file and a rename, so a reader never sees half a file.

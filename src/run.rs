@@ -6,6 +6,7 @@
 //! bookkeeping, the failure report and the typed [`Summary`]. The method owns the mesh and what
 //! the unknowns mean.
 use crate::case::{self, Case};
+use crate::checkpoint::{self, Harness, Loaded, SavedRow};
 use crate::diagnostics::Row;
 use crate::error::Error;
 use crate::method::{Adaptation, Method};
@@ -17,7 +18,11 @@ use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+pub(crate) mod heartbeat;
+pub mod lock;
 mod options;
+use heartbeat::Heartbeat;
+use lock::OutputLock;
 use options::OptionSources;
 
 /// What the command line asks of a run.
@@ -28,6 +33,8 @@ pub struct RunOptions {
     pub sets: Vec<String>,
     /// Print one progress line per step (rank 0).
     pub progress: bool,
+    /// Continue the run in this output directory from its last checkpoint (`--restart DIR`).
+    pub restart: Option<PathBuf>,
 }
 
 /// The end of a run, as written to `summary.json`.
@@ -59,6 +66,14 @@ pub struct Summary {
     /// True only for a run that reached `t_end`.
     pub complete: bool,
     pub reason: String,
+    /// The process that writes this file (rank 0) and where, and when it last wrote it: a
+    /// running run rewrites it every few seconds (`run::heartbeat`).
+    pub pid: u32,
+    pub host: String,
+    pub updated_at: String,
+    /// The checkpoint a restarted run continued from.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub restarted_from: Option<String>,
     #[serde(flatten)]
     pub end: Option<EndOfRun>,
 }
@@ -84,6 +99,8 @@ pub struct EndOfRun {
     #[serde(rename = "final")]
     pub last: Option<serde_json::Value>,
     pub timings: Timings,
+    /// The last checkpoint written (`null`: none).
+    pub checkpoint: Option<String>,
     /// An adaptive mesh's adaptations during the run (`null` for a fixed mesh).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub adaptations: Option<Adaptations>,
@@ -133,6 +150,16 @@ pub fn load_case(opts: &RunOptions) -> Result<Case, Error> {
     if let Some(out) = &opts.out {
         c.output.dir = out.clone();
     }
+    if let Some(dir) = &opts.restart {
+        if opts.out.as_ref().is_some_and(|o| o != dir) {
+            return Err(Error::Input(format!(
+                "--out {} with --restart {}: a restarted run continues in its own directory; give --restart alone",
+                opts.out.as_ref().map(|o| o.display().to_string()).unwrap_or_default(),
+                dir.display()
+            )));
+        }
+        c.output.dir = dir.clone();
+    }
     Ok(c)
 }
 
@@ -141,19 +168,115 @@ pub(crate) fn all_ok(world: &SimpleCommunicator, ok: bool) -> bool {
     crate::comm::all(world, ok)
 }
 
-/// Runs a case to its end with the method it asks for. Call after [`petsc::Runtime::init`],
-/// with the case-file PETSc options not yet applied.
-pub fn run(world: &SimpleCommunicator, case: &Case, progress: bool) -> Result<RunReport, Error> {
+/// What must be set right whatever way a run ends (rank 0): the lock of the output directory
+/// and, once written, `summary.json`'s final reason.
+#[derive(Default)]
+struct Ending {
+    lock: Option<OutputLock>,
+    heartbeat: Option<Heartbeat>,
+}
+
+/// Runs a case to its end with the method it asks for (or continues it from the last checkpoint
+/// in `restart`, its output directory). Call after [`petsc::Runtime::init`], with the case-file
+/// PETSc options not yet applied. An error or a panic after `summary.json` was written leaves it
+/// with `"complete": false` and the error as its reason.
+pub fn run(
+    world: &SimpleCommunicator,
+    case: &Case,
+    progress: bool,
+    restart: Option<&Path>,
+) -> Result<RunReport, Error> {
+    let mut ending = Ending::default();
+    let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        run_inner(world, case, progress, restart, &mut ending)
+    }));
+    let r = r.unwrap_or_else(|p| {
+        let msg = p
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| p.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "unknown panic".into());
+        Err(Error::Run(format!("internal error (panic): {msg}")))
+    });
+    if let (Err(e), Some(hb)) = (&r, ending.heartbeat.as_mut()) {
+        let _ = hb.finish(false, &format!("error: {e}"));
+    }
+    drop(ending.lock.take());
+    r
+}
+
+fn run_inner(
+    world: &SimpleCommunicator,
+    case: &Case,
+    progress: bool,
+    restart: Option<&Path>,
+    ending: &mut Ending,
+) -> Result<RunReport, Error> {
     let t0 = Instant::now();
     let sources = OptionSources::of_process(&case.petsc)?;
     for (k, v) in &case.petsc.0 {
         petsc::options_set_default(k, v)?;
     }
+    let loaded = match restart {
+        Some(dir) => Some(load_checkpoint(world, dir, case)?),
+        None => None,
+    };
+    let leaves = loaded.as_ref().and_then(|l| l.header.leaves.as_deref());
     let method: Box<dyn Method> = match case.solver.method {
-        case::Method::Eulerian => Box::new(crate::eulerian::Eulerian::setup(world, case)?),
+        case::Method::Eulerian => Box::new(crate::eulerian::Eulerian::setup_on(world, case, leaves)?),
         case::Method::Lagrangian => Box::new(crate::lagrangian::Lagrangian::setup(world, case)?),
     };
-    drive(world, case, &sources, method, progress, t0)
+    drive(world, case, &sources, method, progress, t0, loaded, ending)
+}
+
+/// The last checkpoint in `dir` (rank 0 reads it; every rank gets its header), checked against
+/// `case`: only `time.t_end`, `output.*` and the PETSc options may differ, and `t_end` must lie
+/// after the checkpoint.
+fn load_checkpoint(world: &SimpleCommunicator, dir: &Path, case: &Case) -> Result<Loaded, Error> {
+    use mpi::traits::Root;
+    let root = world.process_at_rank(0);
+    let read = (world.rank() == 0).then(|| checkpoint::read_latest(dir).map_err(|e| e.to_string()));
+    let mine = crate::comm::root_result(world, read).map_err(Error::Input)?;
+    let mut bytes =
+        mine.as_ref().map(|l| serde_json::to_vec(&l.header).unwrap_or_default()).unwrap_or_default();
+    let mut n = bytes.len() as u64;
+    root.broadcast_into(&mut n);
+    bytes.resize(n as usize, 0);
+    root.broadcast_into(&mut bytes[..]);
+    let header: checkpoint::Header = serde_json::from_slice(&bytes)
+        .map_err(|e| Error::Input(format!("--restart: checkpoint header: {e}")))?;
+    let now = case.to_json();
+    let differ = checkpoint::differing_keys(&header.case, &now, &["time.t_end", "output", "petsc"]);
+    if !differ.is_empty() {
+        let show = |v: Option<&serde_json::Value>| v.map_or("absent".to_string(), |v| v.to_string());
+        let detail: Vec<String> = differ
+            .iter()
+            .map(|k| {
+                format!(
+                    "{k} ({} in the checkpoint, {} now)",
+                    show(checkpoint::value_at(&header.case, k)),
+                    show(checkpoint::value_at(&now, k))
+                )
+            })
+            .collect();
+        return Err(Error::Input(format!(
+            "--restart {}: the case differs from the checkpoint's in {}; a restart may change only time.t_end, output.* and PETSc options (a default that follows time.t_end, such as time.dt_min, must then be set in the case)",
+            dir.display(),
+            detail.join(", ")
+        )));
+    }
+    if case.time.t_end <= header.t * (1.0 + 1e-12) {
+        return Err(Error::Input(format!(
+            "time.t_end: {} is not allowed with --restart {}; must be after the checkpoint's t = {:e}",
+            case.time.t_end,
+            dir.display(),
+            header.t
+        )));
+    }
+    Ok(match mine {
+        Some(l) => l,
+        None => Loaded { header, path: PathBuf::new(), keys: vec![], values: vec![], components: 0 },
+    })
 }
 
 fn settings(case: &Case) -> StepSettings {
@@ -170,7 +293,9 @@ fn settings(case: &Case) -> StepSettings {
 }
 
 /// The harness proper: stepper, checks, outputs, time integration (in segments between the
-/// method's adaptations), summary.
+/// method's adaptations and the checkpoints), summary. `loaded`: the checkpoint a restart
+/// continues from.
+#[allow(clippy::too_many_arguments)]
 fn drive(
     world: &SimpleCommunicator,
     case: &Case,
@@ -178,6 +303,8 @@ fn drive(
     method: Box<dyn Method>,
     progress: bool,
     t0: Instant,
+    loaded: Option<Loaded>,
+    ending: &mut Ending,
 ) -> Result<RunReport, Error> {
     let rank = world.rank();
     let desc = method.describe();
@@ -185,7 +312,10 @@ fn drive(
     let dm = method.assembler().dm().share()?;
     let mut u = dm.create_global_vector()?;
     u.set_name("solution")?;
-    method.initial_state(&mut u)?;
+    match &loaded {
+        Some(l) => restore_state(world, method.as_ref(), l, &mut u)?,
+        None => method.initial_state(&mut u)?,
+    }
     let dofs = u.global_size()?;
     let cells = method.assembler().mesh.global_cells();
     let mut summary = Summary {
@@ -201,11 +331,15 @@ fn drive(
         method: desc.summary.clone(),
         complete: false,
         reason: "running".into(),
+        pid: std::process::id(),
+        host: crate::petsc::signals::hostname(),
+        updated_at: heartbeat::now_utc(),
+        restarted_from: loaded.as_ref().map(|l| l.path.display().to_string()),
         end: None,
     };
     let jac = dm.create_matrix()?;
     let settings = settings(case);
-    let driver = Driver {
+    let mut driver = Driver {
         scratch: u.duplicate()?,
         method,
         point_names: case.points.iter().map(|p| p.name.clone()).collect(),
@@ -222,6 +356,7 @@ fn drive(
         prev_t: 0.0,
         prev_its: (0, 0),
         started: Instant::now(),
+        wall_offset: 0.0,
         output_s: 0.0,
         first: None,
         last: None,
@@ -230,11 +365,23 @@ fn drive(
         cells,
         dofs,
         adaptations: Vec::new(),
+        heartbeat: None,
+        stop: None,
+        wall_checkpoint: case.output.checkpoint_wall_s,
+        last_checkpoint: Instant::now(),
     };
+    let mut totals = Counts::default();
+    if let Some(l) = &loaded {
+        driver.restore(&l.header.harness);
+        totals = Counts::of(l.header.harness.counts);
+    }
     // what the solver objects read while they are created tells which option PETSc refused
     let unused_before = petsc::options_unused()?;
     let mut stepper = Stepper::new(&dm, &jac, driver, &settings)
         .map_err(|e| options::option_error(sources, &unused_before, e))?;
+    if let Some(l) = &loaded {
+        stepper.restart_at(l.header.t, l.header.step, l.header.dt_next)?;
+    }
     // Every solver object has read its options now: one that nothing read is a typo or belongs
     // to a solver this run does not use. From the command line it is refused before anything is
     // written; from the case file it is a warning (a command-line choice may have made it
@@ -248,31 +395,50 @@ fn drive(
             eprintln!("warning: {w}");
         }
     }
-    // Output directory: created and checked before anything is written into it.
+    // Output directory: locked, created and checked before anything is written into it.
     let out_dir = case.output.dir.clone();
-    let dir = if rank == 0 { prepare_dir(&out_dir) } else { Ok(()) };
-    if !all_ok(world, dir.is_ok()) {
+    let dir = if rank == 0 { prepare_dir(&out_dir, loaded.is_some()).map(Some) } else { Ok(None) };
+    let dir_ok = all_ok(world, dir.is_ok());
+    match dir {
+        Ok(lock) => ending.lock = lock,
+        Err(e) => return Err(Error::Input(e)),
+    }
+    if !dir_ok {
         // only rank 0 prints, and it has the reason
-        return Err(Error::Input(
-            dir.err()
-                .unwrap_or_else(|| format!("output.dir: {} cannot be created or written", out_dir.display())),
-        ));
+        return Err(Error::Input(format!("output.dir: {} cannot be created or written", out_dir.display())));
     }
     {
         let mut d = stepper.problem_mut();
         if case.output.fields {
             let f = d.method.fields();
-            d.writer = Some(FieldWriter::create(&d.method.assembler().mesh, f.vertex, f.cell, &out_dir)?);
+            let saved = loaded.as_ref().and_then(|l| l.header.harness.files.clone());
+            d.writer = Some(match &loaded {
+                Some(_) => FieldWriter::resume(
+                    &d.method.assembler().mesh,
+                    f.vertex,
+                    f.cell,
+                    &out_dir,
+                    saved.as_deref().unwrap_or(&[]),
+                    rank == 0,
+                )?,
+                None => FieldWriter::create(&d.method.assembler().mesh, f.vertex, f.cell, &out_dir)?,
+            });
         }
         if rank == 0 {
-            d.csv = Some(
-                std::fs::File::create(out_dir.join("diagnostics.csv"))
-                    .map_err(|e| Error::Io(format!("diagnostics.csv: {e}")))?,
-            );
+            let csv = out_dir.join("diagnostics.csv");
+            d.csv = Some(match &loaded {
+                Some(l) => continue_csv(&csv, l.header.harness.csv_bytes)?,
+                None => {
+                    std::fs::File::create(&csv).map_err(|e| Error::Io(format!("diagnostics.csv: {e}")))?
+                }
+            });
         }
     }
     if rank == 0 {
-        write_json(&out_dir.join("summary.json"), &summary.to_json()?)?;
+        let mut hb = Heartbeat::new(out_dir.join("summary.json"), summary.to_json()?);
+        hb.write(serde_json::json!({"t": loaded.as_ref().map_or(0.0, |l| l.header.t)}))?;
+        ending.heartbeat = Some(hb.clone());
+        stepper.problem_mut().heartbeat = Some(hb);
         println!(
             "rmt-petsc {}{}: case {:?}, {} ranks, {} cells ({}), {} dofs\n  effects: {}\n  BLAS: {}",
             env!("CARGO_PKG_VERSION"),
@@ -285,61 +451,107 @@ fn drive(
             desc.effects.join("; "),
             summary.blas
         );
+        if let Some(l) = &loaded {
+            println!(
+                "  restarted from {} at t = {:.6e} (step {})",
+                l.path.display(),
+                l.header.t,
+                l.header.step
+            );
+        }
     }
 
     let setup_s = t0.elapsed().as_secs_f64();
     let solve_start = Instant::now();
     let t_end = case.time.t_end;
-    // Time integration, in segments: to the method's next adaptation (or t_end), then the method
-    // replaces its mesh and state, and a new stepper continues from there.
-    let mut totals = Counts::default();
+    let mut ck = Checkpoints {
+        interval: case.output.checkpoint_interval,
+        on: case.output.checkpoint_interval.is_some() || case.output.checkpoint_wall_s.is_some(),
+        next_index: loaded.as_ref().map_or(0, |l| l.header.index + 1),
+        last: None,
+    };
+    // BDF restarts through a first-order half step, whose error would reject the step
+    // TSAdapt proposed for second order: an adaptive run restarts at a fraction of it
+    let restart_factor = if case.time.adaptive { RESTART_STEP } else { 1.0 };
+    // Time integration, in segments: to the method's next adaptation, the next checkpoint (or
+    // t_end), then the method may replace its mesh and state (a new stepper continues from
+    // there) and a checkpoint is written where BDF2 restarts.
+    let mut seen = Counts::default();
+    let mut interrupted: Option<(i32, PathBuf)> = None;
     let (solved, outcome) = loop {
         let t_now = stepper.outcome()?.time;
-        let stop = stepper.problem().method.next_adaptation(t_now).filter(|&ta| ta > t_now && ta < t_end);
+        let adapt_at = stepper.problem().method.next_adaptation(t_now).filter(|&ta| ta > t_now && ta < t_end);
+        let ckpt_at = ck.next_time(t_now).filter(|&tc| tc > t_now && tc < t_end);
+        let stop = [adapt_at, ckpt_at].into_iter().flatten().reduce(f64::min);
         stepper.set_max_time(stop.unwrap_or(t_end))?;
         let solved = stepper.solve(&mut u);
         let outcome = stepper.outcome()?;
-        totals.add(&outcome, stepper.ts().iteration_counts()?);
-        let band = outcome.stopped_after_step;
-        let scheduled = stop.is_some_and(|ta| (outcome.time - ta).abs() <= 1e-9 * t_end);
+        totals.add_since(&mut seen, &outcome, stepper.ts().iteration_counts()?);
+        let why = stepper.problem_mut().stop.take();
+        let at = |s: Option<f64>| s.is_some_and(|x| (outcome.time - x).abs() <= 1e-9 * t_end);
+        let (adapt_now, ckpt_now) = (at(adapt_at), at(ckpt_at));
         let go_on = matches!(&solved, Ok(o) if o.converged) && outcome.time < t_end * (1.0 - 1e-9);
-        if !(go_on && (scheduled || band)) {
+        if !go_on {
             break (solved, outcome);
         }
-        // the method adapts between two steps; on a new mesh a new stepper continues
-        let why = if scheduled { "interval" } else { "band edge" };
-        // BDF restarts through a first-order half step, whose error would reject the step
-        // TSAdapt proposed for second order: an adaptive run restarts at a fraction of it
-        let dt_next = stepper.time_step()? * if case.time.adaptive { RESTART_STEP } else { 1.0 };
-        let adapted = stepper.problem_mut().method.adapt(outcome.time, outcome.steps, why, &u)?;
-        let Some((state, record)) = adapted else { continue };
-        let mut driver = stepper.into_problem()?;
-        u = state;
-        driver.scratch = u.duplicate()?;
-        driver.prev_its = (0, 0);
-        driver.cells = record.cells;
-        driver.dofs = record.dofs;
-        if let Some(w) = driver.writer.as_mut() {
-            w.remesh(&driver.method.assembler().mesh)?;
+        if let Some(Stop::Signal(sig)) = why {
+            let dt_next = stepper.time_step()? * restart_factor;
+            let name = crate::petsc::signals::name(sig);
+            let path = ck.write(world, &stepper, &u, &outcome, dt_next, &name, &totals, case)?;
+            interrupted = Some((sig, path));
+            break (solved, outcome);
         }
-        if rank == 0 && progress {
-            println!(
-                "  adapted at t = {:.6e} (step {}, {why}): {} -> {} cells, {} dofs, mass {:.9e} -> {:.9e}, {:.3} s",
-                record.t,
-                record.step,
-                record.cells_before,
-                record.cells,
-                record.dofs,
-                record.mass_before,
-                record.mass_after,
-                record.total_s
-            );
+        let (band, wall) = (why == Some(Stop::Band), why == Some(Stop::Wall));
+        if !(adapt_now || ckpt_now || band || wall) {
+            break (solved, outcome);
         }
-        driver.adaptations.push(record);
-        let new_dm = driver.method.assembler().dm().share()?;
-        let new_jac = new_dm.create_matrix()?;
-        stepper = Stepper::new(&new_dm, &new_jac, driver, &settings)?;
-        stepper.restart_at(outcome.time, outcome.steps, dt_next)?;
+        let dt_next = stepper.time_step()? * restart_factor;
+        let mut restarted = false;
+        if adapt_now || band {
+            // the method adapts between two steps; on a new mesh a new stepper continues
+            let why = if adapt_now { "interval" } else { "band edge" };
+            let adapted = stepper.problem_mut().method.adapt(outcome.time, outcome.steps, why, &u)?;
+            if let Some((state, record)) = adapted {
+                let mut driver = stepper.into_problem()?;
+                u = state;
+                driver.scratch = u.duplicate()?;
+                driver.prev_its = (0, 0);
+                driver.cells = record.cells;
+                driver.dofs = record.dofs;
+                if let Some(w) = driver.writer.as_mut() {
+                    w.remesh(&driver.method.assembler().mesh)?;
+                }
+                if rank == 0 && progress {
+                    println!(
+                        "  adapted at t = {:.6e} (step {}, {why}): {} -> {} cells, {} dofs, mass {:.9e} -> {:.9e}, {:.3} s",
+                        record.t,
+                        record.step,
+                        record.cells_before,
+                        record.cells,
+                        record.dofs,
+                        record.mass_before,
+                        record.mass_after,
+                        record.total_s
+                    );
+                }
+                driver.adaptations.push(record);
+                let new_dm = driver.method.assembler().dm().share()?;
+                let new_jac = new_dm.create_matrix()?;
+                stepper = Stepper::new(&new_dm, &new_jac, driver, &settings)?;
+                stepper.restart_at(outcome.time, outcome.steps, dt_next)?;
+                seen = Counts::default();
+                restarted = true;
+            }
+        }
+        if ckpt_now || wall {
+            if !restarted {
+                // where a restart from this checkpoint restarts BDF2, this run does too
+                stepper.restart_at(outcome.time, outcome.steps, dt_next)?;
+                stepper.restart_order()?;
+            }
+            let reason = if ckpt_now { "interval" } else { "wall clock" };
+            ck.write(world, &stepper, &u, &outcome, dt_next, reason, &totals, case)?;
+        }
     };
     let solve_s = solve_start.elapsed().as_secs_f64();
     // The solves are over: an option exempted above because PETSc reads it during a solve and
@@ -350,12 +562,31 @@ fn drive(
         }
     }
     let d = stepper.problem();
-    let (complete, reason) = match &solved {
-        Ok(o) if o.converged && (o.time - t_end).abs() <= 1e-9 * t_end => (true, o.reason.clone()),
-        Ok(o) => (false, format!("TS stopped at t = {:.6e} ({}){}", o.time, o.reason, d.failure_detail())),
-        Err(e) => (false, format!("{e}{}", d.failure_detail())),
+    let (complete, reason) = match (&solved, &interrupted) {
+        (_, Some((sig, path))) => (
+            false,
+            format!(
+                "interrupted by {} at t = {:.6e} (step {}); checkpoint {}; continue with --restart {}",
+                crate::petsc::signals::name(*sig),
+                outcome.time,
+                outcome.steps,
+                path.display(),
+                out_dir.display()
+            ),
+        ),
+        (Ok(o), None) if o.converged && (o.time - t_end).abs() <= 1e-9 * t_end => (true, o.reason.clone()),
+        (Ok(o), None) => {
+            (false, format!("TS stopped at t = {:.6e} ({}){}", o.time, o.reason, d.failure_detail()))
+        }
+        (Err(e), None) => (false, format!("{e}{}", d.failure_detail())),
     };
     drop(d);
+    // A run that reached t_end with checkpoints on ends with one, from which a longer t_end
+    // continues.
+    if complete && ck.on {
+        let dt_next = stepper.time_step()? * restart_factor;
+        ck.write(world, &stepper, &u, &outcome, dt_next, "end", &totals, case)?;
+    }
     // The last accepted state (TS keeps it in `u`) as a final output frame, so that a failed
     // run can be inspected where it stopped.
     let frame_at = |w: &FieldWriter, t: f64| {
@@ -368,7 +599,7 @@ fn drive(
         }
     }
     let mut d = stepper.problem_mut();
-    if let Some(w) = &d.writer {
+    if let Some(w) = d.writer.as_mut() {
         if rank == 0 {
             w.write_xdmf().map_err(|e| Error::Io(format!("fields.xmf: {e}")))?;
         }
@@ -386,6 +617,7 @@ fn drive(
     }
     summary.complete = complete;
     summary.reason = reason.clone();
+    summary.updated_at = heartbeat::now_utc();
     summary.end = Some(EndOfRun {
         steps: outcome.steps,
         rejected_steps: totals.rejected,
@@ -403,6 +635,7 @@ fn drive(
         initial: d.first.as_ref().map(Row::to_json),
         last: d.last.as_ref().map(Row::to_json),
         timings: Timings { setup_s, solve_s, output_s: d.output_s, total_s: t0.elapsed().as_secs_f64() },
+        checkpoint: ck.last.as_ref().map(|p| p.display().to_string()),
         adaptations: d.adaptive.then(|| Adaptations {
             count: d.adaptations.len(),
             mass_change: d.adaptations.iter().map(|a| a.mass_after - a.mass_before).sum(),
@@ -417,6 +650,8 @@ fn drive(
     if rank == 0 {
         write_json(&out_dir.join("summary.json"), &summary)?;
     }
+    // the final summary is written: an error now must not overwrite it
+    ending.heartbeat = None;
     Ok(RunReport { complete, reason, out_dir, summary })
 }
 
@@ -426,7 +661,7 @@ fn drive(
 const RESTART_STEP: f64 = 0.4;
 
 /// Step and iteration counts over all the steppers of a run (one per mesh).
-#[derive(Default)]
+#[derive(Default, Clone, Copy)]
 struct Counts {
     rejected: i32,
     snes_failures: i32,
@@ -435,37 +670,261 @@ struct Counts {
 }
 
 impl Counts {
-    fn add(&mut self, o: &Outcome, (newton, linear): (i32, i32)) {
-        self.rejected += o.rejected;
-        self.snes_failures += o.snes_failures;
-        self.newton += newton;
-        self.linear += linear;
+    fn of(c: [i32; 4]) -> Counts {
+        Counts { rejected: c[0], snes_failures: c[1], newton: c[2], linear: c[3] }
+    }
+
+    fn array(&self) -> [i32; 4] {
+        [self.rejected, self.snes_failures, self.newton, self.linear]
+    }
+
+    /// Adds what a stepper counted (cumulatively, over its solves) since `seen`, its counts at
+    /// the last call, and updates `seen`.
+    fn add_since(&mut self, seen: &mut Counts, o: &Outcome, (newton, linear): (i32, i32)) {
+        let now = Counts { rejected: o.rejected, snes_failures: o.snes_failures, newton, linear };
+        self.rejected += now.rejected - seen.rejected;
+        self.snes_failures += now.snes_failures - seen.snes_failures;
+        self.newton += now.newton - seen.newton;
+        self.linear += now.linear - seen.linear;
+        *seen = now;
     }
 }
 
-pub(crate) fn prepare_dir(dir: &Path) -> Result<(), String> {
-    std::fs::create_dir_all(dir).map_err(|e| format!("output.dir: cannot create {}: {e}", dir.display()))?;
-    let probe = dir.join(".rmt-petsc-write-test");
-    std::fs::write(&probe, b"").map_err(|e| format!("output.dir: {} is not writable: {e}", dir.display()))?;
-    let _ = std::fs::remove_file(probe);
-    // stale results of an earlier run must not pass for this one's
-    for f in ["summary.json", "diagnostics.csv", "fields.h5", "fields.xmf"] {
-        let _ = std::fs::remove_file(dir.join(f));
+/// Why a solve stopped after an accepted step ([`Implicit::post_step`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Stop {
+    /// The interface neared its band's edge: adapt.
+    Band,
+    /// A wall-clock checkpoint is due.
+    Wall,
+    /// SIGTERM, SIGINT or SIGUSR1 reached some rank: checkpoint and end.
+    Signal(i32),
+}
+
+/// The run's checkpoints: when they are due and what was written.
+struct Checkpoints {
+    /// `output.checkpoint_interval`.
+    interval: Option<f64>,
+    /// Whether the run writes checkpoints at all (then also one at the end).
+    on: bool,
+    next_index: u64,
+    last: Option<PathBuf>,
+}
+
+impl Checkpoints {
+    /// The next checkpoint time after `t` (multiples of the interval, as for adaptations).
+    fn next_time(&self, t: f64) -> Option<f64> {
+        let dt = self.interval?;
+        let k = (t / dt * (1.0 + 1e-12) + 1e-9).floor() + 1.0;
+        Some(k * dt)
     }
-    // an adaptive run's further meshes (fields_1.h5, …)
-    if let Ok(entries) = std::fs::read_dir(dir) {
-        for e in entries.flatten() {
-            let name = e.file_name().to_string_lossy().into_owned();
-            let numbered = name
-                .strip_prefix("fields_")
-                .and_then(|r| r.strip_suffix(".h5"))
-                .is_some_and(|k| !k.is_empty() && k.bytes().all(|b| b.is_ascii_digit()));
-            if numbered {
-                let _ = std::fs::remove_file(e.path());
+
+    /// Writes a checkpoint of the state `u` at the end of `o` (collective): the current field
+    /// file is closed first, so every file it lists is complete.
+    #[allow(clippy::too_many_arguments)]
+    fn write(
+        &mut self,
+        world: &SimpleCommunicator,
+        stepper: &Stepper<Driver>,
+        u: &Vector,
+        o: &Outcome,
+        dt_next: f64,
+        reason: &str,
+        totals: &Counts,
+        case: &Case,
+    ) -> Result<PathBuf, Error> {
+        let mut d = stepper.problem_mut();
+        let start = Instant::now();
+        if let Some(w) = d.writer.as_mut() {
+            w.close_file();
+        }
+        let (keys, values, nc) = gather_state(world, d.method.as_ref(), u, o.time)?;
+        let leaves = d.method.forest_leaves();
+        let index = self.next_index;
+        let written = (world.rank() == 0).then(|| {
+            let csv_bytes = d.csv.as_ref().and_then(|f| f.metadata().ok()).map_or(0, |m| m.len());
+            let header = checkpoint::Header {
+                index,
+                reason: reason.to_string(),
+                t: o.time,
+                step: o.steps,
+                dt_next,
+                ranks: world.size(),
+                written_at: heartbeat::now_utc(),
+                harness: d.harness(*totals, csv_bytes),
+                leaves,
+                case: case.to_json(),
+            };
+            checkpoint::write(&case.output.dir, &header, &keys, &values, nc).map_err(|e| e.to_string())
+        });
+        let path = crate::comm::root_result(world, written).map_err(Error::Io)?;
+        self.next_index += 1;
+        d.last_checkpoint = Instant::now();
+        d.output_s += start.elapsed().as_secs_f64();
+        let path = path.unwrap_or_else(|| checkpoint::path_of(&case.output.dir, index));
+        let (t, step) = (o.time, o.steps);
+        if let Some(hb) = d.heartbeat.as_mut() {
+            hb.write(serde_json::json!({"t": t, "step": step, "checkpoint": path.display().to_string()}))?;
+        }
+        if world.rank() == 0 && d.progress.is_some() {
+            println!("  checkpoint {} at t = {t:.6e} (step {step}, {reason})", path.display());
+        }
+        self.last = Some(path.clone());
+        Ok(path)
+    }
+}
+
+/// Vertex keys, values, values per vertex (rank 0).
+type GatheredState = (Vec<[i64; 2]>, Vec<f64>, usize);
+
+/// The state `u` at `t` at the owned, non-hanging vertices (with boundary values), gathered on
+/// rank 0: their keys ([`checkpoint::key`]), their values, and the values per vertex.
+fn gather_state(
+    world: &SimpleCommunicator,
+    method: &dyn Method,
+    u: &Vector,
+    t: f64,
+) -> Result<GatheredState, Error> {
+    let asm = method.assembler();
+    let nc = asm.disc.per_node();
+    let dm = asm.dm().share()?;
+    let local = dm.get_local_vector()?;
+    asm.to_local(u.vec_ref(), local.as_ref(), t, false)?;
+    let lr = local.as_ref();
+    let a = lr.read()?;
+    let mesh = &asm.mesh;
+    let ghosts = mesh.dm.ghost_points()?;
+    let (mut keys, mut values) = (Vec::new(), Vec::new());
+    for v in 0..mesh.coords.len() {
+        let owned = ghosts.binary_search(&(mesh.v_start + v as i32)).is_err();
+        if owned && !mesh.hanging[v] {
+            keys.extend(checkpoint::key(mesh.coords[v], mesh.lower, mesh.upper));
+            let o = asm.disc.vertex_offset[v];
+            values.extend_from_slice(&a[o..o + nc]);
+        }
+    }
+    let keys = crate::comm::gather_to_root(world, &keys);
+    let values = crate::comm::gather_to_root(world, &values);
+    Ok((keys.chunks_exact(2).map(|k| [k[0], k[1]]).collect(), values, nc))
+}
+
+/// Fills the global state `u` of the method's (new, any-rank-count) mesh from checkpoint `l`:
+/// each rank asks rank 0 for the values at its vertices' keys (collective).
+fn restore_state(
+    world: &SimpleCommunicator,
+    method: &dyn Method,
+    l: &Loaded,
+    u: &mut Vector,
+) -> Result<(), Error> {
+    let asm = method.assembler();
+    let nc = asm.disc.per_node();
+    let mesh = &asm.mesh;
+    let split = |k: i64| [(k as u64 >> 32) as u32, k as u64 as u32];
+    let keys: Vec<u32> = mesh
+        .coords
+        .iter()
+        .flat_map(|&x| {
+            let [a, b] = checkpoint::key(x, mesh.lower, mesh.upper);
+            let (a, b) = (split(a), split(b));
+            [a[0], a[1], b[0], b[1]]
+        })
+        .collect();
+    let ok = world.rank() != 0 || l.components == nc;
+    if !all_ok(world, ok) {
+        return Err(Error::Input(format!(
+            "--restart: {} holds {} values per vertex, this case's mesh {nc}",
+            l.path.display(),
+            l.components
+        )));
+    }
+    let mine = crate::comm::ask_root(world, &keys, 4, nc, |all| {
+        let index: std::collections::HashMap<[i64; 2], usize> =
+            l.keys.iter().enumerate().map(|(i, k)| (*k, i)).collect();
+        let join = |h: u32, lo: u32| ((h as u64) << 32 | lo as u64) as i64;
+        let mut out = Vec::with_capacity(all.len() / 4 * nc);
+        for k in all.chunks_exact(4) {
+            match index.get(&[join(k[0], k[1]), join(k[2], k[3])]) {
+                Some(&i) => out.extend_from_slice(&l.values[i * nc..(i + 1) * nc]),
+                None => out.extend(std::iter::repeat_n(f64::NAN, nc)),
+            }
+        }
+        out
+    });
+    // a hanging vertex has no value of its own (its parents' give it)
+    let missing = (0..mesh.coords.len()).any(|v| !mesh.hanging[v] && !mine[v * nc].is_finite());
+    if !all_ok(world, !missing) {
+        return Err(Error::Input(
+            "--restart: the checkpoint has no state at some vertex of this case's mesh (a checkpoint of another mesh?)"
+                .into(),
+        ));
+    }
+    let dm = asm.dm().share()?;
+    let local = dm.get_local_vector()?;
+    {
+        let mut lr = local.as_ref();
+        let mut a = lr.write()?;
+        for v in 0..mesh.coords.len() {
+            let o = asm.disc.vertex_offset[v];
+            for c in 0..nc {
+                let x = mine[v * nc + c];
+                a[o + c] = if x.is_finite() { x } else { 0.0 };
             }
         }
     }
+    dm.local_to_global_insert(local.as_ref(), u.vec_ref())?;
     Ok(())
+}
+
+/// `diagnostics.csv` of a restarted run: cut back to the checkpoint's rows (an interrupted run
+/// wrote rows after it, which the restart computes again) and opened for appending.
+fn continue_csv(path: &Path, bytes: u64) -> Result<std::fs::File, Error> {
+    let io = |e: std::io::Error| Error::Io(format!("diagnostics.csv: {e}"));
+    let f = std::fs::OpenOptions::new().read(true).write(true).open(path).map_err(io)?;
+    let len = f.metadata().map_err(io)?.len();
+    if len < bytes {
+        return Err(Error::Input(format!(
+            "--restart: {} holds {len} bytes, fewer than the {bytes} of the checkpoint's rows",
+            path.display()
+        )));
+    }
+    f.set_len(bytes).map_err(io)?;
+    use std::io::Seek;
+    let mut f = f;
+    f.seek(std::io::SeekFrom::End(0)).map_err(io)?;
+    Ok(f)
+}
+
+/// Creates the output directory, takes its lock, checks it is writable and, for a new run,
+/// removes the results and checkpoints of an earlier one; one that cannot be removed is an
+/// error (it would pass for this run's). A restart keeps them (it continues them).
+pub(crate) fn prepare_dir(dir: &Path, restart: bool) -> Result<OutputLock, String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("output.dir: cannot create {}: {e}", dir.display()))?;
+    let lock = OutputLock::acquire(dir)?;
+    let probe = dir.join(".rmt-petsc-write-test");
+    std::fs::write(&probe, b"").map_err(|e| format!("output.dir: {} is not writable: {e}", dir.display()))?;
+    let _ = std::fs::remove_file(probe);
+    if restart {
+        return Ok(lock);
+    }
+    let stale = |what: &str, e: std::io::Error| {
+        format!(
+            "output.dir: cannot remove {what} of an earlier run in {}: {e}; remove it by hand or choose another --out",
+            dir.display()
+        )
+    };
+    for f in ["summary.json", "diagnostics.csv", "fields.h5", "fields.xmf"] {
+        match std::fs::remove_file(dir.join(f)) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(stale(f, e)),
+            _ => {}
+        }
+    }
+    // an adaptive run's further meshes (fields_1.h5, …)
+    crate::output::remove_field_files(dir, 0).map_err(|e| stale("a field file", e))?;
+    match std::fs::remove_dir_all(dir.join(checkpoint::SUBDIR)) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(stale("the checkpoints", e)),
+        _ => {}
+    }
+    Ok(lock)
 }
 
 pub(crate) fn write_json(path: &Path, v: &serde_json::Value) -> Result<(), Error> {
@@ -493,6 +952,8 @@ struct Driver {
     /// Cumulative iteration counts of this stepper at the last accepted step.
     prev_its: (i32, i32),
     started: Instant,
+    /// The `wall_s` of the run before a restart.
+    wall_offset: f64,
     output_s: f64,
     first: Option<Row>,
     last: Option<Row>,
@@ -504,9 +965,53 @@ struct Driver {
     cells: usize,
     dofs: usize,
     adaptations: Vec<Adaptation>,
+    /// Rank 0's `summary.json` writer while the run goes on.
+    heartbeat: Option<Heartbeat>,
+    /// Why the last solve stopped after a step, when [`Implicit::post_step`] stopped it.
+    stop: Option<Stop>,
+    /// `output.checkpoint_wall_s` and when the last checkpoint (or the run) started.
+    wall_checkpoint: Option<f64>,
+    last_checkpoint: Instant,
 }
 
 impl Driver {
+    /// The accumulators a checkpoint keeps.
+    fn harness(&self, counts: Counts, csv_bytes: u64) -> Harness {
+        Harness {
+            mass0: self.mass0,
+            work: self.work,
+            prev_power: self.prev_power,
+            next_output: self.next_output,
+            prev_t: self.prev_t,
+            wall_s: self.wall_offset + self.started.elapsed().as_secs_f64(),
+            output_s: self.output_s,
+            first: self.first.as_ref().map(SavedRow::of),
+            last: self.last.as_ref().map(SavedRow::of),
+            adaptations: self.adaptations.clone(),
+            cells: self.cells,
+            dofs: self.dofs,
+            counts: counts.array(),
+            csv_bytes,
+            files: self.writer.as_ref().map(FieldWriter::saved_files),
+        }
+    }
+
+    /// Takes the accumulators of a checkpoint over (a restart).
+    fn restore(&mut self, h: &Harness) {
+        self.mass0 = h.mass0;
+        self.work = h.work;
+        self.prev_power = h.prev_power;
+        self.next_output = h.next_output;
+        self.prev_t = h.prev_t;
+        self.wall_offset = h.wall_s;
+        self.output_s = h.output_s;
+        self.first = h.first.as_ref().map(SavedRow::row);
+        self.last = h.last.as_ref().map(SavedRow::row);
+        self.adaptations = h.adaptations.clone();
+        self.cells = h.cells;
+        self.dofs = h.dofs;
+    }
+
     fn failure_detail(&self) -> String {
         match (&self.method.assembler().last_domain_error, &self.failure) {
             (_, Some(f)) => format!("; {f}"),
@@ -577,16 +1082,30 @@ impl Implicit for Driver {
 
     /// After every accepted step of a method that follows its state: ask it (on every rank)
     /// whether the mesh must change now.
+    /// and whether a signal or a wall-clock checkpoint stops the run here: a signal on any
+    /// rank, or rank 0's clock, decides for all ranks, so that every rank stops at this step.
     fn post_step(&mut self, t: f64, u: VecRef) -> Result<bool, CallbackError> {
-        if !self.method.follows() {
-            return Ok(false);
-        }
-        let dm = self.method.assembler().dm().share()?;
-        let local = dm.get_local_vector()?;
-        self.method.assembler().to_local(u, local.as_ref(), t, false)?;
-        let lr = local.as_ref();
-        let a = lr.read()?;
-        Ok(crate::comm::any(&self.world, self.method.needs_adaptation(&a)))
+        let band = if self.method.follows() {
+            let dm = self.method.assembler().dm().share()?;
+            let local = dm.get_local_vector()?;
+            self.method.assembler().to_local(u, local.as_ref(), t, false)?;
+            let lr = local.as_ref();
+            let a = lr.read()?;
+            crate::comm::any(&self.world, self.method.needs_adaptation(&a))
+        } else {
+            false
+        };
+        let signal = crate::petsc::signals::pending().unwrap_or(0);
+        let wall = self.world.rank() == 0
+            && self.wall_checkpoint.is_some_and(|w| self.last_checkpoint.elapsed().as_secs_f64() >= w);
+        let g = crate::comm::max_all(&self.world, &[signal, wall as i32]);
+        self.stop = match (g[0], g[1] != 0, band) {
+            (s, _, _) if s != 0 => Some(Stop::Signal(s)),
+            (_, true, _) => Some(Stop::Wall),
+            (_, _, true) => Some(Stop::Band),
+            _ => None,
+        };
+        Ok(self.stop.is_some())
     }
 
     fn monitor(&mut self, ts: TsRef, step: i32, t: f64, u: VecRef) -> Result<(), CallbackError> {
@@ -624,7 +1143,7 @@ impl Implicit for Driver {
         let partial = self.method.diagnostics(t, &a);
         let positions =
             if self.point_names.is_empty() { vec![] } else { self.method.points(&self.world, &a) };
-        let wall = self.started.elapsed().as_secs_f64();
+        let wall = self.wall_offset + self.started.elapsed().as_secs_f64();
         let mut row = Row::default();
         row.push("step", step as f64);
         row.push("t", t);
@@ -684,6 +1203,10 @@ impl Implicit for Driver {
         }
         self.prev_t = t;
         self.prev_its = (newton, linear);
+        if let Some(hb) = self.heartbeat.as_mut().filter(|h| h.due()) {
+            hb.write(serde_json::json!({"t": t, "step": step}))
+                .map_err(|e| CallbackError::Fatal(e.to_string()))?;
+        }
         if self.first.is_none() {
             self.first = Some(row.clone());
         }

@@ -396,7 +396,7 @@ impl Case {
                 ));
             }
         }
-        self.output.validate("output")?;
+        self.output.validate("output", self.time.t_end)?;
         self.petsc.validate("petsc")?;
         Ok(())
     }

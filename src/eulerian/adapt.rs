@@ -82,6 +82,39 @@ impl Adaptive {
     }
 }
 
+/// The forest whose leaves are `leaves` (`(level, i, j)`, a checkpoint's) over the base grid
+/// `cells` with `a`'s levels: each leaf is refined until it is one of them; refused unless the
+/// result is exactly that set (a checkpoint of another case or a damaged one).
+pub(super) fn forest_of_leaves(
+    cells: [u32; 2],
+    lower: [f64; 2],
+    upper: [f64; 2],
+    a: &crate::case::Adapt,
+    leaves: &[[u32; 3]],
+) -> Result<Forest, String> {
+    use crate::amr::Leaf;
+    let want: std::collections::HashSet<Leaf> =
+        leaves.iter().map(|&[level, i, j]| Leaf { level: level as u8, i, j }).collect();
+    let levels = a.levels as u8;
+    let forest = Forest::build(cells, lower, upper, levels, Balance::Edge, usize::MAX, |l| {
+        if want.contains(l) {
+            l.level
+        } else {
+            l.level + 1
+        }
+    })
+    .map_err(|e| e.to_string())?;
+    let got: std::collections::HashSet<Leaf> = forest.leaves.iter().copied().collect();
+    if got != want {
+        return Err(format!(
+            "its {} leaves do not form a balanced forest of mesh.cells {cells:?} with {levels} levels ({} leaves rebuilt)",
+            want.len(),
+            got.len()
+        ));
+    }
+    Ok(forest)
+}
+
 /// Boxes over every leaf coarser than the finest, widened by `margin` finest cells: a leaf they
 /// overlap is near the band's edge (a coarser leaf overlaps its own box).
 fn edge_target(forest: &Forest, margin: u32) -> Target {

@@ -34,10 +34,45 @@ pub struct Eulerian {
 impl Eulerian {
     /// The box mesh of `mesh.cells` refined `mesh.refine` times, distributed, and the scene's terms.
     pub fn setup(world: &SimpleCommunicator, case: &Case) -> Result<Eulerian, Error> {
+        Eulerian::setup_on(world, case, None)
+    }
+
+    /// [`Eulerian::setup`] on an adaptive forest given by its leaves `(level, i, j)` (rank 0; a
+    /// checkpoint's) instead of the one marked from the initial phase field.
+    pub fn setup_on(
+        world: &SimpleCommunicator,
+        case: &Case,
+        leaves: Option<&[[u32; 3]]>,
+    ) -> Result<Eulerian, Error> {
         let kind = case.mesh.element.kind();
         let cells = [case.mesh.cells[0] as usize, case.mesh.cells[1] as usize];
+        let restored = case.mesh.adapt.as_ref().filter(|_| crate::comm::any(world, leaves.is_some()));
         let (mesh, tree) = match &case.mesh.adapt {
             None => (Mesh::boxed(kind, cells, case.domain.lower, case.domain.upper, case.mesh.refine)?, None),
+            Some(a) if restored.is_some() => {
+                let forest = (world.rank() == 0).then(|| {
+                    adapt::forest_of_leaves(
+                        case.mesh.cells,
+                        case.domain.lower,
+                        case.domain.upper,
+                        a,
+                        leaves.unwrap_or(&[]),
+                    )
+                });
+                let forest = crate::comm::root_result(world, forest)
+                    .map_err(|e| Error::Input(format!("--restart: the checkpoint's mesh: {e}")))?;
+                let tree = forest.map(|forest| {
+                    let topo = crate::amr::Topology::new(&forest);
+                    crate::mesh::Tree { forest, topo }
+                });
+                Mesh::from_forest(
+                    tree,
+                    case.domain.lower,
+                    case.domain.upper,
+                    a.levels,
+                    std::time::Instant::now(),
+                )?
+            }
             Some(a) => Mesh::adapted(
                 case.mesh.cells,
                 case.domain.lower,
@@ -171,7 +206,7 @@ impl Eulerian {
         let record = Adaptation {
             t,
             step,
-            reason: why,
+            reason: why.to_string(),
             cells_before,
             cells: info.cells,
             dofs: state.global_size()?,
@@ -502,6 +537,11 @@ impl Method for Eulerian {
                     if s.stress_weight(phi).0 > 0.0 { s.material.von_mises(&gx).unwrap_or(0.0) } else { 0.0 };
             },
         )
+    }
+
+    fn forest_leaves(&self) -> Option<Vec<[u32; 3]>> {
+        let tree = self.adaptive.as_ref()?.tree.as_ref()?;
+        Some(tree.forest.leaves.iter().map(|l| [l.level as u32, l.i, l.j]).collect())
     }
 
     fn next_adaptation(&self, t: f64) -> Option<f64> {

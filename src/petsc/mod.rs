@@ -11,6 +11,7 @@ mod comm;
 mod error;
 mod objects;
 mod runtime;
+pub mod signals;
 pub mod threads;
 pub mod ts;
 

@@ -409,6 +409,14 @@ impl<P: Implicit> Stepper<P> {
         }
     }
 
+    /// `TSRestartStep`: the next step starts the method afresh (BDF2: one first-order half
+    /// step, then second order), as a new stepper would; a checkpoint is taken where the run
+    /// does this, so that a restart from it repeats the run.
+    pub fn restart_order(&mut self) -> Result<()> {
+        // SAFETY: a live TS owned by self; a flag setter.
+        unsafe { check(ffi::TSRestartStep(self.ts.as_raw())) }
+    }
+
     /// The step the TS would take next.
     pub fn time_step(&self) -> Result<f64> {
         let mut dt = 0.0;
