@@ -209,6 +209,15 @@ pub fn main(args: Vec<String>) -> i32 {
             e.exit_code()
         }
     };
+    if code != 0 {
+        // A failed run ends without PetscFinalize and MPI_Finalize: a field file that HDF5
+        // could not write (a full disk, `ulimit -f`) stays open in HDF5, whose own cleanup in
+        // MPI_Finalize then crashes (SIGSEGV, exit 139 instead of 1). Its results are written.
+        use std::io::Write;
+        let _ = std::io::stdout().flush();
+        let _ = std::io::stderr().flush();
+        std::process::exit(code);
+    }
     drop(world);
     drop(rt);
     code

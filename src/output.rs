@@ -278,6 +278,41 @@ impl FieldWriter {
         Ok(())
     }
 
+    /// Whether the next frame fits (rank 0): its size (with a new file's mesh, if it opens
+    /// one), twice over for HDF5's chunks and metadata, under `ulimit -f` for the file and in
+    /// the free space of the disk. A parallel HDF5 write that fails on one rank leaves the
+    /// others waiting inside HDF5, so a frame that cannot fit is refused on all ranks before it
+    /// is written (`Err` says why).
+    pub fn room_for_frame(&self) -> Result<(), String> {
+        let cell_values = self.cell.as_ref().map_or(0, |c| c.count * c.per_point);
+        let frame = 8 * (self.vertex.count * self.vertex.per_point + cell_values) as u64;
+        let mesh = (8 * 2 * self.vertex.count + 4 * self.corners * self.cells) as u64;
+        let new_file =
+            self.viewer.is_none() || self.files.last().is_some_and(|f| f.times.len() >= FRAMES_PER_FILE);
+        let (current, need) = match self.files.last() {
+            Some(f) if !new_file => {
+                (std::fs::metadata(self.dir.join(&f.name)).map_or(0, |m| m.len()), 2 * frame + (1 << 16))
+            }
+            _ => (0, 2 * (frame + mesh) + (1 << 20)),
+        };
+        if let Some(limit) = crate::petsc::signals::file_size_limit() {
+            if current + need > limit {
+                return Err(format!(
+                    "the next frame (about {need} bytes) would take the field file past the file size limit of {limit} bytes (ulimit -f)"
+                ));
+            }
+        }
+        if let Some(free) = crate::petsc::signals::free_bytes(&self.dir) {
+            if need > free {
+                return Err(format!(
+                    "the next frame needs about {need} bytes, more than the {free} bytes free on the disk of {}",
+                    self.dir.display()
+                ));
+            }
+        }
+        Ok(())
+    }
+
     /// Offset of vertex field `i` within a vertex's values.
     pub fn vertex_offset(&self, i: usize) -> usize {
         self.vertex.offset(i)

@@ -1041,14 +1041,32 @@ impl Driver {
         asm.to_local(u, local.as_ref(), t, false)?;
         let lr = local.as_ref();
         let a = lr.read()?;
-        self.method.write_fields(w, t, &a)?;
-        if self.world.rank() == 0 {
-            w.write_xdmf().map_err(|e| petsc::PetscError {
+        let room = if self.world.rank() == 0 { w.room_for_frame() } else { Ok(()) };
+        if !crate::comm::all(&self.world, room.is_ok()) {
+            return Err(petsc::PetscError {
+                code: ffi::PETSC_ERR_FILE_WRITE as i32,
+                message: format!(
+                    "fields: frame at t = {t:.6e} not written: {}",
+                    room.err().unwrap_or_else(|| "no room on rank 0".into())
+                ),
+            });
+        }
+        let mut r = self.method.write_fields(w, t, &a);
+        if r.is_ok() && self.world.rank() == 0 {
+            r = w.write_xdmf().map_err(|e| petsc::PetscError {
                 code: ffi::PETSC_ERR_FILE_WRITE as i32,
                 message: format!("fields.xmf: {e}"),
-            })?;
+            });
         }
-        Ok(())
+        // a write that failed on one rank (its part of the file, or rank 0's fields.xmf) fails
+        // on all, so that no rank goes on into the next collective call alone
+        if crate::comm::all(&self.world, r.is_ok()) {
+            return Ok(());
+        }
+        r.and(Err(petsc::PetscError {
+            code: ffi::PETSC_ERR_FILE_WRITE as i32,
+            message: format!("writing the fields at t = {t:.6e} failed on another rank"),
+        }))
     }
 }
 
@@ -1195,18 +1213,23 @@ impl Implicit for Driver {
         row.push("wall_s", wall);
         let progress =
             self.progress.map(|f| (f, newton - self.prev_its.0, linear - self.prev_its.1, self.t_end));
-        if let Err(e) =
-            crate::diagnostics::record_step(self.csv.as_mut(), self.first.is_none(), &row, progress)
-        {
+        let mut recorded =
+            crate::diagnostics::record_step(self.csv.as_mut(), self.first.is_none(), &row, progress);
+        if recorded.is_ok() {
+            if let Some(hb) = self.heartbeat.as_mut().filter(|h| h.due()) {
+                recorded = hb.write(serde_json::json!({"t": t, "step": step})).map_err(|e| e.to_string());
+            }
+        }
+        // rank 0 writes the files: its failure stops every rank here, not in the next collective
+        if !crate::comm::all(&self.world, recorded.is_ok()) {
+            let e = recorded
+                .err()
+                .unwrap_or_else(|| "writing diagnostics.csv or summary.json failed on rank 0".into());
             self.failure = Some(e.clone());
             return Err(CallbackError::Fatal(e));
         }
         self.prev_t = t;
         self.prev_its = (newton, linear);
-        if let Some(hb) = self.heartbeat.as_mut().filter(|h| h.due()) {
-            hb.write(serde_json::json!({"t": t, "step": step}))
-                .map_err(|e| CallbackError::Fatal(e.to_string()))?;
-        }
         if self.first.is_none() {
             self.first = Some(row.clone());
         }
