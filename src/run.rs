@@ -265,6 +265,16 @@ fn load_checkpoint(world: &SimpleCommunicator, dir: &Path, case: &Case) -> Resul
             detail.join(", ")
         )));
     }
+    let old_t_end = checkpoint::value_at(&header.case, "time.t_end").and_then(|v| v.as_f64());
+    if world.rank() == 0
+        && case.stabilization == case::Stabilization::Supg
+        && old_t_end != Some(case.time.t_end)
+    {
+        eprintln!(
+            "warning: time.t_end differs from the checkpoint's ({:?} there): SUPG's tau uses T = t_end, so the stabilization changes from the checkpoint on",
+            old_t_end
+        );
+    }
     if case.time.t_end <= header.t * (1.0 + 1e-12) {
         return Err(Error::Input(format!(
             "time.t_end: {} is not allowed with --restart {}; must be after the checkpoint's t = {:e}",

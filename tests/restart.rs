@@ -1,0 +1,403 @@
+//! Checkpoint and restart (README "Checkpoint and restart"), signals, and output that is never
+//! wrong (issue 14), tested on the real binary:
+//!
+//! - a run killed with SIGKILL in the middle of a checkpoint leaves the previous one, and a
+//!   restart from it on 1, 2 or 3 ranks repeats the uninterrupted run's diagnostics to solver
+//!   tolerance, row by row, with every row and every output frame once (a transport, a solid and
+//!   an adaptive case);
+//! - SIGTERM (to mpirun, which forwards it) ends a 2-rank run after a step with a checkpoint,
+//!   `summary.json` says `interrupted by SIGTERM at t = …` and the exit code is 1; the restart
+//!   completes the run (BDF2 restarts its order at the signal's step, so it agrees with the
+//!   uninterrupted run to the time integrator's error, not to solver tolerance);
+//! - a second run into a directory in use exits 2 naming the first's pid and host; a dead run's
+//!   lock is taken over; a stale result that cannot be removed is refused; a restart of another
+//!   case names the differing keys; a write past `ulimit -f` is an error with a final reason,
+//!   whole diagnostics rows and a `fields.xmf` that lists exactly the frames in the HDF5 files.
+mod common;
+
+use common::*;
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+/// One test of this file at a time: several spawn MPI jobs of their own.
+static SERIAL: Mutex<()> = Mutex::new(());
+
+fn serial() -> std::sync::MutexGuard<'static, ()> {
+    SERIAL.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+const CRASH_VAR: &str = "RMT_PETSC_TEST_CRASH_IN_CHECKPOINT";
+
+/// `mpirun -n ranks rmt-petsc args…` under `timeout`, with extra environment variables.
+fn mpi_env(ranks: u32, args: &[&str], env: &[(&str, &str)]) -> Proc {
+    let n = ranks.to_string();
+    let mut cmd = vec!["env"];
+    let pairs: Vec<String> = env.iter().map(|(k, v)| format!("{k}={v}")).collect();
+    cmd.extend(pairs.iter().map(String::as_str));
+    cmd.extend(["mpirun", "-n", &n, "--oversubscribe", "--bind-to", "none", BIN]);
+    cmd.extend_from_slice(args);
+    run_limited(&cmd, Path::new(env!("CARGO_TARGET_TMPDIR")))
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().expect("utf-8 path")
+}
+
+/// Copies directory `from` to `to` (files and one level of subdirectories, as a run writes).
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap().flatten() {
+        let dst = to.join(e.file_name());
+        if e.file_type().unwrap().is_dir() {
+            copy_dir(&e.path(), &dst);
+        } else {
+            std::fs::copy(e.path(), dst).unwrap();
+        }
+    }
+}
+
+/// Every step once, in order, and `t` increasing.
+fn assert_rows_once(d: &Diagnostics, what: &str) {
+    let (steps, t) = (d.col("step"), d.col("t"));
+    for (i, st) in steps.iter().enumerate() {
+        assert_eq!(*st, i as f64, "{what}: row {i} is step {st} (a row duplicated or lost)");
+    }
+    assert!(t.windows(2).all(|w| w[1] > w[0]), "{what}: t does not increase");
+}
+
+/// The rows of `got` equal those of `want` in every column but the wall clock and the
+/// iteration counts (which depend on the rank count), to `rel`.
+fn assert_same_rows(want: &Diagnostics, got: &Diagnostics, rel: f64, what: &str) {
+    assert_eq!(want.header, got.header, "{what}: header");
+    assert_eq!(want.rows.len(), got.rows.len(), "{what}: row count");
+    for (c, name) in want.header.iter().enumerate() {
+        if ["wall_s", "snes_its", "ksp_its"].contains(&name.as_str()) {
+            continue;
+        }
+        for (i, (a, b)) in want.rows.iter().zip(&got.rows).enumerate() {
+            let (a, b) = (a[c], b[c]);
+            let same = (a.is_nan() && b.is_nan()) || close(a, b, rel, 1e-12);
+            assert!(same, "{what}: {name} at row {i}: {a} uninterrupted, {b} restarted");
+        }
+    }
+}
+
+/// fields.xmf lists exactly the frames of the HDF5 files (every file's `/time` length), at the
+/// summary's output times, and every file it names exists.
+fn assert_frames(out: &Path, summary: &serde_json::Value) {
+    let xmf = std::fs::read_to_string(out.join("fields.xmf")).expect("fields.xmf");
+    let opts = roxmltree::ParsingOptions { allow_dtd: true, ..Default::default() };
+    let doc = roxmltree::Document::parse_with_options(&xmf, opts).expect("fields.xmf is XML");
+    let times: Vec<f64> = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("Time"))
+        .map(|n| n.attribute("Value").unwrap().parse().unwrap())
+        .collect();
+    let want: Vec<f64> =
+        summary["output_times"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    assert_eq!(times.len(), want.len(), "fields.xmf frames vs summary output_times");
+    for (a, b) in times.iter().zip(&want) {
+        assert!(close(*a, *b, 1e-12, 0.0), "frame time {a} vs {b}");
+    }
+    let mut frames = 0;
+    for f in summary["field_files"].as_array().unwrap() {
+        let name = f.as_str().unwrap();
+        let h5 = hdf5::File::open(out.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let n = h5.dataset("vertex_fields/fields_phi").map(|d| d.shape()[0]).unwrap_or(0);
+        frames += n;
+    }
+    assert_eq!(frames, want.len(), "frames in the HDF5 files vs fields.xmf");
+    for e in std::fs::read_dir(out).unwrap().flatten() {
+        let n = e.file_name().to_string_lossy().into_owned();
+        if n.ends_with(".h5") {
+            assert!(
+                summary["field_files"].as_array().unwrap().iter().any(|f| f == n.as_str()),
+                "{n} is not one of the run's field files"
+            );
+        }
+    }
+}
+
+/// Runs `case` (with `args`) uninterrupted on 1 rank, then again on `crash_ranks` ranks killed
+/// with SIGKILL while it writes checkpoint `k`, and restarts a copy of the killed run on each of
+/// `restart_ranks`: each must repeat the uninterrupted diagnostics to `rel` and its frames.
+fn crash_and_restart(
+    name: &str,
+    case: &Path,
+    args: &[&str],
+    k: u32,
+    crash_ranks: u32,
+    restart_ranks: &[u32],
+    rel: f64,
+) {
+    let full = Run::new(&format!("{name}-full"), 1, case, args);
+    full.assert_success();
+    let want = full.diagnostics();
+    assert_rows_once(&want, "uninterrupted");
+    let crashed = scratch(&format!("{name}-crash")).join("out");
+    let mut a = vec![s(case), "--out", s(&crashed), "-q"];
+    a.extend_from_slice(args);
+    let kk = k.to_string();
+    let p = mpi_env(crash_ranks, &a, &[(CRASH_VAR, &kk)]);
+    assert_ne!(p.code, Some(0), "the run should have been killed in checkpoint {k}:\n{}", p.dump());
+    let ck = crashed.join("checkpoint");
+    assert!(!ck.join(format!("ckpt_{k}.bin")).exists(), "checkpoint {k} was being written: not renamed");
+    let latest = std::fs::read_to_string(ck.join("latest")).expect("latest");
+    assert_eq!(latest.trim(), format!("ckpt_{}.bin", k - 1), "latest names the previous checkpoint");
+    assert_eq!(read_json(&crashed.join("summary.json"))["reason"], "running", "a SIGKILL leaves `running`");
+    for &n in restart_ranks {
+        let out = scratch(&format!("{name}-restart-{n}")).join("out");
+        copy_dir(&crashed, &out);
+        let mut a = vec![s(case), "--restart", s(&out), "-q"];
+        a.extend_from_slice(args);
+        let p = run_mpi(n, &a, out.parent().unwrap());
+        assert_eq!(p.code, Some(0), "restart on {n} ranks:\n{}", p.dump());
+        let summary = read_json(&out.join("summary.json"));
+        assert_eq!(summary["complete"], true);
+        assert!(
+            summary["restarted_from"].as_str().unwrap().ends_with(&format!("ckpt_{}.bin", k - 1)),
+            "{}",
+            summary["restarted_from"]
+        );
+        let got = Diagnostics::read(&out.join("diagnostics.csv"));
+        assert_rows_once(&got, &format!("restart on {n} ranks"));
+        assert_same_rows(&want, &got, rel, &format!("{name}, restart on {n} ranks"));
+        if full.summary()["output_times"].is_array() {
+            assert_eq!(summary["output_times"], full.summary()["output_times"], "the same frames");
+            assert_frames(&out, &summary);
+        }
+        for key in ["steps", "t_final"] {
+            assert_eq!(summary[key], full.summary()[key], "{key}");
+        }
+    }
+}
+
+/// A rotating disc (transport, SUPG, adaptive steps): killed in checkpoint 3 on 2 ranks,
+/// restarted from checkpoint 2 (t = 0.3) on 1, 2 and 3 ranks.
+#[test]
+fn transport_restart_repeats_the_run_on_1_2_and_3_ranks() {
+    let _g = serial();
+    let args = ["--set", "time.t_end=0.5", "--set", "output.checkpoint_interval=0.1"];
+    crash_and_restart("transport", &test_case("rotate.yaml"), &args, 3, 2, &[1, 2, 3], 1e-9);
+}
+
+/// The clamped bar (solid mechanics, a drive, material points): killed in checkpoint 2 on 1
+/// rank, restarted from checkpoint 1 on 2 ranks.
+#[test]
+fn solid_restart_repeats_the_run_on_another_rank_count() {
+    let _g = serial();
+    let mut args = vec!["--set", "time.t_end=0.02", "--set", "output.checkpoint_interval=0.005"];
+    args.extend(MECH_TIGHT);
+    crash_and_restart("solid", &test_case("bar.yaml"), &args, 2, 1, &[2], 1e-8);
+}
+
+/// An adaptive mesh (adapted at t = 0.1 on schedule and at its band's edge): the checkpoint
+/// holds the adapted forest; killed in checkpoint 3 (t = 0.2) on 2 ranks, restarted from
+/// checkpoint 2 on 3 ranks, with the same cells, adaptations and mass bookkeeping.
+#[test]
+fn adaptive_restart_keeps_the_adapted_mesh() {
+    let _g = serial();
+    let args = ["--set", "output.checkpoint_interval=0.05", "--set", "mesh.adapt.interval=0.1"];
+    crash_and_restart("adaptive", &test_case("adapt_translate.yaml"), &args, 3, 2, &[3], 1e-9);
+}
+
+/// Waits (polling) until `f` holds, at most `limit`.
+fn wait_until(limit: Duration, mut f: impl FnMut() -> bool) -> bool {
+    let t0 = Instant::now();
+    while t0.elapsed() < limit {
+        if f() {
+            return true;
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    false
+}
+
+/// SIGTERM to mpirun (2 ranks): the run stops after a step with a checkpoint, exit 1 and the
+/// reason in summary.json; while it ran, summary.json had its pid and host and a second run
+/// into its directory was refused with exit 2 naming them; the restart (on 1 rank) completes it.
+#[test]
+fn sigterm_checkpoints_and_the_restart_completes_the_run() {
+    let _g = serial();
+    let case = test_case("rotate.yaml");
+    let args = ["--set", "time.t_end=1.0"];
+    let want = Run::new("signal-full", 1, &case, &args);
+    want.assert_success();
+    let want = want.diagnostics();
+    let out = scratch("signal").join("out");
+    let mut cmd = Command::new("mpirun");
+    cmd.args(["-n", "2", "--oversubscribe", "--bind-to", "none", BIN, s(&case), "--out", s(&out), "-q"])
+        .args(args)
+        .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+        .env("SCOTCH_PTHREAD_NUMBER", "1")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped());
+    let mut child = cmd.spawn().expect("spawn mpirun");
+    let csv = out.join("diagnostics.csv");
+    let rows = || std::fs::read_to_string(&csv).map_or(0, |t| t.lines().count());
+    let started = wait_until(Duration::from_secs(120), || rows() >= 4);
+    // while it runs: the heartbeat fields, and the lock
+    let running = read_json(&out.join("summary.json"));
+    let second = run_mpi(1, &[s(&case), "--out", s(&out), "-q"], out.parent().unwrap());
+    let _ = Command::new("kill").args(["-TERM", &child.id().to_string()]).status();
+    let t0 = Instant::now();
+    let status = loop {
+        if let Some(st) = child.try_wait().unwrap() {
+            break Some(st);
+        }
+        if t0.elapsed() > Duration::from_secs(120) {
+            let _ = child.kill();
+            break None;
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    let output = child.wait_with_output().unwrap();
+    let dump =
+        format!("{}\n{}", String::from_utf8_lossy(&output.stdout), String::from_utf8_lossy(&output.stderr));
+    assert!(started, "the run wrote no rows:\n{dump}");
+    assert_eq!(running["reason"], "running");
+    let pid = running["pid"].as_u64().expect("pid");
+    let host = running["host"].as_str().expect("host").to_string();
+    assert!(running["updated_at"].as_str().is_some_and(|t| t.ends_with('Z')), "{running}");
+    assert_eq!(second.code, Some(2), "a second run into the directory:\n{}", second.dump());
+    let named = format!("pid {pid} on host {host}");
+    assert!(second.error_lines().iter().any(|l| l.contains(&named)), "no `{named}` in:\n{}", second.dump());
+    let status = status.expect("mpirun did not end after SIGTERM");
+    assert_eq!(status.code(), Some(1), "exit code after SIGTERM:\n{dump}");
+    let summary = read_json(&out.join("summary.json"));
+    let reason = summary["reason"].as_str().unwrap();
+    assert!(reason.starts_with("interrupted by SIGTERM at t = "), "{reason}");
+    assert_eq!(summary["complete"], false);
+    let d = Diagnostics::read(&csv);
+    let t_stop = summary["t_final"].as_f64().unwrap();
+    assert!(close(d.last("t"), t_stop, 1e-11, 0.0), "the last row is the checkpoint's step");
+    assert!(t_stop < 1.0);
+    assert!(!out.join(LOCK).exists(), "the lock is removed at the end");
+    // the restart completes it, every row once
+    let p = run_mpi(1, &[s(&case), "--restart", s(&out), "-q", args[0], args[1]], out.parent().unwrap());
+    assert_eq!(p.code, Some(0), "{}", p.dump());
+    let got = Diagnostics::read(&csv);
+    assert_rows_once(&got, "after the signal's restart");
+    assert!(got.rows.len() > d.rows.len());
+    // to the signal's step exactly the same rows; after it, BDF2 restarted its order there:
+    // the end agrees to the time integrator's error
+    let n = d.rows.len();
+    let head = Diagnostics { header: got.header.clone(), rows: got.rows[..n].to_vec() };
+    let want_head = Diagnostics { header: want.header.clone(), rows: want.rows[..n].to_vec() };
+    assert_same_rows(&want_head, &head, 1e-9, "before the signal");
+    assert!(close(got.last("t"), 1.0, 1e-12, 0.0));
+    // (phi_min, the undershoot, is a sharper function of the step sequence: not compared)
+    for c in ["phase_volume", "phi_max"] {
+        assert!(
+            close(got.last(c), want.last(c), 1e-3, 1e-6),
+            "{c}: {} restarted, {} uninterrupted",
+            got.last(c),
+            want.last(c)
+        );
+    }
+    let summary = read_json(&out.join("summary.json"));
+    assert_eq!(summary["complete"], true);
+    assert_frames(&out, &summary);
+}
+
+const LOCK: &str = ".rmt-petsc.lock";
+
+/// Refusals before a run: a stale summary.json that cannot be removed (a directory), a restart
+/// of a case that differs in a key other than t_end, output and PETSc options (named), a
+/// restart whose t_end is not after the checkpoint; a lock on another host (exit 2, named) and
+/// a dead process's lock on this host (taken over).
+#[test]
+fn refusals_before_the_run_and_stale_locks() {
+    let _g = serial();
+    let case = test_case("translate.yaml");
+    // dt_min is given: its default follows t_end, which a restart below changes
+    let short =
+        ["--set", "time.t_end=0.05", "--set", "output.checkpoint_interval=0.02", "--set", "time.dt_min=1e-6"];
+    let dir = scratch("refusals");
+    let out = dir.join("out");
+    let run = |extra: &[&str]| {
+        let mut a = vec![s(&case), "-q"];
+        a.extend_from_slice(extra);
+        run_mpi(1, &a, &dir)
+    };
+    // a stale summary.json that cannot be removed
+    std::fs::create_dir_all(out.join("summary.json").join("x")).unwrap();
+    let p = run(&[&["--out", s(&out)][..], &short[..]].concat());
+    assert_eq!(p.code, Some(2), "{}", p.dump());
+    assert!(
+        p.error_lines().iter().any(|l| l.contains("summary.json") && l.contains("earlier run")),
+        "{}",
+        p.dump()
+    );
+    std::fs::remove_dir_all(out.join("summary.json")).unwrap();
+    // a lock left by a process that is gone, on this host: taken over
+    let host = String::from_utf8(Command::new("hostname").output().unwrap().stdout).unwrap();
+    std::fs::write(
+        out.join(LOCK),
+        format!(r#"{{"pid": 2147483600, "host": "{}", "since": "x"}}"#, host.trim()),
+    )
+    .unwrap();
+    let p = run(&[&["--out", s(&out)][..], &short[..]].concat());
+    assert_eq!(p.code, Some(0), "{}", p.dump());
+    assert!(p.stderr.contains("taking over the lock"), "{}", p.dump());
+    assert!(!out.join(LOCK).exists());
+    // a lock of another host: refused
+    std::fs::write(out.join(LOCK), r#"{"pid": 4242, "host": "elsewhere", "since": "2026-01-01T00:00:00Z"}"#)
+        .unwrap();
+    let p = run(&[&["--out", s(&out)][..], &short[..]].concat());
+    assert_eq!(p.code, Some(2), "{}", p.dump());
+    assert!(p.error_lines().iter().any(|l| l.contains("pid 4242 on host elsewhere")), "{}", p.dump());
+    std::fs::remove_file(out.join(LOCK)).unwrap();
+    // restarts that are refused: another mesh; a t_end before the checkpoint (the end's, at 0.05)
+    let p = run(&["--restart", s(&out), "--set", "time.t_end=0.1", "--set", "mesh.cells=[20, 24]"]);
+    assert_eq!(p.code, Some(2), "{}", p.dump());
+    assert!(
+        p.error_lines().iter().any(|l| l.contains("mesh.cells") && l.contains("[24,24]")),
+        "{}",
+        p.dump()
+    );
+    let p = run(&["--restart", s(&out), "--set", "time.t_end=0.04", "--set", "time.dt_min=1e-6"]);
+    assert_eq!(p.code, Some(2), "{}", p.dump());
+    assert!(
+        p.error_lines().iter().any(|l| l.contains("time.t_end") && l.contains("after the checkpoint")),
+        "{}",
+        p.dump()
+    );
+    // a longer t_end continues the completed run from its last checkpoint
+    let p = run(&["--restart", s(&out), "--set", "time.t_end=0.08", "--set", "time.dt_min=1e-6"]);
+    assert_eq!(p.code, Some(0), "{}", p.dump());
+    let d = Diagnostics::read(&out.join("diagnostics.csv"));
+    assert_rows_once(&d, "extended");
+    assert!(close(d.last("t"), 0.08, 1e-12, 0.0));
+    // translate.yaml's Q1 + BDF2 keep ξ exact through the restart too
+    assert!(d.col("xi_error_max").iter().all(|&e| e < 1e-9), "{:?}", d.col("xi_error_max"));
+}
+
+/// `ulimit -f`: the field file would pass the limit; the run stops with an error (exit 1, not
+/// SIGXFSZ's 153), summary.json gives the reason, diagnostics.csv ends with a whole row and
+/// fields.xmf lists exactly the frames fields.h5 holds.
+#[test]
+fn a_file_size_limit_is_an_error_with_whole_output() {
+    let _g = serial();
+    let dir = scratch("fsize");
+    let out = dir.join("out");
+    let cmd = format!(
+        "ulimit -f 20000; exec mpirun -n 2 --oversubscribe --bind-to none {BIN} {} --out {} -q --set time.t_end=0.01 --set 'mesh.cells=[128,128]' --set output.interval=0.0005",
+        s(&test_case("translate.yaml")),
+        s(&out)
+    );
+    let p = run_limited(&["sh", "-c", &cmd], &dir);
+    assert_eq!(p.code, Some(1), "{}", p.dump());
+    assert!(p.error_lines().iter().any(|l| l.contains("ulimit -f")), "{}", p.dump());
+    let summary = read_json(&out.join("summary.json"));
+    assert_eq!(summary["complete"], false);
+    assert!(summary["reason"].as_str().unwrap().contains("ulimit -f"), "{}", summary["reason"]);
+    let text = std::fs::read_to_string(out.join("diagnostics.csv")).unwrap();
+    assert!(text.ends_with('\n'), "diagnostics.csv ends mid-row");
+    let d = Diagnostics::read(&out.join("diagnostics.csv"));
+    assert_rows_once(&d, "diagnostics.csv");
+    assert_frames(&out, &summary);
+}
