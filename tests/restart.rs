@@ -401,3 +401,64 @@ fn a_file_size_limit_is_an_error_with_whole_output() {
     assert_rows_once(&d, "diagnostics.csv");
     assert_frames(&out, &summary);
 }
+
+/// scripts/slurm/rmt-petsc.sbatch, run locally with `mpirun` as its launcher and a fake
+/// `sbatch` that records what it is asked to submit: SIGUSR1 to the job script (what Slurm's
+/// `--signal=B:USR1@…` does) reaches the run, which checkpoints; the script submits itself again
+/// with `CHAIN=1`; the next job continues from the checkpoint to the end and submits nothing.
+#[test]
+fn slurm_job_script_resubmits_itself_until_complete() {
+    let _g = serial();
+    let dir = scratch("slurm");
+    let out = dir.join("out");
+    let log = dir.join("sbatch.log");
+    let fake = dir.join("fake-sbatch");
+    std::fs::write(&fake, format!("#!/bin/sh\necho \"$@\" >> {}\n", s(&log))).unwrap();
+    let _ = Command::new("chmod").args(["+x", s(&fake)]).status();
+    let script = repo().join("scripts/slurm/rmt-petsc.sbatch");
+    let job = |chain: &str| {
+        let mut c = Command::new("bash");
+        c.arg(&script)
+            .env("CASE", test_case("rotate.yaml"))
+            .env("OUT", &out)
+            .env("RMT_PETSC", BIN)
+            .env("LAUNCH", "mpirun -n 2 --oversubscribe --bind-to none")
+            .env("SBATCH", &fake)
+            .env("CHAIN", chain)
+            .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+            .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+            .env("SCOTCH_PTHREAD_NUMBER", "1")
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped());
+        c
+    };
+    let mut first = job("0").spawn().expect("bash");
+    let csv = out.join("diagnostics.csv");
+    let started = wait_until(Duration::from_secs(120), || {
+        std::fs::read_to_string(&csv).is_ok_and(|t| t.lines().count() >= 4)
+    });
+    let _ = Command::new("kill").args(["-USR1", &first.id().to_string()]).status();
+    let done = wait_until(Duration::from_secs(120), || first.try_wait().unwrap().is_some());
+    if !done {
+        let _ = first.kill();
+    }
+    let o = first.wait_with_output().unwrap();
+    let text = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert!(started && done, "the job did not start or end:\n{text}");
+    assert_eq!(o.status.code(), Some(0), "a job that submitted its successor exits 0:\n{text}");
+    assert!(text.contains("interrupted with a checkpoint; submitting job 1"), "{text}");
+    let summary = read_json(&out.join("summary.json"));
+    assert!(summary["reason"].as_str().unwrap().starts_with("interrupted by SIGUSR1 at t = "), "{summary}");
+    let submitted = std::fs::read_to_string(&log).expect("sbatch was called");
+    assert!(submitted.contains("CHAIN=1") && submitted.contains("rmt-petsc.sbatch"), "{submitted}");
+    // the job that fake sbatch would have started
+    let o = job("1").output().unwrap();
+    let text = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert_eq!(o.status.code(), Some(0), "{text}");
+    assert!(text.contains("continuing") && text.contains("complete"), "{text}");
+    assert_eq!(std::fs::read_to_string(&log).unwrap().lines().count(), 1, "the chain ends when complete");
+    let summary = read_json(&out.join("summary.json"));
+    assert_eq!(summary["complete"], true);
+    assert_rows_once(&Diagnostics::read(&csv), "the chain's diagnostics");
+    assert!(close(Diagnostics::read(&csv).last("t"), 1.0, 1e-12, 0.0));
+}
