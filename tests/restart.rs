@@ -462,3 +462,54 @@ fn slurm_job_script_resubmits_itself_until_complete() {
     assert_rows_once(&Diagnostics::read(&csv), "the chain's diagnostics");
     assert!(close(Diagnostics::read(&csv).last("t"), 1.0, 1e-12, 0.0));
 }
+
+/// `output.checkpoint_wall_s`: checkpoints by the wall clock, after the step that passes the
+/// mark. Killed in its second one, the run restarts from the first, and the restarted rows
+/// repeat the killed run's from that checkpoint up to where it was killed (both restarted
+/// BDF2's order there).
+#[test]
+fn wall_clock_checkpoints_restart_where_the_run_restarted() {
+    let _g = serial();
+    let case = test_case("rotate.yaml");
+    let out = scratch("wall").join("out");
+    let args = ["--set", "output.checkpoint_wall_s=1"];
+    let mut a = vec![s(&case), "--out", s(&out), "-q"];
+    a.extend_from_slice(&args);
+    let p = mpi_env(1, &a, &[(CRASH_VAR, "1")]);
+    assert_ne!(p.code, Some(0), "the run should have been killed in its second checkpoint:\n{}", p.dump());
+    let killed = Diagnostics::read(&out.join("diagnostics.csv"));
+    // no wall-clock checkpoint in the restarted run before the kill's step (output.* may change)
+    let a = [s(&case), "--restart", s(&out), "-q", "--set", "output.checkpoint_wall_s=1000"];
+    let p = run_mpi(2, &a, out.parent().unwrap());
+    assert_eq!(p.code, Some(0), "{}", p.dump());
+    let summary = read_json(&out.join("summary.json"));
+    assert!(summary["restarted_from"].as_str().unwrap().ends_with("ckpt_0.bin"));
+    let got = Diagnostics::read(&out.join("diagnostics.csv"));
+    assert_rows_once(&got, "restarted");
+    // the rows the killed run wrote up to its death, the restarted run wrote the same
+    let n = killed.rows.len();
+    assert!(got.rows.len() > n, "the restart went on to t_end");
+    let mine = Diagnostics { header: got.header.clone(), rows: got.rows[..n].to_vec() };
+    assert_same_rows(&killed, &mine, 1e-9, "killed vs restarted, to the kill");
+}
+
+/// The checkpoint keys are typed and range-checked like the rest of the case (exit 2, the key,
+/// the value and what is allowed); a misspelt one gets a suggestion.
+#[test]
+fn checkpoint_keys_are_checked() {
+    let case = test_case("translate.yaml");
+    let dir = scratch("ckpt-keys");
+    for (set, want) in [
+        ("output.checkpoint_interval=0", "output.checkpoint_interval: 0 is not allowed; must be > 0"),
+        ("output.checkpoint_interval=1e-9", "must be at least time.t_end / 10000"),
+        ("output.checkpoint_wall_s=0.5", "output.checkpoint_wall_s: 0.5 is not allowed; must be at least 1"),
+        ("output.checkpoint_intervall=1", "did you mean `checkpoint_interval`?"),
+    ] {
+        let p = run_direct(&["check", s(&case), "--set", set], &dir);
+        assert_eq!(p.code, Some(2), "{set}: {}", p.dump());
+        assert!(p.error_lines().iter().any(|l| l.contains(want)), "{set}: no `{want}` in\n{}", p.dump());
+    }
+    let p = run_direct(&["check", s(&case), "--set", "output.checkpoint_interval=0.1"], &dir);
+    assert_eq!(p.code, Some(0), "{}", p.dump());
+    assert!(p.stdout.contains("checkpoint_interval: 0.1"), "{}", p.stdout);
+}
