@@ -50,7 +50,7 @@ impl Heartbeat {
             m.insert("progress".into(), progress);
         }
         self.last = Instant::now();
-        super::write_json(&self.path, &v)
+        write_reserving(&self.path, &v)
     }
 
     /// The final reason of a run that ended without its summary (an error, a panic).
@@ -61,7 +61,7 @@ impl Heartbeat {
             m.insert("reason".into(), reason.into());
             m.insert("updated_at".into(), now_utc().into());
         }
-        super::write_json(&self.path, &v)
+        write_reserving(&self.path, &v).or_else(|e| overwrite_in_place(&self.path, &v).map_err(|_| e))
     }
 
     /// Whether a heartbeat is due.
@@ -70,8 +70,57 @@ impl Heartbeat {
     }
 }
 
+/// Room kept at the end of a running run's `summary.json` (JSON allows trailing white space):
+/// on a full disk, the final reason is written over the file in place, into blocks it has.
+const RESERVE: usize = 4096;
+
+fn text(v: &Value) -> Result<String, Error> {
+    serde_json::to_string_pretty(v).map_err(|e| Error::Io(format!("summary.json: {e}")))
+}
+
+/// `summary.json` written atomically, with [`RESERVE`] bytes of white space after it.
+fn write_reserving(path: &std::path::Path, v: &Value) -> Result<(), Error> {
+    let t = format!("{}\n{}", text(v)?, " ".repeat(RESERVE));
+    crate::output::write_atomically(path, t.as_bytes())
+        .map_err(|e| Error::Io(format!("{}: {e}", path.display())))
+}
+
+/// `v` written over `path` in place, padded to the file's length, when it fits (the atomic
+/// write needs new blocks, which a full disk does not have).
+fn overwrite_in_place(path: &std::path::Path, v: &Value) -> Result<(), Error> {
+    use std::os::unix::fs::FileExt;
+    let io = |e: std::io::Error| Error::Io(format!("{}: {e}", path.display()));
+    let f = std::fs::OpenOptions::new().write(true).open(path).map_err(io)?;
+    let len = f.metadata().map_err(io)?.len() as usize;
+    let mut t = text(v)?;
+    if t.len() + 1 > len {
+        return Err(Error::Io(format!("{}: no room for the final reason", path.display())));
+    }
+    t.push('\n');
+    t.push_str(&" ".repeat(len - t.len()));
+    f.write_all_at(t.as_bytes(), 0).map_err(io)
+}
+
 #[cfg(test)]
 mod tests {
+    /// When the atomic write cannot be made (here its temporary name is taken by a directory;
+    /// on a full disk it has no blocks), the final reason goes over the file in place.
+    #[test]
+    fn the_final_reason_fits_in_the_running_summarys_room() {
+        let dir = std::env::temp_dir().join(format!("rmt-hb-test-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("summary.json");
+        let mut hb =
+            super::Heartbeat::new(path.clone(), serde_json::json!({"complete": false, "reason": "running"}));
+        hb.write(serde_json::json!({"t": 0.0})).unwrap();
+        std::fs::create_dir_all(dir.join("summary.tmp").join("x")).unwrap();
+        hb.finish(false, "error: diagnostics.csv: No space left on device").unwrap();
+        let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+        assert_eq!(v["reason"], "error: diagnostics.csv: No space left on device");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
     #[test]
     fn utc_time_has_the_iso_form() {
         let t = super::now_utc();
