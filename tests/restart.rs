@@ -5,7 +5,7 @@
 //!   restart from it on 1, 2 or 3 ranks repeats the uninterrupted run's diagnostics to solver
 //!   tolerance, row by row, with every row and every output frame once (a transport, a solid and
 //!   an adaptive case);
-//! - SIGTERM (to mpirun, which forwards it) ends a 2-rank run after a step with a checkpoint,
+//! - SIGTERM (to the ranks) ends a 2-rank run after a step with a checkpoint,
 //!   `summary.json` says `interrupted by SIGTERM at t = …` and the exit code is 1; the restart
 //!   completes the run (BDF2 restarts its order at the signal's step, so it agrees with the
 //!   uninterrupted run to the time integrator's error, not to solver tolerance);
@@ -215,7 +215,7 @@ fn wait_until(limit: Duration, mut f: impl FnMut() -> bool) -> bool {
     false
 }
 
-/// SIGTERM to mpirun (2 ranks): the run stops after a step with a checkpoint, exit 1 and the
+/// SIGTERM to the ranks of a 2-rank run: it stops after a step with a checkpoint, exit 1 and the
 /// reason in summary.json; while it ran, summary.json had its pid and host and a second run
 /// into its directory was refused with exit 2 naming them; the restart (on 1 rank) completes it.
 #[test]
@@ -242,7 +242,12 @@ fn sigterm_checkpoints_and_the_restart_completes_the_run() {
     // while it runs: the heartbeat fields, and the lock
     let running = read_json(&out.join("summary.json"));
     let second = run_mpi(1, &[s(&case), "--out", s(&out), "-q"], out.parent().unwrap());
-    let _ = Command::new("kill").args(["-TERM", &child.id().to_string()]).status();
+    // SIGTERM to the ranks, as a batch system sends it to every task (Open MPI's mpirun, sent
+    // SIGTERM itself, follows it with SIGKILL after 1 s: README "Checkpoint and restart")
+    let ranks = Command::new("pgrep").args(["-P", &child.id().to_string()]).output().unwrap();
+    for pid in String::from_utf8_lossy(&ranks.stdout).split_whitespace() {
+        let _ = Command::new("kill").args(["-TERM", pid]).status();
+    }
     let t0 = Instant::now();
     let status = loop {
         if let Some(st) = child.try_wait().unwrap() {

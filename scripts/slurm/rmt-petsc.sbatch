@@ -34,6 +34,8 @@ forward() {
     echo "rmt-petsc job chain: $1 received, forwarding to the run (pid $child)"
     [ -n "$child" ] && kill -"$1" "$child" 2>/dev/null
 }
+# SIGUSR1 is the warning to use with mpirun: Open MPI's mpirun forwards it as it is, but follows a
+# SIGTERM or SIGINT it forwards with SIGKILL after 1 s (odls_base_sigkill_timeout).
 trap 'forward USR1' USR1
 trap 'forward TERM' TERM
 trap 'forward INT' INT
