@@ -1,10 +1,11 @@
 //! The run harness: one run of a case, whatever its method ([`crate::method::Method`]).
 //!
 //! It owns the PETSc options (the case's `petsc:` section as defaults; the option-error and
-//! unused-option checks, in `options`), the output directory, `fields.h5`/`fields.xmf`,
-//! `diagnostics.csv`, the banner, the stepper, the output schedule, the work and energy
-//! bookkeeping, the failure report and the typed [`Summary`]. The method owns the mesh and what
-//! the unknowns mean.
+//! unused-option checks, in `options`), the output directory and its lock (`lock`),
+//! `fields.h5`/`fields.xmf`, `diagnostics.csv`, the banner, the stepper, the output schedule, the
+//! work and energy bookkeeping, the checkpoints and the restart from one ([`crate::checkpoint`]),
+//! the stop on a signal, the failure report and the typed [`Summary`] with its heartbeat
+//! (`heartbeat`). The method owns the mesh and what the unknowns mean.
 use crate::case::{self, Case};
 use crate::checkpoint::{self, Harness, Loaded, SavedRow};
 use crate::diagnostics::Row;
