@@ -709,3 +709,72 @@ fn run_names_its_blas() {
         assert!(blas.contains(", 1 thread ("), "one BLAS thread per rank by default: {blas}");
     }
 }
+
+/// Whatever the run refuses of a case, `check` refuses too, with the same one `error:` line
+/// and exit 2 (issue 16, item 6): the Lagrangian method's refusals (wall contact, several
+/// bodies, a free body under gravity, a disc crossing a wall) come from the case's validation,
+/// which both use, before anything is written.
+#[test]
+fn check_refuses_what_the_run_refuses() {
+    let dir = scratch("check-like-run");
+    let lag = "solver.method=lagrangian";
+    let cases: &[(&str, &[&str], &str)] = &[
+        (
+            "cases/ball_bounce.yaml",
+            &[lag],
+            "error: contact: not modelled by solver.method: lagrangian (its mesh is the body, which \
+             it does not bring near a wall, so a bouncing ball is not supported); remove `contact` \
+             or use the eulerian method",
+        ),
+        (
+            "cases/ball_bounce.yaml",
+            &[lag, "contact=null"],
+            "error: solver.method: lagrangian: bodies[0] touches no wall and gravity is on, so it \
+             falls until it meets a wall, and contact with the walls is not modelled by the \
+             Lagrangian solver (the bouncing-ball scene is not supported); use the eulerian \
+             method, or clamp the body by letting it extend past a wall",
+        ),
+        (
+            "cases/bar_clamped.yaml",
+            &[lag, "bodies=[{rectangle: {lower: [-0.1, 0.2], upper: [1.0, 0.4]}}, {disc: {center: [1.5, 0.3], radius: 0.05}}]"],
+            "error: bodies: 2 bodies given; solver.method: lagrangian meshes exactly one body (use \
+             the eulerian method for several)",
+        ),
+        (
+            "cases/disc_release.yaml",
+            &[lag, "bodies.0.disc.radius=0.6", "points=[]", "drives=[]"],
+            "error: bodies[0].disc: the disc (centre (0.5, 0.5), radius 0.6) crosses a wall; \
+             solver.method: lagrangian meshes a disc only when it lies inside the domain",
+        ),
+    ];
+    for (case, sets, line) in cases {
+        let case = repo().join(case);
+        let mut sets_args: Vec<&str> = Vec::new();
+        for s in *sets {
+            sets_args.extend(["--set", s]);
+        }
+        let mut check = vec!["check", case.to_str().unwrap()];
+        check.extend(&sets_args);
+        let mut run = vec![case.to_str().unwrap(), "--out", "o"];
+        run.extend(&sets_args);
+        for argv in [check, run] {
+            let p = run_direct(&argv, &dir);
+            check_bad_input(&p, &[]);
+            assert_eq!(p.stderr.trim_end(), *line, "{argv:?}: {}", p.dump());
+            assert!(listing(&dir).is_empty(), "{:?}", listing(&dir));
+        }
+    }
+}
+
+/// `check` prints the case's `petsc:` section among the resolved values (issue 16, item 6).
+#[test]
+fn check_prints_the_case_petsc_options() {
+    let dir = scratch("check-petsc");
+    let case = repo().join("cases/bar_clamped.yaml");
+    let p = run_direct(&["check", case.to_str().unwrap(), "--set", "petsc.ksp_type=preonly"], &dir);
+    assert_eq!(p.code, Some(0), "{}", p.dump());
+    let y: serde_yaml::Value = serde_yaml::from_str(&p.stdout).unwrap();
+    assert_eq!(y["petsc"]["-pc_type"].as_str(), Some("lu"), "{}", p.stdout);
+    assert_eq!(y["petsc"]["-pc_factor_mat_solver_type"].as_str(), Some("mumps"));
+    assert_eq!(y["petsc"]["-ksp_type"].as_str(), Some("preonly"), "--set petsc.* applied");
+}

@@ -73,6 +73,7 @@ mod test_cases;
 #[cfg(test)]
 mod tests;
 mod time;
+mod validate;
 mod velocity;
 
 pub use background::*;
@@ -94,6 +95,7 @@ pub use set::*;
 pub use solver::*;
 pub use stabilization::*;
 pub use time::*;
+pub use validate::points_outside_mesh;
 pub use velocity::*;
 
 use serde::ser::{SerializeMap, Serializer};
@@ -398,7 +400,8 @@ impl Case {
         }
         self.output.validate("output")?;
         self.petsc.validate("petsc")?;
-        Ok(())
+        // what a method refuses of a case that is valid otherwise (the run and `check` alike)
+        validate::for_method(self)
     }
 
     /// Whether the case is the solid-mechanics problem (no `velocity:`, a `material:` section).

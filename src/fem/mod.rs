@@ -4,6 +4,7 @@
 pub mod assemble;
 pub mod basis;
 pub mod interp;
+pub mod ogrid;
 
 pub use assemble::{element_residual_jacobian, Point, PointJacobian, Pointwise};
 pub use basis::{ElementKind, Geometry, Quadrature};

@@ -3,6 +3,7 @@
 //! once in that mesh (reference coordinates never move).
 use crate::case::{Body, Case};
 use crate::error::Error;
+use crate::fem::ogrid::{o_grid, o_grid_counts};
 use crate::fem::ElementKind;
 use crate::mesh::Mesh;
 use crate::petsc::{self, Dm};
@@ -15,17 +16,13 @@ pub struct BodyInfo {
     pub json: serde_json::Value,
 }
 
-/// Meshes `bodies[0]` with cells of about the Eulerian (finest) cell size. A rectangle is
+/// Meshes `bodies[0]` with cells of about the Eulerian (finest) cell size. The case's
+/// validation (`crate::case::validate`) has refused what cannot be meshed: several bodies, a disc
+/// crossing a wall. A rectangle is
 /// clipped to the box: a body extending past a wall (a clamped bar) is meshed up to the wall,
 /// and its nodes on the wall get `u = v = 0` (`Mesh::on_boundary` marks exactly those). A disc
 /// must lie inside the box and gets an O-grid of quadrilaterals (no degenerate corner cells).
 pub fn mesh_body(case: &Case, kind: ElementKind) -> Result<(Mesh, BodyInfo), Error> {
-    if case.bodies.len() != 1 {
-        return Err(Error::Input(format!(
-            "bodies: {} bodies given; solver.method: lagrangian meshes exactly one body (use the eulerian method for several)",
-            case.bodies.len()
-        )));
-    }
     let (dl, du) = (case.domain.lower, case.domain.upper);
     let h = case.cell_size();
     let hmin = h[0].min(h[1]);
@@ -33,11 +30,6 @@ pub fn mesh_body(case: &Case, kind: ElementKind) -> Result<(Mesh, BodyInfo), Err
         Body::Rectangle { lower, upper } => {
             let lo = [lower[0].max(dl[0]), lower[1].max(dl[1])];
             let hi = [upper[0].min(du[0]), upper[1].min(du[1])];
-            if !(hi[0] > lo[0] && hi[1] > lo[1]) {
-                return Err(Error::Input(
-                    "bodies[0].rectangle: no part of it lies inside the domain; nothing to mesh".into(),
-                ));
-            }
             let cells = [0, 1].map(|k| (((hi[k] - lo[k]) / h[k]).round() as usize).max(1));
             let mut mesh = Mesh::boxed(kind, cells, lo, hi, 0)?;
             // clamp only where the body reaches a wall (Mesh::boxed marks its own whole boundary)
@@ -71,18 +63,6 @@ pub fn mesh_body(case: &Case, kind: ElementKind) -> Result<(Mesh, BodyInfo), Err
             Ok((mesh, BodyInfo { description, json }))
         }
         Body::Disc { center, radius } => {
-            if (0..2).any(|k| center[k] - radius < dl[k] || center[k] + radius > du[k]) {
-                return Err(Error::Input(format!(
-                    "bodies[0].disc: the disc (centre ({}, {}), radius {radius}) crosses a wall; solver.method: lagrangian meshes a disc only when it lies inside the domain",
-                    center[0], center[1]
-                )));
-            }
-            if kind != ElementKind::Quad4 {
-                return Err(Error::Input(
-                    "mesh.element: tri is not available for a disc with solver.method: lagrangian; use quad"
-                        .into(),
-                ));
-            }
             let (n, m) = o_grid_counts(radius, hmin);
             let comm = petsc::comm_world();
             let world = SimpleCommunicator::world();
@@ -103,68 +83,6 @@ pub fn mesh_body(case: &Case, kind: ElementKind) -> Result<(Mesh, BodyInfo), Err
             Ok((mesh, BodyInfo { description, json }))
         }
     }
-}
-
-/// Cells of the O-grid: an `n × n` core square of half-side `r/2` and `m` rings, so that the
-/// cells are about `h` (the rim cells `π r/(2n)` ≈ 1.6 h wide).
-fn o_grid_counts(radius: f64, h: f64) -> (usize, usize) {
-    let n = ((radius / h).round() as usize).max(2);
-    // the rings span 0.29 r (at the core's corners) to 0.5 r (at its edge midpoints)
-    let m = ((0.4 * radius / h).round() as usize).max(1);
-    (n, m)
-}
-
-/// The O-grid of a disc: a core square `[−r/2, r/2]²` (`n × n` cells) and `m` rings blending its
-/// boundary into the circle along rays. Returns the quads (counter-clockwise) and coordinates.
-pub fn o_grid(center: [f64; 2], radius: f64, n: usize, m: usize) -> (Vec<i32>, Vec<f64>) {
-    let a = 0.5 * radius;
-    let mut coords = Vec::new();
-    let push = |x: f64, y: f64, coords: &mut Vec<f64>| {
-        coords.push(center[0] + x);
-        coords.push(center[1] + y);
-        (coords.len() / 2 - 1) as i32
-    };
-    let core = |i: usize, j: usize| (j * (n + 1) + i) as i32;
-    for j in 0..=n {
-        for i in 0..=n {
-            let s = |k: usize| -a + 2.0 * a * k as f64 / n as f64;
-            push(s(i), s(j), &mut coords);
-        }
-    }
-    // the core's boundary, counter-clockwise from the lower-left corner (4n vertices)
-    let mut ring0 = Vec::with_capacity(4 * n);
-    ring0.extend((0..n).map(|i| core(i, 0)));
-    ring0.extend((0..n).map(|j| core(n, j)));
-    ring0.extend((0..n).map(|i| core(n - i, n)));
-    ring0.extend((0..n).map(|j| core(0, n - j)));
-    let mut rings = vec![ring0.clone()];
-    for k in 1..=m {
-        let s = k as f64 / m as f64;
-        let ring: Vec<i32> = ring0
-            .iter()
-            .map(|&v| {
-                let (x, y) = (coords[2 * v as usize] - center[0], coords[2 * v as usize + 1] - center[1]);
-                let rho = x.hypot(y);
-                let (cx, cy) = (radius * x / rho, radius * y / rho);
-                push((1.0 - s) * x + s * cx, (1.0 - s) * y + s * cy, &mut coords)
-            })
-            .collect();
-        rings.push(ring);
-    }
-    let mut quads = Vec::with_capacity(4 * (n * n + 4 * n * m));
-    for j in 0..n {
-        for i in 0..n {
-            quads.extend([core(i, j), core(i + 1, j), core(i + 1, j + 1), core(i, j + 1)]);
-        }
-    }
-    let nb = 4 * n;
-    for k in 0..m {
-        for t in 0..nb {
-            let t1 = (t + 1) % nb;
-            quads.extend([rings[k][t], rings[k + 1][t], rings[k + 1][t1], rings[k][t1]]);
-        }
-    }
-    (quads, coords)
 }
 
 /// Where a material point sits in the reference mesh: local cell and reference coordinates.
@@ -200,10 +118,7 @@ pub fn locate_all(
     let mine: Vec<f64> = probes.iter().map(|p| p.is_some() as i32 as f64).collect();
     let count = crate::comm::sum_all(world, &mine);
     if let Some(i) = count.iter().position(|c| *c == 0.0) {
-        return Err(Error::Input(format!(
-            "points[{i}].at: ({}, {}) is not in the meshed body (solver.method: lagrangian meshes the part of bodies[0] inside the domain)",
-            points[i].1[0], points[i].1[1]
-        )));
+        return Err(crate::case::points_outside_mesh(i, points[i].1).into());
     }
     Ok((probes, count))
 }

@@ -93,19 +93,15 @@ pub fn columns(_case: &Case) -> Vec<String> {
 }
 
 impl Lagrangian {
-    /// Meshes the case's body, builds the terms and locates the material points. Refuses a
-    /// transport case, wall contact and a free body under gravity.
+    /// Meshes the case's body, builds the terms and locates the material points. What the method
+    /// cannot run (wall contact, a free body under gravity, several bodies) the case's validation
+    /// has refused (`crate::case::validate`); a mesh with fewer cells than ranks is refused here.
     pub fn setup(world: &SimpleCommunicator, case: &Case) -> Result<Lagrangian, Error> {
         let Some(material) = case.material.as_ref() else {
             return Err(Error::Input(
                 "solver.method: `lagrangian` solves the solid-mechanics problem, but this is a transport case (it has `velocity:`); use `eulerian`".into(),
             ));
         };
-        if case.contact.is_some() {
-            return Err(Error::Input(
-                "contact: not modelled by solver.method: lagrangian (its mesh is the body, which it does not bring near a wall, so a bouncing ball is not supported); remove `contact` or use the eulerian method".into(),
-            ));
-        }
         let kind = case.mesh.element.kind();
         let (mesh, info) = body::mesh_body(case, kind)?;
         if !crate::comm::all(world, mesh.local_cells() > 0) {
@@ -114,15 +110,6 @@ impl Lagrangian {
                 mesh.global_cells(),
                 world.size()
             )));
-        }
-        // a vertex shared by ranks counts once per rank: only whether any is clamped matters here
-        let local_clamped = mesh.on_boundary.iter().filter(|b| **b).count() as u64;
-        let clamped = crate::comm::sum(world, local_clamped);
-        let falls = case.gravity.is_some_and(|g| g != [0.0, 0.0]);
-        if clamped == 0 && falls {
-            return Err(Error::Input(
-                "solver.method: lagrangian: bodies[0] touches no wall and gravity is on, so it falls until it meets a wall, and contact with the walls is not modelled by the Lagrangian solver (the bouncing-ball scene is not supported); use the eulerian method, or clamp the body by letting it extend past a wall".into(),
-            ));
         }
         mesh.dm.set_name("mesh")?;
 
