@@ -132,6 +132,8 @@ pub fn load_case(opts: &RunOptions) -> Result<Case, Error> {
     let mut c = case::load(&opts.case_path, &opts.sets)?;
     if let Some(out) = &opts.out {
         c.output.dir = out.clone();
+        // what the case may write depends on the output directory (case::files)
+        c.validate()?;
     }
     Ok(c)
 }

@@ -778,3 +778,83 @@ fn check_prints_the_case_petsc_options() {
     assert_eq!(y["petsc"]["-pc_factor_mat_solver_type"].as_str(), Some("mumps"));
     assert_eq!(y["petsc"]["-ksp_type"].as_str(), Some("preonly"), "--set petsc.* applied");
 }
+
+/// A case file is data (issue 14, item 6): its `petsc:` section may write files only inside
+/// the output directory. Outside it (or into another directory given by `--out`) the run and
+/// `check` refuse it with the key and the reason, exit 2, before writing anything; the same
+/// option from the command line writes where it says; a `name` with `../` is refused.
+#[test]
+fn case_file_petsc_options_write_only_into_the_output_dir() {
+    let (dir, _) = edited_case("petsc-targets", "x", "x");
+    let outside = dir.join("stolen.txt");
+    let line = bad_input(
+        "petsc-targets",
+        "  snes_atol: 1.0e-12",
+        &format!("  snes_atol: 1.0e-12\n  snes_view: ascii:{}", outside.display()),
+        &[],
+        &[],
+    );
+    assert_eq!(
+        line,
+        format!(
+            "error: petsc.-snes_view: \"ascii:{0}\" is not allowed in a case file: it writes {0}, \
+             which is outside output.dir; a case file's PETSc options may write only inside \
+             output.dir (out/test-translate); give it on the command line instead",
+            outside.display()
+        )
+    );
+    // inside the case's output.dir: accepted by check; with --out elsewhere, the run refuses it
+    let (dir, case) = edited_case(
+        "petsc-targets-inside",
+        "  snes_atol: 1.0e-12",
+        "  snes_atol: 1.0e-12\n  snes_view: ascii:out/test-translate/snes.txt",
+    );
+    let case_s = case.to_str().unwrap();
+    let p = run_direct(&["check", case_s], &dir);
+    assert_eq!(p.code, Some(0), "{}", p.dump());
+    let p = run_direct(&[case_s, "--out", "other", "-q"], &dir);
+    check_bad_input(&p, &["petsc.-snes_view", "outside output.dir", "(other)"]);
+    assert_eq!(listing(&dir), ["case.yaml"]);
+    // the same option on the command line is the user's own: it writes where it says
+    let mine = dir.join("mine.txt");
+    let p = run_direct(
+        &[
+            case_s,
+            "--out",
+            "o",
+            "-q",
+            "--set",
+            "time.t_end=0.02",
+            "-snes_view",
+            &format!("ascii:{}", mine.display()),
+        ],
+        &dir,
+    );
+    assert_eq!(p.code, Some(2), "{}", p.dump());
+    let mut edited = std::fs::read_to_string(&case).unwrap();
+    edited = edited.replace("  snes_view: ascii:out/test-translate/snes.txt\n", "");
+    std::fs::write(&case, edited).unwrap();
+    let p = run_direct(
+        &[
+            case_s,
+            "--out",
+            "o",
+            "-q",
+            "--set",
+            "time.t_end=0.02",
+            "-snes_view",
+            &format!("ascii:{}", mine.display()),
+        ],
+        &dir,
+    );
+    assert_eq!(p.code, Some(0), "{}", p.dump());
+    let text = std::fs::read_to_string(&mine).unwrap_or_default();
+    assert!(text.contains("SNES Object"), "-snes_view wrote nothing to {}: {}", mine.display(), p.dump());
+    // a name that leaves out/
+    let line = bad_input("petsc-name", "name: test-translate", "name: ../escape", &[], &[]);
+    assert_eq!(
+        line,
+        "error: name: \"../escape\" is not allowed; must not contain a path separator (/ or \\) or \
+         `..` (the default output.dir is out/<name>)"
+    );
+}

@@ -56,6 +56,7 @@ mod describe;
 mod domain;
 mod drives;
 mod emit;
+mod files;
 mod load;
 mod material;
 mod mesh;
@@ -83,6 +84,7 @@ pub use contact::*;
 pub use describe::*;
 pub use domain::*;
 pub use drives::*;
+pub use files::inside_dir;
 pub use load::*;
 pub use material::*;
 pub use mesh::*;
@@ -303,6 +305,17 @@ impl Case {
                 format!("{:?} is not allowed; must be a non-empty name", self.name),
             ));
         }
+        if self.name.contains(['/', '\\']) || self.name.contains("..") {
+            // the default output.dir is out/<name>: a name must not lead out of out/
+            return Err(CaseError::new(
+                "name",
+                format!(
+                    "{:?} is not allowed; must not contain a path separator (/ or \\) or `..` \
+                     (the default output.dir is out/<name>)",
+                    self.name
+                ),
+            ));
+        }
         self.domain.validate("domain")?;
         self.mesh.validate("mesh")?;
         if self.bodies.is_empty() && self.mms.is_none() {
@@ -400,6 +413,7 @@ impl Case {
         }
         self.output.validate("output")?;
         self.petsc.validate("petsc")?;
+        self.petsc.validate_targets("petsc", &self.output.dir)?;
         // what a method refuses of a case that is valid otherwise (the run and `check` alike)
         validate::for_method(self)
     }
