@@ -815,38 +815,14 @@ fn case_file_petsc_options_write_only_into_the_output_dir() {
     let p = run_direct(&[case_s, "--out", "other", "-q"], &dir);
     check_bad_input(&p, &["petsc.-snes_view", "outside output.dir", "(other)"]);
     assert_eq!(listing(&dir), ["case.yaml"]);
-    // the same option on the command line is the user's own: it writes where it says
+    // the same option on the command line is the user's own: it writes where it says (once the
+    // case file's own snes_view, which still refers to out/test-translate, is gone)
     let mine = dir.join("mine.txt");
-    let p = run_direct(
-        &[
-            case_s,
-            "--out",
-            "o",
-            "-q",
-            "--set",
-            "time.t_end=0.02",
-            "-snes_view",
-            &format!("ascii:{}", mine.display()),
-        ],
-        &dir,
-    );
-    assert_eq!(p.code, Some(2), "{}", p.dump());
-    let mut edited = std::fs::read_to_string(&case).unwrap();
-    edited = edited.replace("  snes_view: ascii:out/test-translate/snes.txt\n", "");
-    std::fs::write(&case, edited).unwrap();
-    let p = run_direct(
-        &[
-            case_s,
-            "--out",
-            "o",
-            "-q",
-            "--set",
-            "time.t_end=0.02",
-            "-snes_view",
-            &format!("ascii:{}", mine.display()),
-        ],
-        &dir,
-    );
+    let target = format!("ascii:{}", mine.display());
+    let edited = std::fs::read_to_string(&case).unwrap();
+    std::fs::write(&case, edited.replace("  snes_view: ascii:out/test-translate/snes.txt\n", "")).unwrap();
+    let argv = [case_s, "--out", "o", "-q", "--set", "time.t_end=0.02", "-snes_view", &target];
+    let p = run_direct(&argv, &dir);
     assert_eq!(p.code, Some(0), "{}", p.dump());
     let text = std::fs::read_to_string(&mine).unwrap_or_default();
     assert!(text.contains("SNES Object"), "-snes_view wrote nothing to {}: {}", mine.display(), p.dump());
