@@ -140,7 +140,7 @@ pub fn main(args: Vec<String>) -> i32 {
         let opts = RunOptions { case_path: c.case, sets: c.sets, ..Default::default() };
         return match load_case(&opts) {
             Ok(case) => {
-                print!("{}", case.to_yaml());
+                print!("{}{}", case.to_yaml(), case.estimate().report());
                 0
             }
             Err(e) => {

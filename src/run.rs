@@ -130,6 +130,7 @@ impl Summary {
 /// Loads the case (with `--set` overrides and `--out`), validated.
 pub fn load_case(opts: &RunOptions) -> Result<Case, Error> {
     let mut c = case::load(&opts.case_path, &opts.sets)?;
+    case::check_expect_columns(&c, &diagnostics_columns(&c))?;
     if let Some(out) = &opts.out {
         c.output.dir = out.clone();
         // what the case may write depends on the output directory (case::files)
@@ -415,7 +416,11 @@ fn drive(
         }),
         results,
     });
-    let summary = summary.to_json()?;
+    let mut summary = summary.to_json()?;
+    if rank == 0 && !case.expect.is_empty() {
+        // the case's expected results, measured (case::expect)
+        summary["expectations"] = case::evaluate(&case.expect, &summary, &out_dir.join("diagnostics.csv"));
+    }
     if rank == 0 {
         write_json(&out_dir.join("summary.json"), &summary)?;
     }

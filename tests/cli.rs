@@ -214,7 +214,10 @@ fn check_prints_resolved_yaml() {
     std::fs::write(&again, &p.stdout).unwrap();
     let q = run_direct(&["check", again.to_str().unwrap()], &dir);
     assert_eq!(q.code, Some(0), "{}", q.dump());
-    assert_eq!(q.stdout, p.stdout, "check of check's output differs");
+    // (the memory limit line follows MemAvailable, which changes from one run to the next)
+    let stable =
+        |s: &str| s.lines().filter(|l| !l.starts_with("# memory limit:")).collect::<Vec<_>>().join("\n");
+    assert_eq!(stable(&q.stdout), stable(&p.stdout), "check of check's output differs");
 }
 
 /// Every shipped case validates.
@@ -833,4 +836,77 @@ fn case_file_petsc_options_write_only_into_the_output_dir() {
         "error: name: \"../escape\" is not allowed; must not contain a path separator (/ or \\) or \
          `..` (the default output.dir is out/<name>)"
     );
+}
+
+/// Limits before allocation (issue 14, item 5): `check` prints the estimate of cells, dofs and
+/// memory; a mesh whose dofs or matrix nonzeros pass 32-bit PetscInt, one that needs more memory
+/// than the run may use (`RMT_MEMORY_LIMIT_GB`, else MemAvailable), and an output interval that
+/// asks for more than 100000 frames are refused by `check` and by the run alike, exit 2, before
+/// anything is written.
+#[test]
+fn limits_before_allocation() {
+    let dir = scratch("limits");
+    let case = repo().join("cases/translate_disc.yaml");
+    let case = case.to_str().unwrap();
+    let p = run_direct(&["check", case], &dir);
+    assert_eq!(p.code, Some(0), "{}", p.dump());
+    let tail: Vec<&str> = p.stdout.lines().rev().take(2).collect();
+    assert_eq!(
+        tail[1],
+        "# estimate: 1600 cells, 8405 dofs, 378225 matrix nonzeros, peak memory about 63 MB on 1 \
+         rank (+ 48 MB per further rank), 11 output frames"
+    );
+    assert!(tail[0].starts_with("# memory limit: ") && tail[0].contains("MemAvailable"), "{}", tail[0]);
+    let refusals: &[(&[&str], &[&str], &str)] = &[
+        (
+            &["mesh.cells=[4096, 4096]"],
+            &[],
+            "error: mesh.cells: [4096, 4096] is not allowed; it gives 3.777e9 matrix nonzeros, more \
+             than the 32-bit indices (PetscInt) of this PETSc build count (2147483647); use fewer \
+             cells",
+        ),
+        (
+            &["mesh.cells=[2048, 2048]", "mesh.refine=6"],
+            &[],
+            "error: mesh.cells: [2048, 2048] with mesh.refine = 6 is not allowed; it gives \
+             1.718e10 cells, more than the 32-bit indices (PetscInt) of this PETSc build count \
+             (2147483647); use fewer cells",
+        ),
+        (
+            &["output.interval=1e-300"],
+            &[],
+            "error: output.interval: 1e-300 is not allowed; with time.t_end = 1 it asks for 1e300 \
+             field frames, at most 100000 are allowed: give output.interval >= 1e-5 (or \
+             output.fields: false)",
+        ),
+        (
+            &["mesh.refine=2"],
+            &["RMT_MEMORY_LIMIT_GB=0.1"],
+            "error: mesh.cells: [40, 40] with mesh.refine = 2 is not allowed; it gives 129605 dofs, \
+             which need about 281 MB of memory (rmt-petsc check prints the estimate), more than \
+             the 100 MB the run may use (RMT_MEMORY_LIMIT_GB = 0.1); use fewer cells, or set \
+             RMT_MEMORY_LIMIT_GB for ranks that span several machines",
+        ),
+    ];
+    for (sets, env, line) in refusals {
+        let mut tail: Vec<&str> = Vec::new();
+        for s in *sets {
+            tail.extend(["--set", s]);
+        }
+        for check in [true, false] {
+            let mut argv: Vec<&str> = vec!["env"];
+            argv.extend(*env);
+            argv.push(BIN);
+            if check {
+                argv.extend(["check", case]);
+            } else {
+                argv.extend([case, "--out", "o"]);
+            }
+            argv.extend(&tail);
+            let p = run_limited(&argv, &dir);
+            check_bad_input(&p, &[]);
+            assert_eq!(p.stderr.trim_end(), *line, "{argv:?}");
+            assert!(listing(&dir).is_empty(), "{:?}", listing(&dir));
+        }
+    }
 }

@@ -58,7 +58,7 @@ fn parse_from(yaml: &str, default_name: &str, origin: &str, sets: &[String]) -> 
             }
         }
     }
-    for list in ["drives", "points"] {
+    for list in ["drives", "points", "expect"] {
         if let Some(v) = map.get_mut(list) {
             if v.is_null() {
                 *v = Value::Sequence(Vec::new());

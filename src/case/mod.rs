@@ -56,7 +56,9 @@ mod describe;
 mod domain;
 mod drives;
 mod emit;
+mod expect;
 mod files;
+mod limits;
 mod load;
 mod material;
 mod mesh;
@@ -84,7 +86,9 @@ pub use contact::*;
 pub use describe::*;
 pub use domain::*;
 pub use drives::*;
+pub use expect::*;
 pub use files::inside_dir;
+pub use limits::*;
 pub use load::*;
 pub use material::*;
 pub use mesh::*;
@@ -124,6 +128,7 @@ pub const SECTIONS: &[&str] = &[
     "mms",
     "output",
     "petsc",
+    "expect",
 ];
 
 /// The top-level sections that belong to the solid-mechanics problem only (besides `material`,
@@ -246,6 +251,12 @@ pub struct Case {
     /// PETSc options passed to the solver, in order. Optional; default: none.
     #[serde(default)]
     pub petsc: PetscOptions,
+    /// The results the case states it gives, checked at the end of every run and reported in
+    /// `summary.json` (`expectations`, with the measured values); `scripts/check_cases.sh` runs
+    /// every shipped case and fails on any that does not hold. Optional list; default: none.
+    /// Each entry: `quantity` and either `value` with `tolerance` or `min` and/or `max`.
+    #[serde(default)]
+    pub expect: Vec<Expectation>,
 }
 
 impl Serialize for Case {
@@ -291,6 +302,9 @@ impl Serialize for Case {
         }
         map.serialize_entry("output", &self.output)?;
         map.serialize_entry("petsc", &self.petsc)?;
+        if !self.expect.is_empty() {
+            map.serialize_entry("expect", &self.expect)?;
+        }
         map.end()
     }
 }
@@ -412,6 +426,11 @@ impl Case {
             }
         }
         self.output.validate("output")?;
+        self.validate_limits()?;
+        let adaptive = self.mesh.adapt.is_some() && self.solver.method == Method::Eulerian;
+        for (i, e) in self.expect.iter().enumerate() {
+            e.validate(&format!("expect[{i}]"), self.mms.is_some(), adaptive)?;
+        }
         self.petsc.validate("petsc")?;
         self.petsc.validate_targets("petsc", &self.output.dir)?;
         // what a method refuses of a case that is valid otherwise (the run and `check` alike)

@@ -99,7 +99,7 @@ time: {t_end: 2, dt: 0.01}
 
 /// The top-level keys, as listed by unknown-key errors.
 pub(super) const TOP: &str = "name, domain, mesh, bodies, phase_field, stabilization, velocity, material, \
-                       background, gravity, contact, time, drives, points, solver, mms, output, petsc";
+                       background, gravity, contact, time, drives, points, solver, mms, output, petsc, expect";
 
 pub(super) fn s(v: &[&str]) -> Vec<String> {
     v.iter().map(|x| x.to_string()).collect()
