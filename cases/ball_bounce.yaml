@@ -31,3 +31,13 @@ petsc:
   snes_lag_preconditioner_persists: true
   pc_factor_mat_solver_type: mumps
   snes_rtol: 1.0e-8
+# Measured on 2 ranks (2026-12-20): 313 steps (91 rejected); 893 s with the 2 cores shared
+# (91 s alone). The centre falls from 0.300 to 0.219 m and bounces.
+expect:
+  - {quantity: t_final, value: 0.7, tolerance: 1.0e-9}
+  - {quantity: min(center_y), value: 0.2186, tolerance: 0.002}
+  - {quantity: last(center_y), value: 0.2238, tolerance: 0.005}
+  - {quantity: max(mass_drift), min: 0.0, max: 0.005}              # measured 0.0039
+  - {quantity: min(J_min), min: 0.997, max: 1.0}                   # measured 0.9979
+  - {quantity: max(J_dev_max), min: 0.0, max: 0.003}               # measured 0.0021
+  - {quantity: max(total_energy - external_work), max: 1.0e-9}     # energy never exceeds the work

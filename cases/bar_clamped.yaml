@@ -25,3 +25,13 @@ petsc:
   pc_type: lu
   pc_factor_mat_solver_type: mumps
   snes_rtol: 1.0e-8
+# Measured on 2 ranks (2026-12-20): 223 steps (71 rejected; issue 16, item 7: the counts differ
+# from run to run), 951 s with the 2 cores shared.
+expect:
+  - {quantity: t_final, value: 5.0, tolerance: 1.0e-9}
+  - {quantity: last(tip_x), value: 1.3212, tolerance: 0.003}              # 0.95 -> 1.32 m
+  - {quantity: last(top_y - bottom_y), value: 0.0707, tolerance: 0.002}   # 0.100 -> 0.071 m
+  - {quantity: max(mass_drift), min: 0.0, max: 0.0045}                    # measured 0.0035
+  - {quantity: min(J_min), min: 0.999, max: 1.0}                          # measured 0.99961
+  - {quantity: max(J_max), value: 1.0107, tolerance: 0.001}
+  - {quantity: min(phi_min), min: -0.005, max: 0.0}                       # measured -0.0030

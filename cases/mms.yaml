@@ -29,3 +29,14 @@ petsc:
   pc_factor_mat_solver_type: mumps
   snes_rtol: 1.0e-10
   snes_atol: 1.0e-12
+# Measured on 2 ranks (2026-12-20): 50 steps, 4.2 s; the errors are those of cases/README.md.
+expect:
+  - {quantity: steps, value: 50, tolerance: 0}
+  - {quantity: mms.phi.l2, value: 2.160e-4, tolerance: 2.0e-6}
+  - {quantity: mms.phi.h1, value: 1.889e-2, tolerance: 2.0e-4}
+  - {quantity: mms.v.l2, value: 4.216e-4, tolerance: 4.0e-6}
+  - {quantity: mms.v.h1, value: 3.696e-2, tolerance: 4.0e-4}
+  - {quantity: mms.xi.l2, value: 4.678e-5, tolerance: 5.0e-7}
+  - {quantity: mms.xi.h1, value: 4.782e-3, tolerance: 5.0e-5}
+  - {quantity: mms.rho.l2, value: 1.772e-4, tolerance: 2.0e-6}
+  - {quantity: mms.rho.h1, value: 1.929e-2, tolerance: 2.0e-4}

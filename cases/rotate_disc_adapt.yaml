@@ -21,3 +21,11 @@ petsc:
   sub_pc_type: ilu
   snes_rtol: 1.0e-10
   snes_atol: 1.0e-12
+# Measured on 2 ranks (2026-12-20): 183 steps, 30 adaptations, 9.5 s.
+expect:
+  - {quantity: t_final, value: 1.0, tolerance: 1.0e-9}
+  - {quantity: final.xi_error_max, value: 2.89e-3, tolerance: 3.0e-4}
+  - {quantity: min(phi_min), value: -0.054, tolerance: 0.005}
+  - {quantity: max(phi_max), value: 1.043, tolerance: 0.005}
+  - {quantity: final.phase_volume, value: 0.050266, tolerance: 2.5e-5}
+  - {quantity: adaptations.count, min: 20, max: 40}              # measured 30

@@ -15,3 +15,10 @@ petsc:
   sub_pc_type: ilu
   snes_rtol: 1.0e-10
   snes_atol: 1.0e-12
+# Measured on 2 ranks (2026-12-20): 19 steps; scripts/check_cases.sh checks these.
+expect:
+  - {quantity: t_final, value: 1.0, tolerance: 1.0e-9}
+  - {quantity: max(xi_error_max), min: 0.0, max: 1.0e-9}        # measured 3.2e-11
+  - {quantity: min(phi_min), min: -0.045, max: -0.035}          # measured -0.0390
+  - {quantity: max(phi_max), min: 0.995, max: 1.005}            # measured 1.0022
+  - {quantity: final.phase_volume, value: 0.077137, tolerance: 2.0e-5}   # -1.0 % of 0.077914

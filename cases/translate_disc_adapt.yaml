@@ -20,3 +20,10 @@ petsc:
   sub_pc_type: ilu
   snes_rtol: 1.0e-10
   snes_atol: 1.0e-12
+# Measured on 2 ranks (2026-12-20): 23 steps, 2 adaptations; scripts/check_cases.sh checks these.
+expect:
+  - {quantity: t_final, value: 1.0, tolerance: 1.0e-9}
+  - {quantity: max(xi_error_max), min: 0.0, max: 1.0e-9}        # measured 3.9e-11
+  - {quantity: min(phi_min), min: -0.045, max: -0.035}          # measured -0.0388
+  - {quantity: final.phase_volume, value: 0.077137, tolerance: 2.0e-5}
+  - {quantity: adaptations.count, min: 1, max: 4}               # measured 2
