@@ -910,3 +910,35 @@ fn limits_before_allocation() {
         }
     }
 }
+
+/// A case's `expect:` entries are measured at the end of the run and reported in summary.json
+/// (`expectations`: the entry, `measured`, `pass`); a quantity naming a column the run does not
+/// write is bad input for `check` and the run alike (issue 16, item 8).
+#[test]
+fn expectations_are_reported_in_the_summary() {
+    let dir = scratch("expect");
+    let case = test_case("translate.yaml");
+    let case = case.to_str().unwrap();
+    let expect = "expect=[{quantity: t_final, value: 0.5, tolerance: 1.0e-9}, \
+                  {quantity: max(xi_error_max), max: 1.0e-9}, {quantity: steps, max: 1}, \
+                  {quantity: 'max(phi_max - phi_min)', min: 0.9, max: 1.2}]";
+    let p = run_direct(&[case, "--out", "o", "-q", "--set", expect], &dir);
+    assert_eq!(p.code, Some(0), "a failed expectation does not fail the run: {}", p.dump());
+    let s = read_json(&dir.join("o/summary.json"));
+    let e = s["expectations"].as_array().unwrap_or_else(|| panic!("no expectations: {s}"));
+    let pass: Vec<bool> = e.iter().map(|x| x["pass"].as_bool().unwrap()).collect();
+    assert_eq!(pass, [true, true, false, true], "{e:?}");
+    assert_eq!(e[0]["measured"].as_f64(), Some(0.5));
+    assert_eq!(e[2]["measured"].as_f64(), s["steps"].as_f64());
+    assert!(e[1]["measured"].as_f64().is_some_and(|x| x < 1e-9), "{e:?}");
+    // a misspelt column: refused before the run, by check too
+    let bad = "expect=[{quantity: max(xi_eror_max), max: 1}]";
+    for argv in [vec!["check", case, "--set", bad], vec![case, "--out", "o2", "--set", bad]] {
+        let p = run_direct(&argv, &dir);
+        check_bad_input(
+            &p,
+            &["expect[0].quantity", "has no column `xi_eror_max` (did you mean `xi_error_max`?)"],
+        );
+    }
+    assert!(!dir.join("o2").exists());
+}
