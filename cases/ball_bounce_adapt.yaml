@@ -37,3 +37,12 @@ petsc:
   snes_lag_preconditioner_persists: true
   pc_factor_mat_solver_type: mumps
   snes_rtol: 1.0e-8
+# Not yet run to the end (cases/README.md: stopped at t = 0.126 s after 5.3 min): the uniform
+# 96² case's bounds (mass drift 0.97 % there) and the physics that must hold; tighten them
+# once a run to the end is measured.
+expect:
+  - {quantity: t_final, value: 0.7, tolerance: 1.0e-9}
+  - {quantity: min(center_y), min: 0.20, max: 0.24}
+  - {quantity: max(mass_drift), min: 0.0, max: 0.012}
+  - {quantity: min(J_min), min: 0.99, max: 1.0}
+  - {quantity: max(total_energy - external_work), max: 1.0e-9}

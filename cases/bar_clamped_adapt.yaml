@@ -29,3 +29,12 @@ petsc:
   pc_type: lu
   pc_factor_mat_solver_type: mumps
   snes_rtol: 1.0e-8
+# Not yet measured to the end on this mesh (cases/README.md): the uniform case's results
+# (bar_clamped.yaml) with wider bounds; tighten them once a run to the end is measured.
+expect:
+  - {quantity: t_final, value: 5.0, tolerance: 1.0e-9}
+  - {quantity: last(tip_x), value: 1.321, tolerance: 0.01}
+  - {quantity: last(top_y - bottom_y), value: 0.0707, tolerance: 0.005}
+  - {quantity: max(mass_drift), min: 0.0, max: 0.01}
+  - {quantity: min(J_min), min: 0.995, max: 1.0}
+  - {quantity: max(J_max), min: 1.0, max: 1.02}

@@ -28,3 +28,11 @@ petsc:
   snes_lag_preconditioner_persists: true
   pc_factor_mat_solver_type: mumps
   snes_rtol: 1.0e-9
+# Not yet measured to the end on this mesh (cases/README.md): the uniform case's results
+# (beam_gravity.yaml) with wider bounds; tighten them once a run to the end is measured.
+expect:
+  - {quantity: t_final, value: 0.25, tolerance: 1.0e-9}
+  - {quantity: min(mid_y), value: 0.1412, tolerance: 0.001}
+  - {quantity: max(mass_drift), min: 0.0, max: 0.005}
+  - {quantity: min(J_min), min: 0.999, max: 1.0}
+  - {quantity: max(J_max), min: 1.0, max: 1.001}

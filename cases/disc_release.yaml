@@ -32,3 +32,13 @@ petsc:
   snes_lag_preconditioner_persists: true
   pc_factor_mat_solver_type: mumps
   snes_rtol: 1.0e-8
+# From the run of cases/README.md (64², 2 ranks, 424 steps; not re-measured on 2026-12-20,
+# when the run was ended by an outside signal after 54 s): the width between `left` and `right`
+# in [0.327, 0.394], mass drift ≤ 8.4e-4, J ∈ [0.996, 1.004].
+expect:
+  - {quantity: t_final, value: 1.0, tolerance: 1.0e-9}
+  - {quantity: max(right_x - left_x), min: 0.385, max: 0.400}
+  - {quantity: min(right_x - left_x), min: 0.320, max: 0.335}
+  - {quantity: max(mass_drift), min: 0.0, max: 0.0012}
+  - {quantity: min(J_min), min: 0.995, max: 1.0}
+  - {quantity: max(J_max), min: 1.0, max: 1.005}

@@ -36,3 +36,12 @@ petsc:
   snes_lag_preconditioner_persists: true
   pc_factor_mat_solver_type: mumps
   snes_rtol: 1.0e-8
+# Not yet measured to the end on this mesh (cases/README.md): the uniform case's results
+# (disc_release.yaml) with wider bounds; tighten them once a run to the end is measured.
+expect:
+  - {quantity: t_final, value: 1.0, tolerance: 1.0e-9}
+  - {quantity: max(right_x - left_x), min: 0.38, max: 0.41}
+  - {quantity: min(right_x - left_x), min: 0.31, max: 0.34}
+  - {quantity: max(mass_drift), min: 0.0, max: 0.005}
+  - {quantity: min(J_min), min: 0.99, max: 1.0}
+  - {quantity: max(J_max), min: 1.0, max: 1.01}
