@@ -417,9 +417,10 @@ fn drive(
         results,
     });
     let mut summary = summary.to_json()?;
-    if rank == 0 && !case.expect.is_empty() {
+    let expect = case.run_expectations();
+    if rank == 0 && !expect.is_empty() {
         // the case's expected results, measured (case::expect)
-        summary["expectations"] = case::evaluate(&case.expect, &summary, &out_dir.join("diagnostics.csv"));
+        summary["expectations"] = case::evaluate(&expect, &summary, &out_dir.join("diagnostics.csv"));
     }
     if rank == 0 {
         write_json(&out_dir.join("summary.json"), &summary)?;

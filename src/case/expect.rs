@@ -32,6 +32,23 @@ pub struct Expectation {
     /// Largest allowed measured value. Without `value`; finite.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max: Option<f64>,
+    /// The method whose runs the expectation is about: `eulerian` or `lagrangian` (a run with
+    /// the other method, `--set solver.method=...`, neither checks nor reports it). Default:
+    /// `eulerian`.
+    #[serde(default, skip_serializing_if = "is_eulerian")]
+    pub method: Method,
+}
+
+fn is_eulerian(m: &Method) -> bool {
+    *m == Method::Eulerian
+}
+
+impl Case {
+    /// The expectations a run of this case checks: those of its `solver.method`.
+    pub fn run_expectations(&self) -> Vec<Expectation> {
+        let method = if self.material.is_some() { self.solver.method } else { Method::Eulerian };
+        self.expect.iter().filter(|e| e.method == method).cloned().collect()
+    }
 }
 
 /// The summary numbers an expectation may name by themselves.
@@ -163,7 +180,8 @@ impl Expectation {
 /// Refuses an expectation that names a diagnostics column the run does not write. `columns` are
 /// the run's (`crate::run::diagnostics_columns`).
 pub fn check_expect_columns(case: &Case, columns: &[String]) -> Result<(), CaseError> {
-    for (i, e) in case.expect.iter().enumerate() {
+    let applies = case.run_expectations();
+    for (i, e) in case.expect.iter().enumerate().filter(|(_, e)| applies.contains(e)) {
         if let Some(c) = e.columns().into_iter().find(|c| !columns.contains(c)) {
             let hint = super::describe::suggest(&c, &columns.iter().map(String::as_str).collect::<Vec<_>>())
                 .map(|s| format!(" (did you mean `{s}`?)"))
@@ -271,7 +289,7 @@ mod tests {
             ("expect=[{quantity: steps, min: 3, max: 1}]", "expect[0].min: 3 is not allowed; must be <= expect[0].max = 1"),
             ("expect=[{quantity: mms.phi.l2, max: 1}]", "expect[0].quantity: \"mms.phi.l2\" is not allowed; the case has no `mms:`"),
             ("expect=[{quantity: stpes, max: 1}]", "expect[0].quantity: \"stpes\" is not allowed; give a summary number (steps, rejected_steps, snes_failures, newton_iterations, linear_iterations, t_final, cells, dofs), final.COLUMN, initial.COLUMN, mms.FIELD.NORM, adaptations.count, adaptations.mass_change, or REDUCTION(COLUMN) / REDUCTION(COLUMN - COLUMN) with REDUCTION one of max, min, first, last"),
-            ("expect=[{quantity: steps, valeu: 1}]", "expect[0].valeu: unknown key `valeu`; did you mean `value`? allowed: quantity, value, tolerance, min, max"),
+            ("expect=[{quantity: steps, valeu: 1}]", "expect[0].valeu: unknown key `valeu`; did you mean `value`? allowed: quantity, value, tolerance, min, max, method"),
         ];
         for (set, want) in bad {
             assert_eq!(err(VALID, &[set]), *want, "{set}");
@@ -284,6 +302,31 @@ mod tests {
              diagnostics.csv has no column `phi_mx` (did you mean `phi_max`?); its columns: step, \
              t, phi_max, phi_min"
         );
+        // an expectation of the Eulerian run is not the Lagrangian run's
+        let m = parse(
+            MECH,
+            "m",
+            &s(&["expect=[{quantity: max(phi_max), max: 1}, {quantity: steps, max: 9, method: lagrangian}]"]),
+        )
+        .unwrap();
+        assert_eq!(m.run_expectations().len(), 1);
+        assert_eq!(m.run_expectations()[0].quantity, "max(phi_max)");
+        let l = parse(
+            MECH,
+            "m",
+            &s(&[
+                "expect=[{quantity: max(phi_max), max: 1}, {quantity: steps, max: 9, method: lagrangian}]",
+                "solver.method=lagrangian",
+                "bodies=[{rectangle: {lower: [-0.1, 0.4], upper: [1.0, 0.6]}}]",
+                "drives=[]",
+                "points=[]",
+            ]),
+        )
+        .unwrap();
+        assert_eq!(l.run_expectations().len(), 1);
+        assert_eq!(l.run_expectations()[0].quantity, "steps");
+        let lag_cols: Vec<String> = ["step", "t", "mass"].iter().map(|s| s.to_string()).collect();
+        assert!(check_expect_columns(&l, &lag_cols).is_ok(), "phi_max is the Eulerian run's");
         // measured from a summary and a diagnostics.csv
         let dir = std::env::temp_dir().join(format!("rmt-expect-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
@@ -297,6 +340,7 @@ mod tests {
             tolerance: None,
             min: Some(lo),
             max: Some(hi),
+            method: Method::Eulerian,
         };
         let list = [
             e("max(phi_max)", 1.0, 1.03),
@@ -310,6 +354,7 @@ mod tests {
                 tolerance: Some(0.5),
                 min: None,
                 max: None,
+                method: Method::Eulerian,
             },
             e("final.nothing", 0.0, 1.0),
         ];
