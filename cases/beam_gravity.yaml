@@ -24,9 +24,9 @@ petsc:
   snes_lag_preconditioner_persists: true
   pc_factor_mat_solver_type: mumps
   snes_rtol: 1.0e-9
-# Measured on 2 ranks (2026-12-20, the cores shared): the first maximum at mid-span is
-# 8.781e-3 m = 0.953 × 2δ at t = 0.057 s, mass drift ≤ 1.0e-3 to t = 0.13 s (1.6e-3 over the
-# run, cases/README.md), J ∈ [0.99969, 1.00032].
+# Measured on 2 ranks (2026-12-20, 2971 s with the cores shared; 2016 steps, 190 rejected):
+# the first maximum at mid-span is 8.781e-3 m = 0.953 × 2δ at t = 0.057 s, mass drift
+# ≤ 1.56e-3, J ∈ [0.99968, 1.00033].
 expect:
   - {quantity: t_final, value: 0.25, tolerance: 1.0e-9}
   - {quantity: min(mid_y), value: 0.141219, tolerance: 2.0e-4}        # 0.15 - 8.78e-3
