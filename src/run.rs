@@ -148,8 +148,11 @@ impl Summary {
 /// Loads the case (with `--set` overrides and `--out`), validated.
 pub fn load_case(opts: &RunOptions) -> Result<Case, Error> {
     let mut c = case::load(&opts.case_path, &opts.sets)?;
+    case::check_expect_columns(&c, &diagnostics_columns(&c))?;
     if let Some(out) = &opts.out {
         c.output.dir = out.clone();
+        // what the case may write depends on the output directory (case::files)
+        c.validate()?;
     }
     if let Some(dir) = &opts.restart {
         if opts.out.as_ref().is_some_and(|o| o != dir) {
@@ -247,7 +250,7 @@ fn load_checkpoint(world: &SimpleCommunicator, dir: &Path, case: &Case) -> Resul
     let header: checkpoint::Header = serde_json::from_slice(&bytes)
         .map_err(|e| Error::Input(format!("--restart: checkpoint header: {e}")))?;
     let now = case.to_json();
-    let differ = checkpoint::differing_keys(&header.case, &now, &["time.t_end", "output", "petsc"]);
+    let differ = checkpoint::differing_keys(&header.case, &now, &["time.t_end", "output", "petsc", "expect"]);
     if !differ.is_empty() {
         let show = |v: Option<&serde_json::Value>| v.map_or("absent".to_string(), |v| v.to_string());
         let detail: Vec<String> = differ
@@ -667,7 +670,12 @@ fn drive(
         }),
         results,
     });
-    let summary = summary.to_json()?;
+    let mut summary = summary.to_json()?;
+    let expect = case.run_expectations();
+    if rank == 0 && !expect.is_empty() {
+        // the case's expected results, measured (case::expect)
+        summary["expectations"] = case::evaluate(&expect, &summary, &out_dir.join("diagnostics.csv"));
+    }
     if rank == 0 {
         write_json(&out_dir.join("summary.json"), &summary)?;
     }

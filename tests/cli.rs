@@ -214,7 +214,10 @@ fn check_prints_resolved_yaml() {
     std::fs::write(&again, &p.stdout).unwrap();
     let q = run_direct(&["check", again.to_str().unwrap()], &dir);
     assert_eq!(q.code, Some(0), "{}", q.dump());
-    assert_eq!(q.stdout, p.stdout, "check of check's output differs");
+    // (the memory limit line follows MemAvailable, which changes from one run to the next)
+    let stable =
+        |s: &str| s.lines().filter(|l| !l.starts_with("# memory limit:")).collect::<Vec<_>>().join("\n");
+    assert_eq!(stable(&q.stdout), stable(&p.stdout), "check of check's output differs");
 }
 
 /// Every shipped case validates.
@@ -708,4 +711,234 @@ fn run_names_its_blas() {
     if std::env::var_os("OPENBLAS_NUM_THREADS").is_none() {
         assert!(blas.contains(", 1 thread ("), "one BLAS thread per rank by default: {blas}");
     }
+}
+
+/// Whatever the run refuses of a case, `check` refuses too, with the same one `error:` line
+/// and exit 2 (issue 16, item 6): the Lagrangian method's refusals (wall contact, several
+/// bodies, a free body under gravity, a disc crossing a wall) come from the case's validation,
+/// which both use, before anything is written.
+#[test]
+fn check_refuses_what_the_run_refuses() {
+    let dir = scratch("check-like-run");
+    let lag = "solver.method=lagrangian";
+    let cases: &[(&str, &[&str], &str)] = &[
+        (
+            "cases/ball_bounce.yaml",
+            &[lag],
+            "error: contact: not modelled by solver.method: lagrangian (its mesh is the body, which \
+             it does not bring near a wall, so a bouncing ball is not supported); remove `contact` \
+             or use the eulerian method",
+        ),
+        (
+            "cases/ball_bounce.yaml",
+            &[lag, "contact=null"],
+            "error: solver.method: lagrangian: bodies[0] touches no wall and gravity is on, so it \
+             falls until it meets a wall, and contact with the walls is not modelled by the \
+             Lagrangian solver (the bouncing-ball scene is not supported); use the eulerian \
+             method, or clamp the body by letting it extend past a wall",
+        ),
+        (
+            "cases/bar_clamped.yaml",
+            &[lag, "bodies=[{rectangle: {lower: [-0.1, 0.2], upper: [1.0, 0.4]}}, {disc: {center: [1.5, 0.3], radius: 0.05}}]"],
+            "error: bodies: 2 bodies given; solver.method: lagrangian meshes exactly one body (use \
+             the eulerian method for several)",
+        ),
+        (
+            "cases/disc_release.yaml",
+            &[lag, "bodies.0.disc.radius=0.6", "points=[]", "drives=[]"],
+            "error: bodies[0].disc: the disc (centre (0.5, 0.5), radius 0.6) crosses a wall; \
+             solver.method: lagrangian meshes a disc only when it lies inside the domain",
+        ),
+    ];
+    for (case, sets, line) in cases {
+        let case = repo().join(case);
+        let mut sets_args: Vec<&str> = Vec::new();
+        for s in *sets {
+            sets_args.extend(["--set", s]);
+        }
+        let mut check = vec!["check", case.to_str().unwrap()];
+        check.extend(&sets_args);
+        let mut run = vec![case.to_str().unwrap(), "--out", "o"];
+        run.extend(&sets_args);
+        for argv in [check, run] {
+            let p = run_direct(&argv, &dir);
+            check_bad_input(&p, &[]);
+            assert_eq!(p.stderr.trim_end(), *line, "{argv:?}: {}", p.dump());
+            assert!(listing(&dir).is_empty(), "{:?}", listing(&dir));
+        }
+    }
+}
+
+/// `check` prints the case's `petsc:` section among the resolved values (issue 16, item 6).
+#[test]
+fn check_prints_the_case_petsc_options() {
+    let dir = scratch("check-petsc");
+    let case = repo().join("cases/bar_clamped.yaml");
+    let p = run_direct(&["check", case.to_str().unwrap(), "--set", "petsc.ksp_type=preonly"], &dir);
+    assert_eq!(p.code, Some(0), "{}", p.dump());
+    let y: serde_yaml::Value = serde_yaml::from_str(&p.stdout).unwrap();
+    assert_eq!(y["petsc"]["-pc_type"].as_str(), Some("lu"), "{}", p.stdout);
+    assert_eq!(y["petsc"]["-pc_factor_mat_solver_type"].as_str(), Some("mumps"));
+    assert_eq!(y["petsc"]["-ksp_type"].as_str(), Some("preonly"), "--set petsc.* applied");
+}
+
+/// A case file is data (issue 14, item 6): its `petsc:` section may write files only inside
+/// the output directory. Outside it (or into another directory given by `--out`) the run and
+/// `check` refuse it with the key and the reason, exit 2, before writing anything; the same
+/// option from the command line writes where it says; a `name` with `../` is refused.
+#[test]
+fn case_file_petsc_options_write_only_into_the_output_dir() {
+    let (dir, _) = edited_case("petsc-targets", "x", "x");
+    let outside = dir.join("stolen.txt");
+    let line = bad_input(
+        "petsc-targets",
+        "  snes_atol: 1.0e-12",
+        &format!("  snes_atol: 1.0e-12\n  snes_view: ascii:{}", outside.display()),
+        &[],
+        &[],
+    );
+    assert_eq!(
+        line,
+        format!(
+            "error: petsc.-snes_view: \"ascii:{0}\" is not allowed in a case file: it writes {0}, \
+             which is outside output.dir; a case file's PETSc options may write only inside \
+             output.dir (out/test-translate); give it on the command line instead",
+            outside.display()
+        )
+    );
+    // inside the case's output.dir: accepted by check; with --out elsewhere, the run refuses it
+    let (dir, case) = edited_case(
+        "petsc-targets-inside",
+        "  snes_atol: 1.0e-12",
+        "  snes_atol: 1.0e-12\n  snes_view: ascii:out/test-translate/snes.txt",
+    );
+    let case_s = case.to_str().unwrap();
+    let p = run_direct(&["check", case_s], &dir);
+    assert_eq!(p.code, Some(0), "{}", p.dump());
+    let p = run_direct(&[case_s, "--out", "other", "-q"], &dir);
+    check_bad_input(&p, &["petsc.-snes_view", "outside output.dir", "(other)"]);
+    assert_eq!(listing(&dir), ["case.yaml"]);
+    // the same option on the command line is the user's own: it writes where it says (once the
+    // case file's own snes_view, which still refers to out/test-translate, is gone)
+    let mine = dir.join("mine.txt");
+    let target = format!("ascii:{}", mine.display());
+    let edited = std::fs::read_to_string(&case).unwrap();
+    std::fs::write(&case, edited.replace("  snes_view: ascii:out/test-translate/snes.txt\n", "")).unwrap();
+    let argv = [case_s, "--out", "o", "-q", "--set", "time.t_end=0.02", "-snes_view", &target];
+    let p = run_direct(&argv, &dir);
+    assert_eq!(p.code, Some(0), "{}", p.dump());
+    let text = std::fs::read_to_string(&mine).unwrap_or_default();
+    assert!(text.contains("SNES Object"), "-snes_view wrote nothing to {}: {}", mine.display(), p.dump());
+    // a name that leaves out/
+    let line = bad_input("petsc-name", "name: test-translate", "name: ../escape", &[], &[]);
+    assert_eq!(
+        line,
+        "error: name: \"../escape\" is not allowed; must not contain a path separator (/ or \\) or \
+         `..` (the default output.dir is out/<name>)"
+    );
+}
+
+/// Limits before allocation (issue 14, item 5): `check` prints the estimate of cells, dofs and
+/// memory; a mesh whose dofs or matrix nonzeros pass 32-bit PetscInt, one that needs more memory
+/// than the run may use (`RMT_MEMORY_LIMIT_GB`, else MemAvailable), and an output interval that
+/// asks for more than 100000 frames are refused by `check` and by the run alike, exit 2, before
+/// anything is written.
+#[test]
+fn limits_before_allocation() {
+    let dir = scratch("limits");
+    let case = repo().join("cases/translate_disc.yaml");
+    let case = case.to_str().unwrap();
+    let p = run_direct(&["check", case], &dir);
+    assert_eq!(p.code, Some(0), "{}", p.dump());
+    let tail: Vec<&str> = p.stdout.lines().rev().take(2).collect();
+    assert_eq!(
+        tail[1],
+        "# estimate: 1600 cells, 8405 dofs, 378225 matrix nonzeros, peak memory about 63 MB on 1 \
+         rank (+ 48 MB per further rank), 11 output frames"
+    );
+    assert!(tail[0].starts_with("# memory limit: ") && tail[0].contains("MemAvailable"), "{}", tail[0]);
+    let refusals: &[(&[&str], &[&str], &str)] = &[
+        (
+            &["mesh.cells=[4096, 4096]"],
+            &[],
+            "error: mesh.cells: [4096, 4096] is not allowed; it gives 3.777e9 matrix nonzeros, more \
+             than the 32-bit indices (PetscInt) of this PETSc build count (2147483647); use fewer \
+             cells",
+        ),
+        (
+            &["mesh.cells=[2048, 2048]", "mesh.refine=6"],
+            &[],
+            "error: mesh.cells: [2048, 2048] with mesh.refine = 6 is not allowed; it gives \
+             1.718e10 cells, more than the 32-bit indices (PetscInt) of this PETSc build count \
+             (2147483647); use fewer cells",
+        ),
+        (
+            &["output.interval=1e-300"],
+            &[],
+            "error: output.interval: 1e-300 is not allowed; with time.t_end = 1 it asks for 1e300 \
+             field frames, at most 100000 are allowed: give output.interval >= 1e-5 (or \
+             output.fields: false)",
+        ),
+        (
+            &["mesh.refine=2"],
+            &["RMT_MEMORY_LIMIT_GB=0.1"],
+            "error: mesh.cells: [40, 40] with mesh.refine = 2 is not allowed; it gives 129605 dofs, \
+             which need about 281 MB of memory (rmt-petsc check prints the estimate), more than \
+             the 100 MB the run may use (RMT_MEMORY_LIMIT_GB = 0.1); use fewer cells, or set \
+             RMT_MEMORY_LIMIT_GB for ranks that span several machines",
+        ),
+    ];
+    for (sets, env, line) in refusals {
+        let mut tail: Vec<&str> = Vec::new();
+        for s in *sets {
+            tail.extend(["--set", s]);
+        }
+        for check in [true, false] {
+            let mut argv: Vec<&str> = vec!["env"];
+            argv.extend(*env);
+            argv.push(BIN);
+            if check {
+                argv.extend(["check", case]);
+            } else {
+                argv.extend([case, "--out", "o"]);
+            }
+            argv.extend(&tail);
+            let p = run_limited(&argv, &dir);
+            check_bad_input(&p, &[]);
+            assert_eq!(p.stderr.trim_end(), *line, "{argv:?}");
+            assert!(listing(&dir).is_empty(), "{:?}", listing(&dir));
+        }
+    }
+}
+
+/// A case's `expect:` entries are measured at the end of the run and reported in summary.json
+/// (`expectations`: the entry, `measured`, `pass`); a quantity naming a column the run does not
+/// write is bad input for `check` and the run alike (issue 16, item 8).
+#[test]
+fn expectations_are_reported_in_the_summary() {
+    let dir = scratch("expect");
+    let case = test_case("translate.yaml");
+    let case = case.to_str().unwrap();
+    let expect = "expect=[{quantity: t_final, value: 0.5, tolerance: 1.0e-9}, \
+                  {quantity: max(xi_error_max), max: 1.0e-9}, {quantity: steps, max: 1}, \
+                  {quantity: 'max(phi_max - phi_min)', min: 0.9, max: 1.2}]";
+    let p = run_direct(&[case, "--out", "o", "-q", "--set", expect], &dir);
+    assert_eq!(p.code, Some(0), "a failed expectation does not fail the run: {}", p.dump());
+    let s = read_json(&dir.join("o/summary.json"));
+    let e = s["expectations"].as_array().unwrap_or_else(|| panic!("no expectations: {s}"));
+    let pass: Vec<bool> = e.iter().map(|x| x["pass"].as_bool().unwrap()).collect();
+    assert_eq!(pass, [true, true, false, true], "{e:?}");
+    assert_eq!(e[0]["measured"].as_f64(), Some(0.5));
+    assert_eq!(e[2]["measured"].as_f64(), s["steps"].as_f64());
+    assert!(e[1]["measured"].as_f64().is_some_and(|x| x < 1e-9), "{e:?}");
+    // a misspelt column: refused before the run, by check too
+    let bad = "expect=[{quantity: max(xi_eror_max), max: 1}]";
+    for argv in [vec!["check", case, "--set", bad], vec![case, "--out", "o2", "--set", bad]] {
+        let p = run_direct(&argv, &dir);
+        check_bad_input(
+            &p,
+            &["expect[0].quantity", "has no column `xi_eror_max` (did you mean `xi_error_max`?)"],
+        );
+    }
+    assert!(!dir.join("o2").exists());
 }
