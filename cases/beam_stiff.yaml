@@ -1,8 +1,9 @@
 # Issue 13's stiff beam: a light, stiff beam clamped at both walls (it extends past them), sagging
 # under its own weight from rest, run with the default time tolerances. It is the case on which the
-# step adaptor used to collapse: the near-void under the beam set the step (2.5e-3 s falling to
-# 4e-5 s after t = 0.045 s, thousands of steps per period) until the velocity's tolerance followed
-# the density (formulation §5, "The step adaptor's error norm"). Expected: one period of the
+# step adaptor collapses on by default: the near-void under the beam sets the step (2.5e-3 s
+# falling to 4e-5 s after t = 0.045 s, thousands of steps per period). Weighing the velocity's
+# error by the density (time.velocity_error_by_density, formulation §5 "The step adaptor's error
+# norm") lets the solid's motion set it. Expected: one period of the
 # oscillation (about 0.34 s) in about 200 steps; the mid-span swings down about 0.076 m (at this
 # resolution: 3.2 cells through the thickness) and comes back up.
 # Euler–Bernoulli + Timoshenko (formulation §9): L = 2, t = 0.1, G = 2.5e4, κ = 2.5e6, ρ = 10,
@@ -20,7 +21,7 @@ gravity: [0.0, -9.81]
 points:
   - {name: mid, at: [1.0, 0.25]}
 # The default step tolerances (rtol = atol = 1e-4).
-time: {t_end: 0.34, dt: 1.0e-3}
+time: {t_end: 0.34, dt: 1.0e-3, velocity_error_by_density: true}
 output: {interval: 0.01}
 petsc:
   ksp_type: gmres
@@ -28,3 +29,10 @@ petsc:
   snes_lag_preconditioner: 4
   snes_lag_preconditioner_persists: true
   pc_factor_mat_solver_type: mumps
+# Measured on 2 ranks (198 steps; 145 s with two other jobs on the cores).
+expect:
+  - {quantity: t_final, value: 0.34, tolerance: 1.0e-9}
+  - {quantity: steps, min: 100, max: 300}
+  - {quantity: min(mid_y), value: 0.1741, tolerance: 2.0e-3}
+  - {quantity: max(mass_drift), min: 0.0, max: 0.02}
+  - {quantity: min(J_min), min: 0.999, max: 1.0}

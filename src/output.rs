@@ -141,8 +141,21 @@ impl FieldWriter {
         cell_fields: Vec<OutField>,
         dir: &Path,
     ) -> petsc::Result<FieldWriter> {
+        let mut w = FieldWriter::with_files(mesh, vertex_fields, cell_fields, dir, Vec::new())?;
+        w.open()?;
+        Ok(w)
+    }
+
+    /// A writer on `mesh` into `dir` that already holds the field files `files`.
+    fn with_files(
+        mesh: &Mesh,
+        vertex_fields: Vec<OutField>,
+        cell_fields: Vec<OutField>,
+        dir: &Path,
+        files: Vec<MeshFile>,
+    ) -> petsc::Result<FieldWriter> {
         let (vertex, cell) = Part::both(mesh, &vertex_fields, &cell_fields)?;
-        let mut w = FieldWriter {
+        Ok(FieldWriter {
             cells: mesh.global_cells(),
             corners: mesh.kind.nodes(),
             vertex_fields,
@@ -152,13 +165,11 @@ impl FieldWriter {
             viewer: None,
             dir: dir.to_path_buf(),
             xdmf: dir.join("fields.xmf"),
-            files: Vec::new(),
-            times: Vec::new(),
+            times: files.iter().flat_map(|f| f.times.iter().copied()).collect(),
+            files,
             xdmf_frames: 0,
             xdmf_block: (0, 0),
-        };
-        w.open()?;
-        Ok(w)
+        })
     }
 
     /// A writer that continues the field files of a checkpoint (`files`, all complete and
@@ -174,30 +185,16 @@ impl FieldWriter {
         files: &[crate::checkpoint::SavedFile],
         rank0: bool,
     ) -> petsc::Result<FieldWriter> {
-        let (vertex, cell) = Part::both(mesh, &vertex_fields, &cell_fields)?;
-        let mut w = FieldWriter {
-            cells: mesh.global_cells(),
-            corners: mesh.kind.nodes(),
-            vertex_fields,
-            cell_fields,
-            vertex,
-            cell,
-            viewer: None,
-            dir: dir.to_path_buf(),
-            xdmf: dir.join("fields.xmf"),
-            files: files
-                .iter()
-                .map(|f| MeshFile {
-                    name: f.name.clone(),
-                    vertices: f.vertices,
-                    cells: f.cells,
-                    times: f.times.clone(),
-                })
-                .collect(),
-            times: files.iter().flat_map(|f| f.times.iter().copied()).collect(),
-            xdmf_frames: 0,
-            xdmf_block: (0, 0),
-        };
+        let saved = files
+            .iter()
+            .map(|f| MeshFile {
+                name: f.name.clone(),
+                vertices: f.vertices,
+                cells: f.cells,
+                times: f.times.clone(),
+            })
+            .collect();
+        let mut w = FieldWriter::with_files(mesh, vertex_fields, cell_fields, dir, saved)?;
         if rank0 {
             remove_field_files(dir, files.len()).map_err(|e| file_error(format!("fields: {e}")))?;
             w.rewrite_xdmf().map_err(|e| file_error(format!("fields.xmf: {e}")))?;

@@ -400,7 +400,7 @@ fn drive(
     if let Some(l) = &loaded {
         stepper.restart_at(l.header.t, l.header.step, l.header.dt_next)?;
     }
-    if case.time.adaptive {
+    if case.time.adaptive && case.time.velocity_error_by_density {
         weigh_errors(&mut stepper, &u, case.time.rtol)?;
     }
     // Every solver object has read its options now: one that nothing read is a typo or belongs
@@ -560,7 +560,7 @@ fn drive(
                 let new_jac = new_dm.create_matrix()?;
                 stepper = Stepper::new(&new_dm, &new_jac, driver, &settings)?;
                 stepper.restart_at(outcome.time, outcome.steps, dt_next)?;
-                if case.time.adaptive {
+                if case.time.adaptive && case.time.velocity_error_by_density {
                     weigh_errors(&mut stepper, &u, case.time.rtol)?;
                 }
                 seen = Counts::default();

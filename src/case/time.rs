@@ -43,10 +43,15 @@ pub struct Time {
     /// Relative tolerance of the step adaptor (dimensionless). Default: 1e-4; > 0.
     #[serde(default = "default_tol")]
     pub rtol: f64,
-    /// Absolute tolerance of the step adaptor (units of the fields; the velocity's is scaled by
-    /// ρ_s / ρ at each node, so it is in m/s of solid: formulation §5). Default: 1e-4; > 0.
+    /// Absolute tolerance of the step adaptor (units of the fields). Default: 1e-4; > 0.
     #[serde(default = "default_tol")]
     pub atol: f64,
+    /// `true`: the step adaptor weighs the velocity's error by the node's density (its tolerance
+    /// is `atol` × ρ_s / ρ: m/s of solid), so a near-void background does not set the step (a
+    /// light, stiff solid in a near-void: `cases/beam_stiff.yaml`); `false`: every velocity dof
+    /// on `atol`, so the background's flow sets the step too (formulation §5). Default: false.
+    #[serde(default)]
+    pub velocity_error_by_density: bool,
     /// Largest number of time steps. Default: 1000000; >= 1 (and, with a fixed step, at least
     /// ceil(`t_end` / `dt`)).
     #[serde(default = "default_max_steps")]
