@@ -16,12 +16,15 @@ petsc:
   sub_pc_type: ilu
   snes_rtol: 1.0e-10
   snes_atol: 1.0e-12
-# Measured on 2 ranks with the default SUPG (2026-12-20): 119 steps, 7.6 s. φ overshoots to
-# [-0.101, 1.068] (issue 16, item 4: SUPG must not overshoot more than Galerkin); these state
-# what the case gives today, so that a fix shows as a change here.
+  # The step adaptor controls the largest local error, not the RMS over all dofs: the error
+  # lives in the interface (a few % of the nodes), which the RMS averages down. With the RMS
+  # (PETSc's default) the adaptor took 119 steps of Courant number ~0.75 at the disc, where
+  # BDF2's dispersion made φ overshoot to [-0.101, 1.068] (issue 16, item 4; formulation §6).
+  ts_adapt_wnormtype: infinity
+# Measured on 2 ranks (2026-12-20, with the CI running beside it): 334 steps, 63 s.
 expect:
   - {quantity: t_final, value: 1.0, tolerance: 1.0e-9}
-  - {quantity: final.xi_error_max, value: 3.16e-3, tolerance: 3.0e-4}
-  - {quantity: min(phi_min), value: -0.101, tolerance: 0.005}
-  - {quantity: max(phi_max), value: 1.068, tolerance: 0.005}
-  - {quantity: final.phase_volume, value: 0.050263, tolerance: 2.5e-5}   # initial 0.050269
+  - {quantity: final.xi_error_max, value: 3.88e-4, tolerance: 5.0e-5}
+  - {quantity: min(phi_min), value: -0.0126, tolerance: 0.003}
+  - {quantity: max(phi_max), value: 1.0191, tolerance: 0.003}
+  - {quantity: final.phase_volume, value: 0.0502665, tolerance: 2.5e-5}   # initial 0.0502688

@@ -42,6 +42,26 @@ fn measure(r: &Run) -> Measured {
     for c in &d.header {
         assert!(d.finite_or_not_found(c), "[{}] column {c} has a non-finite value", r.out.display());
     }
+    // The two bounded columns against an independent recomputation from `mass`, `J_min` and
+    // `J_max`: a diagnostic that reported 0 would pass every bound.
+    let (mass, drift) = (d.col("mass"), d.col("mass_drift"));
+    let (j_min, j_max, j_dev) = (d.col("J_min"), d.col("J_max"), d.col("J_dev_max"));
+    for k in 0..mass.len() {
+        let expect = (mass[k] - mass[0]).abs() / mass[0];
+        assert!(
+            (drift[k] - expect).abs() <= 1e-9 * expect + 1e-12,
+            "[{}] row {k}: mass_drift {} but |mass - mass_0| / mass_0 = {expect}",
+            r.out.display(),
+            drift[k]
+        );
+        let expect = (1.0 - j_min[k]).max(j_max[k] - 1.0);
+        assert!(
+            (j_dev[k] - expect).abs() <= 1e-9 * expect + 1e-12,
+            "[{}] row {k}: J_dev_max {} but max(1 - J_min, J_max - 1) = {expect}",
+            r.out.display(),
+            j_dev[k]
+        );
+    }
     let (e, w) = (d.col("total_energy"), d.col("external_work"));
     let w_max = w.iter().fold(0.0f64, |m, x| m.max(x.abs()));
     assert!(w_max > 0.0, "[{}] no energy was put in", r.out.display());
