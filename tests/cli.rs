@@ -444,6 +444,8 @@ fn readme_petsc_options_run() {
         (&["-mat_mumps_icntl_14", "40"], "", &[]),
         (&["-ksp_rtol", "1e-8"], "", &[]),
         (&["-snes_rtol", "1e-9"], "", &[]),
+        (&["-pc_type", "lu", "-pc_factor_mat_solver_type", "superlu_dist"], "", &[]),
+        (&["-ts_adapt_wnormtype", "infinity"], "", &[]),
         // the families read late: one member each
         (&["-options_left"], "There are no unused options.", &[]),
         (&["-malloc_dump"], "", &[]),
