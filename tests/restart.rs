@@ -222,7 +222,9 @@ fn wait_until(limit: Duration, mut f: impl FnMut() -> bool) -> bool {
 fn sigterm_checkpoints_and_the_restart_completes_the_run() {
     let _g = serial();
     let case = test_case("rotate.yaml");
-    let args = ["--set", "time.t_end=1.0"];
+    // steps of at most 2e-3 s (500 steps, some 10 s on 2 ranks), so that the run is still going
+    // when the signal comes, even on a quiet machine (at the case's own steps it ended first)
+    let args = ["--set", "time.t_end=1.0", "--set", "time.dt=2e-3", "--set", "time.dt_max=2e-3"];
     let want = Run::new("signal-full", 1, &case, &args);
     want.assert_success();
     let want = want.diagnostics();
@@ -282,7 +284,9 @@ fn sigterm_checkpoints_and_the_restart_completes_the_run() {
     assert!(t_stop < 1.0);
     assert!(!out.join(LOCK).exists(), "the lock is removed at the end");
     // the restart completes it, every row once
-    let p = run_mpi(1, &[s(&case), "--restart", s(&out), "-q", args[0], args[1]], out.parent().unwrap());
+    let mut again = vec![s(&case), "--restart", s(&out), "-q"];
+    again.extend(args);
+    let p = run_mpi(1, &again, out.parent().unwrap());
     assert_eq!(p.code, Some(0), "{}", p.dump());
     let got = Diagnostics::read(&csv);
     assert_rows_once(&got, "after the signal's restart");
