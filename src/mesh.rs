@@ -209,16 +209,18 @@ impl Mesh {
         crate::amr::lattice_point(a.base, self.lower, self.upper, a.levels as u8 + 1, centre)
     }
 
+    /// The local vertices this rank owns (not its ghosts), in local order: each vertex of the
+    /// mesh is owned by exactly one rank.
+    pub fn owned_vertices(&self) -> petsc::Result<Vec<usize>> {
+        let ghosts = self.dm.ghost_points()?;
+        Ok((0..self.coords.len())
+            .filter(|&v| ghosts.binary_search(&(self.v_start + v as i32)).is_err())
+            .collect())
+    }
+
     /// Hanging vertices this rank owns (so their sum over ranks counts each once).
     fn owned_hanging_vertices(&self) -> petsc::Result<usize> {
-        let mut n = 0;
-        let ghosts = self.dm.ghost_points()?;
-        for (v, &h) in self.hanging.iter().enumerate() {
-            if h && ghosts.binary_search(&(self.v_start + v as i32)).is_err() {
-                n += 1;
-            }
-        }
-        Ok(n)
+        Ok(self.owned_vertices()?.into_iter().filter(|&v| self.hanging[v]).count())
     }
 
     /// Whether the mesh has a tree (hanging vertices on some rank).

@@ -234,7 +234,7 @@ fn run_inner(
 }
 
 /// The last checkpoint in `dir` (rank 0 reads it; every rank gets its header), checked against
-/// `case`: only `time.t_end`, `output.*` and the PETSc options may differ, and `t_end` must lie
+/// `case`: only `time.t_end`, `output.*`, `expect` and the PETSc options may differ, and `t_end` must lie
 /// after the checkpoint.
 fn load_checkpoint(world: &SimpleCommunicator, dir: &Path, case: &Case) -> Result<Loaded, Error> {
     use mpi::traits::Root;
@@ -264,7 +264,7 @@ fn load_checkpoint(world: &SimpleCommunicator, dir: &Path, case: &Case) -> Resul
             })
             .collect();
         return Err(Error::Input(format!(
-            "--restart {}: the case differs from the checkpoint's in {}; a restart may change only time.t_end, output.* and PETSc options (a default that follows time.t_end, such as time.dt_min, must then be set in the case)",
+            "--restart {}: the case differs from the checkpoint's in {}; a restart may change only time.t_end, output.*, expect and PETSc options (a default that follows time.t_end, such as time.dt_min, must then be set in the case)",
             dir.display(),
             detail.join(", ")
         )));
@@ -400,9 +400,7 @@ fn drive(
     if let Some(l) = &loaded {
         stepper.restart_at(l.header.t, l.header.step, l.header.dt_next)?;
     }
-    if case.time.adaptive && case.time.velocity_error_by_density {
-        weigh_errors(&mut stepper, &u, case.time.rtol)?;
-    }
+    weigh_errors(&mut stepper, &u, &case.time)?;
     // Every solver object has read its options now: one that nothing read is a typo or belongs
     // to a solver this run does not use. From the command line it is refused before anything is
     // written; from the case file it is a warning (a command-line choice may have made it
@@ -560,9 +558,7 @@ fn drive(
                 let new_jac = new_dm.create_matrix()?;
                 stepper = Stepper::new(&new_dm, &new_jac, driver, &settings)?;
                 stepper.restart_at(outcome.time, outcome.steps, dt_next)?;
-                if case.time.adaptive && case.time.velocity_error_by_density {
-                    weigh_errors(&mut stepper, &u, case.time.rtol)?;
-                }
+                weigh_errors(&mut stepper, &u, &case.time)?;
                 seen = Counts::default();
                 restarted = true;
             }
@@ -822,15 +818,11 @@ fn gather_state(
     let lr = local.as_ref();
     let a = lr.read()?;
     let mesh = &asm.mesh;
-    let ghosts = mesh.dm.ghost_points()?;
     let (mut keys, mut values) = (Vec::new(), Vec::new());
-    for v in 0..mesh.coords.len() {
-        let owned = ghosts.binary_search(&(mesh.v_start + v as i32)).is_err();
-        if owned && !mesh.hanging[v] {
-            keys.extend(checkpoint::key(mesh.coords[v], mesh.lower, mesh.upper));
-            let o = asm.disc.vertex_offset[v];
-            values.extend_from_slice(&a[o..o + nc]);
-        }
+    for v in mesh.owned_vertices()?.into_iter().filter(|&v| !mesh.hanging[v]) {
+        keys.extend(checkpoint::key(mesh.coords[v], mesh.lower, mesh.upper));
+        let o = asm.disc.vertex_offset[v];
+        values.extend_from_slice(&a[o..o + nc]);
     }
     let keys = crate::comm::gather_to_root(world, &keys);
     let values = crate::comm::gather_to_root(world, &values);
@@ -988,7 +980,8 @@ struct Driver {
     last: Option<Row>,
     scratch: Vector,
     /// Per-dof absolute tolerances of the step adaptor (`time.atol` × the method's scale), kept
-    /// current after every accepted step; `None` at a fixed step.
+    /// current after every accepted step; `None` unless the case weighs the velocity's error by
+    /// density (`time.velocity_error_by_density`, adaptive steps only).
     atol: Option<Vector>,
     base_atol: f64,
     /// `time.adaptive` and `time.dt`: a fixed-step run grows back to `dt` after a cut.
@@ -1297,23 +1290,28 @@ impl Implicit for Driver {
 
 /// Whether a run of `case` adapts its mesh (and writes the adaptation columns): the Eulerian
 /// method on `mesh.adapt`.
-/// Gives the stepper per-dof absolute tolerances, weighed by the method for the state `u`
+/// With `time.velocity_error_by_density` (and an adaptive step): gives the stepper per-dof
+/// absolute tolerances, weighed by the method for the state `u` at the stepper's time
 /// (formulation §5), and keeps them in the driver so that every accepted step refreshes them.
-fn weigh_errors(stepper: &mut Stepper<Driver>, u: &Vector, rtol: f64) -> Result<(), Error> {
+fn weigh_errors(stepper: &mut Stepper<Driver>, u: &Vector, time: &case::Time) -> Result<(), Error> {
+    if !(time.adaptive && time.velocity_error_by_density) {
+        return Ok(());
+    }
+    let t = stepper.outcome()?.time;
     let atol = {
         let mut d = stepper.problem_mut();
         let dm = d.method.assembler().dm().share()?;
-        d.atol = Some(dm.create_global_vector()?);
+        let atol = dm.create_global_vector()?;
+        let held = atol.share()?;
+        d.atol = Some(atol);
         let local = dm.get_local_vector()?;
-        d.method.assembler().to_local(u.vec_ref(), local.as_ref(), 0.0, false)?;
+        d.method.assembler().to_local(u.vec_ref(), local.as_ref(), t, false)?;
         let lr = local.as_ref();
         let a = lr.read()?;
         d.refresh_tolerances(&a)?;
-        d.atol.as_ref().map(|v| v.share()).transpose()?
+        held
     };
-    if let Some(atol) = atol {
-        stepper.set_tolerances(&atol, rtol)?;
-    }
+    stepper.set_tolerances(&atol, time.rtol)?;
     Ok(())
 }
 

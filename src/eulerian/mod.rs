@@ -123,15 +123,11 @@ impl Eulerian {
             let a = lr.read()?;
             let mass = self.conserved(t, &a);
             let mesh = &self.asm.mesh;
-            let ghosts = mesh.dm.ghost_points()?;
             let (mut keys, mut values) = (Vec::new(), Vec::new());
-            for v in 0..mesh.coords.len() {
-                let owned = ghosts.binary_search(&(mesh.v_start + v as i32)).is_err();
-                if owned && !mesh.hanging[v] {
-                    keys.extend(mesh.vertex_lattice(v));
-                    let o = self.asm.disc.vertex_offset[v];
-                    values.extend_from_slice(&a[o..o + nc]);
-                }
+            for v in mesh.owned_vertices()?.into_iter().filter(|&v| !mesh.hanging[v]) {
+                keys.extend(mesh.vertex_lattice(v));
+                let o = self.asm.disc.vertex_offset[v];
+                values.extend_from_slice(&a[o..o + nc]);
             }
             (keys, values, mass)
         };
