@@ -22,11 +22,11 @@ pub struct Mesh {
     pub cell_vertices: Vec<usize>,
     /// First cell point; local cell `c` is point `c_start + c`.
     pub c_start: i32,
-    /// `closure_position[c * nodes + a]`: where node `a` (counter-clockwise) of local cell `c`
-    /// comes among the cell's vertices in PETSc's closure order.
-    pub closure_position: Vec<u8>,
     /// Whether a local vertex is hanging (constrained to its anchors by the plex tree).
     pub hanging: Vec<bool>,
+    /// The local vertices a hanging vertex follows (the ends of its parent edge; its value is
+    /// their mean); empty for every other vertex.
+    pub anchors: Vec<Vec<usize>>,
     /// The adapted mesh's description; `None` for a uniform mesh.
     pub adapt: Option<AdaptInfo>,
 }
@@ -245,7 +245,6 @@ impl Mesh {
             .collect();
         let nn = kind.nodes();
         let mut cell_vertices = Vec::with_capacity((c_end - c_start) as usize * nn);
-        let mut closure_position = Vec::with_capacity((c_end - c_start) as usize * nn);
         for c in c_start..c_end {
             let cl = dm.closure(c)?;
             let mut vs: Vec<usize> = cl
@@ -259,17 +258,21 @@ impl Mesh {
                     message: format!("cell {c} has {} vertices; a {kind:?} mesh needs {nn}", vs.len()),
                 });
             }
-            let in_closure = vs.clone();
             order_counter_clockwise(&mut vs, &coords);
-            for v in &vs {
-                closure_position.push(in_closure.iter().position(|w| w == v).unwrap_or(0) as u8);
-            }
             cell_vertices.extend(vs);
         }
         let mut hanging = vec![false; coords.len()];
-        for (p, _) in dm.anchors()?.points {
+        let mut anchors = vec![Vec::new(); coords.len()];
+        for (p, of) in dm.anchors()?.points {
             if (v_start..v_end).contains(&p) {
-                hanging[(p - v_start) as usize] = true;
+                let v = (p - v_start) as usize;
+                hanging[v] = true;
+                // the anchors that carry dofs: the vertices (the parent edge itself has none)
+                anchors[v] = of
+                    .iter()
+                    .filter(|a| (v_start..v_end).contains(*a))
+                    .map(|a| (a - v_start) as usize)
+                    .collect();
             }
         }
         Ok(Mesh {
@@ -282,8 +285,8 @@ impl Mesh {
             on_boundary,
             cell_vertices,
             c_start,
-            closure_position,
             hanging,
+            anchors,
             adapt: None,
         })
     }
@@ -351,6 +354,8 @@ pub struct Discretization {
     pub vertex_offset: Vec<usize>,
     /// Global row of each element dof, `cell * nodes * nc + a * nc + i`; −1 for constrained dofs.
     pub global_rows: Vec<i32>,
+    /// Global row of each local vertex's dofs, `v * nc + i`; −1 for constrained dofs.
+    pub vertex_rows: Vec<i32>,
     /// Local-vector offsets of the Dirichlet-constrained dofs with their vertex and component
     /// (hanging vertices' dofs are constrained through the constraint matrix instead).
     pub constrained: Vec<(usize, usize, usize)>,
@@ -446,7 +451,7 @@ impl Discretization {
             .iter()
             .flat_map(|&v| vertex_rows[v * nc..(v + 1) * nc].iter().copied())
             .collect();
-        Ok(Discretization { layout, section, vertex_offset, global_rows, constrained })
+        Ok(Discretization { layout, section, vertex_offset, global_rows, vertex_rows, constrained })
     }
 
     pub fn per_node(&self) -> usize {

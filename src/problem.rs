@@ -19,6 +19,9 @@ pub enum Term {
     Reduced(Box<dyn Pointwise>),
 }
 
+/// Largest element: 4 nodes × the most components per node.
+const MAX_ELEMENT_DOFS: usize = 32;
+
 pub struct Assembler {
     pub mesh: Mesh,
     pub disc: Discretization,
@@ -28,14 +31,16 @@ pub struct Assembler {
     geo_full: Vec<Geometry>,
     geo_reduced: Vec<Geometry>,
     ws: Workspace,
-    /// On a mesh with a tree: for each element dof (`cell * ndof + a * nc + i`), its index in
-    /// PETSc's closure order; empty otherwise.
-    closure_perm: Vec<usize>,
-    ke_closure: Vec<f64>,
-    /// Per local cell: a vertex of it is hanging, so its element matrix goes through
-    /// `DMPlexMatSetClosure` (C applied); every other cell's through its global rows (C is the
-    /// identity on its dofs), which is several times cheaper.
-    constrained_cell: Vec<bool>,
+    /// The Jacobian's COO pattern, set on the matrix with this PETSc id; `None` before the first
+    /// Jacobian on a matrix.
+    coo_matrix: Option<i64>,
+    /// The element matrices' entries in the pattern's order (filled by `assemble`).
+    coo_values: Vec<f64>,
+    /// Entries in the pattern.
+    coo_len: usize,
+    /// Per local cell: no hanging vertex and no Dirichlet dof, so that its pattern entries are
+    /// its element matrix as it is, row by row.
+    plain_cell: Vec<bool>,
     /// The last domain error seen (for the failure report).
     pub last_domain_error: Option<DomainError>,
 }
@@ -64,28 +69,17 @@ impl Assembler {
             geo_full.push(Geometry::new(kind, &qf, &xe).ok_or_else(bad)?);
             geo_reduced.push(Geometry::new(kind, &qr, &xe).ok_or_else(bad)?);
         }
-        let ws = Workspace::new(disc.per_node());
-        let (nn, nc) = (kind.nodes(), disc.per_node());
-        let mut closure_perm = Vec::new();
-        if mesh.has_tree() {
-            let comps = &disc.layout.components;
-            for c in 0..mesh.local_cells() {
-                for a in 0..nn {
-                    let k = mesh.closure_position[c * nn + a] as usize;
-                    for (f, &ncomp) in comps.iter().enumerate() {
-                        let off = disc.layout.offset(f);
-                        for q in 0..ncomp {
-                            // node-major (ours) → field-major, closure vertex order (PETSc's)
-                            closure_perm.push(nn * off + k * ncomp + q);
-                        }
-                    }
-                }
-            }
-            debug_assert_eq!(closure_perm.len(), mesh.local_cells() * nn * nc);
+        if kind.nodes() * disc.per_node() > MAX_ELEMENT_DOFS {
+            return Err(format!("an element has more than {MAX_ELEMENT_DOFS} dofs"));
         }
-        let ke_closure = vec![0.0; if mesh.has_tree() { (nn * nc).pow(2) } else { 0 }];
-        let constrained_cell =
-            (0..mesh.local_cells()).map(|c| mesh.cell(c).iter().any(|&v| mesh.hanging[v])).collect();
+        let ndof = kind.nodes() * disc.per_node();
+        let plain_cell = (0..mesh.local_cells())
+            .map(|c| {
+                mesh.cell(c).iter().all(|&v| mesh.anchors[v].is_empty())
+                    && disc.global_rows[c * ndof..(c + 1) * ndof].iter().all(|&r| r >= 0)
+            })
+            .collect();
+        let ws = Workspace::new(disc.per_node());
         Ok(Assembler {
             mesh,
             disc,
@@ -95,9 +89,10 @@ impl Assembler {
             geo_full,
             geo_reduced,
             ws,
-            closure_perm,
-            ke_closure,
-            constrained_cell,
+            coo_matrix: None,
+            coo_values: Vec::new(),
+            coo_len: 0,
+            plain_cell,
             last_domain_error: None,
         })
     }
@@ -122,6 +117,64 @@ impl Assembler {
         self.mesh.dm.global_to_local(global, local)
     }
 
+    /// Visits local cell `c`'s element-matrix entries in the COO pattern's order:
+    /// `f(r, s, row, col, w)` adds `w · K[r][s]` at global `(row, col)`. A hanging vertex's dofs
+    /// are the mean of its anchors' (formulation §7), so its rows and columns spread over them
+    /// with weight ½ each: Cᵀ K C without forming C. Dirichlet rows and columns are dropped.
+    fn for_each_entry(&self, c: usize, mut f: impl FnMut(usize, usize, i32, i32, f64)) {
+        let nc = self.disc.per_node();
+        let ndof = self.mesh.kind.nodes() * nc;
+        let mut exp = [[(0i32, 0.0f64); 2]; MAX_ELEMENT_DOFS];
+        let mut count = [0usize; MAX_ELEMENT_DOFS];
+        for (a, &v) in self.mesh.cell(c).iter().enumerate() {
+            let anchors = &self.mesh.anchors[v];
+            for i in 0..nc {
+                let r = a * nc + i;
+                if anchors.is_empty() {
+                    let row = self.disc.global_rows[c * ndof + r];
+                    if row >= 0 {
+                        exp[r][0] = (row, 1.0);
+                        count[r] = 1;
+                    }
+                } else {
+                    let w = 1.0 / anchors.len() as f64;
+                    for &u in anchors {
+                        let row = self.disc.vertex_rows[u * nc + i];
+                        if row >= 0 {
+                            exp[r][count[r]] = (row, w);
+                            count[r] += 1;
+                        }
+                    }
+                }
+            }
+        }
+        for r in 0..ndof {
+            for &(row, wr) in &exp[r][..count[r]] {
+                for s in 0..ndof {
+                    for &(col, ws) in &exp[s][..count[s]] {
+                        f(r, s, row, col, wr * ws);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Sets the Jacobian's COO pattern on `p`: every local cell's entries (`for_each_entry`).
+    fn set_pattern(&mut self, p: MatRef<'_>) -> Result<(), CallbackError> {
+        let (mut rows, mut cols) = (Vec::new(), Vec::new());
+        for c in 0..self.mesh.local_cells() {
+            self.for_each_entry(c, |_, _, row, col, _| {
+                rows.push(row);
+                cols.push(col);
+            });
+        }
+        self.coo_len = rows.len();
+        self.coo_values = Vec::with_capacity(self.coo_len);
+        p.set_preallocation_coo(rows, cols)?;
+        self.coo_matrix = Some(p.id()?);
+        Ok(())
+    }
+
     fn gather(&self, c: usize, src: &[f64], out: &mut [f64]) {
         let nc = self.disc.per_node();
         for (a, &v) in self.mesh.cell(c).iter().enumerate() {
@@ -130,7 +183,8 @@ impl Assembler {
         }
     }
 
-    /// Element loop. Adds residuals into `f_local` and, with `jac`, the Jacobian into `jac`.
+    /// Element loop. Adds residuals into `f_local` and, with `jacobian`, the element matrices'
+    /// entries into `coo_values` (in the pattern's order).
     /// Returns whether a cell of this rank left the model's domain.
     fn assemble(
         &mut self,
@@ -139,14 +193,15 @@ impl Assembler {
         u_t: &[f64],
         shift: f64,
         mut f_local: Option<&mut [f64]>,
-        jac: Option<MatRef<'_>>,
+        jacobian: bool,
     ) -> Result<bool, CallbackError> {
         let nn = self.mesh.kind.nodes();
         let nc = self.disc.per_node();
         let ndof = nn * nc;
         let (mut ue, mut ue_t) = (vec![0.0; ndof], vec![0.0; ndof]);
         let mut re = vec![0.0; ndof];
-        let mut ke = vec![0.0; if jac.is_some() { ndof * ndof } else { 0 }];
+        let mut ke = vec![0.0; if jacobian { ndof * ndof } else { 0 }];
+        self.coo_values.clear();
         let full: Vec<&dyn Pointwise> = self.full.iter().map(|b| b.as_ref()).collect();
         let reduced: Vec<&dyn Pointwise> = self.reduced.iter().map(|b| b.as_ref()).collect();
         for c in 0..self.mesh.local_cells() {
@@ -154,7 +209,7 @@ impl Assembler {
             self.gather(c, u_t, &mut ue_t);
             re.iter_mut().for_each(|v| *v = 0.0);
             ke.iter_mut().for_each(|v| *v = 0.0);
-            let mut k = jac.is_some().then_some(&mut ke[..]);
+            let mut k = jacobian.then_some(&mut ke[..]);
             let mut res = element_residual_jacobian(
                 &self.geo_full[c],
                 &full,
@@ -192,21 +247,12 @@ impl Assembler {
                     }
                 }
             }
-            if let Some(m) = jac {
-                if self.constrained_cell[c] {
-                    // PETSc's closure order (field by field, vertices in closure order) so that
-                    // DMPlexMatSetClosure applies the hanging-vertex constraints: Cᵀ K C.
-                    let perm = &self.closure_perm[c * ndof..(c + 1) * ndof];
-                    for (i, &pi) in perm.iter().enumerate() {
-                        for (j, &pj) in perm.iter().enumerate() {
-                            self.ke_closure[pi * ndof + pj] = ke[i * ndof + j];
-                        }
-                    }
-                    m.add_closure(&self.mesh.dm, self.mesh.c_start + c as i32, &self.ke_closure)?;
-                } else {
-                    let rows = &self.disc.global_rows[c * ndof..(c + 1) * ndof];
-                    m.add_block(rows, rows, &ke)?;
-                }
+            if jacobian && self.plain_cell[c] {
+                self.coo_values.extend_from_slice(&ke); // what for_each_entry would visit
+            } else if jacobian {
+                let mut values = std::mem::take(&mut self.coo_values);
+                self.for_each_entry(c, |r, s, _, _, w| values.push(w * ke[r * ndof + s]));
+                self.coo_values = values;
             }
         }
         Ok(false)
@@ -249,7 +295,7 @@ impl Assembler {
             let (ua, uta) = (ul.as_ref(), utl.as_ref());
             let (ua, uta) = (ua.read()?, uta.read()?);
             let mut fa = flr.write()?;
-            bad = self.assemble(t, &ua, &uta, 0.0, Some(&mut fa), None)?;
+            bad = self.assemble(t, &ua, &uta, 0.0, Some(&mut fa), false)?;
         }
         let mut fg = f;
         fg.set_all(0.0)?;
@@ -271,14 +317,26 @@ impl Assembler {
         let (ul, utl) = (dm.get_local_vector()?, dm.get_local_vector()?);
         self.to_local(u, ul.as_ref(), t, false)?;
         self.to_local(u_t, utl.as_ref(), t, true)?;
-        p.zero()?;
+        if self.coo_matrix != Some(p.id()?) {
+            self.set_pattern(p)?;
+        }
         let bad;
         {
             let (ua, uta) = (ul.as_ref(), utl.as_ref());
             let (ua, uta) = (ua.read()?, uta.read()?);
-            bad = self.assemble(t, &ua, &uta, shift, None, Some(p))?;
+            bad = self.assemble(t, &ua, &uta, shift, None, true)?;
         }
-        p.assemble()?;
+        // a cell that left the domain stops the loop: the values are incomplete, yet the call
+        // below is collective; zeros keep its length (the Jacobian is discarded anyway)
+        if !bad && self.coo_values.len() != self.coo_len {
+            return Err(CallbackError::Fatal(format!(
+                "the Jacobian has {} entries, its pattern {}",
+                self.coo_values.len(),
+                self.coo_len
+            )));
+        }
+        self.coo_values.resize(self.coo_len, 0.0);
+        p.set_values_coo(&self.coo_values)?;
         if a != p {
             a.assemble()?;
         }

@@ -353,29 +353,36 @@ impl MatRef<'_> {
     pub(in crate::petsc) unsafe fn new(raw: ffi::Mat) -> Self {
         MatRef { raw, _borrow: PhantomData }
     }
-    pub(in crate::petsc) fn as_raw(&self) -> ffi::Mat {
-        self.raw
+    /// PETSc's id of the matrix object, unique in the process and never reused (unlike its
+    /// address once it is destroyed).
+    pub fn id(&self) -> Result<i64> {
+        let mut id = 0;
+        // SAFETY: the matrix is live; PETSc writes one id.
+        unsafe { check(ffi::PetscObjectGetId(self.raw as ffi::PetscObject, &mut id))? };
+        Ok(id)
     }
-    pub fn zero(&self) -> Result<()> {
-        // SAFETY: the view's matrix is live for its lifetime.
-        unsafe { check(ffi::MatZeroEntries(self.raw)) }
-    }
-    /// Adds a dense row-major block; negative indices (constrained dofs) are ignored by PETSc.
-    pub fn add_block(&self, rows: &[i32], cols: &[i32], vals: &[f64]) -> Result<()> {
-        assert_eq!(vals.len(), rows.len() * cols.len(), "add_block: values do not fill the block");
-        // SAFETY: the matrix is live; PETSc reads rows.len() and cols.len() indices and
-        // rows.len() * cols.len() values (checked above), all from live slices.
+    /// `MatSetPreallocationCOO`: the nonzero pattern is the set of `(rows[k], cols[k])` (global
+    /// indices, repeats allowed and summed by [`Self::set_values_coo`]); the previous pattern
+    /// and values are discarded. Collective.
+    pub fn set_preallocation_coo(&self, mut rows: Vec<i32>, mut cols: Vec<i32>) -> Result<()> {
+        assert_eq!(rows.len(), cols.len(), "set_preallocation_coo: rows and columns differ in length");
+        // SAFETY: the matrix is live; PETSc reads (and may reorder) rows.len() indices from each
+        // of the two owned vectors, which live until the call returns.
         unsafe {
-            check(ffi::MatSetValues(
+            check(ffi::MatSetPreallocationCOO(
                 self.raw,
-                rows.len() as i32,
-                rows.as_ptr(),
-                cols.len() as i32,
-                cols.as_ptr(),
-                vals.as_ptr(),
-                ffi::ADD_VALUES,
+                rows.len() as ffi::PetscCount,
+                rows.as_mut_ptr(),
+                cols.as_mut_ptr(),
             ))
         }
+    }
+    /// `MatSetValuesCOO(INSERT_VALUES)`: the matrix becomes the sum of `vals[k]` at the pattern's
+    /// `(rows[k], cols[k])`, assembled. Collective.
+    pub fn set_values_coo(&self, vals: &[f64]) -> Result<()> {
+        // SAFETY: the matrix is live; PETSc reads as many values as the pattern has entries,
+        // which the caller's pattern matches (`Assembler` builds both in one loop order).
+        unsafe { check(ffi::MatSetValuesCOO(self.raw, vals.as_ptr(), ffi::INSERT_VALUES)) }
     }
     pub fn assemble(&self) -> Result<()> {
         // SAFETY: the view's matrix is live for its lifetime.

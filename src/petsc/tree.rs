@@ -1,8 +1,8 @@
 //! DMPlex with a tree of non-conforming points (hanging vertices): creation from a DAG, the
-//! parent relation (`DMPlexSetTree`), anchors, the constraint matrix and element matrices added
-//! through the closure (`DMPlexMatSetClosure`, which applies Cᵀ K C). See
+//! parent relation (`DMPlexSetTree`), anchors and the constraint matrix (the Jacobian's Cᵀ K C
+//! is applied by the assembler's COO pattern, `src/problem.rs`). See
 //! `../shared/docs/amr-petsc318.md` for what this PETSc build was shown to do with these.
-use super::{check, ffi, Comm, Dm, MatRef, Result};
+use super::{check, ffi, Comm, Dm, Result};
 use std::ptr;
 
 /// The anchors of the constrained points (`DMPlexGetAnchors`), copied out: `(point, anchors)`.
@@ -280,32 +280,5 @@ impl Dm {
             check(ffi::MatAssemblyEnd(cmat, ffi::MAT_FINAL_ASSEMBLY))?;
         }
         Ok(anchors.points.len())
-    }
-}
-
-impl MatRef<'_> {
-    /// `DMPlexMatSetClosure(ADD_VALUES)` of the element matrix of `point` (row-major, in the
-    /// closure's dof order: field by field, points in closure order) with the DM's local and
-    /// global sections; with anchors, PETSc applies Cᵀ K C.
-    pub fn add_closure(&self, dm: &Dm, point: i32, vals: &[f64]) -> Result<()> {
-        let local = dm.local_section()?;
-        let mut n = 0usize;
-        for p in dm.closure(point)?.points() {
-            n += local.dof(p)? as usize;
-        }
-        assert_eq!(vals.len(), n * n, "add_closure: the element matrix does not fit the closure");
-        // SAFETY: the matrix and the DM are live (borrowed); PETSc reads (closure dofs)² values,
-        // which `vals` holds (checked above with the same local section).
-        unsafe {
-            check(ffi::DMPlexMatSetClosure(
-                dm.as_raw(),
-                ptr::null_mut(),
-                ptr::null_mut(),
-                self.as_raw(),
-                point,
-                vals.as_ptr(),
-                ffi::ADD_VALUES,
-            ))
-        }
     }
 }
