@@ -855,7 +855,7 @@ fn limits_before_allocation() {
     let tail: Vec<&str> = p.stdout.lines().rev().take(2).collect();
     assert_eq!(
         tail[1],
-        "# estimate: 1600 cells, 8405 dofs, 378225 matrix nonzeros, peak memory about 63 MB on 1 \
+        "# estimate: 1600 cells, 8405 dofs, 378225 matrix nonzeros, peak memory about 82 MB on 1 \
          rank (+ 48 MB per further rank), 11 output frames"
     );
     assert!(tail[0].starts_with("# memory limit: ") && tail[0].contains("MemAvailable"), "{}", tail[0]);
@@ -885,7 +885,7 @@ fn limits_before_allocation() {
             &["mesh.refine=2"],
             &["RMT_MEMORY_LIMIT_GB=0.1"],
             "error: mesh.cells: [40, 40] with mesh.refine = 2 is not allowed; it gives 129605 dofs, \
-             which need about 281 MB of memory (rmt-petsc check prints the estimate), more than \
+             which need about 579 MB of memory (rmt-petsc check prints the estimate), more than \
              the 100 MB the run may use (RMT_MEMORY_LIMIT_GB = 0.1); use fewer cells, or set \
              RMT_MEMORY_LIMIT_GB for ranks that span several machines",
         ),

@@ -8,9 +8,11 @@
 //! with LU blocks), `MECHANICS_BYTES_PER_DOF[0] + MECHANICS_BYTES_PER_DOF[1] × log2(dofs)` for
 //! the solid-mechanics problem (MUMPS LU, whose fill grows with the size). Calibrated on the
 //! peak resident memory (`/usr/bin/time -v`, one rank, `output.fields: false`) of short runs of
-//! `cases/translate_disc.yaml` (8085, 32165, 128325, 512645 dofs: 62, 106, 278, 971 MB) and
-//! `cases/bar_clamped.yaml` (15135, 60265, 240525 dofs: 113, 334, 1344 MB); the model meets
-//! them within 5 %. Each further rank adds about [`MEMORY_BASE_BYTES`].
+//! `cases/translate_disc.yaml` (8085, 32165, 128325, 512645 dofs: 84, 183, 573, 2155 MB) and
+//! `cases/bar_clamped.yaml` (15135, 60265, 240525 dofs: 145, 454, 1774 MB); the model meets
+//! them within 5 %. Each further rank adds about [`MEMORY_BASE_BYTES`]. The Jacobian's COO
+//! pattern (`src/problem.rs`) holds about 16 B per element-matrix entry (PETSc's permutation and
+//! our values; 80 entries per dof with 5 unknowns per vertex) on top of the matrix.
 
 use super::*;
 use crate::fem::ogrid::o_grid_counts;
@@ -25,13 +27,13 @@ pub const PETSC_INT_MAX: f64 = i32::MAX as f64;
 /// MUMPS libraries, the process), in bytes.
 pub const MEMORY_BASE_BYTES: f64 = 48e6;
 
-/// Peak resident memory per dof of the transport problem, in bytes (the Jacobian, its LU
-/// blocks, the vectors).
-pub const TRANSPORT_BYTES_PER_DOF: f64 = 1.8e3;
+/// Peak resident memory per dof of the transport problem, in bytes (the Jacobian and its COO
+/// pattern, its LU blocks, the vectors).
+pub const TRANSPORT_BYTES_PER_DOF: f64 = 4.1e3;
 
 /// Peak resident memory per dof of the solid-mechanics problem, in bytes: `[a, b]` in
 /// `a + b log2(dofs)` (MUMPS's factors fill more as the mesh grows).
-pub const MECHANICS_BYTES_PER_DOF: [f64; 2] = [490.0, 274.0];
+pub const MECHANICS_BYTES_PER_DOF: [f64; 2] = [3800.0, 189.0];
 
 /// The environment variable that replaces this machine's available memory as the limit (in GB),
 /// for a run whose ranks span several machines.
@@ -255,13 +257,13 @@ mod tests {
         assert_eq!(e.bytes, MEMORY_BASE_BYTES + TRANSPORT_BYTES_PER_DOF * e.dofs);
         // the calibration runs (one rank, peak RSS): the model within 5 %
         for (mech, dofs, mb) in [
-            (false, 8085.0, 62.3),
-            (false, 32165.0, 106.3),
-            (false, 128325.0, 278.4),
-            (false, 512645.0, 971.0),
-            (true, 15135.0, 113.4),
-            (true, 60265.0, 333.6),
-            (true, 240525.0, 1344.0),
+            (false, 8085.0, 83.8),
+            (false, 32165.0, 182.7),
+            (false, 128325.0, 573.5),
+            (false, 512645.0, 2154.7),
+            (true, 15135.0, 145.2),
+            (true, 60265.0, 454.2),
+            (true, 240525.0, 1774.3),
         ] {
             let model = (MEMORY_BASE_BYTES + dofs * bytes_per_dof(mech, dofs)) / 1e6;
             assert!((model / mb - 1.0).abs() < 0.05, "{dofs} dofs: model {model} MB, measured {mb} MB");
