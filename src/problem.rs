@@ -343,6 +343,42 @@ impl Assembler {
         self.collective(bad)
     }
 
+    /// Per-dof scales, in the local layout, that turn the step adaptor's RMS error norm into a
+    /// mean over the domain on a mesh of mixed cell sizes (formulation §5): `s_i = √(m̄ / m_i)`
+    /// with `m_i = ∫ N_i dx` (the lumped mass of dof i, hanging vertices' shares given to their
+    /// anchors) and `m̄` its mean over the global dofs. Dof i's tolerances times `s_i` give
+    /// `E² = Σ m_i (e_i / tol_i)² / Σ m_i`: a dof of a coarse cell counts for the area it stands
+    /// for, and the norm of an error at the interface is that of the uniform finest mesh.
+    pub fn error_norm_scale(&self) -> petsc::Result<Vec<f64>> {
+        let dm = &self.mesh.dm;
+        let nn = self.mesh.kind.nodes();
+        let nc = self.disc.per_node();
+        let local = dm.get_local_vector()?;
+        {
+            let mut l = local.as_ref();
+            l.set_all(0.0)?;
+            let mut m = l.write()?;
+            for c in 0..self.mesh.local_cells() {
+                let area: f64 = self.geo_full[c].jxw.iter().sum();
+                for &v in self.mesh.cell(c) {
+                    let o = self.disc.vertex_offset[v];
+                    m[o..o + nc].iter_mut().for_each(|x| *x += area / nn as f64);
+                }
+            }
+        }
+        let mut g = dm.create_global_vector()?;
+        g.set_all(0.0)?;
+        dm.local_to_global_add(local.as_ref(), g.vec_ref())?;
+        let comm = dm.comm()?;
+        let total = crate::comm::sum(&*comm.mpi(), g.read()?.iter().sum::<f64>());
+        let mean = total / g.global_size()?.max(1) as f64;
+        dm.global_to_local(g.vec_ref(), local.as_ref())?;
+        let lr = local.as_ref();
+        let m = lr.read()?;
+        // constrained dofs (Dirichlet) are not in the norm: any positive value will do
+        Ok(m.iter().map(|&mi| if mi > 0.0 { (mean / mi).sqrt() } else { 1.0 }).collect())
+    }
+
     /// Calls `f(x, u, grad_u, jxw)` at every full-rule quadrature point of the local cells
     /// (each cell belongs to exactly one rank: sums over ranks are integrals over Ω).
     pub fn for_each_point(&self, u: &[f64], f: impl FnMut([f64; 2], &[f64], &[[f64; 2]], f64)) {

@@ -356,7 +356,11 @@ fn drive(
     let mut driver = Driver {
         scratch: u.duplicate()?,
         atol: None,
+        rtol: None,
         base_atol: case.time.atol,
+        base_rtol: case.time.rtol,
+        density_weights: false,
+        norm_scale: Vec::new(),
         adaptive_step: case.time.adaptive,
         fixed_dt: case.time.dt,
         method,
@@ -979,11 +983,18 @@ struct Driver {
     first: Option<Row>,
     last: Option<Row>,
     scratch: Vector,
-    /// Per-dof absolute tolerances of the step adaptor (`time.atol` × the method's scale), kept
-    /// current after every accepted step; `None` unless the case weighs the velocity's error by
-    /// density (`time.velocity_error_by_density`, adaptive steps only).
+    /// Per-dof absolute tolerances of the step adaptor (`time.atol` × the method's scale ×
+    /// `norm_scale`); `None` unless the case weighs the velocity's error by density
+    /// (`time.velocity_error_by_density`) or the mesh is adapted (adaptive steps only).
     atol: Option<Vector>,
+    /// Per-dof relative tolerances (`time.rtol` × `norm_scale`), on an adapted mesh.
+    rtol: Option<Vector>,
     base_atol: f64,
+    base_rtol: f64,
+    /// Whether `atol` follows the state (density weights): refreshed after every accepted step.
+    density_weights: bool,
+    /// [`Assembler::error_norm_scale`] of an adapted mesh (local layout); empty otherwise.
+    norm_scale: Vec<f64>,
     /// `time.adaptive` and `time.dt`: a fixed-step run grows back to `dt` after a cut.
     adaptive_step: bool,
     fixed_dt: f64,
@@ -1004,8 +1015,9 @@ struct Driver {
 }
 
 impl Driver {
-    /// Recomputes the step adaptor's per-dof absolute tolerances from the local state `a`
-    /// ([`Method::tolerance_scale`]); the TS holds the same vector, so the next error norm uses them.
+    /// Recomputes the step adaptor's per-dof tolerances from the local state `a`
+    /// ([`Method::tolerance_scale`] when the density weighs them, `norm_scale` on an adapted
+    /// mesh); the TS holds the same vectors, so the next error norm uses them.
     fn refresh_tolerances(&mut self, a: &[f64]) -> petsc::Result<()> {
         let Some(atol) = self.atol.as_ref() else { return Ok(()) };
         let dm = self.method.assembler().dm().share()?;
@@ -1013,10 +1025,24 @@ impl Driver {
         {
             let mut l = local.as_ref();
             let mut w = l.write()?;
-            self.method.tolerance_scale(a, &mut w);
+            if self.density_weights {
+                self.method.tolerance_scale(a, &mut w);
+            } else {
+                w.fill(1.0);
+            }
+            if !self.norm_scale.is_empty() {
+                w.iter_mut().zip(&self.norm_scale).for_each(|(x, s)| *x *= s);
+            }
             w.iter_mut().for_each(|x| *x *= self.base_atol);
         }
-        dm.local_to_global_insert(local.as_ref(), atol.vec_ref())
+        dm.local_to_global_insert(local.as_ref(), atol.vec_ref())?;
+        let Some(rtol) = self.rtol.as_ref() else { return Ok(()) };
+        {
+            let mut l = local.as_ref();
+            let mut w = l.write()?;
+            w.iter_mut().zip(&self.norm_scale).for_each(|(x, s)| *x = s * self.base_rtol);
+        }
+        dm.local_to_global_insert(local.as_ref(), rtol.vec_ref())
     }
 
     /// The accumulators a checkpoint keeps.
@@ -1152,13 +1178,15 @@ impl Implicit for Driver {
     /// decides for all ranks, so that every rank stops at this step.
     fn post_step(&mut self, t: f64, u: VecRef) -> Result<bool, CallbackError> {
         let follows = self.method.follows();
-        let band = if follows || self.atol.is_some() {
+        let band = if follows || self.density_weights {
             let dm = self.method.assembler().dm().share()?;
             let local = dm.get_local_vector()?;
             self.method.assembler().to_local(u, local.as_ref(), t, false)?;
             let lr = local.as_ref();
             let a = lr.read()?;
-            self.refresh_tolerances(&a)?;
+            if self.density_weights {
+                self.refresh_tolerances(&a)?;
+            }
             follows && crate::comm::any(&self.world, self.method.needs_adaptation(&a))
         } else {
             false
@@ -1290,29 +1318,52 @@ impl Implicit for Driver {
 
 /// Whether a run of `case` adapts its mesh (and writes the adaptation columns): the Eulerian
 /// method on `mesh.adapt`.
-/// With `time.velocity_error_by_density` (and an adaptive step): gives the stepper per-dof
-/// absolute tolerances, weighed by the method for the state `u` at the stepper's time
-/// (formulation §5), and keeps them in the driver so that every accepted step refreshes them.
+/// With an adaptive step, gives the stepper per-dof tolerances (formulation §5) when the case
+/// weighs the velocity's error by density (`time.velocity_error_by_density`, for the state `u`
+/// at the stepper's time; every accepted step refreshes them) or the mesh is adapted and the
+/// error norm is PETSc's default RMS (each dof weighed by the area it stands for,
+/// [`Assembler::error_norm_scale`]; the infinity norm needs no weights).
 fn weigh_errors(stepper: &mut Stepper<Driver>, u: &Vector, time: &case::Time) -> Result<(), Error> {
-    if !(time.adaptive && time.velocity_error_by_density) {
+    let density = time.adaptive && time.velocity_error_by_density;
+    let adapted = stepper.problem_mut().method.assembler().mesh.adapt.is_some();
+    let area = time.adaptive && adapted && rms_error_norm()?;
+    if !density && !area {
         return Ok(());
     }
     let t = stepper.outcome()?.time;
-    let atol = {
+    let (atol, rtol) = {
         let mut d = stepper.problem_mut();
         let dm = d.method.assembler().dm().share()?;
+        d.density_weights = density;
+        d.norm_scale = if area { d.method.assembler().error_norm_scale()? } else { Vec::new() };
         let atol = dm.create_global_vector()?;
         let held = atol.share()?;
         d.atol = Some(atol);
+        let rtol = if area {
+            let v = dm.create_global_vector()?;
+            let held = v.share()?;
+            d.rtol = Some(v);
+            Some(held)
+        } else {
+            d.rtol = None;
+            None
+        };
         let local = dm.get_local_vector()?;
         d.method.assembler().to_local(u.vec_ref(), local.as_ref(), t, false)?;
         let lr = local.as_ref();
         let a = lr.read()?;
         d.refresh_tolerances(&a)?;
-        held
+        (held, rtol)
     };
-    stepper.set_tolerances(&atol, time.rtol)?;
+    stepper.set_tolerances(&atol, rtol.as_ref(), time.rtol)?;
     Ok(())
+}
+
+/// Whether the step adaptor's error norm is the RMS (2-)norm, PETSc's default, rather than
+/// `-ts_adapt_wnormtype infinity`.
+fn rms_error_norm() -> Result<bool, Error> {
+    let v = petsc::options_value("-ts_adapt_wnormtype")?;
+    Ok(v.map_or(true, |v| v.trim() == "2"))
 }
 
 fn adapts(case: &Case) -> bool {

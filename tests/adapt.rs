@@ -337,3 +337,35 @@ fn bad_adapt_settings_exit_2_naming_the_key() {
         assert!(!dir.join("o").exists(), "{set}: bad input created the output directory");
     }
 }
+
+/// The step adaptor's RMS error norm weighs each dof by the area it stands for on an adapted
+/// mesh (formulation §5, "The step adaptor's error norm"), so that an error at the interface
+/// sets the same step as on the uniform mesh of the same finest cell. A disc translated through
+/// a fixed refined rectangle of a 2 × 1 box (cases/translate_disc.yaml's scene): the accepted
+/// steps agree with the uniform 80 × 40 run's within 3 %. Unweighted, the adapted mesh's fewer
+/// background dofs (1415 cells against 3200) raised the mean error and cut every step by 14 %.
+#[test]
+fn adapted_error_norm_steps_as_the_uniform_mesh() {
+    let case = repo().join("cases/translate_disc.yaml");
+    let wide = ["--set", "domain.upper=[2.0, 1.0]"];
+    let uniform = Run::new("norm-uniform", 2, &case, &[&wide[..], &["--set", "mesh.cells=[80, 40]"]].concat());
+    let tree = [
+        "--set",
+        "mesh.cells=[20, 10]",
+        "--set",
+        "mesh.adapt={levels: 2, interface: false, regions: [{lower: [0.0, 0.1], upper: [0.9, 0.95], level: 2}]}",
+    ];
+    let adapted = Run::new("norm-adapted", 2, &case, &[&wide[..], &tree[..]].concat());
+    let (u, a) = (uniform.assert_success().diagnostics(), adapted.assert_success().diagnostics());
+    assert!(adapted.summary()["cells"].as_u64().unwrap() < 1500, "{}", adapted.summary());
+    // the steps the error controls: after the start-up ramp (3 steps), before t_end clips one
+    let mean = |d: &Diagnostics| {
+        let dt = d.col("dt");
+        assert!(dt.len() > 15, "{} steps", dt.len());
+        dt[4..15].iter().sum::<f64>() / 11.0
+    };
+    let (mu, ma) = (mean(&u), mean(&a));
+    assert!((ma / mu - 1.0).abs() < 0.03, "mean step: adapted {ma:.5} s, uniform {mu:.5} s");
+    // the same transport: the disc's phase volume at the end
+    assert!(close(a.last("phase_volume"), u.last("phase_volume"), 1e-4, 0.0));
+}

@@ -418,11 +418,12 @@ impl<P: Implicit> Stepper<P> {
         unsafe { check(ffi::TSSetMaxTime(self.ts.as_raw(), t)) }
     }
 
-    /// Per-dof absolute tolerances of the step adaptor's error norm (`TSSetTolerances` with a
-    /// vector): each unknown is weighed on its own scale; `rtol` stays a scalar.
-    pub fn set_tolerances(&mut self, atol: &Vector, rtol: f64) -> Result<()> {
-        // SAFETY: a live TS and a live vector; PETSc takes its own reference to the vector.
-        unsafe { check(ffi::TSSetTolerances(self.ts.as_raw(), 0.0, atol.as_raw(), rtol, ptr::null_mut())) }
+    /// Per-dof tolerances of the step adaptor's error norm (`TSSetTolerances` with vectors):
+    /// each unknown is weighed on its own scale; `rtol` a vector, or the scalar `rtol_all`.
+    pub fn set_tolerances(&mut self, atol: &Vector, rtol: Option<&Vector>, rtol_all: f64) -> Result<()> {
+        let vrtol = rtol.map_or(ptr::null_mut(), |v| v.as_raw());
+        // SAFETY: a live TS and live vectors; PETSc takes its own references to them.
+        unsafe { check(ffi::TSSetTolerances(self.ts.as_raw(), 0.0, atol.as_raw(), rtol_all, vrtol)) }
     }
 
     /// Continue from time `t` at step number `step` (the last accepted step of the previous
