@@ -37,6 +37,30 @@ fn main() {
     let out = PathBuf::from(env::var("OUT_DIR").unwrap()).join("bindings.rs");
     bindings.write_to_file(out).expect("could not write bindings.rs");
     println!("cargo:rerun-if-changed=wrapper.h");
+
+    // The private TS object's layout, in a module of its own (its types shadow nothing above).
+    let mut private = bindgen::Builder::default()
+        .header("private.h")
+        .parse_callbacks(Box::new(bindgen::CargoCallbacks::new()))
+        .allowlist_type("_p_TS")
+        .blocklist_type("MPI_.*")
+        .blocklist_type("ompi_.*")
+        .blocklist_type("_?opaque_pthread.*")
+        .default_enum_style(bindgen::EnumVariation::Consts)
+        .prepend_enum_name(false)
+        .layout_tests(false)
+        .generate_comments(false)
+        .raw_line("use mpi_sys::*;");
+    for dir in &includes {
+        private = private.clang_arg(format!("-I{}", dir.display()));
+    }
+    let out = PathBuf::from(env::var("OUT_DIR").unwrap()).join("private.rs");
+    private
+        .generate()
+        .expect("bindgen failed on PETSc's private TS header")
+        .write_to_file(out)
+        .expect("could not write private.rs");
+    println!("cargo:rerun-if-changed=private.h");
 }
 
 /// rmt-petsc assumes real double scalars and 32-bit PetscInt (Debian's default build): fail early,

@@ -4,7 +4,8 @@
 # with wall time, steps, cells (adaptive: at the end and the largest), adaptations and their
 # cost, and the scene's error measure.
 #
-#   scripts/adapt_bench.sh [SCENE ...]      scenes: translate rotate ball ballfine (default: all)
+#   scripts/adapt_bench.sh [SCENE ...]      scenes: translate rotate ball ballfine ball96 ball192
+#                                           (default: translate rotate ball96 ball192)
 #   RANKS=2 OUT=out/adapt-bench EXTRA="--set time.t_end=0.2" scripts/adapt_bench.sh ball
 #
 # Prints one line per run and a ratio line per scene. Needs a release build.
@@ -16,7 +17,7 @@ OUT=${OUT:-out/adapt-bench}
 EXTRA=${EXTRA:-}
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 SCOTCH_PTHREAD_NUMBER=${SCOTCH_PTHREAD_NUMBER:-1}
 scenes=("$@")
-[ ${#scenes[@]} -eq 0 ] && scenes=(translate rotate ball ballfine)
+[ ${#scenes[@]} -eq 0 ] && scenes=(translate rotate ball96 ball192)
 
 run() { # name case [--set ...]
     local name=$1 dir="$OUT/$1" case=$2
@@ -41,6 +42,12 @@ if "xi_error_max" in last:
     v0 = float(rows[0]["phase_volume"]); err["volume_change"] = abs(float(last["phase_volume"]) - v0) / v0
 a = s.get("adaptations") or {}
 cells = max(int(float(r.get("cells", s["cells"]))) for r in rows)
+# the scene's result (a material point's extreme), beside its error
+for col, stat in (("center_y", min), ("mid_y", min)):
+    if col in last:
+        vals = [float(r[col]) for r in rows if r[col] not in ("", "nan")]
+        if vals:
+            err[f"{stat.__name__}_{col}"] = stat(vals)
 print(f"{name:28s} complete={s['complete']!s:5s} wall={s['timings']['total_s']:8.1f}s steps={s['steps']:5d} "
       f"cells_max={cells:7d} adaptations={a.get('count', 0):4d} adapt_s={a.get('total_s', 0.0):6.2f} "
       + " ".join(f"{k}={v:.3e}" for k, v in err.items()))
@@ -57,7 +64,7 @@ try:
     u, a = (json.load(open(p)) for p in sys.argv[1:3])
 except Exception:
     sys.exit(0)
-errs = " ".join(f"{k} {a['err'][k] / u['err'][k]:.2f}x" for k in u["err"] if u["err"][k] and k in a["err"])
+errs = " ".join(f"{k} {a['err'][k] / u['err'][k]:.4f}x" for k in u["err"] if u["err"][k] and k in a["err"])
 print(f"  -> adaptive/uniform: wall {a['wall'] / u['wall']:.3f} (speed-up {u['wall'] / a['wall']:.1f}x), "
       f"error ratio {errs}; one adaptation costs {a['adapt_per_step']:.2f} steps")
 PY
@@ -74,10 +81,22 @@ for s in "${scenes[@]}"; do
         ballfine) run ballfine-uniform cases/ball_bounce.yaml --set 'mesh.cells=[96,96]'
               run ballfine-adapt cases/ball_bounce_adapt.yaml
               ratio ballfine-uniform ballfine-adapt ;;
+        # the ball with an interface that narrows with the finest cell (w = 2.25 cells, as the
+        # shipped ball's at 48²) to the end of its first contact (t = 0.15 s)
+        ball96) run ball96-uniform cases/ball_bounce.yaml --set 'mesh.cells=[96,96]' \
+                  --set 'phase_field={width_cells: 2.25}' --set time.t_end=0.15
+              run ball96-adapt cases/ball_bounce_adapt.yaml --set 'phase_field={width_cells: 2.25}' \
+                  --set time.t_end=0.15
+              ratio ball96-uniform ball96-adapt ;;
+        ball192) run ball192-uniform cases/ball_bounce.yaml --set 'mesh.cells=[192,192]' \
+                  --set 'phase_field={width_cells: 2.25}' --set time.t_end=0.15
+              run ball192-adapt cases/ball_bounce_adapt.yaml --set 'phase_field={width_cells: 2.25}' \
+                  --set 'mesh.adapt={levels: 4, buffer: 6}' --set time.t_end=0.15
+              ratio ball192-uniform ball192-adapt ;;
         rotate) run rotate-uniform cases/rotate_disc.yaml; run rotate-adapt cases/rotate_disc_adapt.yaml
               ratio rotate-uniform rotate-adapt ;;
         translate) run translate-uniform cases/translate_disc.yaml; run translate-adapt cases/translate_disc_adapt.yaml
               ratio translate-uniform translate-adapt ;;
-        *) echo "unknown scene $s (translate rotate ball ballfine)" >&2; exit 2 ;;
+        *) echo "unknown scene $s (translate rotate ball ballfine ball96 ball192)" >&2; exit 2 ;;
     esac
 done

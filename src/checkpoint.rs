@@ -104,8 +104,13 @@ pub struct Header {
     pub reason: String,
     pub t: f64,
     pub step: i32,
-    /// The first step after the checkpoint (BDF2 restarts there with a first-order step).
+    /// The first step after the checkpoint.
     pub dt_next: f64,
+    /// The times of BDF2's history (the states of the two steps before `t`), stored after the
+    /// state at every vertex; `None`: the checkpoint holds the state only, and BDF2 restarts
+    /// there with a first-order step.
+    #[serde(default)]
+    pub history_times: Option<[f64; 2]>,
     pub ranks: i32,
     pub written_at: String,
     pub harness: Harness,

@@ -10,7 +10,7 @@
 use crate::diagnostics::Partial;
 use crate::error::Error;
 use crate::output::{FieldWriter, OutField};
-use crate::petsc::{self, Vector};
+use crate::petsc::{self, bdf::History, Vector};
 use crate::problem::Assembler;
 use mpi::topology::SimpleCommunicator;
 
@@ -103,18 +103,28 @@ pub trait Method {
     }
 
     /// Replaces the mesh between two steps: given the global state `u` at `t` (step `step`) on
-    /// the current mesh, build the new mesh (and assembler) and return the state transferred
-    /// onto it with what was done (`None`: the mesh stays). The harness then restarts the time
-    /// integrator on the new mesh (BDF2 restarts with one first-order step).
+    /// the current mesh, and the time integrator's history (the states of the two steps
+    /// before), build the new mesh (and assembler) and return the state and the history
+    /// transferred onto it with what was done (`None`: the mesh stays). The harness then
+    /// continues on the new mesh with the history (BDF2 at second order), or restarts the time
+    /// integrator without it (one first-order step).
     fn adapt(
         &mut self,
         _t: f64,
         _step: i32,
         _why: &'static str,
         _u: &Vector,
-    ) -> Result<Option<(Vector, Adaptation)>, Error> {
+        _history: Option<&History>,
+    ) -> Result<Option<Adapted>, Error> {
         Ok(None)
     }
+}
+
+/// What [`Method::adapt`] gives back: the state and the history on the new mesh.
+pub struct Adapted {
+    pub state: Vector,
+    pub history: Option<History>,
+    pub record: Adaptation,
 }
 
 /// One adaptation of the mesh, for `diagnostics.csv` and `summary.json` (global values).

@@ -10,8 +10,9 @@ use crate::case::{self, Case};
 use crate::checkpoint::{self, Harness, Loaded, SavedRow};
 use crate::diagnostics::Row;
 use crate::error::Error;
-use crate::method::{Adaptation, Method};
+use crate::method::{Adaptation, Adapted, Method};
 use crate::output::{write_atomically, FieldWriter};
+use crate::petsc::bdf::History;
 use crate::petsc::ts::{CallbackError, Implicit, Outcome, StepSettings, Stepper, TsRef};
 use crate::petsc::{self, ffi, MatRef, VecRef, Vector};
 use mpi::topology::{Communicator, SimpleCommunicator};
@@ -326,10 +327,13 @@ fn drive(
     let dm = method.assembler().dm().share()?;
     let mut u = dm.create_global_vector()?;
     u.set_name("solution")?;
-    match &loaded {
+    let restored_history = match &loaded {
         Some(l) => restore_state(world, method.as_ref(), l, &mut u)?,
-        None => method.initial_state(&mut u)?,
-    }
+        None => {
+            method.initial_state(&mut u)?;
+            None
+        }
+    };
     let dofs = u.global_size()?;
     let cells = method.assembler().mesh.global_cells();
     let mut summary = Summary {
@@ -403,6 +407,15 @@ fn drive(
         .map_err(|e| options::option_error(sources, &unused_before, e))?;
     if let Some(l) = &loaded {
         stepper.restart_at(l.header.t, l.header.step, l.header.dt_next)?;
+        // with BDF2's history the run goes on as the one that wrote the checkpoint did
+        let continued = match &restored_history {
+            Some(h) => stepper.continue_with(&u, h)?,
+            None => false,
+        };
+        if restored_history.is_some() && !continued {
+            let factor = if case.time.adaptive { RESTART_STEP } else { 1.0 };
+            stepper.restart_at(l.header.t, l.header.step, l.header.dt_next * factor)?;
+        }
     }
     weigh_errors(&mut stepper, &u, &case.time)?;
     // Every solver object has read its options now: one that nothing read is a typo or belongs
@@ -493,8 +506,9 @@ fn drive(
         next_index: loaded.as_ref().map_or(0, |l| l.header.index + 1),
         last: None,
     };
-    // BDF restarts through a first-order half step, whose error would reject the step
-    // TSAdapt proposed for second order: an adaptive run restarts at a fraction of it
+    // Where BDF2's history cannot be carried on, BDF restarts through a first-order half step,
+    // whose error would reject the step TSAdapt proposed for second order: an adaptive run
+    // restarts at a fraction of it
     let restart_factor = if case.time.adaptive { RESTART_STEP } else { 1.0 };
     // Time integration, in segments: to the method's next adaptation, the next checkpoint (or
     // t_end), then the method may replace its mesh and state (a new stepper continues from
@@ -528,13 +542,17 @@ fn drive(
         if !(adapt_now || ckpt_now || band || wall) {
             break (solved, outcome);
         }
-        let dt_next = stepper.time_step()? * restart_factor;
+        let dt_proposed = stepper.time_step()?;
+        let dt_next = dt_proposed * restart_factor;
         let mut restarted = false;
         if adapt_now || band {
-            // the method adapts between two steps; on a new mesh a new stepper continues
+            // the method adapts between two steps; on a new mesh a new stepper continues, with
+            // BDF2's history transferred like the state (or restarting BDF2 without it)
             let why = if adapt_now { "interval" } else { "band edge" };
-            let adapted = stepper.problem_mut().method.adapt(outcome.time, outcome.steps, why, &u)?;
-            if let Some((state, record)) = adapted {
+            let history = stepper.history()?;
+            let adapted =
+                stepper.problem_mut().method.adapt(outcome.time, outcome.steps, why, &u, history.as_ref())?;
+            if let Some(Adapted { state, history, record }) = adapted {
                 let mut driver = stepper.into_problem()?;
                 u = state;
                 driver.scratch = u.duplicate()?;
@@ -561,14 +579,21 @@ fn drive(
                 let new_dm = driver.method.assembler().dm().share()?;
                 let new_jac = new_dm.create_matrix()?;
                 stepper = Stepper::new(&new_dm, &new_jac, driver, &settings)?;
-                stepper.restart_at(outcome.time, outcome.steps, dt_next)?;
+                stepper.restart_at(outcome.time, outcome.steps, dt_proposed)?;
+                let continued = match &history {
+                    Some(h) => stepper.continue_with(&u, h)?,
+                    None => false,
+                };
+                if !continued {
+                    stepper.restart_at(outcome.time, outcome.steps, dt_next)?;
+                }
                 weigh_errors(&mut stepper, &u, &case.time)?;
                 seen = Counts::default();
-                restarted = true;
+                restarted = !continued;
             }
         }
         if ckpt_now || wall {
-            if !restarted {
+            if !restarted && stepper.history()?.is_none() {
                 // where a restart from this checkpoint restarts BDF2, this run does too
                 stepper.restart_at(outcome.time, outcome.steps, dt_next)?;
                 stepper.restart_order()?;
@@ -749,7 +774,9 @@ impl Checkpoints {
     }
 
     /// Writes a checkpoint of the state `u` at the end of `o` (collective): the current field
-    /// file is closed first, so every file it lists is complete.
+    /// file is closed first, so every file it lists is complete. With BDF2's history (the
+    /// stepper goes on without a restart) the checkpoint holds it and the step the stepper
+    /// takes next; without it, `dt_restart`, the step a restart begins with.
     #[allow(clippy::too_many_arguments)]
     fn write(
         &mut self,
@@ -757,17 +784,23 @@ impl Checkpoints {
         stepper: &Stepper<Driver>,
         u: &Vector,
         o: &Outcome,
-        dt_next: f64,
+        dt_restart: f64,
         reason: &str,
         totals: &Counts,
         case: &Case,
     ) -> Result<PathBuf, Error> {
+        let history = stepper.history()?;
+        let dt_next = if history.is_some() { stepper.time_step()? } else { dt_restart };
         let mut d = stepper.problem_mut();
         let start = Instant::now();
         if let Some(w) = d.writer.as_mut() {
             w.close_file();
         }
-        let (keys, values, nc) = gather_state(world, d.method.as_ref(), u, o.time)?;
+        let mut states = vec![(o.time, u)];
+        if let Some(h) = &history {
+            states.extend(h.times.iter().copied().zip(h.states.iter()));
+        }
+        let (keys, values, nc) = gather_state(world, d.method.as_ref(), &states)?;
         let leaves = d.method.forest_leaves();
         let index = self.next_index;
         let written = (world.rank() == 0).then(|| {
@@ -778,6 +811,7 @@ impl Checkpoints {
                 t: o.time,
                 step: o.steps,
                 dt_next,
+                history_times: history.as_ref().map(|h| h.times),
                 ranks: world.size(),
                 written_at: heartbeat::now_utc(),
                 harness: d.harness(*totals, csv_bytes),
@@ -806,44 +840,53 @@ impl Checkpoints {
 /// Vertex keys, values, values per vertex (rank 0).
 type GatheredState = (Vec<[i64; 2]>, Vec<f64>, usize);
 
-/// The state `u` at `t` at the owned, non-hanging vertices (with boundary values), gathered on
-/// rank 0: their keys ([`checkpoint::key`]), their values, and the values per vertex.
+/// The states (the state at its time, then BDF2's history at theirs) at the owned, non-hanging
+/// vertices (with boundary values), gathered on rank 0: their keys ([`checkpoint::key`]), their
+/// values (every state's at a vertex together, the state first), and the values per vertex.
 fn gather_state(
     world: &SimpleCommunicator,
     method: &dyn Method,
-    u: &Vector,
-    t: f64,
+    states: &[(f64, &Vector)],
 ) -> Result<GatheredState, Error> {
     let asm = method.assembler();
     let nc = asm.disc.per_node();
+    let width = nc * states.len();
     let dm = asm.dm().share()?;
-    let local = dm.get_local_vector()?;
-    asm.to_local(u.vec_ref(), local.as_ref(), t, false)?;
-    let lr = local.as_ref();
-    let a = lr.read()?;
     let mesh = &asm.mesh;
-    let (mut keys, mut values) = (Vec::new(), Vec::new());
-    for v in mesh.owned_vertices()?.into_iter().filter(|&v| !mesh.hanging[v]) {
-        keys.extend(checkpoint::key(mesh.coords[v], mesh.lower, mesh.upper));
-        let o = asm.disc.vertex_offset[v];
-        values.extend_from_slice(&a[o..o + nc]);
+    let owned: Vec<usize> = mesh.owned_vertices()?.into_iter().filter(|&v| !mesh.hanging[v]).collect();
+    let mut values = vec![0.0; owned.len() * width];
+    for (s, &(t, u)) in states.iter().enumerate() {
+        let local = dm.get_local_vector()?;
+        asm.to_local(u.vec_ref(), local.as_ref(), t, false)?;
+        let lr = local.as_ref();
+        let a = lr.read()?;
+        for (k, &v) in owned.iter().enumerate() {
+            let o = asm.disc.vertex_offset[v];
+            values[k * width + s * nc..k * width + (s + 1) * nc].copy_from_slice(&a[o..o + nc]);
+        }
     }
+    let keys: Vec<i64> =
+        owned.iter().flat_map(|&v| checkpoint::key(mesh.coords[v], mesh.lower, mesh.upper)).collect();
     let keys = crate::comm::gather_to_root(world, &keys);
     let values = crate::comm::gather_to_root(world, &values);
-    Ok((keys.chunks_exact(2).map(|k| [k[0], k[1]]).collect(), values, nc))
+    Ok((keys.chunks_exact(2).map(|k| [k[0], k[1]]).collect(), values, width))
 }
 
 /// Fills the global state `u` of the method's (new, any-rank-count) mesh from checkpoint `l`:
 /// each rank asks rank 0 for the values at its vertices' keys (collective).
+/// With BDF2's history in the checkpoint, returns it on the new mesh as well.
 fn restore_state(
     world: &SimpleCommunicator,
     method: &dyn Method,
     l: &Loaded,
     u: &mut Vector,
-) -> Result<(), Error> {
+) -> Result<Option<History>, Error> {
     let asm = method.assembler();
     let nc = asm.disc.per_node();
     let mesh = &asm.mesh;
+    // the state, or the state and the history
+    let states = if l.header.history_times.is_some() { 3 } else { 1 };
+    let width = nc * states;
     let split = |k: i64| [(k as u64 >> 32) as u32, k as u64 as u32];
     let keys: Vec<u32> = mesh
         .coords
@@ -854,29 +897,29 @@ fn restore_state(
             [a[0], a[1], b[0], b[1]]
         })
         .collect();
-    let ok = world.rank() != 0 || l.components == nc;
+    let ok = world.rank() != 0 || l.components == width;
     if !all_ok(world, ok) {
         return Err(Error::Input(format!(
-            "--restart: {} holds {} values per vertex, this case's mesh {nc}",
+            "--restart: {} holds {} values per vertex, this case's mesh {width} ({nc} unknowns × {states})",
             l.path.display(),
             l.components
         )));
     }
-    let mine = crate::comm::ask_root(world, &keys, 4, nc, |all| {
+    let mine = crate::comm::ask_root(world, &keys, 4, width, |all| {
         let index: std::collections::HashMap<[i64; 2], usize> =
             l.keys.iter().enumerate().map(|(i, k)| (*k, i)).collect();
         let join = |h: u32, lo: u32| ((h as u64) << 32 | lo as u64) as i64;
-        let mut out = Vec::with_capacity(all.len() / 4 * nc);
+        let mut out = Vec::with_capacity(all.len() / 4 * width);
         for k in all.chunks_exact(4) {
             match index.get(&[join(k[0], k[1]), join(k[2], k[3])]) {
-                Some(&i) => out.extend_from_slice(&l.values[i * nc..(i + 1) * nc]),
-                None => out.extend(std::iter::repeat_n(f64::NAN, nc)),
+                Some(&i) => out.extend_from_slice(&l.values[i * width..(i + 1) * width]),
+                None => out.extend(std::iter::repeat_n(f64::NAN, width)),
             }
         }
         out
     });
     // a hanging vertex has no value of its own (its parents' give it)
-    let missing = (0..mesh.coords.len()).any(|v| !mesh.hanging[v] && !mine[v * nc].is_finite());
+    let missing = (0..mesh.coords.len()).any(|v| !mesh.hanging[v] && !mine[v * width].is_finite());
     if !all_ok(world, !missing) {
         return Err(Error::Input(
             "--restart: the checkpoint has no state at some vertex of this case's mesh (a checkpoint of another mesh?)"
@@ -885,19 +928,27 @@ fn restore_state(
     }
     let dm = asm.dm().share()?;
     let local = dm.get_local_vector()?;
-    {
-        let mut lr = local.as_ref();
-        let mut a = lr.write()?;
-        for v in 0..mesh.coords.len() {
-            let o = asm.disc.vertex_offset[v];
-            for c in 0..nc {
-                let x = mine[v * nc + c];
-                a[o + c] = if x.is_finite() { x } else { 0.0 };
+    let fill = |s: usize, g: &Vector| -> Result<(), Error> {
+        {
+            let mut lr = local.as_ref();
+            let mut a = lr.write()?;
+            for v in 0..mesh.coords.len() {
+                let o = asm.disc.vertex_offset[v];
+                for c in 0..nc {
+                    let x = mine[v * width + s * nc + c];
+                    a[o + c] = if x.is_finite() { x } else { 0.0 };
+                }
             }
         }
-    }
-    dm.local_to_global_insert(local.as_ref(), u.vec_ref())?;
-    Ok(())
+        dm.local_to_global_insert(local.as_ref(), g.vec_ref())?;
+        Ok(())
+    };
+    fill(0, u)?;
+    let Some(times) = l.header.history_times else { return Ok(None) };
+    let states = [dm.create_global_vector()?, dm.create_global_vector()?];
+    fill(1, &states[0])?;
+    fill(2, &states[1])?;
+    Ok(Some(History { times, states }))
 }
 
 /// `diagnostics.csv` of a restarted run: cut back to the checkpoint's rows (an interrupted run
@@ -1363,7 +1414,7 @@ fn weigh_errors(stepper: &mut Stepper<Driver>, u: &Vector, time: &case::Time) ->
 /// `-ts_adapt_wnormtype infinity`.
 fn rms_error_norm() -> Result<bool, Error> {
     let v = petsc::options_value("-ts_adapt_wnormtype")?;
-    Ok(v.map_or(true, |v| v.trim() == "2"))
+    Ok(v.is_none_or(|v| v.trim() == "2"))
 }
 
 fn adapts(case: &Case) -> bool {

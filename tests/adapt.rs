@@ -238,10 +238,11 @@ fn adapted_mesh_follows_a_rotated_disc() {
 }
 
 /// ξ of a rigid rotation is linear in x, so Q1 and every transfer hold it exactly and its error
-/// is BDF2's alone. Adaptations at fixed times (`interval`) restart BDF2 with one BDF1 step
-/// each; at a fixed number of restarts that adds O(dt²): the error still falls 4× per halving
-/// of dt (measured 4.02, 3.84, 3.92 down to dt = 1/800), with a constant 1.67× that of the fixed
-/// mesh (whose run has one BDF1 step, at t = 0, where the adaptive run has four).
+/// is BDF2's alone. An adaptation transfers BDF2's history (the states of the two steps before)
+/// with the state, and the new stepper goes on at second order without a restart: with three
+/// adaptations the error is the fixed mesh's to 1e-11 (measured 1.2825e-3, 3.3075e-4, 8.3844e-5
+/// at dt = 0.01, 0.005, 0.0025: order 1.96, 1.98). Before the history was carried, each
+/// adaptation restarted BDF2 with a BDF1 step, and the error constant was 1.67× the fixed mesh's.
 #[test]
 fn adaptations_at_fixed_times_keep_bdf2_second_order() {
     let err = |name: &str, dt: f64, adapt: &str| {
@@ -276,16 +277,16 @@ fn adaptations_at_fixed_times_keep_bdf2_second_order() {
         assert_eq!(n, 3, "dt {dt}: adaptations at 0.05, 0.1, 0.15");
         let (e_fixed, n_fixed) = err(&format!("adapt-order-fixed-{k}"), *dt, fixed);
         assert_eq!(n_fixed, 0);
-        assert!(e <= 2.0 * e_fixed, "dt {dt}: {e:e} with adaptations, {e_fixed:e} without");
+        assert!(close(e, e_fixed, 1e-8, 0.0), "dt {dt}: {e:e} with adaptations, {e_fixed:e} without");
         errs.push(e);
     }
     for w in errs.windows(2) {
         let order = (w[0] / w[1]).log2();
-        assert!(order > 1.8, "order {order:.2} across adaptations (errors {errs:?})");
+        assert!(order > 1.9, "order {order:.2} across adaptations (errors {errs:?})");
     }
 }
 
-/// The Jacobian assembled through DMPlexMatSetClosure (Cᵀ K C at hanging vertices) agrees with
+/// The Jacobian assembled through the COO pattern (Cᵀ K C at hanging vertices) agrees with
 /// finite differences of the residual (assembled through Cᵀ) with every effect on, on 1 and 2
 /// ranks, over one time step. Measured 4.7e-7 (2 ranks); forward-difference noise grows as the
 /// cells shrink and matches the uniform mesh of the same finest cell (6.0e-7 adapted against
@@ -348,7 +349,8 @@ fn bad_adapt_settings_exit_2_naming_the_key() {
 fn adapted_error_norm_steps_as_the_uniform_mesh() {
     let case = repo().join("cases/translate_disc.yaml");
     let wide = ["--set", "domain.upper=[2.0, 1.0]"];
-    let uniform = Run::new("norm-uniform", 2, &case, &[&wide[..], &["--set", "mesh.cells=[80, 40]"]].concat());
+    let uniform =
+        Run::new("norm-uniform", 2, &case, &[&wide[..], &["--set", "mesh.cells=[80, 40]"]].concat());
     let tree = [
         "--set",
         "mesh.cells=[20, 10]",

@@ -7,8 +7,8 @@
 //!   an adaptive case);
 //! - SIGTERM (to the ranks) ends a 2-rank run after a step with a checkpoint,
 //!   `summary.json` says `interrupted by SIGTERM at t = …` and the exit code is 1; the restart
-//!   completes the run (BDF2 restarts its order at the signal's step, so it agrees with the
-//!   uninterrupted run to the time integrator's error, not to solver tolerance);
+//!   on 1 rank completes the run and repeats the uninterrupted run's rows to solver tolerance
+//!   (the checkpoint holds BDF2's history, so nothing restarts at the signal's step);
 //! - a second run into a directory in use exits 2 naming the first's pid and host; a dead run's
 //!   lock is taken over; a stale result that cannot be removed is refused; a restart of another
 //!   case names the differing keys; a write past `ulimit -f` is an error with a final reason,
@@ -291,22 +291,10 @@ fn sigterm_checkpoints_and_the_restart_completes_the_run() {
     let got = Diagnostics::read(&csv);
     assert_rows_once(&got, "after the signal's restart");
     assert!(got.rows.len() > d.rows.len());
-    // to the signal's step exactly the same rows; after it, BDF2 restarted its order there:
-    // the end agrees to the time integrator's error
-    let n = d.rows.len();
-    let head = Diagnostics { header: got.header.clone(), rows: got.rows[..n].to_vec() };
-    let want_head = Diagnostics { header: want.header.clone(), rows: want.rows[..n].to_vec() };
-    assert_same_rows(&want_head, &head, 1e-9, "before the signal");
+    // the checkpoint held BDF2's history and the next step: the run went on as the
+    // uninterrupted one, every row the same to solver tolerance (on another rank count)
     assert!(close(got.last("t"), 1.0, 1e-12, 0.0));
-    // (phi_min, the undershoot, is a sharper function of the step sequence: not compared)
-    for c in ["phase_volume", "phi_max"] {
-        assert!(
-            close(got.last(c), want.last(c), 1e-3, 1e-6),
-            "{c}: {} restarted, {} uninterrupted",
-            got.last(c),
-            want.last(c)
-        );
-    }
+    assert_same_rows(&want, &got, 1e-8, "uninterrupted vs stopped by SIGTERM and restarted");
     let summary = read_json(&out.join("summary.json"));
     assert_eq!(summary["complete"], true);
     assert_frames(&out, &summary);
@@ -474,8 +462,8 @@ fn slurm_job_script_resubmits_itself_until_complete() {
 
 /// `output.checkpoint_wall_s`: checkpoints by the wall clock, after the step that passes the
 /// mark. Killed in its second one, the run restarts from the first, and the restarted rows
-/// repeat the killed run's from that checkpoint up to where it was killed (both restarted
-/// BDF2's order there).
+/// repeat the killed run's from that checkpoint up to where it was killed (the checkpoint holds
+/// BDF2's history: neither restarts the order there).
 #[test]
 fn wall_clock_checkpoints_restart_where_the_run_restarted() {
     let _g = serial();

@@ -7,6 +7,13 @@
 
 include!(concat!(env!("OUT_DIR"), "/bindings.rs"));
 
+/// The layout of PETSc's private `struct _p_TS` (`petsc/private/tsimpl.h`), for the fields the
+/// public API does not reach (the implementation's data, the restart flag).
+pub mod private {
+    #![allow(non_upper_case_globals, non_camel_case_types, non_snake_case, dead_code, clippy::all)]
+    include!(concat!(env!("OUT_DIR"), "/private.rs"));
+}
+
 // The Rust side assumes these types: fail to compile on any other PETSc build.
 const _: () = assert!(std::mem::size_of::<PetscInt>() == 4, "PetscInt must be 32-bit");
 const _: () = assert!(std::mem::size_of::<PetscScalar>() == 8, "PetscScalar must be f64");

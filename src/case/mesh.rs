@@ -85,7 +85,7 @@ pub struct Adapt {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub follow: Option<bool>,
     /// Re-adapt every `interval` of simulated time as well (s). Optional; > 0. Adaptations at
-    /// fixed times keep BDF2 second order (each restarts it with one first-order step).
+    /// fixed times keep BDF2 second order (its history is transferred with the state).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub interval: Option<f64>,
     /// Rectangles refined to their own level whatever the phase field. Default: none.

@@ -22,9 +22,8 @@ pub struct Output {
     #[serde(default = "default_true")]
     pub fields: bool,
     /// Simulated time between checkpoints (s) that `--restart` continues from. Optional; > 0
-    /// and at least `time.t_end` / [`MAX_CHECKPOINTS`]. Each is a segment boundary where BDF2
-    /// restarts with one first-order step in every run of the case, so that a restart from it
-    /// repeats the uninterrupted run (README "Checkpoint and restart").
+    /// and at least `time.t_end` / [`MAX_CHECKPOINTS`]. Each holds BDF2's history, so that a
+    /// restart from it repeats the uninterrupted run (README "Checkpoint and restart").
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub checkpoint_interval: Option<f64>,
     /// Wall-clock seconds between checkpoints (taken after the step that passes the mark, all

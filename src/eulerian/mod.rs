@@ -6,7 +6,7 @@ use crate::case::Case;
 use crate::diagnostics::{Partial, Reduce};
 use crate::error::Error;
 use crate::mesh::{Discretization, Mesh};
-use crate::method::{Adaptation, Description, Fields, Method};
+use crate::method::{Adaptation, Adapted, Description, Fields, Method};
 use crate::mms::Manufactured;
 use crate::model::diagnostics::{
     self as diag, kinetic_energy, solid_mass, strain_energy, EnergyPart, JStats,
@@ -14,7 +14,7 @@ use crate::model::diagnostics::{
 use crate::model::layout::eulerian as comp;
 use crate::model::solid::grad_xi;
 use crate::output::{FieldWriter, OutField};
-use crate::petsc::{self, Vector};
+use crate::petsc::{self, bdf::History, Vector};
 use crate::problem::Assembler;
 use crate::scene::{Physics, Scene};
 use mpi::topology::{Communicator, SimpleCommunicator};
@@ -109,31 +109,46 @@ impl Eulerian {
         step: i32,
         why: &'static str,
         u: &Vector,
-    ) -> Result<Option<(Vector, Adaptation)>, Error> {
+        history: Option<&History>,
+    ) -> Result<Option<Adapted>, Error> {
         let world = SimpleCommunicator::world();
         let t0 = std::time::Instant::now();
         let nc = self.asm.disc.per_node();
         let cells_before = self.asm.mesh.global_cells();
-        // the old state with its boundary values, at the owned vertices that carry dofs
+        // the old state and the history, each with its boundary values, at the owned vertices
+        // that carry dofs: one value of width `nc × states` per vertex, the state first
+        let mut states: Vec<(f64, &Vector)> = vec![(t, u)];
+        if let Some(h) = history {
+            states.extend(h.times.iter().copied().zip(h.states.iter()));
+        }
+        let width = nc * states.len();
         let (keys, values, mass_before) = {
             let dm = self.asm.dm().share()?;
-            let local = dm.get_local_vector()?;
-            self.asm.to_local(u.vec_ref(), local.as_ref(), t, false)?;
-            let lr = local.as_ref();
-            let a = lr.read()?;
-            let mass = self.conserved(t, &a);
             let mesh = &self.asm.mesh;
-            let (mut keys, mut values) = (Vec::new(), Vec::new());
-            for v in mesh.owned_vertices()?.into_iter().filter(|&v| !mesh.hanging[v]) {
-                keys.extend(mesh.vertex_lattice(v));
-                let o = self.asm.disc.vertex_offset[v];
-                values.extend_from_slice(&a[o..o + nc]);
+            let owned: Vec<usize> =
+                mesh.owned_vertices()?.into_iter().filter(|&v| !mesh.hanging[v]).collect();
+            let keys: Vec<u32> = owned.iter().flat_map(|&v| mesh.vertex_lattice(v)).collect();
+            let mut values = vec![0.0; owned.len() * width];
+            let mut mass = 0.0;
+            for (s, &(ts, vec)) in states.iter().enumerate() {
+                let local = dm.get_local_vector()?;
+                self.asm.to_local(vec.vec_ref(), local.as_ref(), ts, false)?;
+                let lr = local.as_ref();
+                let a = lr.read()?;
+                if s == 0 {
+                    mass = self.conserved(t, &a);
+                }
+                for (k, &v) in owned.iter().enumerate() {
+                    let o = self.asm.disc.vertex_offset[v];
+                    values[k * width + s * nc..k * width + (s + 1) * nc].copy_from_slice(&a[o..o + nc]);
+                }
             }
             (keys, values, mass)
         };
         let all_keys = crate::comm::gather_to_root(&world, &keys);
         let all_values = crate::comm::gather_to_root(&world, &values);
-        let rebuilt = (world.rank() == 0).then(|| adapt::rebuild(ad, &all_keys, &all_values, nc, comp::PHI));
+        let rebuilt =
+            (world.rank() == 0).then(|| adapt::rebuild(ad, &all_keys, &all_values, width, comp::PHI));
         drop((all_keys, all_values));
         let rebuilt = crate::comm::root_result(&world, rebuilt)
             .map_err(|e| Error::Run(format!("adaptation at t = {t:.6e}: {e}")))?;
@@ -158,14 +173,14 @@ impl Eulerian {
         // every rank's vertices' values from rank 0's transfer
         let keys: Vec<u32> = (0..mesh.coords.len()).flat_map(|v| mesh.vertex_lattice(v)).collect();
         let new_tree = tree.as_ref();
-        let mine = crate::comm::ask_root(&world, &keys, 2, nc, |all| {
+        let mine = crate::comm::ask_root(&world, &keys, 2, width, |all| {
             let topo = &new_tree.expect("rank 0 has the new tree").topo;
-            let mut out = Vec::with_capacity(all.len() / 2 * nc);
+            let mut out = Vec::with_capacity(all.len() / 2 * width);
             for p in all.chunks_exact(2) {
                 // every vertex of the new mesh is one of the new topology's (NaN: a bug, refused below)
                 match topo.vertex_at([p[0], p[1]]) {
-                    Some(k) => out.extend_from_slice(&new_values[k * nc..(k + 1) * nc]),
-                    None => out.extend(std::iter::repeat_n(f64::NAN, nc)),
+                    Some(k) => out.extend_from_slice(&new_values[k * width..(k + 1) * width]),
+                    None => out.extend(std::iter::repeat_n(f64::NAN, width)),
                 }
             }
             out
@@ -180,18 +195,28 @@ impl Eulerian {
         let (asm, _) = assembler(mesh, &self.case)?;
         self.asm = asm;
         let dm = self.asm.dm().share()?;
-        let state = dm.create_global_vector()?;
-        state.set_name("solution")?;
         let local = dm.get_local_vector()?;
-        {
-            let mut l = local.as_ref();
-            let mut a = l.write()?;
-            for v in 0..self.asm.mesh.coords.len() {
-                let o = self.asm.disc.vertex_offset[v];
-                a[o..o + nc].copy_from_slice(&mine[v * nc..(v + 1) * nc]);
+        let mut new_states = Vec::with_capacity(states.len());
+        for s in 0..states.len() {
+            let g = dm.create_global_vector()?;
+            {
+                let mut l = local.as_ref();
+                let mut a = l.write()?;
+                for v in 0..self.asm.mesh.coords.len() {
+                    let (o, m) = (self.asm.disc.vertex_offset[v], v * width + s * nc);
+                    a[o..o + nc].copy_from_slice(&mine[m..m + nc]);
+                }
             }
+            dm.local_to_global_insert(local.as_ref(), g.vec_ref())?;
+            new_states.push(g);
         }
-        dm.local_to_global_insert(local.as_ref(), state.vec_ref())?;
+        let mut new_states = new_states.into_iter();
+        let state = new_states.next().expect("the state is transferred first");
+        state.set_name("solution")?;
+        let history = match (history, new_states.next(), new_states.next()) {
+            (Some(h), Some(a), Some(b)) => Some(History { times: h.times, states: [a, b] }),
+            _ => None,
+        };
         let mass_after = {
             self.asm.to_local(state.vec_ref(), local.as_ref(), t, false)?;
             let lr = local.as_ref();
@@ -216,7 +241,7 @@ impl Eulerian {
             transfer_s,
             total_s: crate::comm::max(&world, t0.elapsed().as_secs_f64()),
         };
-        Ok(Some((state, record)))
+        Ok(Some(Adapted { state, history, record }))
     }
 
     /// Whether local cell `c` of the local state `a` holds the interface ([`crate::amr::mark`]'s
@@ -582,9 +607,10 @@ impl Method for Eulerian {
         step: i32,
         why: &'static str,
         u: &Vector,
-    ) -> Result<Option<(Vector, Adaptation)>, Error> {
+        history: Option<&History>,
+    ) -> Result<Option<Adapted>, Error> {
         let Some(mut ad) = self.adaptive.take() else { return Ok(None) };
-        let out = self.adapt_with(&mut ad, t, step, why, u);
+        let out = self.adapt_with(&mut ad, t, step, why, u, history);
         self.adaptive = Some(ad);
         out
     }

@@ -7,6 +7,7 @@
 //! PETSc second, and they end in reverse order ([`Runtime`]).
 pub use petsc_sys as ffi;
 
+pub mod bdf;
 mod comm;
 mod error;
 mod objects;

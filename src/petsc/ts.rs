@@ -438,6 +438,21 @@ impl<P: Implicit> Stepper<P> {
         }
     }
 
+    /// Copies of BDF's history after the last accepted step (the two states before the
+    /// current one); `None` when it cannot be read (`super::bdf`).
+    pub fn history(&self) -> Result<Option<super::bdf::History>> {
+        // SAFETY: a live TS owned by self, outside TSSolve (&self: no solve is running).
+        unsafe { super::bdf::history(self.ts.as_raw()) }
+    }
+
+    /// Gives this stepper, at its time on the state `u`, the history `h` carried over from the
+    /// previous mesh: its first step is then BDF2 and needs no restart. Returns whether it took
+    /// it (otherwise the first step restarts BDF2 as usual).
+    pub fn continue_with(&mut self, u: &Vector, h: &super::bdf::History) -> Result<bool> {
+        // SAFETY: a live TS owned by self, outside TSSolve; u and h are live vectors.
+        unsafe { super::bdf::continue_with(self.ts.as_raw(), u, h) }
+    }
+
     /// `TSRestartStep`: the next step starts the method afresh (BDF2: one first-order half
     /// step, then second order), as a new stepper would; a checkpoint is taken where the run
     /// does this, so that a restart from it repeats the run.
