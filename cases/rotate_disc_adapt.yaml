@@ -21,7 +21,9 @@ petsc:
   sub_pc_type: ilu
   snes_rtol: 1.0e-10
   snes_atol: 1.0e-12
-# Measured on 2 ranks (2026-12-20): 183 steps, 30 adaptations, 9.5 s.
+  # As rotate_disc.yaml: the step adaptor controls the largest local error (the interface's),
+  # so that the adapted and the uniform mesh are held to the same error.
+  ts_adapt_wnormtype: infinity
 expect:
   - {quantity: t_final, value: 1.0, tolerance: 1.0e-9}
   - {quantity: final.xi_error_max, value: 2.89e-3, tolerance: 3.0e-4}

@@ -88,6 +88,9 @@ pub struct EndOfRun {
     pub snes_failures: i32,
     pub newton_iterations: i32,
     pub linear_iterations: i32,
+    /// Rebuilds of a lagged preconditioner after a linear solve that took more than
+    /// `PC_REFRESH_ITS` iterations (this run's, not those before a restart).
+    pub preconditioner_refreshes: u64,
     pub t_final: f64,
     /// Only for a run that did not complete: where its last accepted state is.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -304,6 +307,7 @@ fn settings(case: &Case) -> StepSettings {
         rtol: case.time.rtol,
         atol: case.time.atol,
         max_steps: case.time.max_steps.min(i32::MAX as u64) as i32,
+        refresh_preconditioner: case.solver.refresh_preconditioner,
     }
 }
 
@@ -514,6 +518,7 @@ fn drive(
     // t_end), then the method may replace its mesh and state (a new stepper continues from
     // there) and a checkpoint is written where BDF2 restarts.
     let mut seen = Counts::default();
+    let mut refreshes = 0;
     let mut interrupted: Option<(i32, PathBuf)> = None;
     let (solved, outcome) = loop {
         let t_now = stepper.outcome()?.time;
@@ -553,6 +558,7 @@ fn drive(
             let adapted =
                 stepper.problem_mut().method.adapt(outcome.time, outcome.steps, why, &u, history.as_ref())?;
             if let Some(Adapted { state, history, record }) = adapted {
+                refreshes += stepper.preconditioner_refreshes();
                 let mut driver = stepper.into_problem()?;
                 u = state;
                 driver.scratch = u.duplicate()?;
@@ -673,6 +679,7 @@ fn drive(
         snes_failures: totals.snes_failures,
         newton_iterations: totals.newton,
         linear_iterations: totals.linear,
+        preconditioner_refreshes: refreshes + stepper.preconditioner_refreshes(),
         t_final: outcome.time,
         last_good_state: (!complete).then(|| LastGoodState {
             t: outcome.time,

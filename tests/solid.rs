@@ -303,3 +303,36 @@ fn runs_repeat_bit_for_bit() {
         );
     }
 }
+
+/// A lagged preconditioner (the ball's MUMPS LU, lagged over 4 Newton iterations) is rebuilt
+/// when it no longer fits: the step changed by more than 25 % since the factorisation, or the
+/// last linear solve took more than 30 GMRES iterations (README, "A lagged preconditioner is
+/// refreshed when it degrades"). The rebuilds are counted in summary.json and cut the linear
+/// iterations (measured 287 against 391 over the same 110 Newton iterations), and the answer is
+/// that of the run without them, and of an LU at every Newton iteration, to solver tolerance.
+#[test]
+fn a_stale_lagged_preconditioner_is_rebuilt() {
+    let args = ["--set", "time.t_end=0.08", "-snes_rtol", "1e-10"];
+    let run = |name: &str, extra: &[&str]| {
+        let r = Run::new(name, 1, &test_case("ball.yaml"), &[&args[..], extra].concat());
+        r.assert_success();
+        let s = r.summary();
+        let n = |k: &str| s[k].as_f64().unwrap_or_else(|| panic!("{k} in {s}"));
+        (r.diagnostics(), n("preconditioner_refreshes"), n("linear_iterations"), n("newton_iterations"))
+    };
+    let (refreshed, rebuilds, its, newton) = run("refresh-on", &[]);
+    let (kept, none, its_kept, newton_kept) =
+        run("refresh-off", &["--set", "solver.refresh_preconditioner=false"]);
+    let (fresh, _, its_fresh, newton_fresh) = run("refresh-lu", &["-snes_lag_preconditioner", "1"]);
+    assert!(rebuilds > 0.0 && none == 0.0, "{rebuilds} rebuilds on, {none} off");
+    assert_eq!((newton, newton_kept), (newton_fresh, newton_fresh), "the same Newton iterations");
+    assert!(its < 0.85 * its_kept, "{its} linear iterations with the rebuilds, {its_kept} without");
+    assert!(its >= its_fresh, "an LU at every iteration needs the fewest ({its_fresh})");
+    for (d, what) in [(&kept, "without the rebuilds"), (&fresh, "with an LU at every iteration")] {
+        assert_eq!(refreshed.col("t").len(), d.col("t").len(), "the same steps as {what}");
+        for c in ["t", "center_y", "mass_drift", "J_min", "kinetic_energy"] {
+            let (a, b) = (refreshed.last(c), d.last(c));
+            assert!(close(a, b, 1e-6, 1e-12), "{c}: {a} with the rebuilds, {b} {what}");
+        }
+    }
+}

@@ -85,6 +85,12 @@ pub struct Solver {
     /// φ and ξ on the no-slip walls: `galerkin` (default) or `exact`. See [`WallValues`].
     #[serde(default)]
     pub wall_values: WallValues,
+    /// Whether a lagged preconditioner (PETSc's `snes_lag_preconditioner` > 1) is rebuilt for a
+    /// linear solve once it no longer fits: the step changed by more than 25 % since the
+    /// factorisation, or the last linear solve took more than 30 iterations or failed (switch;
+    /// README "A lagged preconditioner is refreshed when it degrades"). Default: true.
+    #[serde(default = "default_true")]
+    pub refresh_preconditioner: bool,
 }
 
 /// φ and ξ at the nodes of the no-slip walls.
@@ -115,6 +121,7 @@ impl Default for Solver {
             background_map_diffusion: DEFAULT_BACKGROUND_MAP_DIFFUSION,
             method: Method::Eulerian,
             wall_values: WallValues::Galerkin,
+            refresh_preconditioner: true,
         }
     }
 }

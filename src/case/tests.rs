@@ -126,6 +126,7 @@ fn mechanics_case_parses_and_resolves_defaults() {
             background_map_diffusion: 1.0,
             method: Method::Eulerian,
             wall_values: WallValues::Galerkin,
+            refresh_preconditioner: true,
         }
     );
     let h = c.phase_field.heaviside.to_physics();

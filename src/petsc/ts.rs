@@ -66,9 +66,89 @@ pub trait Implicit {
 
 /// A configured TS together with the Rust problem it calls back into.
 pub struct Stepper<P: Implicit> {
-    // Dropped first: PETSc must not call back after the context is gone.
+    // Dropped first: PETSc must not call back after the contexts are gone.
     ts: Ts,
     ctx: Box<RefCell<P>>,
+    refresh: Option<Box<PcRefresh>>,
+}
+
+/// A lagged preconditioner (`-snes_lag_preconditioner` > 1) is rebuilt for a linear solve when
+/// the solve before it needed more than this many iterations (a GMRES cycle) or failed: the
+/// old factorisation then costs more to apply than a new one to make.
+pub const PC_REFRESH_ITS: i32 = 30;
+
+/// ... or when the time step changed by more than this fraction since the factorisation: the
+/// Jacobian's `shift ∂F/∂u̇` part (BDF2: shift ∝ 1/dt) no longer matches it. Measured on the
+/// ball at 192² (lag 4): as TSAdapt grew the step, the lagged LU of a smaller step took up to
+/// 1910 GMRES iterations per step.
+pub const PC_REFRESH_DT_CHANGE: f64 = 0.25;
+
+/// The KSP hooks' state: the TS (for its step) and what the last solves did.
+struct PcRefresh {
+    ts: ffi::TS,
+    /// The step at the last factorisation (0 before the first).
+    dt_built: std::cell::Cell<f64>,
+    /// The last solve's iterations, and whether it failed.
+    last_its: std::cell::Cell<i32>,
+    last_failed: std::cell::Cell<bool>,
+    count: std::cell::Cell<u64>,
+}
+
+/// Before every linear solve (before KSPSetUp builds the preconditioner): where SNES's lag
+/// would reuse the old factorisation, rebuild it instead when [`PC_REFRESH_ITS`] or
+/// [`PC_REFRESH_DT_CHANGE`] says it no longer fits.
+unsafe extern "C" fn pc_refresh_pre(
+    ksp: ffi::KSP,
+    _b: ffi::Vec,
+    _x: ffi::Vec,
+    ctx: *mut std::ffi::c_void,
+) -> ffi::PetscErrorCode {
+    // SAFETY: ctx is the Stepper's boxed PcRefresh, which outlives the TS and so its KSP; the
+    // TS is live while its KSP solves; PETSc writes plain values.
+    unsafe {
+        let r = &*(ctx as *const PcRefresh);
+        let (mut reuse, mut dt) = (ffi::PETSC_FALSE, 0.0);
+        if ffi::KSPGetReusePreconditioner(ksp, &mut reuse) != 0 || ffi::TSGetTimeStep(r.ts, &mut dt) != 0 {
+            return raise(ffi::PETSC_ERR_LIB as i32, "KSP pre-solve: cannot read the reuse flag or the step");
+        }
+        let built = r.dt_built.get();
+        let stale = built <= 0.0
+            || (dt / built - 1.0).abs() > PC_REFRESH_DT_CHANGE
+            || r.last_its.get() > PC_REFRESH_ITS
+            || r.last_failed.get();
+        if reuse != ffi::PETSC_FALSE && stale {
+            if ffi::KSPSetReusePreconditioner(ksp, ffi::PETSC_FALSE) != 0 {
+                return raise(ffi::PETSC_ERR_LIB as i32, "KSP pre-solve: KSPSetReusePreconditioner failed");
+            }
+            r.count.set(r.count.get() + 1);
+            reuse = ffi::PETSC_FALSE;
+        }
+        if reuse == ffi::PETSC_FALSE {
+            r.dt_built.set(dt);
+        }
+    }
+    0
+}
+
+/// After every linear solve: what it took.
+unsafe extern "C" fn pc_refresh_post(
+    ksp: ffi::KSP,
+    _b: ffi::Vec,
+    _x: ffi::Vec,
+    ctx: *mut std::ffi::c_void,
+) -> ffi::PetscErrorCode {
+    // SAFETY: as in pc_refresh_pre.
+    unsafe {
+        let r = &*(ctx as *const PcRefresh);
+        let (mut its, mut reason) = (0, 0);
+        if ffi::KSPGetIterationNumber(ksp, &mut its) != 0 || ffi::KSPGetConvergedReason(ksp, &mut reason) != 0
+        {
+            return raise(ffi::PETSC_ERR_LIB as i32, "KSP post-solve: cannot read the iterations");
+        }
+        r.last_its.set(its);
+        r.last_failed.set(reason < 0);
+    }
+    0
 }
 
 /// Runs `f` on the problem behind `ctx`, turning errors and panics into PETSc error codes.
@@ -253,6 +333,9 @@ pub struct StepSettings {
     pub rtol: f64,
     pub atol: f64,
     pub max_steps: i32,
+    /// Rebuild a lagged preconditioner early when it no longer fits ([`PC_REFRESH_ITS`],
+    /// [`PC_REFRESH_DT_CHANGE`]).
+    pub refresh_preconditioner: bool,
 }
 
 /// Why TSSolve stopped.
@@ -312,7 +395,41 @@ impl<P: Implicit> Stepper<P> {
             check(ffi::TSAdaptSetStepLimits(adapt, s.dt_min, s.dt_max.unwrap_or(s.t_end)))?;
             check(ffi::TSSetFromOptions(t))?;
         }
-        Ok(Stepper { ts, ctx })
+        let refresh = if s.refresh_preconditioner { Self::refresh_lagged_preconditioner(t)? } else { None };
+        Ok(Stepper { ts, ctx, refresh })
+    }
+
+    /// With a lagged preconditioner, installs [`pc_refresh_pre`] and [`pc_refresh_post`]
+    /// around every linear solve.
+    fn refresh_lagged_preconditioner(t: ffi::TS) -> Result<Option<Box<PcRefresh>>> {
+        let (mut snes, mut ksp, mut lag) = (ptr::null_mut(), ptr::null_mut(), 0);
+        // SAFETY: t is a live TS; its SNES and KSP are borrowed (no reference taken); the boxed
+        // state is kept by the Stepper, which destroys the TS (and so the KSP) first.
+        unsafe {
+            check(ffi::TSGetSNES(t, &mut snes))?;
+            check(ffi::SNESGetLagPreconditioner(snes, &mut lag))?;
+            if lag <= 1 {
+                return Ok(None);
+            }
+            check(ffi::SNESGetKSP(snes, &mut ksp))?;
+            let r = Box::new(PcRefresh {
+                ts: t,
+                dt_built: std::cell::Cell::new(0.0),
+                last_its: std::cell::Cell::new(0),
+                last_failed: std::cell::Cell::new(false),
+                count: std::cell::Cell::new(0),
+            });
+            let cp = &*r as *const PcRefresh as *mut std::ffi::c_void;
+            check(ffi::KSPSetPreSolve(ksp, Some(pc_refresh_pre), cp))?;
+            check(ffi::KSPSetPostSolve(ksp, Some(pc_refresh_post), cp))?;
+            Ok(Some(r))
+        }
+    }
+
+    /// How many times a lagged preconditioner was rebuilt early ([`PC_REFRESH_ITS`],
+    /// [`PC_REFRESH_DT_CHANGE`]).
+    pub fn preconditioner_refreshes(&self) -> u64 {
+        self.refresh.as_ref().map_or(0, |r| r.count.get())
     }
 
     /// A borrowed view of the TS (iteration counts, dense output).
@@ -471,8 +588,9 @@ impl<P: Implicit> Stepper<P> {
 
     /// Destroys the TS (so that PETSc calls back no more) and returns the problem.
     pub fn into_problem(self) -> Result<P> {
-        let Stepper { ts, ctx } = self;
+        let Stepper { ts, ctx, refresh } = self;
         drop(ts);
+        drop(refresh);
         Ok(ctx.into_inner())
     }
 }
