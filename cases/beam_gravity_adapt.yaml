@@ -24,8 +24,9 @@ solver: {background_map: transport}
 petsc:
   ksp_type: gmres
   pc_type: lu
+  # the LU is rebuilt at the first Newton iteration of every step (lagged within the step
+  # only: a factorisation of an earlier step took 400+ GMRES iterations on the ball at 192²)
   snes_lag_preconditioner: 4
-  snes_lag_preconditioner_persists: true
   pc_factor_mat_solver_type: mumps
   snes_rtol: 1.0e-9
 # Not yet measured to the end on this mesh (cases/README.md): the uniform case's results

@@ -26,8 +26,9 @@ output: {interval: 0.01}
 petsc:
   ksp_type: gmres
   pc_type: lu
+  # the LU is rebuilt at the first Newton iteration of every step (lagged within the step
+  # only: a factorisation of an earlier step took 400+ GMRES iterations on the ball at 192²)
   snes_lag_preconditioner: 4
-  snes_lag_preconditioner_persists: true
   pc_factor_mat_solver_type: mumps
 # Measured on 2 ranks (198 steps; 145 s with two other jobs on the cores).
 expect:

@@ -28,8 +28,9 @@ output: {interval: 0.02}
 petsc:
   ksp_type: gmres
   pc_type: lu
+  # the LU is rebuilt at the first Newton iteration of every step (lagged within the step
+  # only: a factorisation of an earlier step took 400+ GMRES iterations on the ball at 192²)
   snes_lag_preconditioner: 4
-  snes_lag_preconditioner_persists: true
   pc_factor_mat_solver_type: mumps
   snes_rtol: 1.0e-8
 # From the run of cases/README.md (64², 2 ranks, 424 steps; not re-measured on 2026-12-20,

@@ -24,10 +24,12 @@ petsc:
   # As rotate_disc.yaml: the step adaptor controls the largest local error (the interface's),
   # so that the adapted and the uniform mesh are held to the same error.
   ts_adapt_wnormtype: infinity
+# Measured on 2 ranks (2026-12-21): 334 steps (the uniform case's), 29 adaptations, 12.3 s
+# (the uniform case 17.5 s); the same ξ error as the uniform case and 1.07× its volume change.
 expect:
   - {quantity: t_final, value: 1.0, tolerance: 1.0e-9}
-  - {quantity: final.xi_error_max, value: 2.89e-3, tolerance: 3.0e-4}
-  - {quantity: min(phi_min), value: -0.054, tolerance: 0.005}
-  - {quantity: max(phi_max), value: 1.043, tolerance: 0.005}
-  - {quantity: final.phase_volume, value: 0.050266, tolerance: 2.5e-5}
-  - {quantity: adaptations.count, min: 20, max: 40}              # measured 30
+  - {quantity: final.xi_error_max, value: 3.88e-4, tolerance: 5.0e-5}
+  - {quantity: min(phi_min), value: -0.0126, tolerance: 0.003}
+  - {quantity: max(phi_max), value: 1.0191, tolerance: 0.003}
+  - {quantity: final.phase_volume, value: 0.0502665, tolerance: 2.5e-5}   # initial 0.0502689
+  - {quantity: adaptations.count, min: 20, max: 40}              # measured 29
