@@ -15,12 +15,24 @@ fn main() {
     }
     check_configuration(&petsc.include_paths);
 
-    let mut builder = bindgen::Builder::default()
-        .header("wrapper.h")
-        .parse_callbacks(Box::new(bindgen::CargoCallbacks::new()))
+    let builder = bindings_of("wrapper.h", &includes)
         .allowlist_function("(Petsc|Vec|Mat|IS|DM|DMPlex|SNES|KSP|PC|TS)[A-Za-z0-9_]*")
         .allowlist_var("(PETSC|petsc)_[A-Za-z0-9_]*")
-        .allowlist_type("(Petsc|Vec|Mat|IS|DM|SNES|KSP|PC|TS|Insert|Scatter)[A-Za-z0-9_]*")
+        .allowlist_type("(Petsc|Vec|Mat|IS|DM|SNES|KSP|PC|TS|Insert|Scatter)[A-Za-z0-9_]*");
+    write(builder, "bindings.rs", "PETSc's headers");
+    // The private TS object's layout, in a module of its own (its types shadow nothing above).
+    write(
+        bindings_of("private.h", &includes).allowlist_type("_p_TS"),
+        "private.rs",
+        "PETSc's private TS header",
+    );
+}
+
+/// A bindgen run on `header` with the settings every binding here shares.
+fn bindings_of(header: &str, includes: &[PathBuf]) -> bindgen::Builder {
+    let mut b = bindgen::Builder::default()
+        .header(header)
+        .parse_callbacks(Box::new(bindgen::CargoCallbacks::new()))
         // MPI types come from mpi-sys so that communicators are rsmpi's.
         .blocklist_type("MPI_.*")
         .blocklist_type("ompi_.*")
@@ -30,37 +42,20 @@ fn main() {
         .layout_tests(false)
         .generate_comments(false)
         .raw_line("use mpi_sys::*;");
-    for dir in &includes {
-        builder = builder.clang_arg(format!("-I{}", dir.display()));
+    for dir in includes {
+        b = b.clang_arg(format!("-I{}", dir.display()));
     }
-    let bindings = builder.generate().expect("bindgen failed on PETSc's headers");
-    let out = PathBuf::from(env::var("OUT_DIR").unwrap()).join("bindings.rs");
-    bindings.write_to_file(out).expect("could not write bindings.rs");
-    println!("cargo:rerun-if-changed=wrapper.h");
+    println!("cargo:rerun-if-changed={header}");
+    b
+}
 
-    // The private TS object's layout, in a module of its own (its types shadow nothing above).
-    let mut private = bindgen::Builder::default()
-        .header("private.h")
-        .parse_callbacks(Box::new(bindgen::CargoCallbacks::new()))
-        .allowlist_type("_p_TS")
-        .blocklist_type("MPI_.*")
-        .blocklist_type("ompi_.*")
-        .blocklist_type("_?opaque_pthread.*")
-        .default_enum_style(bindgen::EnumVariation::Consts)
-        .prepend_enum_name(false)
-        .layout_tests(false)
-        .generate_comments(false)
-        .raw_line("use mpi_sys::*;");
-    for dir in &includes {
-        private = private.clang_arg(format!("-I{}", dir.display()));
-    }
-    let out = PathBuf::from(env::var("OUT_DIR").unwrap()).join("private.rs");
-    private
-        .generate()
-        .expect("bindgen failed on PETSc's private TS header")
+/// Generates `b` into `OUT_DIR/file`.
+fn write(b: bindgen::Builder, file: &str, what: &str) {
+    let out = PathBuf::from(env::var("OUT_DIR").unwrap()).join(file);
+    b.generate()
+        .unwrap_or_else(|e| panic!("bindgen failed on {what}: {e}"))
         .write_to_file(out)
-        .expect("could not write private.rs");
-    println!("cargo:rerun-if-changed=private.h");
+        .unwrap_or_else(|e| panic!("could not write {file}: {e}"));
 }
 
 /// rmt-petsc assumes real double scalars and 32-bit PetscInt (Debian's default build): fail early,
