@@ -3,7 +3,7 @@
 use crate::fem::assemble::{element_residual_jacobian, DomainError, Workspace};
 use crate::fem::{Geometry, Pointwise};
 use crate::mesh::{Discretization, Mesh};
-use crate::petsc::{self, ts::CallbackError, Dm, MatRef, VecRef};
+use crate::petsc::{self, ts::CallbackError, Dm, MatRef, VecRef, Vector};
 
 /// Prescribed values of the constrained (Dirichlet) dofs: value and rate at `(x, t)`.
 pub trait Boundary {
@@ -341,6 +341,34 @@ impl Assembler {
             a.assemble()?;
         }
         self.collective(bad)
+    }
+
+    /// Global vectors from per-vertex values: `values[v * width + s * nc ..][..nc]` are state
+    /// `s`'s dofs at local vertex `v` (`width = nc × states`); a non-finite value (a vertex
+    /// that has none, such as a hanging one, which its anchors give) becomes 0.
+    pub fn globals_from_vertex_values(&self, values: &[f64], states: usize) -> petsc::Result<Vec<Vector>> {
+        let nc = self.disc.per_node();
+        let width = nc * states;
+        let dm = &self.mesh.dm;
+        let local = dm.get_local_vector()?;
+        let mut out = Vec::with_capacity(states);
+        for s in 0..states {
+            {
+                let mut l = local.as_ref();
+                let mut a = l.write()?;
+                for v in 0..self.mesh.coords.len() {
+                    let (o, m) = (self.disc.vertex_offset[v], v * width + s * nc);
+                    for c in 0..nc {
+                        let x = values[m + c];
+                        a[o + c] = if x.is_finite() { x } else { 0.0 };
+                    }
+                }
+            }
+            let g = dm.create_global_vector()?;
+            dm.local_to_global_insert(local.as_ref(), g.vec_ref())?;
+            out.push(g);
+        }
+        Ok(out)
     }
 
     /// Per-dof scales, in the local layout, that turn the step adaptor's RMS error norm into a

@@ -364,9 +364,7 @@ fn drive(
     let mut driver = Driver {
         scratch: u.duplicate()?,
         atol: None,
-        rtol: None,
         base_atol: case.time.atol,
-        base_rtol: case.time.rtol,
         density_weights: false,
         norm_scale: Vec::new(),
         adaptive_step: case.time.adaptive,
@@ -933,29 +931,12 @@ fn restore_state(
                 .into(),
         ));
     }
-    let dm = asm.dm().share()?;
-    let local = dm.get_local_vector()?;
-    let fill = |s: usize, g: &Vector| -> Result<(), Error> {
-        {
-            let mut lr = local.as_ref();
-            let mut a = lr.write()?;
-            for v in 0..mesh.coords.len() {
-                let o = asm.disc.vertex_offset[v];
-                for c in 0..nc {
-                    let x = mine[v * width + s * nc + c];
-                    a[o + c] = if x.is_finite() { x } else { 0.0 };
-                }
-            }
-        }
-        dm.local_to_global_insert(local.as_ref(), g.vec_ref())?;
-        Ok(())
-    };
-    fill(0, u)?;
+    let mut restored = asm.globals_from_vertex_values(&mine, states)?.into_iter();
+    let state = restored.next().expect("the state is restored first");
+    u.copy_from(&state)?;
     let Some(times) = l.header.history_times else { return Ok(None) };
-    let states = [dm.create_global_vector()?, dm.create_global_vector()?];
-    fill(1, &states[0])?;
-    fill(2, &states[1])?;
-    Ok(Some(History { times, states }))
+    let (a, b) = (restored.next().expect("two history states"), restored.next().expect("two history states"));
+    Ok(Some(History { times, states: [a, b] }))
 }
 
 /// `diagnostics.csv` of a restarted run: cut back to the checkpoint's rows (an interrupted run
@@ -1045,10 +1026,7 @@ struct Driver {
     /// `norm_scale`); `None` unless the case weighs the velocity's error by density
     /// (`time.velocity_error_by_density`) or the mesh is adapted (adaptive steps only).
     atol: Option<Vector>,
-    /// Per-dof relative tolerances (`time.rtol` × `norm_scale`), on an adapted mesh.
-    rtol: Option<Vector>,
     base_atol: f64,
-    base_rtol: f64,
     /// Whether `atol` follows the state (density weights): refreshed after every accepted step.
     density_weights: bool,
     /// [`Assembler::error_norm_scale`] of an adapted mesh (local layout); empty otherwise.
@@ -1075,7 +1053,7 @@ struct Driver {
 impl Driver {
     /// Recomputes the step adaptor's per-dof tolerances from the local state `a`
     /// ([`Method::tolerance_scale`] when the density weighs them, `norm_scale` on an adapted
-    /// mesh); the TS holds the same vectors, so the next error norm uses them.
+    /// mesh); the TS holds the same vector, so the next error norm uses it.
     fn refresh_tolerances(&mut self, a: &[f64]) -> petsc::Result<()> {
         let Some(atol) = self.atol.as_ref() else { return Ok(()) };
         let dm = self.method.assembler().dm().share()?;
@@ -1093,14 +1071,7 @@ impl Driver {
             }
             w.iter_mut().for_each(|x| *x *= self.base_atol);
         }
-        dm.local_to_global_insert(local.as_ref(), atol.vec_ref())?;
-        let Some(rtol) = self.rtol.as_ref() else { return Ok(()) };
-        {
-            let mut l = local.as_ref();
-            let mut w = l.write()?;
-            w.iter_mut().zip(&self.norm_scale).for_each(|(x, s)| *x = s * self.base_rtol);
-        }
-        dm.local_to_global_insert(local.as_ref(), rtol.vec_ref())
+        dm.local_to_global_insert(local.as_ref(), atol.vec_ref())
     }
 
     /// The accumulators a checkpoint keeps.
@@ -1397,16 +1368,20 @@ fn weigh_errors(stepper: &mut Stepper<Driver>, u: &Vector, time: &case::Time) ->
         let atol = dm.create_global_vector()?;
         let held = atol.share()?;
         d.atol = Some(atol);
+        let local = dm.get_local_vector()?;
+        // the relative tolerances depend on the mesh only: set once (the TS keeps the vector)
         let rtol = if area {
             let v = dm.create_global_vector()?;
-            let held = v.share()?;
-            d.rtol = Some(v);
-            Some(held)
+            {
+                let mut l = local.as_ref();
+                let mut w = l.write()?;
+                w.iter_mut().zip(&d.norm_scale).for_each(|(x, s)| *x = s * time.rtol);
+            }
+            dm.local_to_global_insert(local.as_ref(), v.vec_ref())?;
+            Some(v)
         } else {
-            d.rtol = None;
             None
         };
-        let local = dm.get_local_vector()?;
         d.method.assembler().to_local(u.vec_ref(), local.as_ref(), t, false)?;
         let lr = local.as_ref();
         let a = lr.read()?;

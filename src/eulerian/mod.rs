@@ -196,20 +196,7 @@ impl Eulerian {
         self.asm = asm;
         let dm = self.asm.dm().share()?;
         let local = dm.get_local_vector()?;
-        let mut new_states = Vec::with_capacity(states.len());
-        for s in 0..states.len() {
-            let g = dm.create_global_vector()?;
-            {
-                let mut l = local.as_ref();
-                let mut a = l.write()?;
-                for v in 0..self.asm.mesh.coords.len() {
-                    let (o, m) = (self.asm.disc.vertex_offset[v], v * width + s * nc);
-                    a[o..o + nc].copy_from_slice(&mine[m..m + nc]);
-                }
-            }
-            dm.local_to_global_insert(local.as_ref(), g.vec_ref())?;
-            new_states.push(g);
-        }
+        let new_states = self.asm.globals_from_vertex_values(&mine, states.len())?;
         let mut new_states = new_states.into_iter();
         let state = new_states.next().expect("the state is transferred first");
         state.set_name("solution")?;

@@ -96,6 +96,11 @@ impl Vector {
             Ok(Vector::from_raw(v))
         }
     }
+    /// `VecCopy(other, self)`: the same layout, `other`'s values.
+    pub fn copy_from(&mut self, other: &Vector) -> Result<()> {
+        // SAFETY: both vectors are live; PETSc checks that their layouts agree.
+        unsafe { check(ffi::VecCopy(other.raw, self.raw)) }
+    }
     pub fn local_size(&self) -> Result<usize> {
         let mut n = 0;
         // SAFETY: self.raw is live; PETSc writes one PetscInt.
