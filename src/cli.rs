@@ -146,7 +146,21 @@ pub fn main(args: Vec<String>) -> i32 {
     }
     if let Some(Command::Check(c)) = cli.command {
         let opts = RunOptions { case_path: c.case, sets: c.sets, ..Default::default() };
-        return match load_case(&opts) {
+        // PETSc reads the options as the run would, so that check refuses the values it refuses
+        // (MPI and PETSc start only when there are options to read)
+        let checked = load_case(&opts).and_then(|case| {
+            let any = !case.petsc.0.is_empty()
+                || petsc_args.len() > 1
+                || std::env::var_os("PETSC_OPTIONS").is_some();
+            if !any {
+                return Ok(case);
+            }
+            let rt = crate::petsc::Runtime::init(&petsc_args).map_err(crate::error::Error::Run)?;
+            let r = crate::run::check_petsc_options(&case);
+            drop(rt);
+            r.map(|_| case)
+        });
+        return match checked {
             Ok(case) => {
                 print!("{}{}", case.to_yaml(), case.estimate().report());
                 0

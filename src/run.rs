@@ -221,10 +221,7 @@ fn run_inner(
     ending: &mut Ending,
 ) -> Result<RunReport, Error> {
     let t0 = Instant::now();
-    let sources = OptionSources::of_process(&case.petsc)?;
-    for (k, v) in &case.petsc.0 {
-        petsc::options_set_default(k, v)?;
-    }
+    let sources = apply_case_options(case)?;
     let loaded = match restart {
         Some(dir) => Some(load_checkpoint(world, dir, case)?),
         None => None,
@@ -235,6 +232,26 @@ fn run_inner(
         case::Method::Lagrangian => Box::new(crate::lagrangian::Lagrangian::setup(world, case)?),
     };
     drive(world, case, &sources, method, progress, t0, loaded, ending)
+}
+
+/// Puts the case file's `petsc:` options into PETSc's database under those of the command line
+/// and `PETSC_OPTIONS` (which win), and tells where each came from.
+fn apply_case_options(case: &Case) -> Result<OptionSources, Error> {
+    let sources = OptionSources::of_process(&case.petsc)?;
+    for (k, v) in &case.petsc.0 {
+        petsc::options_set_default(k, v)?;
+    }
+    Ok(sources)
+}
+
+/// `check`'s share of the run's PETSc-option checks: the time stepper, its Newton and linear
+/// solvers and its step adaptor read the options (case file and command line) as the run's
+/// would, without a mesh, and a value PETSc refuses is the run's error, word for word. Call
+/// after [`petsc::Runtime::init`].
+pub fn check_petsc_options(case: &Case) -> Result<(), Error> {
+    let sources = apply_case_options(case)?;
+    let unused_before = petsc::options_unused()?;
+    petsc::ts::probe_options(&settings(case)).map_err(|e| options::option_error(&sources, &unused_before, e))
 }
 
 /// The last checkpoint in `dir` (rank 0 reads it; every rank gets its header), checked against

@@ -718,7 +718,7 @@ fn run_names_its_blas() {
 /// Whatever the run refuses of a case, `check` refuses too, with the same one `error:` line
 /// and exit 2 (issue 16, item 6): the Lagrangian method's refusals (wall contact, several
 /// bodies, a free body under gravity, a disc crossing a wall) come from the case's validation,
-/// which both use, before anything is written.
+/// which both use, before anything is written; so are PETSc's refusals of an option's value.
 #[test]
 fn check_refuses_what_the_run_refuses() {
     let dir = scratch("check-like-run");
@@ -763,6 +763,34 @@ fn check_refuses_what_the_run_refuses() {
         let mut run = vec![case.to_str().unwrap(), "--out", "o"];
         run.extend(&sets_args);
         for argv in [check, run] {
+            let p = run_direct(&argv, &dir);
+            check_bad_input(&p, &[]);
+            assert_eq!(p.stderr.trim_end(), *line, "{argv:?}: {}", p.dump());
+            assert!(listing(&dir).is_empty(), "{:?}", listing(&dir));
+        }
+    }
+    // a PETSc option's value that PETSc refuses, from the case file and from the command line:
+    // `check` lets the solver objects read the options as the run does
+    let translate = test_case("translate.yaml");
+    let t = translate.to_str().unwrap();
+    let petsc: &[(&[&str], &str)] = &[
+        (
+            &["--set", "petsc.snes_rtol=abc"],
+            "error: petsc.snes_rtol = abc in the case file: PETSc refused it: Argument out of \
+             range: Input string abc has no numeric value; see rmt-petsc CASE -help for each \
+             option's allowed values",
+        ),
+        (
+            &["-ksp_type", "foo"],
+            "error: -ksp_type foo on the command line (overriding petsc.ksp_type = gmres in the \
+             case file): PETSc refused it: Unknown type. Check for miss-spelling or missing \
+             package: https://petsc.org/release/install/install/#external-packages: Unable to \
+             find requested KSP type foo; see rmt-petsc CASE -help for each option's allowed \
+             values",
+        ),
+    ];
+    for (extra, line) in petsc {
+        for argv in [[&["check", t][..], extra].concat(), [&[t, "--out", "o"][..], extra].concat()] {
             let p = run_direct(&argv, &dir);
             check_bad_input(&p, &[]);
             assert_eq!(p.stderr.trim_end(), *line, "{argv:?}: {}", p.dump());

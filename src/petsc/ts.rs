@@ -338,6 +338,57 @@ pub struct StepSettings {
     pub refresh_preconditioner: bool,
 }
 
+/// BDF2 on a nonlinear implicit problem.
+///
+/// # Safety
+/// `t` is a live TS.
+unsafe fn set_method(t: ffi::TS) -> Result<()> {
+    check(ffi::TSSetProblemType(t, ffi::TS_NONLINEAR))?;
+    check(ffi::TSSetType(t, c"bdf".as_ptr()))?;
+    check(ffi::TSBDFSetOrder(t, 2))
+}
+
+/// The run's time span, step, tolerances and step adaptor, then the PETSc options database
+/// (which overrides them): everything [`Stepper::new`] and [`probe_options`] share.
+///
+/// # Safety
+/// `t` is a live TS.
+unsafe fn set_steps_and_options(t: ffi::TS, s: &StepSettings) -> Result<()> {
+    check(ffi::TSSetTime(t, 0.0))?;
+    check(ffi::TSSetTimeStep(t, s.dt))?;
+    check(ffi::TSSetMaxTime(t, s.t_end))?;
+    check(ffi::TSSetMaxSteps(t, s.max_steps))?;
+    check(ffi::TSSetExactFinalTime(t, ffi::TS_EXACTFINALTIME_MATCHSTEP))?;
+    // A failed Newton solve rejects the step (TSAdapt shrinks dt); give up only below dt_min.
+    check(ffi::TSSetMaxSNESFailures(t, -1))?;
+    check(ffi::TSSetMaxStepRejections(t, -1))?;
+    // A failed run is reported through its converged reason, not as a PETSc error.
+    check(ffi::TSSetErrorIfStepFails(t, 0))?;
+    check(ffi::TSSetTolerances(t, s.atol, ptr::null_mut(), s.rtol, ptr::null_mut()))?;
+    let mut adapt = ptr::null_mut();
+    check(ffi::TSGetAdapt(t, &mut adapt))?;
+    let kind = if s.adaptive { c"basic" } else { c"none" };
+    check(ffi::TSAdaptSetType(adapt, kind.as_ptr()))?;
+    check(ffi::TSAdaptSetStepLimits(adapt, s.dt_min, s.dt_max.unwrap_or(s.t_end)))?;
+    check(ffi::TSSetFromOptions(t))
+}
+
+/// Lets a TS with the run's settings, and its SNES, KSP, PC and step adaptor, read the options
+/// database, without a mesh or a problem: a value PETSc refuses there (a wrong type, an unknown
+/// solver type) is the same error the run would meet when it creates its stepper. Used by
+/// `check`; options that only a mesh, a matrix or a solve reads are not tried.
+pub fn probe_options(s: &StepSettings) -> Result<()> {
+    let comm = super::comm::comm_self();
+    let mut raw = ptr::null_mut();
+    // SAFETY: comm is live; the new TS's one reference is owned by `ts`, which destroys it.
+    unsafe {
+        check(ffi::TSCreate(comm.raw(), &mut raw))?;
+        let ts = Ts::from_raw(raw);
+        set_method(ts.as_raw())?;
+        set_steps_and_options(ts.as_raw(), s)
+    }
+}
+
 /// Why TSSolve stopped.
 #[derive(Debug, Clone)]
 pub struct Outcome {
@@ -369,31 +420,13 @@ impl<P: Implicit> Stepper<P> {
         // dangling context; the trampolines match the callback signatures for P.
         unsafe {
             check(ffi::TSSetDM(t, dm.as_raw()))?;
-            check(ffi::TSSetProblemType(t, ffi::TS_NONLINEAR))?;
-            check(ffi::TSSetType(t, c"bdf".as_ptr()))?;
-            check(ffi::TSBDFSetOrder(t, 2))?;
+            set_method(t)?;
             check(ffi::TSSetIFunction(t, ptr::null_mut(), Some(ifunction_tramp::<P>), cp))?;
             check(ffi::TSSetIJacobian(t, jac.as_raw(), jac.as_raw(), Some(ijacobian_tramp::<P>), cp))?;
             check(ffi::TSMonitorSet(t, Some(monitor_tramp::<P>), cp, None))?;
             check(ffi::TSSetApplicationContext(t, cp))?;
             check(ffi::TSSetPostStep(t, Some(post_step_tramp::<P>)))?;
-            check(ffi::TSSetTime(t, 0.0))?;
-            check(ffi::TSSetTimeStep(t, s.dt))?;
-            check(ffi::TSSetMaxTime(t, s.t_end))?;
-            check(ffi::TSSetMaxSteps(t, s.max_steps))?;
-            check(ffi::TSSetExactFinalTime(t, ffi::TS_EXACTFINALTIME_MATCHSTEP))?;
-            // A failed Newton solve rejects the step (TSAdapt shrinks dt); give up only below dt_min.
-            check(ffi::TSSetMaxSNESFailures(t, -1))?;
-            check(ffi::TSSetMaxStepRejections(t, -1))?;
-            // A failed run is reported through its converged reason, not as a PETSc error.
-            check(ffi::TSSetErrorIfStepFails(t, 0))?;
-            check(ffi::TSSetTolerances(t, s.atol, ptr::null_mut(), s.rtol, ptr::null_mut()))?;
-            let mut adapt = ptr::null_mut();
-            check(ffi::TSGetAdapt(t, &mut adapt))?;
-            let kind = if s.adaptive { c"basic" } else { c"none" };
-            check(ffi::TSAdaptSetType(adapt, kind.as_ptr()))?;
-            check(ffi::TSAdaptSetStepLimits(adapt, s.dt_min, s.dt_max.unwrap_or(s.t_end)))?;
-            check(ffi::TSSetFromOptions(t))?;
+            set_steps_and_options(t, s)?;
         }
         let refresh = if s.refresh_preconditioner { Self::refresh_lagged_preconditioner(t)? } else { None };
         Ok(Stepper { ts, ctx, refresh })
