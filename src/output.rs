@@ -488,9 +488,11 @@ pub fn remove_field_files(dir: &Path, keep: usize) -> std::io::Result<()> {
     Ok(())
 }
 
-/// Writes `path` through a temporary file and a rename, so a reader never sees half a file.
+/// Writes `path` through a temporary file and a rename, so a reader never sees half a file. A
+/// failed write (a full disk) removes the temporary file, which also gives its space back.
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     let tmp = path.with_extension("tmp");
-    std::fs::write(&tmp, bytes)?;
-    std::fs::rename(&tmp, path)
+    std::fs::write(&tmp, bytes).and_then(|_| std::fs::rename(&tmp, path)).inspect_err(|_| {
+        let _ = std::fs::remove_file(&tmp);
+    })
 }

@@ -328,6 +328,9 @@ fn settings(case: &Case) -> StepSettings {
     }
 }
 
+/// Test hook: `RANK:STEP` makes that rank panic in the monitor of that step (tests/failure.rs).
+pub const PANIC_VAR: &str = "RMT_PETSC_TEST_PANIC_AT";
+
 /// The harness proper: stepper, checks, outputs, time integration (in segments between the
 /// method's adaptations and the checkpoints), summary. `loaded`: the checkpoint a restart
 /// continues from.
@@ -414,6 +417,10 @@ fn drive(
         stop: None,
         wall_checkpoint: case.output.checkpoint_wall_s,
         last_checkpoint: Instant::now(),
+        panic_at: std::env::var(PANIC_VAR).ok().and_then(|v| {
+            let (r, s) = v.split_once(':')?;
+            Some((r.parse().ok()?, s.parse().ok()?))
+        }),
     };
     let mut totals = Counts::default();
     if let Some(l) = &loaded {
@@ -1065,6 +1072,8 @@ struct Driver {
     /// `output.checkpoint_wall_s` and when the last checkpoint (or the run) started.
     wall_checkpoint: Option<f64>,
     last_checkpoint: Instant,
+    /// [`PANIC_VAR`]: (rank, step).
+    panic_at: Option<(i32, i32)>,
 }
 
 impl Driver {
@@ -1251,6 +1260,9 @@ impl Implicit for Driver {
     }
 
     fn monitor(&mut self, ts: TsRef, step: i32, t: f64, u: VecRef) -> Result<(), CallbackError> {
+        if self.panic_at == Some((self.world.rank(), step)) {
+            panic!("{PANIC_VAR} asked rank {} to panic at step {step}", self.world.rank());
+        }
         // TSSolve monitors the last state again after a failed step, and a new stepper (after
         // an adaptation) its first: one row per accepted step
         if self.last.as_ref().and_then(|r| r.get("step")) == Some(step as f64) {

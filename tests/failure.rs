@@ -93,3 +93,57 @@ fn newton_failure_stops_at_dt_min() {
     // no step was ever accepted: only the initial row
     assert_eq!(r.diagnostics().col("t"), vec![0.0]);
 }
+
+/// A panic on one rank of two (injected with `RMT_PETSC_TEST_PANIC_AT=1:3`, rank 1 at step 3)
+/// ends both at once with exit 1 and one line that names the rank and the panic: unwinding on
+/// that rank alone would wait for ever in a collective call (closing the parallel HDF5 file)
+/// while the other waits in its next step. On one rank the panic is an error that summary.json
+/// records, with exit 1.
+#[test]
+fn a_panic_on_one_rank_stops_every_rank() {
+    let case = test_case("translate.yaml");
+    let dir = scratch("panic");
+    let out = dir.join("out");
+    let (c, o) = (case.to_str().unwrap(), out.to_str().unwrap());
+    let mpi = |ranks: &str, at: &str| {
+        let var = format!("RMT_PETSC_TEST_PANIC_AT={at}");
+        let argv = [
+            "env",
+            &var,
+            "mpirun",
+            "-n",
+            ranks,
+            "--oversubscribe",
+            "--bind-to",
+            "none",
+            BIN,
+            c,
+            "--out",
+            o,
+            "-q",
+        ];
+        run_with_limit(120, &argv, &dir)
+    };
+    let p = mpi("2", "1:3");
+    assert!(!timed_out(&p, 120), "the ranks hung after a panic on one of them:\n{}", p.dump());
+    assert_eq!(p.code, Some(1), "{}", p.dump());
+    assert!(
+        p.error_lines().iter().any(|l| l.starts_with(
+            "error: internal error (panic) on rank 1 of 2: RMT_PETSC_TEST_PANIC_AT asked rank 1 to panic at step 3"
+        )),
+        "{}",
+        p.dump()
+    );
+    std::fs::remove_dir_all(&out).unwrap();
+    let p = mpi("1", "0:3");
+    assert_eq!(p.code, Some(1), "{}", p.dump());
+    let s = read_json(&out.join("summary.json"));
+    assert_eq!(s["complete"], false);
+    let reason = s["reason"].as_str().unwrap();
+    assert!(
+        reason.contains("panic in Rust callback: RMT_PETSC_TEST_PANIC_AT asked rank 0 to panic at step 3"),
+        "{reason}"
+    );
+    let d = Diagnostics::read(&out.join("diagnostics.csv"));
+    assert_eq!(d.last("step"), 2.0, "rows up to the step before the panic");
+}

@@ -12,7 +12,8 @@
 //! - a second run into a directory in use exits 2 naming the first's pid and host; a dead run's
 //!   lock is taken over; a stale result that cannot be removed is refused; a restart of another
 //!   case names the differing keys; a write past `ulimit -f` is an error with a final reason,
-//!   whole diagnostics rows and a `fields.xmf` that lists exactly the frames in the HDF5 files.
+//!   whole diagnostics rows and a `fields.xmf` that lists exactly the frames in the HDF5 files;
+//!   so is a full disk (a tmpfs of its own, as root), with no temporary file left.
 mod common;
 
 use common::*;
@@ -191,6 +192,26 @@ fn solid_restart_repeats_the_run_on_another_rank_count() {
     let mut args = vec!["--set", "time.t_end=0.02", "--set", "output.checkpoint_interval=0.005"];
     args.extend(MECH_TIGHT);
     crash_and_restart("solid", &test_case("bar.yaml"), &args, 2, 1, &[2], 1e-8);
+}
+
+/// The Lagrangian reference solver (its own mesh of the body, clamped at a wall, a drive):
+/// killed in checkpoint 2 on 2 ranks, restarted from checkpoint 1 on 1 and 3 ranks.
+#[test]
+fn lagrangian_restart_repeats_the_run_on_1_and_3_ranks() {
+    let _g = serial();
+    let args = [
+        "--set",
+        "solver.method=lagrangian",
+        "--set",
+        "time.t_end=0.02",
+        "--set",
+        "output.checkpoint_interval=0.005",
+        "-snes_rtol",
+        "1e-12",
+        "-snes_atol",
+        "1e-13",
+    ];
+    crash_and_restart("lagrangian", &test_case("bar.yaml"), &args, 2, 2, &[1, 3], 1e-8);
 }
 
 /// An adaptive mesh (adapted at t = 0.1 on schedule and at its band's edge): the checkpoint
@@ -397,6 +418,118 @@ fn a_file_size_limit_is_an_error_with_whole_output() {
     let d = Diagnostics::read(&out.join("diagnostics.csv"));
     assert_rows_once(&d, "diagnostics.csv");
     assert_frames(&out, &summary);
+}
+
+/// A small file system of its own (tmpfs) for the full-disk test, unmounted on drop; `None`
+/// when this process may not mount (not root): the caller then says so and skips.
+struct SmallDisk(std::path::PathBuf);
+
+impl SmallDisk {
+    fn mount(dir: &Path, bytes: u64) -> Option<SmallDisk> {
+        let at = dir.join("disk");
+        std::fs::create_dir_all(&at).unwrap();
+        let ok = Command::new("mount")
+            .args(["-t", "tmpfs", "-o", &format!("size={bytes}"), "tmpfs", s(&at)])
+            .status()
+            .is_ok_and(|st| st.success());
+        if !ok {
+            // only root may mount; as root a refused mount is a failure of the test
+            let root = Command::new("id").arg("-u").output().is_ok_and(|o| o.stdout == b"0\n");
+            assert!(!root, "mount -t tmpfs failed as root");
+            return None;
+        }
+        Some(SmallDisk(at))
+    }
+}
+
+impl Drop for SmallDisk {
+    fn drop(&mut self) {
+        let _ = Command::new("umount").arg(&self.0).status();
+    }
+}
+
+/// A full disk (ENOSPC, on a 4 MiB tmpfs): with fields, the frame that would not fit is refused
+/// before it is written (a parallel HDF5 write failing on one rank would hang the other);
+/// without, diagnostics.csv and the heartbeat meet ENOSPC itself. Either way the run stops
+/// with exit 1, summary.json says why (`"complete": false`), diagnostics.csv has whole rows
+/// only, no temporary file is left, and the frames written are exactly those fields.xmf lists.
+#[test]
+fn a_full_disk_is_an_error_with_whole_output() {
+    const DISK: u64 = 4 << 20;
+    let _g = serial();
+    let dir = scratch("enospc");
+    let Some(disk) = SmallDisk::mount(&dir, DISK) else {
+        eprintln!("a_full_disk_is_an_error_with_whole_output: skipped (mounting a tmpfs needs root)");
+        return;
+    };
+    let case = test_case("translate.yaml");
+    // fields on: 20 frames of a 96^2 mesh (~0.5 MB each) do not fit
+    let out = disk.0.join("fields");
+    let p = mpi_env(
+        2,
+        &[
+            s(&case),
+            "--out",
+            s(&out),
+            "-q",
+            "--set",
+            "time.t_end=0.01",
+            "--set",
+            "mesh.cells=[96,96]",
+            "--set",
+            "output.interval=0.0005",
+        ],
+        &[],
+    );
+    assert_eq!(p.code, Some(1), "{}", p.dump());
+    assert!(p.error_lines().iter().any(|l| l.contains("bytes free on the disk")), "{}", p.dump());
+    let summary = read_json(&out.join("summary.json"));
+    assert_eq!(summary["complete"], false);
+    assert!(summary["reason"].as_str().unwrap().contains("bytes free on the disk"), "{}", summary["reason"]);
+    let frames = summary["output_times"].as_array().map_or(0, |a| a.len());
+    assert!((1..21).contains(&frames), "some frames fit, not all: {frames}");
+    assert_frames(&out, &summary);
+    let d = Diagnostics::read(&out.join("diagnostics.csv"));
+    assert_rows_once(&d, "diagnostics.csv");
+    std::fs::remove_dir_all(&out).unwrap();
+    // no fields: fill the disk to ~40 kB from full; diagnostics.csv meets ENOSPC
+    std::fs::write(disk.0.join("filler"), vec![0u8; DISK as usize - 40 * 1024]).unwrap();
+    let out = disk.0.join("rows");
+    let p = mpi_env(
+        1,
+        &[
+            s(&case),
+            "--out",
+            s(&out),
+            "-q",
+            "--set",
+            "output.fields=false",
+            "--set",
+            "time.t_end=1",
+            "--set",
+            "time.adaptive=false",
+            "--set",
+            "time.dt=0.001",
+        ],
+        &[],
+    );
+    assert_eq!(p.code, Some(1), "{}", p.dump());
+    assert!(p.error_lines().iter().any(|l| l.contains("No space left on device")), "{}", p.dump());
+    let summary = read_json(&out.join("summary.json"));
+    assert_eq!(summary["complete"], false);
+    assert!(summary["reason"].as_str().unwrap().contains("No space left on device"), "{}", summary["reason"]);
+    let text = std::fs::read_to_string(out.join("diagnostics.csv")).unwrap();
+    assert!(text.ends_with('\n'), "diagnostics.csv ends mid-row");
+    let d = Diagnostics::read(&out.join("diagnostics.csv"));
+    assert_rows_once(&d, "diagnostics.csv");
+    assert!(d.last("t") < 1.0 && d.rows.len() > 10, "stopped part-way: {} rows", d.rows.len());
+    let left: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".tmp"))
+        .collect();
+    assert!(left.is_empty(), "temporary files left: {left:?}");
 }
 
 /// scripts/slurm/rmt-petsc.sbatch, run locally with `mpirun` as its launcher and a fake

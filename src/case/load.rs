@@ -193,8 +193,13 @@ fn drive_relaxation_default(root: &Mapping) -> Option<f64> {
     let (lo, hi) = (pair(domain.get("lower"))?, pair(domain.get("upper"))?);
     let mesh = root.get("mesh")?.as_mapping()?;
     let cells = pair(mesh.get("cells"))?;
-    let refine = mesh.get("refine").and_then(Value::as_u64).unwrap_or(0).min(30) as i32;
-    let h = ((hi[0] - lo[0]) / cells[0]).min((hi[1] - lo[1]) / cells[1]) / 2f64.powi(refine);
+    // the finest cell, as MeshSpec::fine_cells: `adapt.levels` on an adapted mesh, else `refine`
+    let levels = match mesh.get("adapt").and_then(Value::as_mapping) {
+        Some(a) => a.get("levels").and_then(Value::as_u64),
+        None => mesh.get("refine").and_then(Value::as_u64),
+    };
+    let levels = levels.unwrap_or(0).min(30) as i32;
+    let h = ((hi[0] - lo[0]) / cells[0]).min((hi[1] - lo[1]) / cells[1]) / 2f64.powi(levels);
     let cp = ((k + 4.0 * g / 3.0) / rho).sqrt();
     let tau = h / cp;
     (tau.is_finite() && tau > 0.0).then_some(tau)

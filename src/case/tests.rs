@@ -165,6 +165,15 @@ fn mechanics_case_parses_and_resolves_defaults() {
     let h = c.cell_size()[0].min(c.cell_size()[1]);
     let tau = h / ((m.bulk + 4.0 * m.shear / 3.0) / m.density).sqrt();
     assert!((c.drives[0].relaxation_time - tau).abs() <= 1e-15 * tau);
+    // on an adapted mesh, the finest cell is the base's halved `levels` times (as on the
+    // uniform mesh with those cells): the drive holds the material as stiffly on both
+    let drive = "drives=[{region: {lower: [0.5, 0.5], upper: [1, 1]}, velocity: [0, 1]}]";
+    let uniform = parse(MECH_MINIMAL, "drop", &s(&[drive])).unwrap();
+    let n = uniform.mesh.cells;
+    let base = format!("mesh={{cells: [{}, {}], adapt: {{levels: 1}}}}", n[0] / 2, n[1] / 2);
+    let adapted = parse(MECH_MINIMAL, "drop", &s(&[drive, &base])).unwrap();
+    assert_eq!(adapted.cell_size(), uniform.cell_size());
+    assert_eq!(adapted.drives[0].relaxation_time, uniform.drives[0].relaxation_time);
     assert_eq!(c.background, Background { density: 1.0, viscosity: 0.0, bulk_viscosity: 0.0 });
     assert_eq!(c.epsilon(), Some(2.5e-3));
     assert_eq!(c.phase_field.relaxation.as_ref().unwrap().mobility, 1.0);

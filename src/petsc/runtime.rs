@@ -32,6 +32,7 @@ impl Runtime {
         let ierr =
             unsafe { ffi::PetscPushErrorHandler(Some(ffi::PetscReturnErrorHandler), std::ptr::null_mut()) };
         check(ierr).map_err(|e| e.to_string())?;
+        abort_all_on_panic(&universe);
         Ok(Runtime { petsc_initialized: true, universe })
     }
 
@@ -39,6 +40,39 @@ impl Runtime {
         use mpi::topology::Communicator;
         self.universe.world().duplicate()
     }
+}
+
+/// On several ranks, a panic on one of them ends them all (`MPI_Abort`), after printing what
+/// panicked and where: the panicking rank cannot finish on its own (closing a parallel HDF5
+/// file or destroying a solver is collective) and the others wait in their next collective call
+/// for ever; `catch_unwind` in the callbacks and in `run` would otherwise turn the panic into an
+/// error on that rank alone. On one rank a panic stays an error that `summary.json` records.
+fn abort_all_on_panic(universe: &mpi::environment::Universe) {
+    use mpi::topology::Communicator;
+    let world = universe.world();
+    let (rank, size) = (world.rank(), world.size());
+    if size == 1 {
+        return;
+    }
+    std::panic::set_hook(Box::new(move |info| {
+        use std::io::Write;
+        let msg = info
+            .payload()
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| info.payload().downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "unknown panic".into());
+        let at = info.location().map(|l| format!(" at {}:{}", l.file(), l.line())).unwrap_or_default();
+        eprintln!(
+            "error: internal error (panic) on rank {rank} of {size}: {msg}{at}; every rank is stopped (MPI_Abort)"
+        );
+        let _ = std::io::stderr().flush();
+        // SAFETY: MPI is initialised (the universe outlives every PETSc object and this hook
+        // runs before any unwinding); MPI_Abort does not return.
+        unsafe {
+            mpi::ffi::MPI_Abort(mpi::ffi::RSMPI_COMM_WORLD, 1);
+        }
+    }));
 }
 
 impl Drop for Runtime {
