@@ -33,7 +33,7 @@ petsc:
   pc_factor_mat_solver_type: mumps
   snes_rtol: 1.0e-8
 # Measured on 2 ranks (2026-12-20): 313 steps (91 rejected); 893 s with the 2 cores shared
-# (91 s alone). The centre falls from 0.300 to 0.219 m and bounces.
+# (91 s alone); 2026-12-21 (scripts/check_cases.sh): 313 steps, 70 s. The centre falls from 0.300 to 0.219 m and bounces.
 expect:
   - {quantity: t_final, value: 0.7, tolerance: 1.0e-9}
   - {quantity: min(center_y), value: 0.2186, tolerance: 0.002}

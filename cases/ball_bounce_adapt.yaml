@@ -38,12 +38,12 @@ petsc:
   snes_lag_preconditioner: 4
   pc_factor_mat_solver_type: mumps
   snes_rtol: 1.0e-8
-# Not yet run to the end (cases/README.md: stopped at t = 0.126 s after 5.3 min): the uniform
-# 96² case's bounds (mass drift 0.97 % there) and the physics that must hold; tighten them
-# once a run to the end is measured.
+# Measured on 2 ranks (2026-12-21, scripts/check_cases.sh): 192 steps, 0 adaptations (the band
+# of this fixed w covers the ball's whole path), 105 s. The mass drift grows in steps at each
+# contact, to 0.98 % (the uniform 48² case: 0.39 %; cases/README.md).
 expect:
   - {quantity: t_final, value: 0.7, tolerance: 1.0e-9}
-  - {quantity: min(center_y), min: 0.20, max: 0.24}
-  - {quantity: max(mass_drift), min: 0.0, max: 0.012}
-  - {quantity: min(J_min), min: 0.99, max: 1.0}
+  - {quantity: min(center_y), value: 0.2178, tolerance: 0.002}           # measured 0.21782
+  - {quantity: max(mass_drift), min: 0.0, max: 0.0115}                   # measured 0.0098
+  - {quantity: min(J_min), min: 0.997, max: 1.0}                         # measured 0.99738
   - {quantity: max(total_energy - external_work), max: 1.0e-9}

@@ -26,7 +26,8 @@ petsc:
   pc_factor_mat_solver_type: mumps
   snes_rtol: 1.0e-8
 # Measured on 2 ranks (2026-12-20): 223 steps (71 rejected; issue 16, item 7: the counts differ
-# from run to run), 951 s with the 2 cores shared.
+# from run to run), 951 s with the 2 cores shared; 2026-12-21 (scripts/check_cases.sh): 202
+# steps, 97 s.
 expect:
   - {quantity: t_final, value: 5.0, tolerance: 1.0e-9}
   - {quantity: last(tip_x), value: 1.3212, tolerance: 0.003}              # 0.95 -> 1.32 m

@@ -29,12 +29,13 @@ petsc:
   pc_type: lu
   pc_factor_mat_solver_type: mumps
   snes_rtol: 1.0e-8
-# Not yet measured to the end on this mesh (cases/README.md): the uniform case's results
-# (bar_clamped.yaml) with wider bounds; tighten them once a run to the end is measured.
+# Measured on 2 ranks (2026-12-21, scripts/check_cases.sh): 213 steps, 76 s; the uniform case's
+# results to 1e-4 (tip 1.3211 against 1.3212 m, thickness 0.07068 against 0.07070 m).
 expect:
   - {quantity: t_final, value: 5.0, tolerance: 1.0e-9}
-  - {quantity: last(tip_x), value: 1.321, tolerance: 0.01}
-  - {quantity: last(top_y - bottom_y), value: 0.0707, tolerance: 0.005}
-  - {quantity: max(mass_drift), min: 0.0, max: 0.01}
-  - {quantity: min(J_min), min: 0.995, max: 1.0}
-  - {quantity: max(J_max), min: 1.0, max: 1.02}
+  - {quantity: last(tip_x), value: 1.3211, tolerance: 0.003}              # 0.95 -> 1.32 m
+  - {quantity: last(top_y - bottom_y), value: 0.0707, tolerance: 0.002}   # 0.100 -> 0.071 m
+  - {quantity: max(mass_drift), min: 0.0, max: 0.0045}                    # measured 0.0036
+  - {quantity: min(J_min), min: 0.999, max: 1.0}                          # measured 0.99961
+  - {quantity: max(J_max), value: 1.0106, tolerance: 0.001}
+  - {quantity: min(phi_min), min: -0.005, max: 0.0}                       # measured -0.0028

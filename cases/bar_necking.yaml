@@ -24,7 +24,8 @@ petsc:
   pc_type: lu
   pc_factor_mat_solver_type: mumps
   snes_rtol: 1.0e-8
-# Measured on 2 ranks (2026-12-20): 144 steps (30 rejected), 645 s with the 2 cores shared.
+# Measured on 2 ranks (2026-12-20): 144 steps (30 rejected), 645 s with the 2 cores shared;
+# 2026-12-21 (scripts/check_cases.sh): 144 steps, 70 s.
 expect:
   - {quantity: t_final, value: 3.0, tolerance: 1.0e-9}
   - {quantity: last(top_y - bottom_y), value: 0.0697, tolerance: 0.002}   # 0.100 -> 0.070 m

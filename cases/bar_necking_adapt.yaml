@@ -28,12 +28,13 @@ petsc:
   pc_type: lu
   pc_factor_mat_solver_type: mumps
   snes_rtol: 1.0e-8
-# Not yet measured to the end on this mesh (cases/README.md): the uniform case's results
-# (bar_necking.yaml) with wider bounds; tighten them once a run to the end is measured.
+# Measured on 2 ranks (2026-12-21, scripts/check_cases.sh): 143 steps, 82 s; the uniform case's
+# results to 1e-4 (right end 1.97247 against 1.9725 m, thickness 0.06972 against 0.0697 m).
 expect:
   - {quantity: t_final, value: 3.0, tolerance: 1.0e-9}
-  - {quantity: last(top_y - bottom_y), value: 0.0697, tolerance: 0.005}
-  - {quantity: last(right_x), value: 1.9725, tolerance: 0.015}
-  - {quantity: max(mass_drift), min: 0.0, max: 0.01}
-  - {quantity: min(J_min), min: 0.995, max: 1.0}
-  - {quantity: max(J_max), min: 1.0, max: 1.015}
+  - {quantity: last(top_y - bottom_y), value: 0.0697, tolerance: 0.002}   # 0.100 -> 0.070 m
+  - {quantity: last(right_x), value: 1.9725, tolerance: 0.005}            # moved 0.22 of 0.3 m
+  - {quantity: max(mass_drift), min: 0.0, max: 0.0065}                    # measured 0.0056
+  - {quantity: min(J_min), min: 0.999, max: 1.0}                          # measured 0.99956
+  - {quantity: max(J_max), value: 1.0072, tolerance: 0.001}
+  - {quantity: min(phi_min), min: -0.005, max: 0.0}                       # measured -0.0024

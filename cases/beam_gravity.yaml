@@ -25,7 +25,8 @@ petsc:
   snes_lag_preconditioner: 4
   pc_factor_mat_solver_type: mumps
   snes_rtol: 1.0e-9
-# Measured on 2 ranks (2026-12-20, 2971 s with the cores shared; 2016 steps, 190 rejected):
+# Measured on 2 ranks (2026-12-20, 2971 s with the cores shared; 2016 steps, 190 rejected;
+# 2026-12-21, scripts/check_cases.sh: 2016 steps, 513 s):
 # the first maximum at mid-span is 8.781e-3 m = 0.953 × 2δ at t = 0.057 s, mass drift
 # ≤ 1.56e-3, J ∈ [0.99968, 1.00033].
 expect:

@@ -29,11 +29,11 @@ petsc:
   snes_lag_preconditioner: 4
   pc_factor_mat_solver_type: mumps
   snes_rtol: 1.0e-9
-# Not yet measured to the end on this mesh (cases/README.md): the uniform case's results
-# (beam_gravity.yaml) with wider bounds; tighten them once a run to the end is measured.
+# Measured on 2 ranks (2026-12-21, scripts/check_cases.sh): 2054 steps, 240 s (the uniform
+# case: 2016 steps, 513 s); the lowest mid-span point within 2e-7 m of the uniform case's.
 expect:
   - {quantity: t_final, value: 0.25, tolerance: 1.0e-9}
-  - {quantity: min(mid_y), value: 0.1412, tolerance: 0.001}
-  - {quantity: max(mass_drift), min: 0.0, max: 0.005}
-  - {quantity: min(J_min), min: 0.999, max: 1.0}
-  - {quantity: max(J_max), min: 1.0, max: 1.001}
+  - {quantity: min(mid_y), value: 0.141219, tolerance: 2.0e-4}        # 0.15 - 8.78e-3
+  - {quantity: max(mass_drift), min: 0.0, max: 0.002}                 # measured 0.00156
+  - {quantity: min(J_min), min: 0.9995, max: 1.0}                     # measured 0.99968
+  - {quantity: max(J_max), min: 1.0, max: 1.0005}                     # measured 1.00033

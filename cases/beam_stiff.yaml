@@ -30,7 +30,8 @@ petsc:
   # only: a factorisation of an earlier step took 400+ GMRES iterations on the ball at 192²)
   snes_lag_preconditioner: 4
   pc_factor_mat_solver_type: mumps
-# Measured on 2 ranks (198 steps; 145 s with two other jobs on the cores).
+# Measured on 2 ranks (198 steps; 145 s with two other jobs on the cores; 18 s on 2026-12-21,
+# scripts/check_cases.sh).
 expect:
   - {quantity: t_final, value: 0.34, tolerance: 1.0e-9}
   - {quantity: steps, min: 100, max: 300}

@@ -37,12 +37,12 @@ petsc:
   snes_lag_preconditioner: 4
   pc_factor_mat_solver_type: mumps
   snes_rtol: 1.0e-8
-# Not yet measured to the end on this mesh (cases/README.md): the uniform case's results
-# (disc_release.yaml) with wider bounds; tighten them once a run to the end is measured.
+# Measured on 2 ranks (2026-12-21, scripts/check_cases.sh): 428 steps (the uniform case: 424);
+# the uniform case's results to 1e-4 (largest extension 0.39370 against 0.39365 m).
 expect:
   - {quantity: t_final, value: 1.0, tolerance: 1.0e-9}
-  - {quantity: max(right_x - left_x), min: 0.38, max: 0.41}
-  - {quantity: min(right_x - left_x), min: 0.31, max: 0.34}
-  - {quantity: max(mass_drift), min: 0.0, max: 0.005}
-  - {quantity: min(J_min), min: 0.99, max: 1.0}
-  - {quantity: max(J_max), min: 1.0, max: 1.01}
+  - {quantity: max(right_x - left_x), min: 0.385, max: 0.4}     # measured 0.39370
+  - {quantity: min(right_x - left_x), min: 0.32, max: 0.335}    # measured 0.32710
+  - {quantity: max(mass_drift), min: 0.0, max: 0.0012}          # measured 0.00084
+  - {quantity: min(J_min), min: 0.995, max: 1.0}                # measured 0.99605
+  - {quantity: max(J_max), min: 1.0, max: 1.005}                # measured 1.00402

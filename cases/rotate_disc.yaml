@@ -21,7 +21,8 @@ petsc:
   # (PETSc's default) the adaptor took 119 steps of Courant number ~0.75 at the disc, where
   # BDF2's dispersion made φ overshoot to [-0.101, 1.068] (issue 16, item 4; formulation §6).
   ts_adapt_wnormtype: infinity
-# Measured on 2 ranks (2026-12-20, with the CI running beside it): 334 steps, 63 s.
+# Measured on 2 ranks (2026-12-20, with the CI running beside it): 334 steps, 63 s; 19 s on
+# 2026-12-21 (scripts/check_cases.sh).
 expect:
   - {quantity: t_final, value: 1.0, tolerance: 1.0e-9}
   - {quantity: final.xi_error_max, value: 3.88e-4, tolerance: 5.0e-5}

@@ -5,7 +5,9 @@
 # cost, and the scene's error measure.
 #
 #   scripts/adapt_bench.sh [SCENE ...]      scenes: translate rotate ball ballfine ball96 ball192
-#                                           (default: translate rotate ball96 ball192)
+#                                           bar necking beam (the solid scenes also run the
+#                                           Lagrangian reference and print each run's error
+#                                           against it; default: translate rotate ball96 ball192)
 #   RANKS=2 OUT=out/adapt-bench EXTRA="--set time.t_end=0.2" scripts/adapt_bench.sh ball
 #
 # Prints one line per run and a ratio line per scene. Needs a release build.
@@ -48,10 +50,21 @@ for col, stat in (("center_y", min), ("mid_y", min)):
         vals = [float(r[col]) for r in rows if r[col] not in ("", "nan")]
         if vals:
             err[f"{stat.__name__}_{col}"] = stat(vals)
+# the solid scenes' results, compared with the Lagrangian reference by `versus`
+val = {}
+def col(c):
+    return [float(r[c]) for r in rows if r.get(c) not in (None, "", "nan")]
+if col("mid_y"):
+    val["deflection"] = 0.15 - min(col("mid_y"))      # beam_gravity: mid-span, from y = 0.15
+if col("top_y") and col("bottom_y"):
+    val["thickness"] = float(last["top_y"]) - float(last["bottom_y"])
+for c in ("tip_x", "right_x"):
+    if col(c):
+        val[c] = float(last[c])
 print(f"{name:28s} complete={s['complete']!s:5s} wall={s['timings']['total_s']:8.1f}s steps={s['steps']:5d} "
       f"cells_max={cells:7d} adaptations={a.get('count', 0):4d} adapt_s={a.get('total_s', 0.0):6.2f} "
-      + " ".join(f"{k}={v:.3e}" for k, v in err.items()))
-json.dump({"wall": s['timings']['total_s'], "steps": s['steps'], "err": err,
+      + " ".join(f"{k}={v:.3e}" for k, v in {**err, **val}.items()))
+json.dump({"wall": s['timings']['total_s'], "steps": s['steps'], "err": err, "val": val,
            "adapt_per_step": (a.get('total_s', 0.0) / max(a.get('count', 1), 1)) / (s['timings']['solve_s'] / max(s['steps'], 1))},
           open(f"{d}.bench.json", "w"))
 PY
@@ -67,6 +80,29 @@ except Exception:
 errs = " ".join(f"{k} {a['err'][k] / u['err'][k]:.4f}x" for k in u["err"] if u["err"][k] and k in a["err"])
 print(f"  -> adaptive/uniform: wall {a['wall'] / u['wall']:.3f} (speed-up {u['wall'] / a['wall']:.1f}x), "
       f"error ratio {errs}; one adaptation costs {a['adapt_per_step']:.2f} steps")
+PY
+}
+
+versus() { # reference run ...: each run's results against the reference's (relative)
+    python3 - "$OUT" "$@" <<'PY'
+import json, sys
+out, ref, names = sys.argv[1], sys.argv[2], sys.argv[3:]
+try:
+    r = json.load(open(f"{out}/{ref}.bench.json"))["val"]
+except Exception:
+    sys.exit(0)
+for n in names:
+    try:
+        v = json.load(open(f"{out}/{n}.bench.json"))["val"]
+    except Exception:
+        continue
+    # the thickness as its change from 0.1 m (the thinning), the rest as they are
+    rel = {}
+    for k in r:
+        if k in v:
+            a, b = (0.1 - v[k], 0.1 - r[k]) if k == "thickness" else (v[k], r[k])
+            rel["thinning" if k == "thickness" else k] = (a - b) / b
+    print(f"  {n} against {ref}: " + " ".join(f"{k} {x:+.3%}" for k, x in rel.items()))
 PY
 }
 
@@ -97,6 +133,17 @@ for s in "${scenes[@]}"; do
               ratio rotate-uniform rotate-adapt ;;
         translate) run translate-uniform cases/translate_disc.yaml; run translate-adapt cases/translate_disc_adapt.yaml
               ratio translate-uniform translate-adapt ;;
-        *) echo "unknown scene $s (translate rotate ball ballfine ball96 ball192)" >&2; exit 2 ;;
+        # the solid scenes with their interior at the finest level (bending and thinning need
+        # cells through the thickness), against the Lagrangian reference solver
+        bar) run bar-uniform cases/bar_clamped.yaml; run bar-adapt cases/bar_clamped_adapt.yaml
+              run bar-lagrangian cases/bar_clamped.yaml --set solver.method=lagrangian
+              ratio bar-uniform bar-adapt; versus bar-lagrangian bar-uniform bar-adapt ;;
+        necking) run necking-uniform cases/bar_necking.yaml; run necking-adapt cases/bar_necking_adapt.yaml
+              run necking-lagrangian cases/bar_necking.yaml --set solver.method=lagrangian
+              ratio necking-uniform necking-adapt; versus necking-lagrangian necking-uniform necking-adapt ;;
+        beam) run beam-uniform cases/beam_gravity.yaml; run beam-adapt cases/beam_gravity_adapt.yaml
+              run beam-lagrangian cases/beam_gravity.yaml --set solver.method=lagrangian
+              ratio beam-uniform beam-adapt; versus beam-lagrangian beam-uniform beam-adapt ;;
+        *) echo "unknown scene $s (translate rotate ball ballfine ball96 ball192 bar necking beam)" >&2; exit 2 ;;
     esac
 done

@@ -236,6 +236,80 @@ fn wait_until(limit: Duration, mut f: impl FnMut() -> bool) -> bool {
     false
 }
 
+/// `mpirun -n ranks rmt-petsc case --out out -q args…`, started and left running.
+fn spawn_run(ranks: u32, case: &Path, out: &Path, args: &[&str]) -> std::process::Child {
+    let n = ranks.to_string();
+    Command::new("mpirun")
+        .args(["-n", &n, "--oversubscribe", "--bind-to", "none", BIN, s(case), "--out", s(out), "-q"])
+        .args(args)
+        .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+        .env("SCOTCH_PTHREAD_NUMBER", "1")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn mpirun")
+}
+
+/// Sends `signal` to the ranks of `child` (an `mpirun`), as a batch system sends it to every
+/// task (Open MPI's mpirun, sent SIGTERM itself, follows it with SIGKILL after 1 s: README
+/// "Checkpoint and restart"), and waits at most 120 s for mpirun to end.
+fn signal_ranks(child: &mut std::process::Child, signal: &str) -> Option<std::process::ExitStatus> {
+    let ranks = Command::new("pgrep").args(["-P", &child.id().to_string()]).output().unwrap();
+    for pid in String::from_utf8_lossy(&ranks.stdout).split_whitespace() {
+        let _ = Command::new("kill").args([&format!("-{signal}"), pid]).status();
+    }
+    let t0 = Instant::now();
+    loop {
+        if let Some(st) = child.try_wait().unwrap() {
+            return Some(st);
+        }
+        if t0.elapsed() > Duration::from_secs(120) {
+            let _ = child.kill();
+            return None;
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    }
+}
+
+/// SIGUSR1 (Slurm's warning signal) to a 1-rank run: it stops with a checkpoint, exit 1; the
+/// restart on 3 ranks repeats the uninterrupted run's rows to solver tolerance.
+#[test]
+fn sigusr1_to_one_rank_and_the_restart_on_three() {
+    let _g = serial();
+    let case = test_case("rotate.yaml");
+    let args = ["--set", "time.t_end=0.6", "--set", "time.dt=2e-3", "--set", "time.dt_max=2e-3"];
+    let want = Run::new("usr1-full", 1, &case, &args);
+    want.assert_success();
+    let want = want.diagnostics();
+    let out = scratch("usr1").join("out");
+    let mut child = spawn_run(1, &case, &out, &args);
+    let csv = out.join("diagnostics.csv");
+    let started = wait_until(Duration::from_secs(120), || {
+        std::fs::read_to_string(&csv).map_or(0, |t| t.lines().count()) >= 4
+    });
+    let status = signal_ranks(&mut child, "USR1");
+    let output = child.wait_with_output().unwrap();
+    let dump =
+        format!("{}\n{}", String::from_utf8_lossy(&output.stdout), String::from_utf8_lossy(&output.stderr));
+    assert!(started, "the run wrote no rows:\n{dump}");
+    assert_eq!(status.expect("mpirun did not end after SIGUSR1").code(), Some(1), "{dump}");
+    let summary = read_json(&out.join("summary.json"));
+    let reason = summary["reason"].as_str().unwrap();
+    assert!(reason.starts_with("interrupted by SIGUSR1 at t = "), "{reason}");
+    let stopped = Diagnostics::read(&csv);
+    assert!(stopped.last("t") < 0.6, "stopped before the end");
+    let mut again = vec![s(&case), "--restart", s(&out), "-q"];
+    again.extend(args);
+    let p = run_mpi(3, &again, out.parent().unwrap());
+    assert_eq!(p.code, Some(0), "{}", p.dump());
+    let got = Diagnostics::read(&csv);
+    assert_rows_once(&got, "after the restart on 3 ranks");
+    assert!(got.rows.len() > stopped.rows.len());
+    assert_same_rows(&want, &got, 1e-8, "uninterrupted (1 rank) vs stopped by SIGUSR1, restarted on 3");
+    assert_frames(&out, &read_json(&out.join("summary.json")));
+}
+
 /// SIGTERM to the ranks of a 2-rank run: it stops after a step with a checkpoint, exit 1 and the
 /// reason in summary.json; while it ran, summary.json had its pid and host and a second run
 /// into its directory was refused with exit 2 naming them; the restart (on 1 rank) completes it.
@@ -250,38 +324,14 @@ fn sigterm_checkpoints_and_the_restart_completes_the_run() {
     want.assert_success();
     let want = want.diagnostics();
     let out = scratch("signal").join("out");
-    let mut cmd = Command::new("mpirun");
-    cmd.args(["-n", "2", "--oversubscribe", "--bind-to", "none", BIN, s(&case), "--out", s(&out), "-q"])
-        .args(args)
-        .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
-        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
-        .env("SCOTCH_PTHREAD_NUMBER", "1")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped());
-    let mut child = cmd.spawn().expect("spawn mpirun");
+    let mut child = spawn_run(2, &case, &out, &args);
     let csv = out.join("diagnostics.csv");
     let rows = || std::fs::read_to_string(&csv).map_or(0, |t| t.lines().count());
     let started = wait_until(Duration::from_secs(120), || rows() >= 4);
     // while it runs: the heartbeat fields, and the lock
     let running = read_json(&out.join("summary.json"));
     let second = run_mpi(1, &[s(&case), "--out", s(&out), "-q"], out.parent().unwrap());
-    // SIGTERM to the ranks, as a batch system sends it to every task (Open MPI's mpirun, sent
-    // SIGTERM itself, follows it with SIGKILL after 1 s: README "Checkpoint and restart")
-    let ranks = Command::new("pgrep").args(["-P", &child.id().to_string()]).output().unwrap();
-    for pid in String::from_utf8_lossy(&ranks.stdout).split_whitespace() {
-        let _ = Command::new("kill").args(["-TERM", pid]).status();
-    }
-    let t0 = Instant::now();
-    let status = loop {
-        if let Some(st) = child.try_wait().unwrap() {
-            break Some(st);
-        }
-        if t0.elapsed() > Duration::from_secs(120) {
-            let _ = child.kill();
-            break None;
-        }
-        std::thread::sleep(Duration::from_millis(100));
-    };
+    let status = signal_ranks(&mut child, "TERM");
     let output = child.wait_with_output().unwrap();
     let dump =
         format!("{}\n{}", String::from_utf8_lossy(&output.stdout), String::from_utf8_lossy(&output.stderr));
@@ -463,65 +513,37 @@ fn a_full_disk_is_an_error_with_whole_output() {
         return;
     };
     let case = test_case("translate.yaml");
+    // runs translate.yaml into `out` with `sets`; it must stop on a full disk, saying `why`
+    let stopped = |ranks: u32, out: &Path, sets: &[&str], why: &str| {
+        let mut args = vec![s(&case), "--out", s(out), "-q"];
+        for set in sets {
+            args.extend(["--set", set]);
+        }
+        let p = mpi_env(ranks, &args, &[]);
+        assert_eq!(p.code, Some(1), "{}", p.dump());
+        assert!(p.error_lines().iter().any(|l| l.contains(why)), "{}", p.dump());
+        let summary = read_json(&out.join("summary.json"));
+        assert_eq!(summary["complete"], false);
+        assert!(summary["reason"].as_str().unwrap().contains(why), "{}", summary["reason"]);
+        let text = std::fs::read_to_string(out.join("diagnostics.csv")).unwrap();
+        assert!(text.ends_with('\n'), "diagnostics.csv ends mid-row");
+        let d = Diagnostics::read(&out.join("diagnostics.csv"));
+        assert_rows_once(&d, "diagnostics.csv");
+        (summary, d)
+    };
     // fields on: 20 frames of a 96^2 mesh (~0.5 MB each) do not fit
     let out = disk.0.join("fields");
-    let p = mpi_env(
-        2,
-        &[
-            s(&case),
-            "--out",
-            s(&out),
-            "-q",
-            "--set",
-            "time.t_end=0.01",
-            "--set",
-            "mesh.cells=[96,96]",
-            "--set",
-            "output.interval=0.0005",
-        ],
-        &[],
-    );
-    assert_eq!(p.code, Some(1), "{}", p.dump());
-    assert!(p.error_lines().iter().any(|l| l.contains("bytes free on the disk")), "{}", p.dump());
-    let summary = read_json(&out.join("summary.json"));
-    assert_eq!(summary["complete"], false);
-    assert!(summary["reason"].as_str().unwrap().contains("bytes free on the disk"), "{}", summary["reason"]);
+    let sets = ["time.t_end=0.01", "mesh.cells=[96,96]", "output.interval=0.0005"];
+    let (summary, _) = stopped(2, &out, &sets, "bytes free on the disk");
     let frames = summary["output_times"].as_array().map_or(0, |a| a.len());
     assert!((1..21).contains(&frames), "some frames fit, not all: {frames}");
     assert_frames(&out, &summary);
-    let d = Diagnostics::read(&out.join("diagnostics.csv"));
-    assert_rows_once(&d, "diagnostics.csv");
     std::fs::remove_dir_all(&out).unwrap();
     // no fields: fill the disk to ~40 kB from full; diagnostics.csv meets ENOSPC
     std::fs::write(disk.0.join("filler"), vec![0u8; DISK as usize - 40 * 1024]).unwrap();
     let out = disk.0.join("rows");
-    let p = mpi_env(
-        1,
-        &[
-            s(&case),
-            "--out",
-            s(&out),
-            "-q",
-            "--set",
-            "output.fields=false",
-            "--set",
-            "time.t_end=1",
-            "--set",
-            "time.adaptive=false",
-            "--set",
-            "time.dt=0.001",
-        ],
-        &[],
-    );
-    assert_eq!(p.code, Some(1), "{}", p.dump());
-    assert!(p.error_lines().iter().any(|l| l.contains("No space left on device")), "{}", p.dump());
-    let summary = read_json(&out.join("summary.json"));
-    assert_eq!(summary["complete"], false);
-    assert!(summary["reason"].as_str().unwrap().contains("No space left on device"), "{}", summary["reason"]);
-    let text = std::fs::read_to_string(out.join("diagnostics.csv")).unwrap();
-    assert!(text.ends_with('\n'), "diagnostics.csv ends mid-row");
-    let d = Diagnostics::read(&out.join("diagnostics.csv"));
-    assert_rows_once(&d, "diagnostics.csv");
+    let sets = ["output.fields=false", "time.t_end=1", "time.adaptive=false", "time.dt=0.001"];
+    let (_, d) = stopped(1, &out, &sets, "No space left on device");
     assert!(d.last("t") < 1.0 && d.rows.len() > 10, "stopped part-way: {} rows", d.rows.len());
     let left: Vec<String> = std::fs::read_dir(&out)
         .unwrap()
