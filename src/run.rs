@@ -655,7 +655,10 @@ fn drive(
         (Ok(o), None) => {
             (false, format!("TS stopped at t = {:.6e} ({}){}", o.time, o.reason, d.failure_detail()))
         }
-        (Err(e), None) => (false, format!("{e}{}", d.failure_detail())),
+        (Err(e), None) => match options::refused_at_run(sources, &e.to_string()) {
+            Some(who) => (false, format!("{who}: PETSc refused it when the solve first read it: {e}")),
+            None => (false, format!("{e}{}", d.failure_detail())),
+        },
     };
     drop(d);
     // A run that reached t_end with checkpoints on ends with one, from which a longer t_end

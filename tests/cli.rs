@@ -457,8 +457,9 @@ fn readme_petsc_options_run() {
     // the READMEs' examples of options refused or warned of, tested elsewhere in this file:
     // `-snes_rtoll` and `-ts_converged_reason` in unused_petsc_option_is_bad_input, `-ts_type foo`,
     // `-snes_rtol gmres` and `-ksp_gmres_restart -5` in
-    // refused_option_value_names_the_option_and_its_source
-    let refused = ["snes_rtoll", "ts_converged_reason", "ts_type", "ksp_gmres_restart"];
+    // refused_option_value_names_the_option_and_its_source, `-mat_mumps_icntl_14 abc` in
+    // a_value_refused_at_the_first_solve_names_its_option
+    let refused = ["snes_rtoll", "ts_converged_reason", "ts_type", "ksp_gmres_restart", "mat_mumps_icntl_14"];
     let tested: Vec<&str> = examples
         .iter()
         .flat_map(|(a, _, _)| a.iter())
@@ -971,4 +972,29 @@ fn expectations_are_reported_in_the_summary() {
         );
     }
     assert!(!dir.join("o2").exists());
+}
+
+/// An option value that PETSc reads only at the first solve (MUMPS's, at the first
+/// factorisation) is named in the run's reason when PETSc refuses it (`check` cannot see it).
+#[test]
+fn a_value_refused_at_the_first_solve_names_its_option() {
+    let dir = scratch("late-value");
+    let case = test_case("bar.yaml");
+    let args = [
+        case.to_str().unwrap(),
+        "--out",
+        "o",
+        "-q",
+        "--set",
+        "time.t_end=0.002",
+        "-mat_mumps_icntl_14",
+        "abc",
+    ];
+    let p = run_mpi(1, &args, &dir);
+    assert_eq!(p.code, Some(1), "{}", p.dump());
+    let want = "-mat_mumps_icntl_14 abc on the command line: PETSc refused it when the solve first read it: PETSc error 63: Argument out of range: Input string abc has no integer value";
+    assert!(p.error_lines().iter().any(|l| l.contains(want)), "{}", p.dump());
+    let s = read_json(&dir.join("o/summary.json"));
+    assert_eq!(s["complete"], false);
+    assert!(s["reason"].as_str().unwrap().contains(want), "{}", s["reason"]);
 }

@@ -360,6 +360,28 @@ pub fn option_error(sources: &OptionSources, unused_before: &[Opt], e: petsc::Pe
     ))
 }
 
+/// A PETSc error during the run that is a refused option value, read only when the solve first
+/// needed it (`mat_mumps_icntl_14 abc`, read at the first factorisation, after the output was
+/// started): the option PETSc refused and where it came from, else `None` (the error is not an
+/// option's, or names none the run was given).
+pub fn refused_at_run(sources: &OptionSources, msg: &str) -> Option<String> {
+    let lower = msg.to_ascii_lowercase();
+    let about_a_value =
+        ["input string", "unknown type", "unable to find requested"].iter().any(|p| lower.contains(p));
+    if !about_a_value {
+        return None;
+    }
+    let known = sources.known();
+    let culprits = refused_options(msg, &known, &[]);
+    (!culprits.is_empty()).then(|| {
+        culprits
+            .iter()
+            .map(|n| sources.describe(n, find(&known, n).and_then(|(_, v)| v.as_deref())))
+            .collect::<Vec<_>>()
+            .join(" or ")
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -413,6 +435,16 @@ mod tests {
             "-snes_rtol gmres on the command line (overriding petsc.snes_rtol = 1.0e-10 in the case file)"
         );
         assert_eq!(s.describe("pc_type", Some("bjacobi")), "petsc.pc_type = bjacobi in the case file");
+    }
+
+    #[test]
+    fn a_value_refused_at_the_first_solve_is_named() {
+        let s = OptionSources::new(&args("-mat_mumps_icntl_14 abc"), None, &translate());
+        let msg = "PETSc error 63: Argument out of range: Input string abc has no integer value (do not include . in it)";
+        assert_eq!(refused_at_run(&s, msg).as_deref(), Some("-mat_mumps_icntl_14 abc on the command line"));
+        // not an option's value, or no option with it
+        assert_eq!(refused_at_run(&s, "PETSc error 76: Error in external library"), None);
+        assert_eq!(refused_at_run(&s, "Input string xyz has no integer value"), None);
     }
 
     #[test]
