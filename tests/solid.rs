@@ -111,10 +111,12 @@ fn uniaxial_reference_values() {
 }
 
 /// A slowly stretched bar thins to the plane-strain uniaxial λ₂(λ₁) within 2 % at every step
-/// (measured: within 0.1 % up to λ₁ = 1.2), λ₁ and λ₂ from material points in its middle.
+/// (measured: within 0.6 %, the largest as the drive starts at t ≈ 0.1 s, flat after it), λ₁
+/// and λ₂ from material points in its middle, to λ₁ ≈ 1.17 at t = 0.85 s (the case goes on to
+/// 1.1 s and λ₁ = 1.21 with the same error; the test stops earlier to save 15 s).
 #[test]
 fn stretched_bar_thins_to_the_uniaxial_solution() {
-    let run = Run::new("bar", 2, &test_case("bar.yaml"), &[]);
+    let run = Run::new("bar", 2, &test_case("bar.yaml"), &["--set", "time.t_end=0.85"]);
     run.assert_success();
     let d = run.diagnostics();
     let (ax, bx, top, bottom) = (d.col("a_x"), d.col("b_x"), d.col("top_y"), d.col("bottom_y"));
@@ -170,7 +172,7 @@ fn released_disc_oscillates_about_its_initial_shape() {
 
 /// The ball bounces (issue 3): its centre's vertical velocity changes sign after contact, the
 /// solid mass drift stays below 1 % and `J_dev_max` below 2 % (κ/G = 100). tests/cases/ball.yaml
-/// (32², 1 rank, plain Galerkin, a 2-cell interface): the centre falls from 0.300 to 0.173 m and
+/// (32², 2 ranks, plain Galerkin, a 2-cell interface): the centre falls from 0.300 to 0.173 m and
 /// comes back to 0.293 m, the drift peaks at 0.61 % while the ball is squeezed against the wall and
 /// `J_dev_max` at 0.33 %. The drift is a resolution error of the interface that contact compresses
 /// into the last cell above the no-slip wall: at a fixed interface width of 0.047 m it falls from
@@ -178,7 +180,7 @@ fn released_disc_oscillates_about_its_initial_shape() {
 /// interface fails (1.71 %).
 #[test]
 fn ball_bounces_and_keeps_its_mass() {
-    let r = Run::new("ball", 1, &test_case("ball.yaml"), &[]);
+    let r = Run::new("ball", 2, &test_case("ball.yaml"), &[]);
     r.assert_success();
     let d = r.diagnostics();
     let (t, y) = (d.col("t"), d.col("center_y"));
