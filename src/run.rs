@@ -62,6 +62,10 @@ pub struct Summary {
     pub git: &'static str,
     /// The BLAS in use (`crate::blas::in_use`), e.g. `openblas-pthread, 1 thread (/usr/lib/…)`.
     pub blas: String,
+    /// The linear solver rmt-petsc chose because the case and the command line chose none
+    /// ([`SOLID_DEFAULT_SOLVER`]); absent when they chose.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub default_solver: Option<String>,
     /// The method's own entries (Eulerian: `interface_width`, `epsilon`; Lagrangian: `method`, `body`).
     #[serde(flatten)]
     pub method: serde_json::Map<String, serde_json::Value>,
@@ -221,7 +225,7 @@ fn run_inner(
     ending: &mut Ending,
 ) -> Result<RunReport, Error> {
     let t0 = Instant::now();
-    let sources = apply_case_options(case)?;
+    let (sources, default_solver) = apply_case_options(case)?;
     let loaded = match restart {
         Some(dir) => Some(load_checkpoint(world, dir, case)?),
         None => None,
@@ -231,17 +235,47 @@ fn run_inner(
         case::Method::Eulerian => Box::new(crate::eulerian::Eulerian::setup_on(world, case, leaves)?),
         case::Method::Lagrangian => Box::new(crate::lagrangian::Lagrangian::setup(world, case)?),
     };
-    drive(world, case, &sources, method, progress, t0, loaded, ending)
+    drive(world, case, &sources, default_solver, method, progress, t0, loaded, ending)
 }
 
+/// The linear solver of a solid-mechanics run whose case, command line and `PETSC_OPTIONS`
+/// choose none (no `ksp_type`, no `pc_type`): GMRES on MUMPS's LU, lagged over 4 Newton
+/// iterations and rebuilt early when it no longer fits (`solver.refresh_preconditioner`), as
+/// the shipped solid cases choose. PETSc's own default, GMRES on ILU(0), fails on them (issue
+/// 15: the bar at 128 × 64 took 80 steps instead of 20, with a different answer).
+pub const SOLID_DEFAULT_SOLVER: [(&str, &str); 4] = [
+    ("-ksp_type", "gmres"),
+    ("-pc_type", "lu"),
+    ("-pc_factor_mat_solver_type", "mumps"),
+    ("-snes_lag_preconditioner", "4"),
+];
+
 /// Puts the case file's `petsc:` options into PETSc's database under those of the command line
-/// and `PETSC_OPTIONS` (which win), and tells where each came from.
-fn apply_case_options(case: &Case) -> Result<OptionSources, Error> {
+/// and `PETSC_OPTIONS` (which win), and tells where each came from; for a solid-mechanics case
+/// that chooses no linear solver, adds [`SOLID_DEFAULT_SOLVER`] (its options not given) and
+/// says so in the second value.
+fn apply_case_options(case: &Case) -> Result<(OptionSources, Option<String>), Error> {
     let sources = OptionSources::of_process(&case.petsc)?;
     for (k, v) in &case.petsc.0 {
         petsc::options_set_default(k, v)?;
     }
-    Ok(sources)
+    let chosen = petsc::options_present("-ksp_type")? || petsc::options_present("-pc_type")?;
+    let default = if case.is_mechanics() && !chosen {
+        let mut set = Vec::new();
+        for (k, v) in SOLID_DEFAULT_SOLVER {
+            if !petsc::options_present(k)? {
+                petsc::options_set_default(k, v)?;
+                set.push(format!("{k} {v}"));
+            }
+        }
+        Some(format!(
+            "rmt-petsc's default for solid mechanics (no ksp_type or pc_type given): {}",
+            set.join(" ")
+        ))
+    } else {
+        None
+    };
+    Ok((sources, default))
 }
 
 /// `check`'s share of the run's PETSc-option checks: the time stepper, its Newton and linear
@@ -249,7 +283,7 @@ fn apply_case_options(case: &Case) -> Result<OptionSources, Error> {
 /// would, without a mesh, and a value PETSc refuses is the run's error, word for word. Call
 /// after [`petsc::Runtime::init`].
 pub fn check_petsc_options(case: &Case) -> Result<(), Error> {
-    let sources = apply_case_options(case)?;
+    let (sources, _) = apply_case_options(case)?;
     let unused_before = petsc::options_unused()?;
     petsc::ts::probe_options(&settings(case)).map_err(|e| options::option_error(&sources, &unused_before, e))
 }
@@ -333,12 +367,13 @@ pub const PANIC_VAR: &str = "RMT_PETSC_TEST_PANIC_AT";
 
 /// The harness proper: stepper, checks, outputs, time integration (in segments between the
 /// method's adaptations and the checkpoints), summary. `loaded`: the checkpoint a restart
-/// continues from.
+/// continues from; `default_solver`: what [`apply_case_options`] chose for the case, if anything.
 #[allow(clippy::too_many_arguments)]
 fn drive(
     world: &SimpleCommunicator,
     case: &Case,
     sources: &OptionSources,
+    default_solver: Option<String>,
     method: Box<dyn Method>,
     progress: bool,
     t0: Instant,
@@ -370,6 +405,7 @@ fn drive(
         version: env!("CARGO_PKG_VERSION"),
         git: env!("RMT_GIT_VERSION"),
         blas: crate::blas::in_use(),
+        default_solver,
         method: desc.summary.clone(),
         complete: false,
         reason: "running".into(),
@@ -513,6 +549,9 @@ fn drive(
             desc.effects.join("; "),
             summary.blas
         );
+        if let Some(d) = &summary.default_solver {
+            println!("  solver: {d}");
+        }
         if let Some(l) = &loaded {
             println!(
                 "  restarted from {} at t = {:.6e} (step {})",

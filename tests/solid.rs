@@ -338,3 +338,43 @@ fn a_stale_lagged_preconditioner_is_rebuilt() {
         }
     }
 }
+
+/// A solid case that chooses no linear solver (no `ksp_type` or `pc_type` in its `petsc:`
+/// section, on the command line or in `PETSC_OPTIONS`) gets rmt-petsc's default, GMRES on a
+/// lagged MUMPS LU (issue 15, item 2; PETSc's GMRES + ILU(0) failed on the bar at 128 × 64),
+/// named in the banner and `summary.json`, and gives the case's own solver's answer; a choice
+/// on the command line (here PETSc's own LU, no Krylov method) is left alone.
+#[test]
+fn a_solid_case_without_a_solver_gets_the_lagged_lu() {
+    let case = test_case("bar.yaml");
+    let short = ["--set", "time.t_end=0.03", "--set", "output.fields=false"];
+    let own = Run::new("solver-own", 1, &case, &short);
+    own.assert_success();
+    assert!(own.summary().get("default_solver").is_none(), "the case chose its solver");
+    let mut none = short.to_vec();
+    none.extend(["--set", "petsc={}"]);
+    let default = Run::new("solver-default", 1, &case, &none);
+    default.assert_success();
+    let s = default.summary();
+    let chosen = s["default_solver"].as_str().expect("default_solver in summary.json");
+    for o in
+        ["-ksp_type gmres", "-pc_type lu", "-pc_factor_mat_solver_type mumps", "-snes_lag_preconditioner 4"]
+    {
+        assert!(chosen.contains(o), "{chosen}");
+    }
+    assert!(
+        default.proc.stdout.contains("  solver: rmt-petsc's default for solid mechanics"),
+        "{}",
+        default.proc.dump()
+    );
+    let (a, b) = (own.diagnostics(), default.diagnostics());
+    assert_eq!(a.rows.len(), b.rows.len(), "the same steps");
+    for c in ["top_y", "bottom_y", "b_x", "elastic_energy"] {
+        assert!(close(a.last(c), b.last(c), 1e-6, 1e-12), "{c}: {} vs {}", a.last(c), b.last(c));
+    }
+    let mut lu = none.clone();
+    lu.extend(["-ksp_type", "preonly", "-pc_type", "lu"]);
+    let chose = Run::new("solver-petsc-lu", 1, &case, &lu);
+    chose.assert_success();
+    assert!(chose.summary().get("default_solver").is_none(), "{}", chose.proc.dump());
+}
