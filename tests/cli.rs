@@ -453,6 +453,7 @@ fn readme_petsc_options_run() {
         (&["-viewer_binary_skip_info"], "", &[]),
         (&["-fieldsplit_ksp_type", "preonly"], "", &[]),
         (&["-mg_levels_ksp_type", "richardson"], "", &[]),
+        (&["-snes_lag_preconditioner", "2"], "", &[]),
     ];
     // the READMEs' examples of options refused or warned of, tested elsewhere in this file:
     // `-snes_rtoll` and `-ts_converged_reason` in unused_petsc_option_is_bad_input, `-ts_type foo`,

@@ -122,10 +122,10 @@ fn a_panic_on_one_rank_stops_every_rank() {
             o,
             "-q",
         ];
-        run_with_limit(120, &argv, &dir)
+        run_limited(&argv, &dir)
     };
     let p = mpi("2", "1:3");
-    assert!(!timed_out(&p, 120), "the ranks hung after a panic on one of them:\n{}", p.dump());
+    assert!(!timed_out(&p, timeout_s()), "the ranks hung after a panic on one of them:\n{}", p.dump());
     assert_eq!(p.code, Some(1), "{}", p.dump());
     assert!(
         p.error_lines().iter().any(|l| l.starts_with(
