@@ -132,16 +132,6 @@ pub fn main(args: Vec<String>) -> i32 {
     if args.get(1).map(String::as_str) == Some("study") {
         return crate::study::main(&args);
     }
-    if std::env::var_os("OMPI_COMM_WORLD_SIZE").is_none() {
-        // started without mpirun, a single process: Open MPI's singleton starts without its
-        // runtime daemon and without probing network transports (UCX, OFI), 0.37 -> 0.15 s
-        // for `check` with PETSc options
-        for (k, v) in [("OMPI_MCA_ess_singleton_isolated", "1"), ("OMPI_MCA_pml", "ob1")] {
-            if std::env::var_os(k).is_none() {
-                std::env::set_var(k, v);
-            }
-        }
-    }
     let (mine, petsc_args) = split_args(&args);
     let cli = match Cli::try_parse_from(&mine) {
         Ok(c) => c,
