@@ -203,12 +203,7 @@ pub fn run(
         run_inner(world, case, progress, restart, &mut ending)
     }));
     let r = r.unwrap_or_else(|p| {
-        let msg = p
-            .downcast_ref::<&str>()
-            .map(|s| s.to_string())
-            .or_else(|| p.downcast_ref::<String>().cloned())
-            .unwrap_or_else(|| "unknown panic".into());
-        Err(Error::Run(format!("internal error (panic): {msg}")))
+        Err(Error::Run(format!("internal error (panic): {}", petsc::panic_message(p.as_ref()))))
     });
     if let (Err(e), Some(hb)) = (&r, ending.heartbeat.as_mut()) {
         let _ = hb.finish(false, &format!("error: {e}"));

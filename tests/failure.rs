@@ -105,26 +105,10 @@ fn a_panic_on_one_rank_stops_every_rank() {
     let dir = scratch("panic");
     let out = dir.join("out");
     let (c, o) = (case.to_str().unwrap(), out.to_str().unwrap());
-    let mpi = |ranks: &str, at: &str| {
-        let var = format!("RMT_PETSC_TEST_PANIC_AT={at}");
-        let argv = [
-            "env",
-            &var,
-            "mpirun",
-            "-n",
-            ranks,
-            "--oversubscribe",
-            "--bind-to",
-            "none",
-            BIN,
-            c,
-            "--out",
-            o,
-            "-q",
-        ];
-        run_limited(&argv, &dir)
+    let mpi = |ranks: u32, at: &str| {
+        run_mpi_env(ranks, &[c, "--out", o, "-q"], &[("RMT_PETSC_TEST_PANIC_AT", at)], &dir)
     };
-    let p = mpi("2", "1:3");
+    let p = mpi(2, "1:3");
     assert!(!timed_out(&p, timeout_s()), "the ranks hung after a panic on one of them:\n{}", p.dump());
     assert_eq!(p.code, Some(1), "{}", p.dump());
     assert!(
@@ -135,7 +119,7 @@ fn a_panic_on_one_rank_stops_every_rank() {
         p.dump()
     );
     std::fs::remove_dir_all(&out).unwrap();
-    let p = mpi("1", "0:3");
+    let p = mpi(1, "0:3");
     assert_eq!(p.code, Some(1), "{}", p.dump());
     let s = read_json(&out.join("summary.json"));
     assert_eq!(s["complete"], false);

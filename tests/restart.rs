@@ -33,13 +33,7 @@ const CRASH_VAR: &str = "RMT_PETSC_TEST_CRASH_IN_CHECKPOINT";
 
 /// `mpirun -n ranks rmt-petsc args…` under `timeout`, with extra environment variables.
 fn mpi_env(ranks: u32, args: &[&str], env: &[(&str, &str)]) -> Proc {
-    let n = ranks.to_string();
-    let mut cmd = vec!["env"];
-    let pairs: Vec<String> = env.iter().map(|(k, v)| format!("{k}={v}")).collect();
-    cmd.extend(pairs.iter().map(String::as_str));
-    cmd.extend(["mpirun", "-n", &n, "--oversubscribe", "--bind-to", "none", BIN]);
-    cmd.extend_from_slice(args);
-    run_limited(&cmd, Path::new(env!("CARGO_TARGET_TMPDIR")))
+    run_mpi_env(ranks, args, env, Path::new(env!("CARGO_TARGET_TMPDIR")))
 }
 
 fn s(p: &Path) -> &str {
@@ -253,23 +247,62 @@ fn spawn_run(ranks: u32, case: &Path, out: &Path, args: &[&str]) -> std::process
 
 /// Sends `signal` to the ranks of `child` (an `mpirun`), as a batch system sends it to every
 /// task (Open MPI's mpirun, sent SIGTERM itself, follows it with SIGKILL after 1 s: README
-/// "Checkpoint and restart"), and waits at most 120 s for mpirun to end.
-fn signal_ranks(child: &mut std::process::Child, signal: &str) -> Option<std::process::ExitStatus> {
+/// "Checkpoint and restart"), and waits at most 120 s for mpirun to end: its exit status
+/// (`None`: it did not end) and what it printed.
+fn stop_by_signal(
+    mut child: std::process::Child,
+    signal: &str,
+) -> (Option<std::process::ExitStatus>, String) {
     let ranks = Command::new("pgrep").args(["-P", &child.id().to_string()]).output().unwrap();
     for pid in String::from_utf8_lossy(&ranks.stdout).split_whitespace() {
         let _ = Command::new("kill").args([&format!("-{signal}"), pid]).status();
     }
     let t0 = Instant::now();
-    loop {
+    let status = loop {
         if let Some(st) = child.try_wait().unwrap() {
-            return Some(st);
+            break Some(st);
         }
         if t0.elapsed() > Duration::from_secs(120) {
             let _ = child.kill();
-            return None;
+            break None;
         }
         std::thread::sleep(Duration::from_millis(100));
-    }
+    };
+    let output = child.wait_with_output().unwrap();
+    let dump =
+        format!("{}\n{}", String::from_utf8_lossy(&output.stdout), String::from_utf8_lossy(&output.stderr));
+    (status, dump)
+}
+
+/// The lines of `csv` so far (0 before it exists).
+fn lines_in(csv: &Path) -> usize {
+    std::fs::read_to_string(csv).map_or(0, |t| t.lines().count())
+}
+
+/// Restarts the stopped run in `out` on `ranks` ranks: it completes, every row once, and repeats
+/// the uninterrupted run's rows `want` to solver tolerance (the checkpoint held BDF2's history
+/// and the next step); `stopped`: the rows before the restart. Returns the rows.
+fn restart_repeats(
+    case: &Path,
+    out: &Path,
+    args: &[&str],
+    ranks: u32,
+    want: &Diagnostics,
+    stopped: usize,
+    what: &str,
+) -> Diagnostics {
+    let mut again = vec![s(case), "--restart", s(out), "-q"];
+    again.extend_from_slice(args);
+    let p = run_mpi(ranks, &again, out.parent().unwrap());
+    assert_eq!(p.code, Some(0), "{}", p.dump());
+    let got = Diagnostics::read(&out.join("diagnostics.csv"));
+    assert_rows_once(&got, what);
+    assert!(got.rows.len() > stopped);
+    assert_same_rows(want, &got, 1e-8, what);
+    let summary = read_json(&out.join("summary.json"));
+    assert_eq!(summary["complete"], true);
+    assert_frames(out, &summary);
+    got
 }
 
 /// SIGUSR1 (Slurm's warning signal) to a 1-rank run: it stops with a checkpoint, exit 1; the
@@ -283,15 +316,10 @@ fn sigusr1_to_one_rank_and_the_restart_on_three() {
     want.assert_success();
     let want = want.diagnostics();
     let out = scratch("usr1").join("out");
-    let mut child = spawn_run(1, &case, &out, &args);
+    let child = spawn_run(1, &case, &out, &args);
     let csv = out.join("diagnostics.csv");
-    let started = wait_until(Duration::from_secs(120), || {
-        std::fs::read_to_string(&csv).map_or(0, |t| t.lines().count()) >= 4
-    });
-    let status = signal_ranks(&mut child, "USR1");
-    let output = child.wait_with_output().unwrap();
-    let dump =
-        format!("{}\n{}", String::from_utf8_lossy(&output.stdout), String::from_utf8_lossy(&output.stderr));
+    let started = wait_until(Duration::from_secs(120), || lines_in(&csv) >= 4);
+    let (status, dump) = stop_by_signal(child, "USR1");
     assert!(started, "the run wrote no rows:\n{dump}");
     assert_eq!(status.expect("mpirun did not end after SIGUSR1").code(), Some(1), "{dump}");
     let summary = read_json(&out.join("summary.json"));
@@ -299,15 +327,8 @@ fn sigusr1_to_one_rank_and_the_restart_on_three() {
     assert!(reason.starts_with("interrupted by SIGUSR1 at t = "), "{reason}");
     let stopped = Diagnostics::read(&csv);
     assert!(stopped.last("t") < 0.6, "stopped before the end");
-    let mut again = vec![s(&case), "--restart", s(&out), "-q"];
-    again.extend(args);
-    let p = run_mpi(3, &again, out.parent().unwrap());
-    assert_eq!(p.code, Some(0), "{}", p.dump());
-    let got = Diagnostics::read(&csv);
-    assert_rows_once(&got, "after the restart on 3 ranks");
-    assert!(got.rows.len() > stopped.rows.len());
-    assert_same_rows(&want, &got, 1e-8, "uninterrupted (1 rank) vs stopped by SIGUSR1, restarted on 3");
-    assert_frames(&out, &read_json(&out.join("summary.json")));
+    let what = "uninterrupted (1 rank) vs stopped by SIGUSR1, restarted on 3";
+    restart_repeats(&case, &out, &args, 3, &want, stopped.rows.len(), what);
 }
 
 /// SIGTERM to the ranks of a 2-rank run: it stops after a step with a checkpoint, exit 1 and the
@@ -324,17 +345,13 @@ fn sigterm_checkpoints_and_the_restart_completes_the_run() {
     want.assert_success();
     let want = want.diagnostics();
     let out = scratch("signal").join("out");
-    let mut child = spawn_run(2, &case, &out, &args);
+    let child = spawn_run(2, &case, &out, &args);
     let csv = out.join("diagnostics.csv");
-    let rows = || std::fs::read_to_string(&csv).map_or(0, |t| t.lines().count());
-    let started = wait_until(Duration::from_secs(120), || rows() >= 4);
+    let started = wait_until(Duration::from_secs(120), || lines_in(&csv) >= 4);
     // while it runs: the heartbeat fields, and the lock
     let running = read_json(&out.join("summary.json"));
     let second = run_mpi(1, &[s(&case), "--out", s(&out), "-q"], out.parent().unwrap());
-    let status = signal_ranks(&mut child, "TERM");
-    let output = child.wait_with_output().unwrap();
-    let dump =
-        format!("{}\n{}", String::from_utf8_lossy(&output.stdout), String::from_utf8_lossy(&output.stderr));
+    let (status, dump) = stop_by_signal(child, "TERM");
     assert!(started, "the run wrote no rows:\n{dump}");
     assert_eq!(running["reason"], "running");
     let pid = running["pid"].as_u64().expect("pid");
@@ -354,21 +371,10 @@ fn sigterm_checkpoints_and_the_restart_completes_the_run() {
     assert!(close(d.last("t"), t_stop, 1e-11, 0.0), "the last row is the checkpoint's step");
     assert!(t_stop < 1.0);
     assert!(!out.join(LOCK).exists(), "the lock is removed at the end");
-    // the restart completes it, every row once
-    let mut again = vec![s(&case), "--restart", s(&out), "-q"];
-    again.extend(args);
-    let p = run_mpi(1, &again, out.parent().unwrap());
-    assert_eq!(p.code, Some(0), "{}", p.dump());
-    let got = Diagnostics::read(&csv);
-    assert_rows_once(&got, "after the signal's restart");
-    assert!(got.rows.len() > d.rows.len());
-    // the checkpoint held BDF2's history and the next step: the run went on as the
-    // uninterrupted one, every row the same to solver tolerance (on another rank count)
+    // the restart (on another rank count) completes it as the uninterrupted run
+    let what = "uninterrupted vs stopped by SIGTERM and restarted";
+    let got = restart_repeats(&case, &out, &args, 1, &want, d.rows.len(), what);
     assert!(close(got.last("t"), 1.0, 1e-12, 0.0));
-    assert_same_rows(&want, &got, 1e-8, "uninterrupted vs stopped by SIGTERM and restarted");
-    let summary = read_json(&out.join("summary.json"));
-    assert_eq!(summary["complete"], true);
-    assert_frames(&out, &summary);
 }
 
 const LOCK: &str = ".rmt-petsc.lock";

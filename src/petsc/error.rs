@@ -68,3 +68,13 @@ pub fn raise(code: i32, msg: &str) -> ffi::PetscErrorCode {
         )
     }
 }
+
+/// The message a panic carried (`panic!` with a literal or a formatted string), for the error
+/// that replaces it where it must not unwind further.
+pub fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic".into())
+}

@@ -17,7 +17,7 @@ pub mod threads;
 pub mod ts;
 
 pub use comm::{comm_self, comm_world, Comm, MpiComm};
-pub use error::{check, raise, PetscError, Result};
+pub use error::{check, panic_message, raise, PetscError, Result};
 pub use objects::*;
 pub use runtime::{
     initial_args, options_present, options_set_default, options_unused, options_value, Runtime,

@@ -56,12 +56,7 @@ fn abort_all_on_panic(universe: &mpi::environment::Universe) {
     }
     std::panic::set_hook(Box::new(move |info| {
         use std::io::Write;
-        let msg = info
-            .payload()
-            .downcast_ref::<&str>()
-            .map(|s| s.to_string())
-            .or_else(|| info.payload().downcast_ref::<String>().cloned())
-            .unwrap_or_else(|| "unknown panic".into());
+        let msg = super::panic_message(info.payload());
         let at = info.location().map(|l| format!(" at {}:{}", l.file(), l.line())).unwrap_or_default();
         eprintln!(
             "error: internal error (panic) on rank {rank} of {size}: {msg}{at}; every rank is stopped (MPI_Abort)"

@@ -185,14 +185,10 @@ unsafe fn guard<P: Implicit>(
             }
         }
         Ok(Err(CallbackError::Fatal(msg))) => raise(ffi::PETSC_ERR_USER as i32, &msg),
-        Err(panic) => {
-            let msg = panic
-                .downcast_ref::<&str>()
-                .map(|s| s.to_string())
-                .or_else(|| panic.downcast_ref::<String>().cloned())
-                .unwrap_or_else(|| "unknown panic".into());
-            raise(ffi::PETSC_ERR_USER as i32, &format!("panic in Rust callback: {msg}"))
-        }
+        Err(panic) => raise(
+            ffi::PETSC_ERR_USER as i32,
+            &format!("panic in Rust callback: {}", super::panic_message(panic.as_ref())),
+        ),
     }
 }
 

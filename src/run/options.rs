@@ -126,6 +126,20 @@ impl OptionSources {
         parts.join(" and ")
     }
 
+    /// The option(s) PETSc's message `msg` refuses ([`refused_options`]; `read_since`: those
+    /// read just before the error), each with its value and where it came from, or `None`.
+    fn refused(&self, msg: &str, read_since: &[String]) -> Option<String> {
+        let known = self.known();
+        let culprits = refused_options(msg, &known, read_since);
+        (!culprits.is_empty()).then(|| {
+            culprits
+                .iter()
+                .map(|n| self.describe(n, find(&known, n).and_then(|(_, v)| v.as_deref())))
+                .collect::<Vec<_>>()
+                .join(" or ")
+        })
+    }
+
     /// Option `name` with `value`, and where it came from: `-snes_rtol gmres on the command
     /// line`, `petsc.snes_max_it = abc in the case file`. A command-line or `PETSC_OPTIONS`
     /// value that replaced the case file's says so.
@@ -344,17 +358,9 @@ pub fn option_error(sources: &OptionSources, unused_before: &[Opt], e: petsc::Pe
         .filter(|(n, _)| find(&unused_now, n).is_none())
         .map(|(n, _)| n.clone())
         .collect();
-    let known = sources.known();
-    let culprits = refused_options(&msg, &known, &read_since);
-    let source = if culprits.is_empty() {
-        "the PETSc options (case file `petsc:` section or command line)".to_string()
-    } else {
-        culprits
-            .iter()
-            .map(|n| sources.describe(n, find(&known, n).and_then(|(_, v)| v.as_deref())))
-            .collect::<Vec<_>>()
-            .join(" or ")
-    };
+    let source = sources
+        .refused(&msg, &read_since)
+        .unwrap_or_else(|| "the PETSc options (case file `petsc:` section or command line)".to_string());
     Error::Input(format!(
         "{source}: PETSc refused it: {msg}; see rmt-petsc CASE -help for each option's allowed values"
     ))
@@ -371,15 +377,7 @@ pub fn refused_at_run(sources: &OptionSources, msg: &str) -> Option<String> {
     if !about_a_value {
         return None;
     }
-    let known = sources.known();
-    let culprits = refused_options(msg, &known, &[]);
-    (!culprits.is_empty()).then(|| {
-        culprits
-            .iter()
-            .map(|n| sources.describe(n, find(&known, n).and_then(|(_, v)| v.as_deref())))
-            .collect::<Vec<_>>()
-            .join(" or ")
-    })
+    sources.refused(msg, &[])
 }
 
 #[cfg(test)]

@@ -183,9 +183,17 @@ pub fn run_direct(args: &[&str], cwd: &Path) -> Proc {
 
 /// Runs `mpirun -n ranks rmt-petsc args...` under `timeout`, one MPI job at a time.
 pub fn run_mpi(ranks: u32, args: &[&str], cwd: &Path) -> Proc {
+    run_mpi_env(ranks, args, &[], cwd)
+}
+
+/// [`run_mpi`] with extra environment variables (`env NAME=VALUE … mpirun …`).
+pub fn run_mpi_env(ranks: u32, args: &[&str], env: &[(&str, &str)], cwd: &Path) -> Proc {
     let _guard = MPI_LOCK.lock().unwrap_or_else(|e| e.into_inner());
     let n = ranks.to_string();
-    let mut argv = vec!["mpirun", "-n", &n, "--oversubscribe", "--bind-to", "none", BIN];
+    let pairs: Vec<String> = env.iter().map(|(k, v)| format!("{k}={v}")).collect();
+    let mut argv = vec!["env"];
+    argv.extend(pairs.iter().map(String::as_str));
+    argv.extend(["mpirun", "-n", &n, "--oversubscribe", "--bind-to", "none", BIN]);
     argv.extend_from_slice(args);
     run_limited(&argv, cwd)
 }
