@@ -208,8 +208,20 @@ impl Assembler {
             self.gather(c, u, &mut ue);
             self.gather(c, u_t, &mut ue_t);
             re.iter_mut().for_each(|v| *v = 0.0);
-            ke.iter_mut().for_each(|v| *v = 0.0);
-            let mut k = jacobian.then_some(&mut ke[..]);
+            // A plain cell's pattern entries are its element matrix as it is: assemble it in
+            // place (no copy of ndof² values per cell).
+            let in_place = jacobian && self.plain_cell[c];
+            let start = self.coo_values.len();
+            let mut k = if in_place {
+                self.coo_values.resize(start + ndof * ndof, 0.0);
+                Some(&mut self.coo_values[start..])
+            } else if jacobian {
+                ke.iter_mut().for_each(|v| *v = 0.0);
+                Some(&mut ke[..])
+            } else {
+                None
+            };
+            let mut r = f_local.is_some().then_some(&mut re[..]);
             let mut res = element_residual_jacobian(
                 &self.geo_full[c],
                 &full,
@@ -218,7 +230,7 @@ impl Assembler {
                 &ue,
                 &ue_t,
                 shift,
-                &mut re,
+                r.as_deref_mut(),
                 k.as_deref_mut(),
             );
             if res.is_ok() && !reduced.is_empty() {
@@ -230,7 +242,7 @@ impl Assembler {
                     &ue,
                     &ue_t,
                     shift,
-                    &mut re,
+                    r,
                     k,
                 );
             }
@@ -247,9 +259,7 @@ impl Assembler {
                     }
                 }
             }
-            if jacobian && self.plain_cell[c] {
-                self.coo_values.extend_from_slice(&ke); // what for_each_entry would visit
-            } else if jacobian {
+            if jacobian && !in_place {
                 let mut values = std::mem::take(&mut self.coo_values);
                 self.for_each_entry(c, |r, s, _, _, w| values.push(w * ke[r * ndof + s]));
                 self.coo_values = values;

@@ -289,7 +289,7 @@ mod tests {
         let geo = Geometry::new(kind, &kind.quadrature(), xe).unwrap();
         let mut ws = Workspace::new(comp::COUNT);
         let mut re = vec![0.0; ue.len()];
-        element_residual_jacobian(&geo, terms, &mut ws, t, ue, ue_t, 0.0, &mut re, None).unwrap();
+        element_residual_jacobian(&geo, terms, &mut ws, t, ue, ue_t, 0.0, Some(&mut re), None).unwrap();
         re
     }
 

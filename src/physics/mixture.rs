@@ -148,15 +148,18 @@ mod tests {
         let (rho_s, rho_b) = (1100.0, 1.1);
         let mut rng = Lcg(11);
         for kind in [HeavisideKind::Rescaled, HeavisideKind::Raw] {
-            let hv = Heaviside { kind, ..Heaviside::default() };
+            let hv = Heaviside::default().with_kind(kind);
             for _ in 0..6 {
                 let g = rng.near_identity(0.4);
                 let phi = 0.5 + 0.6 * rng.next();
                 let eval = |phi: f64, g: &Matrix2<f64>| {
-                    mixture_density(hv.value(phi), hv.deriv(phi), rho_s, rho_b, g)
+                    let (h, dh) = hv.value_deriv(phi);
+                    mixture_density(h, dh, rho_s, rho_b, g)
                 };
-                let eval_s =
-                    |phi: f64, g: &Matrix2<f64>| solid_mass_density(hv.value(phi), hv.deriv(phi), rho_s, g);
+                let eval_s = |phi: f64, g: &Matrix2<f64>| {
+                    let (h, dh) = hv.value_deriv(phi);
+                    solid_mass_density(h, dh, rho_s, g)
+                };
                 for f in [&eval as &dyn Fn(f64, &Matrix2<f64>) -> WithDerivs, &eval_s] {
                     let r = f(phi, &g);
                     let fd_phi = (f(phi + FD, &g).value - f(phi - FD, &g).value) / (2.0 * FD);
@@ -206,7 +209,10 @@ mod tests {
                 mixture_stress(hv.value(phi), &s, mu_b, gv)
             };
             let (s, ts) = mat.cauchy_tangent(&g).unwrap();
-            let m = mixture_stress_tangent(hv.value(phi), hv.deriv(phi), &s, &ts, mu_b, &gv);
+            let m = {
+                let (h, dh) = hv.value_deriv(phi);
+                mixture_stress_tangent(h, dh, &s, &ts, mu_b, &gv)
+            };
             assert!(max_abs_diff(&m.sigma, &sigma(phi, &g, &gv)) < 1e-13);
             let fd_phi = (sigma(phi + FD, &g, &gv) - sigma(phi - FD, &g, &gv)) / (2.0 * FD);
             assert!(max_abs_diff(&fd_phi, &m.d_phi) < 1e-6 * m.d_phi.abs().max().max(1.0));

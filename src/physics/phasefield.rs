@@ -41,28 +41,51 @@ pub enum HeavisideKind {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Heaviside {
     /// Centre `a` (default 0.5).
-    pub center: f64,
+    center: f64,
     /// Slope width `h` (default 0.1).
-    pub width: f64,
+    width: f64,
     /// Raw or rescaled (default rescaled).
-    pub kind: HeavisideKind,
+    kind: HeavisideKind,
+    /// `H(0)` and `H(1) − H(0)` of the raw form, kept so that an evaluation costs one `exp`
+    /// (the terms evaluate H at every point).
+    offset: f64,
+    scale: f64,
 }
 
 impl Default for Heaviside {
     fn default() -> Self {
-        Self { center: 0.5, width: 0.1, kind: HeavisideKind::Rescaled }
+        Self::new(0.5, 0.1, HeavisideKind::Rescaled)
     }
 }
 
 impl Heaviside {
     pub fn new(center: f64, width: f64, kind: HeavisideKind) -> Self {
-        Self { center, width, kind }
+        let raw = |phi: f64| logistic(center, width, phi);
+        let offset = raw(0.0);
+        Self { center, width, kind, offset, scale: raw(1.0) - offset }
+    }
+
+    /// The same centre and width, of `kind`.
+    pub fn with_kind(self, kind: HeavisideKind) -> Self {
+        Self::new(self.center, self.width, kind)
+    }
+
+    pub fn center(&self) -> f64 {
+        self.center
+    }
+
+    pub fn width(&self) -> f64 {
+        self.width
+    }
+
+    pub fn kind(&self) -> HeavisideKind {
+        self.kind
     }
 
     /// Raw `H(φ) = ½[tanh((φ − a)/h) + 1]`, evaluated as the equal logistic
     /// `1 / (1 + e^{−2(φ−a)/h})` for full relative accuracy near 0.
     pub fn raw(&self, phi: f64) -> f64 {
-        1.0 / (1.0 + (-2.0 * (phi - self.center) / self.width).exp())
+        logistic(self.center, self.width, phi)
     }
 
     /// Raw `H'(φ) = (1 − tanh²)/(2h) = 2 H (1 − H) / h`.
@@ -73,43 +96,55 @@ impl Heaviside {
 
     /// Raw `H''(φ) = 2 H' (1 − 2H) / h`.
     pub fn raw_second_deriv(&self, phi: f64) -> f64 {
+        self.raw_all(phi).2
+    }
+
+    /// Raw `(H, H', H'')` from one logistic.
+    fn raw_all(&self, phi: f64) -> (f64, f64, f64) {
         let h = self.raw(phi);
-        2.0 * self.raw_deriv(phi) * (1.0 - 2.0 * h) / self.width
+        let d = 2.0 * h * (1.0 - h) / self.width;
+        (h, d, 2.0 * d * (1.0 - 2.0 * h) / self.width)
     }
 
-    /// `(H(0), H(1) − H(0))`: offset and scale of the rescaled form.
-    fn offset_scale(&self) -> (f64, f64) {
-        let h0 = self.raw(0.0);
-        (h0, self.raw(1.0) - h0)
+    /// `(H, H', H'')` of the selected form: `H` raw, or `Ĥ(φ) = (H(φ) − H(0)) / (H(1) − H(0))`
+    /// rescaled (§3).
+    pub fn value_derivs(&self, phi: f64) -> (f64, f64, f64) {
+        let (h, d, d2) = self.raw_all(phi);
+        match self.kind {
+            HeavisideKind::Raw => (h, d, d2),
+            // (x − x)/s = 0 and s/s = 1 exactly in IEEE arithmetic: exact pure phases.
+            HeavisideKind::Rescaled => ((h - self.offset) / self.scale, d / self.scale, d2 / self.scale),
+        }
     }
 
-    /// `H(φ)` (raw) or `Ĥ(φ) = (H(φ) − H(0)) / (H(1) − H(0))` (rescaled), §3.
+    /// `(H, H')` of the selected form.
+    pub fn value_deriv(&self, phi: f64) -> (f64, f64) {
+        let (h, d, _) = self.value_derivs(phi);
+        (h, d)
+    }
+
+    /// `H(φ)` (raw) or `Ĥ(φ)` (rescaled), §3.
     pub fn value(&self, phi: f64) -> f64 {
         match self.kind {
             HeavisideKind::Raw => self.raw(phi),
-            HeavisideKind::Rescaled => {
-                let (h0, scale) = self.offset_scale();
-                // (x − x)/s = 0 and s/s = 1 exactly in IEEE arithmetic: exact pure phases.
-                (self.raw(phi) - h0) / scale
-            }
+            HeavisideKind::Rescaled => (self.raw(phi) - self.offset) / self.scale,
         }
     }
 
     /// `dH/dφ` of the selected form.
     pub fn deriv(&self, phi: f64) -> f64 {
-        match self.kind {
-            HeavisideKind::Raw => self.raw_deriv(phi),
-            HeavisideKind::Rescaled => self.raw_deriv(phi) / self.offset_scale().1,
-        }
+        self.value_deriv(phi).1
     }
 
     /// `d²H/dφ²` of the selected form.
     pub fn second_deriv(&self, phi: f64) -> f64 {
-        match self.kind {
-            HeavisideKind::Raw => self.raw_second_deriv(phi),
-            HeavisideKind::Rescaled => self.raw_second_deriv(phi) / self.offset_scale().1,
-        }
+        self.value_derivs(phi).2
     }
+}
+
+/// `1 / (1 + e^{−2(φ−a)/h})`.
+fn logistic(center: f64, width: f64, phi: f64) -> f64 {
+    1.0 / (1.0 + (-2.0 * (phi - center) / width).exp())
 }
 
 /// Initial profile `φ₀ = ½[1 − tanh(d / (√2 w))]` from a signed distance `d` (negative
@@ -205,7 +240,7 @@ mod tests {
         assert_eq!(r.value(1.0), 1.0);
         assert!((r.value(0.5) - 0.5).abs() < 1e-15);
 
-        let raw = Heaviside { kind: HeavisideKind::Raw, ..Heaviside::default() };
+        let raw = Heaviside::default().with_kind(HeavisideKind::Raw);
         // H(0) = ½[1 − tanh 5] = 4.5398e-5 for h = 0.1 (§3).
         let h0 = raw.value(0.0);
         assert!((h0 - 0.5 * (1.0 - 5f64.tanh())).abs() < 1e-15);

@@ -22,8 +22,8 @@ impl Pointwise for BackgroundViscosity {
         Ok(())
     }
     fn jacobian(&self, p: &Point, _shift: f64, j: &mut PointJacobian) -> Result<(), DomainError> {
-        let m = (1.0 - self.heaviside.value(p.u[PHI])) * self.viscosity;
-        let dm = -self.heaviside.deriv(p.u[PHI]) * self.viscosity;
+        let (h, dh) = self.heaviside.value_deriv(p.u[PHI]);
+        let (m, dm) = ((1.0 - h) * self.viscosity, -dh * self.viscosity);
         for i in 0..2 {
             for d in 0..2 {
                 j.add_g2(V + i, d, PHI, dm * (p.grad[V + i][d] + p.grad[V + d][i]));
@@ -52,8 +52,8 @@ impl Pointwise for BackgroundBulkViscosity {
         Ok(())
     }
     fn jacobian(&self, p: &Point, _shift: f64, j: &mut PointJacobian) -> Result<(), DomainError> {
-        let m = (1.0 - self.heaviside.value(p.u[PHI])) * self.bulk_viscosity;
-        let dm = -self.heaviside.deriv(p.u[PHI]) * self.bulk_viscosity;
+        let (h, dh) = self.heaviside.value_deriv(p.u[PHI]);
+        let (m, dm) = ((1.0 - h) * self.bulk_viscosity, -dh * self.bulk_viscosity);
         let div = p.grad[V][0] + p.grad[V + 1][1];
         for i in 0..2 {
             j.add_g2(V + i, i, PHI, dm * div);
@@ -98,7 +98,8 @@ impl Pointwise for BackgroundMapDiffusion {
     fn residual(&self, p: &Point, f0: &mut [f64], f1: &mut [[f64; 2]]) -> Result<(), DomainError> {
         let phi = p.u[PHI];
         let (s, ds, _) = self.speed([p.u[V], p.u[V + 1]]);
-        let (w, dw) = (1.0 - self.heaviside.value(phi), -self.heaviside.deriv(phi));
+        let (h, dh) = self.heaviside.value_deriv(phi);
+        let (w, dw) = (1.0 - h, -dh);
         let c = self.coefficient * p.h;
         let d = c * w * s;
         // ∂_e D = c [w' s ∂_e φ + w Σ_m ds_m ∂_e v_m]
@@ -115,8 +116,8 @@ impl Pointwise for BackgroundMapDiffusion {
     fn jacobian(&self, p: &Point, _shift: f64, j: &mut PointJacobian) -> Result<(), DomainError> {
         let phi = p.u[PHI];
         let (s, ds, dds) = self.speed([p.u[V], p.u[V + 1]]);
-        let (w, dw, ddw) =
-            (1.0 - self.heaviside.value(phi), -self.heaviside.deriv(phi), -self.heaviside.second_deriv(phi));
+        let (h, dh, ddh) = self.heaviside.value_derivs(phi);
+        let (w, dw, ddw) = (1.0 - h, -dh, -ddh);
         let c = self.coefficient * p.h;
         let d = c * w * s;
         let gv = |m: usize, e: usize| p.grad[V + m][e];

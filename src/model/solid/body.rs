@@ -159,7 +159,7 @@ impl Pointwise for Drive {
         if on == 0.0 {
             return Ok(());
         }
-        let (h, dh) = (self.heaviside.value(p.u[PHI]), self.heaviside.deriv(p.u[PHI]));
+        let (h, dh) = self.heaviside.value_deriv(p.u[PHI]);
         let (chi, dchi) = self.indicator([p.u[XI], p.u[XI + 1]]);
         let b = self.beta * on;
         for i in 0..2 {

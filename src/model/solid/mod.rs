@@ -45,7 +45,7 @@ pub struct Solid {
 impl Solid {
     #[inline]
     pub(crate) fn h(&self, phi: f64) -> (f64, f64) {
-        (self.heaviside.value(phi), self.heaviside.deriv(phi))
+        self.heaviside.value_deriv(phi)
     }
 
     /// The weight of the solid stress, `H c(H)`, and its φ-derivative. `c` rises smoothly (C¹)
@@ -222,8 +222,17 @@ mod tests {
         let mut ws = crate::fem::assemble::Workspace::new(comp::COUNT);
         let mut re = vec![0.0; 4 * comp::COUNT];
         let term = SolidStress { solid: s, part: StressPart::Full };
-        let r =
-            crate::fem::element_residual_jacobian(&geo, &[&term], &mut ws, 0.0, &u, &u, 0.0, &mut re, None);
+        let r = crate::fem::element_residual_jacobian(
+            &geo,
+            &[&term],
+            &mut ws,
+            0.0,
+            &u,
+            &u,
+            0.0,
+            Some(&mut re),
+            None,
+        );
         assert!(r.is_err() && r.unwrap_err().message.contains("det"));
         // the same map where there is no solid is no error: the stress is not evaluated there
         for a in 0..4 {
@@ -237,7 +246,7 @@ mod tests {
             &u,
             &u,
             0.0,
-            &mut re,
+            Some(&mut re),
             None
         )
         .is_ok());

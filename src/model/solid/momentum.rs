@@ -181,7 +181,7 @@ impl Pointwise for Convection {
     }
     fn jacobian(&self, p: &Point, _shift: f64, j: &mut PointJacobian) -> Result<(), DomainError> {
         let rho = self.density.eval(p);
-        let (h, dh) = (self.heaviside.value(p.u[PHI]), self.heaviside.deriv(p.u[PHI]));
+        let (h, dh) = self.heaviside.value_deriv(p.u[PHI]);
         let c: [f64; 2] = [0, 1].map(|i| p.grad[V + i][0] * p.u[V] + p.grad[V + i][1] * p.u[V + 1]);
         // ∂(ρ H c)/∂(φ, ∇ξ, ρ): the density's derivatives times H c, plus ρ H' c
         add_density_derivs(j, &rho, [h * c[0], h * c[1]], &self.density);

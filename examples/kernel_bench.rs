@@ -1,0 +1,73 @@
+//! Benchmark: the element kernel alone (pure Rust, no PETSc): time per cell of the residual and
+//! of the Jacobian (the Jacobian pass skips the residual terms, as the solver's does) with the
+//! terms a case's scene assembles, on a cell that straddles the interface with a stretched map.
+//! Prints ns per cell for each, their ratio, and the terms.
+//!
+//!     cargo run --release --example kernel_bench [CASE.yaml] [cells]
+//!
+//! (default `tests/cases/bar.yaml`, 200000 cells).
+use rmt_petsc::fem::assemble::Workspace;
+use rmt_petsc::fem::{element_residual_jacobian, ElementKind, Geometry, Pointwise};
+use rmt_petsc::problem::Term;
+use rmt_petsc::scene::Scene;
+use std::hint::black_box;
+use std::time::Instant;
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let path = args.get(1).map_or("tests/cases/bar.yaml", |s| s.as_str());
+    let cells: usize = args.get(2).map_or(200_000, |s| s.parse().expect("cells: a number"));
+    let case = rmt_petsc::case::load(std::path::Path::new(path), &[]).unwrap_or_else(|e| panic!("{e}"));
+    let scene = Scene::from_case(&case);
+    let nc: usize = scene.layout.components.iter().sum();
+    let (mut full, mut reduced): (Vec<&dyn Pointwise>, Vec<&dyn Pointwise>) = (Vec::new(), Vec::new());
+    for t in &scene.terms {
+        match t {
+            Term::Full(p) => full.push(p.as_ref()),
+            Term::Reduced(p) => reduced.push(p.as_ref()),
+        }
+    }
+    let kind = ElementKind::Quad4;
+    let h = 0.01;
+    let xe = [[0.5, 0.2], [0.5 + h, 0.2], [0.5 + h, 0.2 + h], [0.5, 0.2 + h]];
+    let geo_f = Geometry::new(kind, &kind.quadrature(), &xe).expect("cell");
+    let geo_r = Geometry::new(kind, &kind.reduced_quadrature(), &xe).expect("cell");
+    // φ from 0.3 to 0.9 across the cell (every gate open), ξ a 10 % stretch, v and ρ nonzero
+    let mut ue = vec![0.0; 4 * nc];
+    for (a, x) in xe.iter().enumerate() {
+        let u = &mut ue[a * nc..(a + 1) * nc];
+        u[0] = 0.3 + 0.6 * (x[1] - 0.2) / h;
+        u[1] = 0.1 + x[0];
+        u[2] = -0.05 * x[1];
+        u[3] = x[0] / 1.1;
+        u[4] = x[1] * 1.05;
+        if nc > 5 {
+            u[5] = 900.0;
+        }
+    }
+    let ue_t: Vec<f64> = ue.iter().map(|u| 0.1 * u).collect();
+    let ndof = 4 * nc;
+    let mut ws = Workspace::new(nc);
+    let (mut re, mut ke) = (vec![0.0; ndof], vec![0.0; ndof * ndof]);
+    let mut time = |jacobian: bool| {
+        let t = Instant::now();
+        for _ in 0..cells {
+            re.iter_mut().for_each(|v| *v = 0.0);
+            ke.iter_mut().for_each(|v| *v = 0.0);
+            for (geo, terms) in [(&geo_f, &full), (&geo_r, &reduced)] {
+                if terms.is_empty() {
+                    continue;
+                }
+                let (r, k) = if jacobian { (None, Some(&mut ke[..])) } else { (Some(&mut re[..]), None) };
+                element_residual_jacobian(geo, terms, &mut ws, 0.1, &ue, &ue_t, 150.0, r, k)
+                    .expect("in domain");
+            }
+            black_box((&re, &ke));
+        }
+        t.elapsed().as_secs_f64() / cells as f64 * 1e9
+    };
+    let (r, j) = (time(false), time(true));
+    println!("case {path}: {} full-rule and {} one-point terms, {nc} components", full.len(), reduced.len());
+    println!("effects: {}", scene.effects.join(", "));
+    println!("residual {r:.0} ns/cell, Jacobian {j:.0} ns/cell, ratio {:.2}", j / r);
+}
