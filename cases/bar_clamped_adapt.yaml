@@ -25,11 +25,12 @@ points:
   - {name: bottom, at: [0.5, 0.25]}
 time: {t_end: 5.0, dt: 1.0e-3, rtol: 1.0e-3, atol: 1.0e-3}
 output: {interval: 0.25}
+# The linear solver is rmt-petsc's default for a solid case that names none (README, `petsc`:
+# GMRES on MUMPS's LU, lagged over 4 Newton iterations, rebuilt at each step's first).
 petsc:
-  pc_type: lu
-  pc_factor_mat_solver_type: mumps
   snes_rtol: 1.0e-8
-# Measured on 2 ranks (2026-12-21, scripts/check_cases.sh): 213 steps, 76 s; the uniform case's
+# Measured on 2 ranks (2026-12-21, scripts/check_cases.sh, LU at every Newton iteration): 213
+# steps, 76 s; 2026-12-22 with the default solver: 217 steps, 65 s, every expectation met; the uniform case's
 # results to 1e-4 (tip 1.3211 against 1.3212 m, thickness 0.07068 against 0.07070 m).
 expect:
   - {quantity: t_final, value: 5.0, tolerance: 1.0e-9}

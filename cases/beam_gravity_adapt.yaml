@@ -21,13 +21,9 @@ points:
 time: {t_end: 0.25, dt: 2.0e-4, rtol: 1.0e-4, atol: 1.0e-5}
 output: {interval: 0.01}
 solver: {background_map: transport}
+# The linear solver is rmt-petsc's default for a solid case that names none (README, `petsc`:
+# GMRES on MUMPS's LU, lagged over 4 Newton iterations, rebuilt at each step's first).
 petsc:
-  ksp_type: gmres
-  pc_type: lu
-  # the LU is rebuilt at the first Newton iteration of every step (lagged within the step
-  # only: a factorisation of an earlier step took 400+ GMRES iterations on the ball at 192²)
-  snes_lag_preconditioner: 4
-  pc_factor_mat_solver_type: mumps
   snes_rtol: 1.0e-9
 # Measured on 2 ranks (2026-12-21, scripts/check_cases.sh): 2054 steps, 240 s (the uniform
 # case: 2016 steps, 513 s); the lowest mid-span point within 2e-7 m of the uniform case's.

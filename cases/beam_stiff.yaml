@@ -23,13 +23,8 @@ points:
 # The default step tolerances (rtol = atol = 1e-4).
 time: {t_end: 0.34, dt: 1.0e-3, velocity_error_by_density: true}
 output: {interval: 0.01}
-petsc:
-  ksp_type: gmres
-  pc_type: lu
-  # the LU is rebuilt at the first Newton iteration of every step (lagged within the step
-  # only: a factorisation of an earlier step took 400+ GMRES iterations on the ball at 192²)
-  snes_lag_preconditioner: 4
-  pc_factor_mat_solver_type: mumps
+# The linear solver is rmt-petsc's default for a solid case that names none (README, `petsc`:
+# GMRES on MUMPS's LU, lagged over 4 Newton iterations, rebuilt at each step's first).
 # Measured on 2 ranks (198 steps; 145 s with two other jobs on the cores; 18 s on 2026-12-21,
 # scripts/check_cases.sh).
 expect:

@@ -29,13 +29,9 @@ points:
   - {name: top, at: [0.5, 0.68]}
 time: {t_end: 1.0, dt: 1.0e-3, rtol: 1.0e-3, atol: 1.0e-4}
 output: {interval: 0.02}
+# The linear solver is rmt-petsc's default for a solid case that names none (README, `petsc`:
+# GMRES on MUMPS's LU, lagged over 4 Newton iterations, rebuilt at each step's first).
 petsc:
-  ksp_type: gmres
-  pc_type: lu
-  # the LU is rebuilt at the first Newton iteration of every step (lagged within the step
-  # only: a factorisation of an earlier step took 400+ GMRES iterations on the ball at 192²)
-  snes_lag_preconditioner: 4
-  pc_factor_mat_solver_type: mumps
   snes_rtol: 1.0e-8
 # Measured on 2 ranks (2026-12-21, scripts/check_cases.sh): 428 steps (the uniform case: 424);
 # the uniform case's results to 1e-4 (largest extension 0.39370 against 0.39365 m).

@@ -15,10 +15,9 @@ velocity:
   rotation: {center: [0.5, 0.5], omega: 6.283185307179586}
 time: {t_end: 1.0, dt: 0.002, rtol: 1.0e-4, atol: 1.0e-4}
 output: {interval: 0.05}
+# The linear solver is PETSc's default (GMRES on block-Jacobi ILU(0)), which suits the
+# transport's mass-dominated blocks; the Newton tolerances are this case's own.
 petsc:
-  ksp_type: gmres
-  pc_type: bjacobi
-  sub_pc_type: ilu
   snes_rtol: 1.0e-10
   snes_atol: 1.0e-12
   # As rotate_disc.yaml: the step adaptor controls the largest local error (the interface's),

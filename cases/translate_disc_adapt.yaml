@@ -14,10 +14,9 @@ phase_field: {width_cells: 1.5}
 velocity: {uniform: [0.2, 0.05]}
 time: {t_end: 1.0, dt: 0.01}
 output: {interval: 0.1}
+# The linear solver is PETSc's default (GMRES on block-Jacobi ILU(0)), which suits the
+# transport's mass-dominated blocks; the Newton tolerances are this case's own.
 petsc:
-  ksp_type: gmres
-  pc_type: bjacobi
-  sub_pc_type: ilu
   snes_rtol: 1.0e-10
   snes_atol: 1.0e-12
 # Measured on 2 ranks (2026-12-20): 23 steps, 2 adaptations; scripts/check_cases.sh checks these.

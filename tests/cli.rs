@@ -454,6 +454,9 @@ fn readme_petsc_options_run() {
         (&["-fieldsplit_ksp_type", "preonly"], "", &[]),
         (&["-mg_levels_ksp_type", "richardson"], "", &[]),
         (&["-snes_lag_preconditioner", "2"], "", &[]),
+        (&["-snes_lag_jacobian", "1"], "", &[]),
+        // README "Solvers and their cost": the recipe runs in tests/solid.rs; its variants here
+        (&["-fieldsplit_v_mat_schur_complement_ainv_type", "lump"], "", &[]),
     ];
     // the READMEs' examples of options refused or warned of, tested elsewhere in this file:
     // `-snes_rtoll` and `-ts_converged_reason` in unused_petsc_option_is_bad_input, `-ts_type foo`,
@@ -466,6 +469,7 @@ fn readme_petsc_options_run() {
         .flat_map(|(a, _, _)| a.iter())
         .filter_map(|a| a.strip_prefix('-'))
         .chain(refused)
+        .chain(FIELD_SPLIT_RECIPE.iter().filter_map(|a| a.strip_prefix('-')))
         .collect();
     for readme in ["README.md", "cases/README.md"] {
         let text = std::fs::read_to_string(repo().join(readme)).unwrap();
@@ -805,13 +809,13 @@ fn check_refuses_what_the_run_refuses() {
 #[test]
 fn check_prints_the_case_petsc_options() {
     let dir = scratch("check-petsc");
-    let case = repo().join("cases/bar_clamped.yaml");
-    let p = run_direct(&["check", case.to_str().unwrap(), "--set", "petsc.ksp_type=preonly"], &dir);
+    let case = repo().join("cases/mms.yaml");
+    let p = run_direct(&["check", case.to_str().unwrap(), "--set", "petsc.ksp_type=gmres"], &dir);
     assert_eq!(p.code, Some(0), "{}", p.dump());
     let y: serde_yaml::Value = serde_yaml::from_str(&p.stdout).unwrap();
     assert_eq!(y["petsc"]["-pc_type"].as_str(), Some("lu"), "{}", p.stdout);
     assert_eq!(y["petsc"]["-pc_factor_mat_solver_type"].as_str(), Some("mumps"));
-    assert_eq!(y["petsc"]["-ksp_type"].as_str(), Some("preonly"), "--set petsc.* applied");
+    assert_eq!(y["petsc"]["-ksp_type"].as_str(), Some("gmres"), "--set petsc.* applied");
 }
 
 /// A case file is data (issue 14, item 6): its `petsc:` section may write files only inside

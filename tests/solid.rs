@@ -344,6 +344,34 @@ fn a_stale_lagged_preconditioner_is_rebuilt() {
 /// lagged MUMPS LU (issue 15, item 2; PETSc's GMRES + ILU(0) failed on the bar at 128 × 64),
 /// named in the banner and `summary.json`, and gives the case's own solver's answer; a choice
 /// on the command line (here PETSc's own LU, no Krylov method) is left alone.
+/// The README's field split by physics (Schur complement of the transport fields, BoomerAMG on
+/// the velocity's) solves the same Newton systems as the default lagged LU: on 2 ranks, the same
+/// steps and Newton iterations and the same answer to solver tolerance; every one of its options
+/// passes the unused-option check (no warning), and the PC is a field split of the DM's fields.
+#[test]
+fn the_field_split_recipe_gives_the_default_solvers_answer() {
+    let case = test_case("bar.yaml");
+    let short = ["--set", "time.t_end=0.03", "--set", "output.fields=false", "--set", "petsc={}"];
+    let default = Run::new("solver-split-default", 2, &case, &short);
+    default.assert_success();
+    let mut split = short.to_vec();
+    split.extend_from_slice(FIELD_SPLIT_RECIPE);
+    split.extend(["-ksp_view"]);
+    let fs = Run::new("solver-split", 2, &case, &split);
+    fs.assert_success();
+    assert!(!fs.proc.stderr.contains("warning"), "{}", fs.proc.dump());
+    for s in ["FieldSplit with Schur preconditioner", "PC Object: (fieldsplit_v_)", "type: hypre"] {
+        assert!(fs.proc.stdout.contains(s), "-ksp_view lacks `{s}`: {}", fs.proc.dump());
+    }
+    let (a, b) = (default.diagnostics(), fs.diagnostics());
+    assert_eq!(a.rows.len(), b.rows.len(), "the same steps");
+    let newton = |r: &Run| r.summary()["newton_iterations"].as_u64().unwrap();
+    assert_eq!(newton(&default), newton(&fs), "the same Newton iterations");
+    for c in ["top_y", "bottom_y", "b_x", "elastic_energy", "mass"] {
+        assert!(close(a.last(c), b.last(c), 1e-6, 1e-12), "{c}: {} vs {}", a.last(c), b.last(c));
+    }
+}
+
 #[test]
 fn a_solid_case_without_a_solver_gets_the_lagged_lu() {
     let case = test_case("bar.yaml");

@@ -173,7 +173,8 @@ impl OptionSources {
 /// (`-ts_view`, `-snes_converged_reason`, `-ksp_view_mat`), monitors (`-ts_monitor`,
 /// `-ksp_monitor_true_residual`) and the viewers and drawing windows they open, solver
 /// packages' options at the factorization (`-mat_mumps_*`), sub-solvers at `PCSetUp`
-/// (`-sub_*`, `-fieldsplit_*`, `-mg_levels_*`), Jacobian tests and colorings at the first
+/// (`-sub_*`, `-fieldsplit_*`, `-mg_levels_*`) and the field split's splits there
+/// (`-pc_fieldsplit_0_fields`, `-pc_fieldsplit_1_fields_col`), Jacobian tests and colorings at the first
 /// Jacobian, and PETSc's own at `PetscFinalize` (`-log_view`, `-options_left`).
 pub fn read_late(name: &str) -> bool {
     const LATE_PREFIXES: [&str; 18] = [
@@ -199,7 +200,12 @@ pub fn read_late(name: &str) -> bool {
     const LATE_NAMES: [&str; 7] =
         ["malloc_dump", "malloc_view", "objects_dump", "log_view", "memory_view", "help", "nox"];
     let name = name.to_ascii_lowercase();
-    LATE_PREFIXES.iter().any(|p| name.starts_with(p))
+    let split_fields = name.strip_prefix("pc_fieldsplit_").is_some_and(|rest| {
+        let digits = rest.bytes().take_while(u8::is_ascii_digit).count();
+        digits > 0 && matches!(&rest[digits..], "_fields" | "_fields_col")
+    });
+    split_fields
+        || LATE_PREFIXES.iter().any(|p| name.starts_with(p))
         || LATE_NAMES.contains(&name.as_str())
         || name.contains("_converged_reason")
         || name.contains("_monitor")
@@ -461,10 +467,20 @@ mod tests {
             "mat_mumps_icntl_14",
             "sub_ksp_converged_reason",
             "draw_pause",
+            "pc_fieldsplit_0_fields",
+            "pc_fieldsplit_12_fields_col",
+            "fieldsplit_1_pc_gamg_threshold",
         ] {
             assert!(read_late(n), "{n}");
         }
-        for n in ["snes_rtoll", "ksp_rtol", "ts_trajectory_type", "pc_type"] {
+        for n in [
+            "snes_rtoll",
+            "ksp_rtol",
+            "ts_trajectory_type",
+            "pc_type",
+            "pc_fieldsplit_x_fields",
+            "pc_fieldsplit_type",
+        ] {
             assert!(!read_late(n), "{n}");
         }
     }

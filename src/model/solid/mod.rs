@@ -222,34 +222,26 @@ mod tests {
         let mut ws = crate::fem::assemble::Workspace::new(comp::COUNT);
         let mut re = vec![0.0; 4 * comp::COUNT];
         let term = SolidStress { solid: s, part: StressPart::Full };
-        let r = crate::fem::element_residual_jacobian(
-            &geo,
-            &[&term],
-            &mut ws,
-            0.0,
-            &u,
-            &u,
-            0.0,
-            Some(&mut re),
-            None,
-        );
+        let mut residual = |u: &[f64]| {
+            crate::fem::element_residual_jacobian(
+                &geo,
+                &[&term],
+                &mut ws,
+                0.0,
+                u,
+                u,
+                0.0,
+                Some(&mut re),
+                None,
+            )
+        };
+        let r = residual(&u);
         assert!(r.is_err() && r.unwrap_err().message.contains("det"));
         // the same map where there is no solid is no error: the stress is not evaluated there
         for a in 0..4 {
             u[a * comp::COUNT + PHI] = 0.0;
         }
-        assert!(crate::fem::element_residual_jacobian(
-            &geo,
-            &[&term],
-            &mut ws,
-            0.0,
-            &u,
-            &u,
-            0.0,
-            Some(&mut re),
-            None
-        )
-        .is_ok());
+        assert!(residual(&u).is_ok());
     }
 
     #[test]
