@@ -21,10 +21,7 @@ points:
   - {name: bottom, at: [0.5, 0.32]}
 time: {t_end: 0.5, dt: 1.0e-3, rtol: 1.0e-3, atol: 1.0e-3}
 output: {fields: false}
+# The linear solver is rmt-petsc's default for solid cases (README, `petsc`): the hard scenes
+# test that it holds on them (issue 15).
 petsc:
-  ksp_type: gmres
-  pc_type: lu
-  snes_lag_preconditioner: 4
-  snes_lag_preconditioner_persists: true
-  pc_factor_mat_solver_type: mumps
   snes_rtol: 1.0e-8

@@ -26,6 +26,7 @@ points:
   - {name: right, at: [1.2, 0.3]}
 time: {t_end: 1.35, dt: 1.0e-3, rtol: 1.0e-3, atol: 1.0e-3}
 output: {fields: false}
+# The linear solver is rmt-petsc's default for solid cases (README, `petsc`): the hard scenes
+# test that it holds on them (issue 15).
 petsc:
-  pc_type: lu
   snes_rtol: 1.0e-8
