@@ -366,6 +366,10 @@ fn unused_petsc_option_is_bad_input() {
             "o",
             "-q",
             "-ts_view",
+            "-pc_type",
+            "lu",
+            "-pc_factor_mat_solver_type",
+            "mumps",
             "-mat_mumps_icntl_14",
             "40",
             "-snes_rtol",
@@ -441,7 +445,7 @@ fn readme_petsc_options_run() {
         (&["-sub_pc_type", "lu"], "", &[]),
         (&["-sub_pc_factor_mat_solver_type", "mumps"], "", &[]),
         (&["-ts_view"], "TS Object", &[]),
-        (&["-mat_mumps_icntl_14", "40"], "", &[]),
+        (&["-pc_type", "lu", "-pc_factor_mat_solver_type", "mumps", "-mat_mumps_icntl_14", "40"], "", &[]),
         (&["-ksp_rtol", "1e-8"], "", &[]),
         (&["-snes_rtol", "1e-9"], "", &[]),
         (&["-pc_type", "lu", "-pc_factor_mat_solver_type", "superlu_dist"], "", &[]),
@@ -451,12 +455,20 @@ fn readme_petsc_options_run() {
         (&["-malloc_dump"], "", &[]),
         (&["-draw_pause", "0"], "", &[]),
         (&["-viewer_binary_skip_info"], "", &[]),
-        (&["-fieldsplit_ksp_type", "preonly"], "", &[]),
-        (&["-mg_levels_ksp_type", "richardson"], "", &[]),
+        (&["-pc_type", "fieldsplit", "-fieldsplit_phi_ksp_type", "preonly"], "", &[]),
+        (
+            &["-mg_levels_ksp_type", "richardson"],
+            "",
+            &["warning: -mg_levels_ksp_type richardson on the command line was not read during the run"],
+        ),
+        // an option of a sub-solver the run does not have had no effect: a warning at the end
+        (
+            &["-fieldsplit_1_pc_type", "gamg"],
+            "",
+            &["warning: -fieldsplit_1_pc_type gamg on the command line was not read during the run, so it had no effect"],
+        ),
         (&["-snes_lag_preconditioner", "2"], "", &[]),
         (&["-snes_lag_jacobian", "1"], "", &[]),
-        // README "Solvers and their cost": the recipe runs in tests/solid.rs; its variants here
-        (&["-fieldsplit_v_mat_schur_complement_ainv_type", "lump"], "", &[]),
     ];
     // the READMEs' examples of options refused or warned of, tested elsewhere in this file:
     // `-snes_rtoll` and `-ts_converged_reason` in unused_petsc_option_is_bad_input, `-ts_type foo`,

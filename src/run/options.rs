@@ -251,19 +251,31 @@ pub fn judge_unused(sources: &OptionSources, unused: &[Opt]) -> Unused {
     found
 }
 
-/// The options [`read_late`] exempts because PETSc reads them during the solves (converged
-/// reasons, monitors, viewers) that are still unread when the solves are over: PETSc has no
-/// such option (`-snes_monitor_shrt`, or `-ts_converged_reason`, which PETSc 3.18 lacks) or it
-/// belongs to a solver the run did not use. One warning each; the options PETSc reads at
-/// `PetscFinalize` (`-log_view`, `-memory_view`, `-malloc_*`, `-options_*`) are not judged.
+/// The options [`read_late`] exempts because PETSc reads them during the solves that are still
+/// unread when the solves are over: converged reasons, monitors and viewers PETSc lacks
+/// (`-snes_monitor_shrt`, or `-ts_converged_reason`, which PETSc 3.18 lacks), and the options of
+/// sub-solvers, splits and solver packages that no object of the run had (`-fieldsplit_1_pc_type`
+/// where the split is `fieldsplit_v_`, `-sub_pc_type` without block Jacobi, `-mat_mumps_*`
+/// without MUMPS; given on the command line or in `PETSC_OPTIONS`: a case file's belong to its
+/// solver, which the command line may have replaced): each had no effect. One warning each; the
+/// options PETSc reads at
+/// `PetscFinalize` (`-log_view`, `-memory_view`, `-malloc_*`, `-options_*`) and those of viewers'
+/// files and windows (`-viewer_*`, `-draw_*`) are not judged.
 pub fn unread_at_end(sources: &OptionSources, unused: &[Opt]) -> Vec<String> {
     const AT_FINALIZE: [&str; 6] = ["log_", "memory_", "malloc_", "objects_", "options_", "saws_"];
+    const NOT_JUDGED: [&str; 4] = ["viewer_", "draw_", "help", "nox"];
     unused
         .iter()
         .filter(|(n, _)| {
             let n = n.to_ascii_lowercase();
-            (n.contains("_converged_reason") || n.contains("_monitor") || n.contains("_view"))
+            let reported = n.contains("_converged_reason") || n.contains("_monitor") || n.contains("_view");
+            // a case file's sub-solver options belong to its solver, which the command line may
+            // have replaced (`-pc_type lu` leaves its `sub_pc_type` unread): not judged
+            let chosen = !matches!(sources.source(&n), Source::CaseFile);
+            read_late(&n)
+                && (reported || chosen)
                 && !AT_FINALIZE.iter().any(|p| n.starts_with(p))
+                && !NOT_JUDGED.iter().any(|p| n.starts_with(p))
         })
         .map(|(n, v)| {
             format!(
@@ -529,15 +541,24 @@ mod tests {
     #[test]
     fn late_options_still_unread_at_the_end_are_warned_of() {
         let s = OptionSources::new(
-            &args("-ts_converged_reason -snes_monitor_shrt -log_view"),
+            &args(
+                "-ts_converged_reason -snes_monitor_shrt -log_view -fieldsplit_1_pc_type gamg -draw_pause 0",
+            ),
             None,
             &translate(),
         );
         let w = unread_at_end(
             &s,
-            &[opt("ts_converged_reason", None), opt("snes_monitor_shrt", None), opt("log_view", None)],
+            &[
+                opt("ts_converged_reason", None),
+                opt("snes_monitor_shrt", None),
+                opt("log_view", None),
+                opt("fieldsplit_1_pc_type", Some("gamg")),
+                opt("draw_pause", Some("0")),
+            ],
         );
-        assert_eq!(w.len(), 2, "{w:?}");
+        assert_eq!(w.len(), 3, "{w:?}");
+        assert!(w[2].starts_with("-fieldsplit_1_pc_type gamg on the command line was not read"), "{}", w[2]);
         assert!(
             w[0].starts_with("-ts_converged_reason on the command line was not read during the run"),
             "{}",
