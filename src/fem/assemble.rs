@@ -43,9 +43,8 @@ pub struct PointJacobian {
     pub g2: Vec<f64>,
     /// `g3[((i*2 + d)*nc + j)*2 + e] = ∂f1_{i,d}/∂(∂_e u_j)`
     pub g3: Vec<f64>,
-    /// Bit `i*nc + j`: a term added to the pair `(i, j)` (physics couples few pairs) ...
-    nonzero: u64,
-    /// ... to its `g0`/`g1` (the test function's value) or to its `g2`/`g3` (its gradient).
+    /// Bit `i*nc + j`: a term added to the pair `(i, j)`'s `g0`/`g1` (the test function's value)
+    /// or to its `g2`/`g3` (its gradient). Physics couples few pairs.
     nonzero_f0: u64,
     nonzero_f1: u64,
 }
@@ -59,21 +58,13 @@ impl PointJacobian {
             g1: vec![0.0; nc * nc * 2],
             g2: vec![0.0; nc * nc * 2],
             g3: vec![0.0; nc * nc * 4],
-            nonzero: 0,
             nonzero_f0: 0,
             nonzero_f1: 0,
         }
     }
     /// The pairs `i*nc + j` some term added to, in increasing order.
     fn pairs(&self) -> impl Iterator<Item = usize> {
-        let mut bits = self.nonzero;
-        std::iter::from_fn(move || {
-            (bits != 0).then(|| {
-                let ij = bits.trailing_zeros() as usize;
-                bits &= bits - 1;
-                ij
-            })
-        })
+        bits(self.nonzero_f0 | self.nonzero_f1)
     }
     /// Zeroes the pairs that were added to (the others are zero already).
     fn clear(&mut self) {
@@ -88,7 +79,6 @@ impl PointJacobian {
                 self.g3[id * 2..id * 2 + 2].fill(0.0);
             }
         }
-        self.nonzero = 0;
         self.nonzero_f0 = 0;
         self.nonzero_f1 = 0;
     }
@@ -106,25 +96,21 @@ impl PointJacobian {
     }
     #[inline]
     pub fn add_g0(&mut self, i: usize, j: usize, v: f64) {
-        self.nonzero |= 1 << (i * self.nc + j);
         self.nonzero_f0 |= 1 << (i * self.nc + j);
         self.g0[i * self.nc + j] += v;
     }
     #[inline]
     pub fn add_g1(&mut self, i: usize, j: usize, d: usize, v: f64) {
-        self.nonzero |= 1 << (i * self.nc + j);
         self.nonzero_f0 |= 1 << (i * self.nc + j);
         self.g1[(i * self.nc + j) * 2 + d] += v;
     }
     #[inline]
     pub fn add_g2(&mut self, i: usize, d: usize, j: usize, v: f64) {
-        self.nonzero |= 1 << (i * self.nc + j);
         self.nonzero_f1 |= 1 << (i * self.nc + j);
         self.g2[(i * 2 + d) * self.nc + j] += v;
     }
     #[inline]
     pub fn add_g3(&mut self, i: usize, d: usize, j: usize, e: usize, v: f64) {
-        self.nonzero |= 1 << (i * self.nc + j);
         self.nonzero_f1 |= 1 << (i * self.nc + j);
         self.g3[((i * 2 + d) * self.nc + j) * 2 + e] += v;
     }
@@ -151,8 +137,9 @@ pub struct Workspace {
     /// The element matrix by component pair, `blocks[i*nc + j][a][b]`: contiguous 4×4 blocks
     /// that a point adds to without the node-major layout's strided stores.
     blocks: Vec<[[f64; 4]; 4]>,
-    /// Pairs some point of the current call added to (to copy into the element matrix).
-    touched: Vec<bool>,
+    /// Bit `i*nc + j`: some point of the current call added to the pair (to copy into the
+    /// element matrix).
+    touched: u64,
 }
 
 impl Workspace {
@@ -166,7 +153,7 @@ impl Workspace {
             f1: vec![[0.0; 2]; nc],
             g: PointJacobian::new(nc),
             blocks: vec![[[0.0; 4]; 4]; nc * nc],
-            touched: vec![false; nc * nc],
+            touched: 0,
         }
     }
 
@@ -196,9 +183,7 @@ pub fn element_residual_jacobian(
     let nc = ws.nc;
     let nn = geo.nodes;
     let jacobian = ke.is_some();
-    if jacobian {
-        ws.touched.iter_mut().for_each(|v| *v = false);
-    }
+    ws.touched = 0;
     for q in 0..geo.points() {
         ws.interpolate(geo, q, ue, ue_t);
         let w = geo.jxw[q];
@@ -224,8 +209,8 @@ pub fn element_residual_jacobian(
             term.jacobian(&point, shift, &mut ws.g)?;
         }
         for ij in ws.g.pairs() {
-            if !ws.touched[ij] {
-                ws.touched[ij] = true;
+            if ws.touched >> ij & 1 == 0 {
+                ws.touched |= 1 << ij;
                 ws.blocks[ij] = [[0.0; 4]; 4];
             }
             let (d, f0, f1) = ws.g.pair(ij);
@@ -239,11 +224,8 @@ pub fn element_residual_jacobian(
     }
     if let Some(ke) = ke {
         let ndof = nn * nc;
-        for (ij, block) in ws.blocks.iter().enumerate() {
-            if !ws.touched[ij] {
-                continue;
-            }
-            let (i, j) = (ij / nc, ij % nc);
+        for ij in bits(ws.touched) {
+            let (i, j, block) = (ij / nc, ij % nc, &ws.blocks[ij]);
             for (a, row) in block.iter().enumerate().take(nn) {
                 let r = (a * nc + i) * ndof + j;
                 for (b, &v) in row.iter().enumerate().take(nn) {
@@ -253,6 +235,17 @@ pub fn element_residual_jacobian(
         }
     }
     Ok(())
+}
+
+/// The set bits of `mask`, in increasing order.
+fn bits(mut mask: u64) -> impl Iterator<Item = usize> {
+    std::iter::from_fn(move || {
+        (mask != 0).then(|| {
+            let b = mask.trailing_zeros() as usize;
+            mask &= mask - 1;
+            b
+        })
+    })
 }
 
 /// The pointwise Jacobian of one component pair `(i, j)`: `g0 = ∂f0_i/∂u_j`, `g1[d] =

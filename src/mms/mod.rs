@@ -46,10 +46,7 @@ impl Manufactured {
         let m = case.mms.as_ref()?;
         let mat = case.material.as_ref()?;
         let hv = case.phase_field.heaviside.to_physics();
-        let (h_offset, h_scale) = match case.phase_field.heaviside.kind {
-            case::HeavisideKind::Rescaled => (hv.raw(0.0), hv.raw(1.0) - hv.raw(0.0)),
-            case::HeavisideKind::Raw => (0.0, 1.0),
-        };
+        let (h_offset, h_scale) = hv.rescaling();
         let size = case.domain.size();
         let g = case.gravity.unwrap_or([0.0, 0.0]);
         let params = Params {

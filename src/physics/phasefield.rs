@@ -78,8 +78,13 @@ impl Heaviside {
         self.width
     }
 
-    pub fn kind(&self) -> HeavisideKind {
-        self.kind
+    /// `(offset, scale)` with `H = (H_raw − offset) / scale` in the selected form: `(H(0), H(1) −
+    /// H(0))` rescaled, `(0, 1)` raw.
+    pub fn rescaling(&self) -> (f64, f64) {
+        match self.kind {
+            HeavisideKind::Raw => (0.0, 1.0),
+            HeavisideKind::Rescaled => (self.offset, self.scale),
+        }
     }
 
     /// Raw `H(φ) = ½[tanh((φ − a)/h) + 1]`, evaluated as the equal logistic

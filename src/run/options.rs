@@ -258,12 +258,11 @@ pub fn judge_unused(sources: &OptionSources, unused: &[Opt]) -> Unused {
 /// where the split is `fieldsplit_v_`, `-sub_pc_type` without block Jacobi, `-mat_mumps_*`
 /// without MUMPS; given on the command line or in `PETSC_OPTIONS`: a case file's belong to its
 /// solver, which the command line may have replaced): each had no effect. One warning each; the
-/// options PETSc reads at
-/// `PetscFinalize` (`-log_view`, `-memory_view`, `-malloc_*`, `-options_*`) and those of viewers'
-/// files and windows (`-viewer_*`, `-draw_*`) are not judged.
+/// options PETSc reads at `PetscFinalize` (`-log_view`, `-memory_view`, `-malloc_*`,
+/// `-options_*`) and those of viewers' files and windows (`-viewer_*`, `-draw_*`) are not judged.
 pub fn unread_at_end(sources: &OptionSources, unused: &[Opt]) -> Vec<String> {
-    const AT_FINALIZE: [&str; 6] = ["log_", "memory_", "malloc_", "objects_", "options_", "saws_"];
-    const NOT_JUDGED: [&str; 4] = ["viewer_", "draw_", "help", "nox"];
+    const NOT_JUDGED: [&str; 10] =
+        ["log_", "memory_", "malloc_", "objects_", "options_", "saws_", "viewer_", "draw_", "help", "nox"];
     unused
         .iter()
         .filter(|(n, _)| {
@@ -274,7 +273,6 @@ pub fn unread_at_end(sources: &OptionSources, unused: &[Opt]) -> Vec<String> {
             let chosen = !matches!(sources.source(&n), Source::CaseFile);
             read_late(&n)
                 && (reported || chosen)
-                && !AT_FINALIZE.iter().any(|p| n.starts_with(p))
                 && !NOT_JUDGED.iter().any(|p| n.starts_with(p))
         })
         .map(|(n, v)| {
