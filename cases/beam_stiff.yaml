@@ -1,7 +1,10 @@
 # Issue 13's stiff beam: a light, stiff beam clamped at both walls (it extends past them), sagging
 # under its own weight from rest, run with the default time tolerances. It is the case on which the
 # step adaptor collapses on by default: the near-void under the beam sets the step (2.5e-3 s
-# falling to 4e-5 s after t = 0.045 s, thousands of steps per period). Weighing the velocity's
+# falling to 4e-5 s after t = 0.045 s, thousands of steps per period: the gated stress acting on
+# the background's compressed map kicks a near-void node under the lower interface, which then
+# rings at the bulk-wave period of a cell; docs/accuracy.md, "The stiff beam: what sets its
+# step", and scripts/stiff_beam_kick.sh). Weighing the velocity's
 # error by the density (time.velocity_error_by_density, formulation §5 "The step adaptor's error
 # norm") lets the solid's motion set it. Expected: one period of the
 # oscillation (about 0.34 s) in about 200 steps; the mid-span swings down about 0.076 m (at this

@@ -360,6 +360,10 @@ fn settings(case: &Case) -> StepSettings {
 /// Test hook: `RANK:STEP` makes that rank panic in the monitor of that step (tests/failure.rs).
 pub const PANIC_VAR: &str = "RMT_PETSC_TEST_PANIC_AT";
 
+/// Test hook: `MS` makes every rank sleep that many milliseconds after each accepted step, so a
+/// short run lasts long enough to be signalled (tests/restart.rs); the results are unchanged.
+pub const STEP_DELAY_VAR: &str = "RMT_PETSC_TEST_STEP_DELAY_MS";
+
 /// The harness proper: stepper, checks, outputs, time integration (in segments between the
 /// method's adaptations and the checkpoints), summary. `loaded`: the checkpoint a restart
 /// continues from; `default_solver`: what [`apply_case_options`] chose for the case, if anything.
@@ -452,6 +456,10 @@ fn drive(
             let (r, s) = v.split_once(':')?;
             Some((r.parse().ok()?, s.parse().ok()?))
         }),
+        step_delay: std::env::var(STEP_DELAY_VAR)
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .map(std::time::Duration::from_millis),
     };
     let mut totals = Counts::default();
     if let Some(l) = &loaded {
@@ -1111,6 +1119,8 @@ struct Driver {
     last_checkpoint: Instant,
     /// [`PANIC_VAR`]: (rank, step).
     panic_at: Option<(i32, i32)>,
+    /// [`STEP_DELAY_VAR`].
+    step_delay: Option<std::time::Duration>,
 }
 
 impl Driver {
@@ -1299,6 +1309,9 @@ impl Implicit for Driver {
     fn monitor(&mut self, ts: TsRef, step: i32, t: f64, u: VecRef) -> Result<(), CallbackError> {
         if self.panic_at == Some((self.world.rank(), step)) {
             panic!("{PANIC_VAR} asked rank {} to panic at step {step}", self.world.rank());
+        }
+        if let Some(d) = self.step_delay {
+            std::thread::sleep(d);
         }
         // TSSolve monitors the last state again after a failed step, and a new stepper (after
         // an adaptation) its first: one row per accepted step

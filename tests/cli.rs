@@ -365,6 +365,8 @@ fn unused_petsc_option_is_bad_input() {
             "--out",
             "o",
             "-q",
+            "--set",
+            "time.t_end=0.03",
             "-ts_view",
             "-pc_type",
             "lu",

@@ -22,13 +22,24 @@ fn cases() -> Vec<(String, String)> {
     v
 }
 
+/// The rounds are split over two tests (two streams of mutations), which cargo runs side by side.
 #[test]
 fn mutated_cases_are_refused_cleanly_or_run() {
+    mutate_and_check("fuzz", Rng(0x2545_F491_4F6C_DD1D), 0..150);
+}
+
+#[test]
+fn more_mutated_cases_are_refused_cleanly_or_run() {
+    mutate_and_check("fuzz-2", Rng(0x9E37_79B9_7F4A_7C15), 150..300);
+}
+
+/// Mutates the cases `rounds.len()` times, checks every mutation and runs up to 10 of the
+/// accepted ones.
+fn mutate_and_check(name: &str, mut rng: Rng, rounds: std::ops::Range<usize>) {
     let base = cases();
-    let dir = scratch("fuzz");
-    let mut rng = Rng(0x2545_F491_4F6C_DD1D);
+    let dir = scratch(name);
     let (mut accepted, mut refused, mut ran) = (0, 0, 0);
-    for round in 0..300 {
+    for round in rounds {
         let (name, text) = &base[round % base.len()];
         let mut t = text.clone();
         for _ in 0..1 + round % 3 {
@@ -49,7 +60,7 @@ fn mutated_cases_are_refused_cleanly_or_run() {
             other => panic!("exit {other:?} from check, {what}"),
         }
         // Run accepted cases for a few steps on a small mesh (the mutations are elsewhere).
-        if p.code == Some(0) && ran < 20 {
+        if p.code == Some(0) && ran < 10 {
             let out = dir.join(format!("run{round:03}"));
             let r = run_direct(
                 &[
@@ -85,7 +96,7 @@ fn mutated_cases_are_refused_cleanly_or_run() {
             }
         }
     }
-    eprintln!("fuzz: {accepted} accepted, {refused} refused, {ran} run");
-    assert!(accepted > 10 && refused > 100, "accepted {accepted}, refused {refused}");
-    assert!(ran >= 10, "only {ran} accepted cases were run");
+    eprintln!("{name}: {accepted} accepted, {refused} refused, {ran} run");
+    assert!(accepted > 5 && refused > 50, "accepted {accepted}, refused {refused}");
+    assert!(ran >= 5, "only {ran} accepted cases were run");
 }

@@ -230,12 +230,18 @@ fn wait_until(limit: Duration, mut f: impl FnMut() -> bool) -> bool {
     false
 }
 
+/// The pause after each step of a run that is to be signalled (ms): 100 steps last 10 s or more.
+const STEP_DELAY_MS: &str = "100";
+
 /// `mpirun -n ranks rmt-petsc case --out out -q args…`, started and left running.
+/// Every step is followed by a pause of [`STEP_DELAY_MS`], so that a short run is still going
+/// when the signal comes, even on a quiet machine.
 fn spawn_run(ranks: u32, case: &Path, out: &Path, args: &[&str]) -> std::process::Child {
     let n = ranks.to_string();
     Command::new("mpirun")
         .args(["-n", &n, "--oversubscribe", "--bind-to", "none", BIN, s(case), "--out", s(out), "-q"])
         .args(args)
+        .env(rmt_petsc::run::STEP_DELAY_VAR, STEP_DELAY_MS)
         .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
         .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
         .env("SCOTCH_PTHREAD_NUMBER", "1")
@@ -311,7 +317,7 @@ fn restart_repeats(
 fn sigusr1_to_one_rank_and_the_restart_on_three() {
     let _g = serial();
     let case = test_case("rotate.yaml");
-    let args = ["--set", "time.t_end=0.6", "--set", "time.dt=2e-3", "--set", "time.dt_max=2e-3"];
+    let args = ["--set", "time.t_end=0.2", "--set", "time.dt=2e-3", "--set", "time.dt_max=2e-3"];
     let want = Run::new("usr1-full", 1, &case, &args);
     want.assert_success();
     let want = want.diagnostics();
@@ -326,7 +332,7 @@ fn sigusr1_to_one_rank_and_the_restart_on_three() {
     let reason = summary["reason"].as_str().unwrap();
     assert!(reason.starts_with("interrupted by SIGUSR1 at t = "), "{reason}");
     let stopped = Diagnostics::read(&csv);
-    assert!(stopped.last("t") < 0.6, "stopped before the end");
+    assert!(stopped.last("t") < 0.2, "stopped before the end");
     let what = "uninterrupted (1 rank) vs stopped by SIGUSR1, restarted on 3";
     restart_repeats(&case, &out, &args, 3, &want, stopped.rows.len(), what);
 }
@@ -338,9 +344,8 @@ fn sigusr1_to_one_rank_and_the_restart_on_three() {
 fn sigterm_checkpoints_and_the_restart_completes_the_run() {
     let _g = serial();
     let case = test_case("rotate.yaml");
-    // steps of at most 2e-3 s (500 steps, some 10 s on 2 ranks), so that the run is still going
-    // when the signal comes, even on a quiet machine (at the case's own steps it ended first)
-    let args = ["--set", "time.t_end=1.0", "--set", "time.dt=2e-3", "--set", "time.dt_max=2e-3"];
+    // 100 steps of at most 2e-3 s; the signalled run pauses after each (spawn_run)
+    let args = ["--set", "time.t_end=0.2", "--set", "time.dt=2e-3", "--set", "time.dt_max=2e-3"];
     let want = Run::new("signal-full", 1, &case, &args);
     want.assert_success();
     let want = want.diagnostics();
@@ -369,12 +374,12 @@ fn sigterm_checkpoints_and_the_restart_completes_the_run() {
     let d = Diagnostics::read(&csv);
     let t_stop = summary["t_final"].as_f64().unwrap();
     assert!(close(d.last("t"), t_stop, 1e-11, 0.0), "the last row is the checkpoint's step");
-    assert!(t_stop < 1.0);
+    assert!(t_stop < 0.2);
     assert!(!out.join(LOCK).exists(), "the lock is removed at the end");
     // the restart (on another rank count) completes it as the uninterrupted run
     let what = "uninterrupted vs stopped by SIGTERM and restarted";
     let got = restart_repeats(&case, &out, &args, 1, &want, d.rows.len(), what);
-    assert!(close(got.last("t"), 1.0, 1e-12, 0.0));
+    assert!(close(got.last("t"), 0.2, 1e-12, 0.0));
 }
 
 const LOCK: &str = ".rmt-petsc.lock";
@@ -459,7 +464,7 @@ fn a_file_size_limit_is_an_error_with_whole_output() {
     let dir = scratch("fsize");
     let out = dir.join("out");
     let cmd = format!(
-        "ulimit -f 20000; exec mpirun -n 2 --oversubscribe --bind-to none {BIN} {} --out {} -q --set time.t_end=0.01 --set 'mesh.cells=[128,128]' --set output.interval=0.0005",
+        "ulimit -f 20000; exec mpirun -n 2 --oversubscribe --bind-to none {BIN} {} --out {} -q --set time.t_end=0.01 --set 'mesh.cells=[96,96]' --set output.interval=0.00025",
         s(&test_case("translate.yaml")),
         s(&out)
     );

@@ -400,8 +400,9 @@ fn a_solid_case_without_a_solver_gets_the_lagged_lu() {
     for c in ["top_y", "bottom_y", "b_x", "elastic_energy"] {
         assert!(close(a.last(c), b.last(c), 1e-6, 1e-12), "{c}: {} vs {}", a.last(c), b.last(c));
     }
+    // (PETSc's own LU at every Newton iteration is slow: a few steps suffice)
     let mut lu = none.clone();
-    lu.extend(["-ksp_type", "preonly", "-pc_type", "lu"]);
+    lu.extend(["--set", "time.t_end=0.002", "-ksp_type", "preonly", "-pc_type", "lu"]);
     let chose = Run::new("solver-petsc-lu", 1, &case, &lu);
     chose.assert_success();
     assert!(chose.summary().get("default_solver").is_none(), "{}", chose.proc.dump());
