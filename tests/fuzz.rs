@@ -34,10 +34,10 @@ fn more_mutated_cases_are_refused_cleanly_or_run() {
 }
 
 /// Mutates the cases `rounds.len()` times, checks every mutation and runs up to 10 of the
-/// accepted ones.
-fn mutate_and_check(name: &str, mut rng: Rng, rounds: std::ops::Range<usize>) {
+/// accepted ones, in the scratch directory `label`.
+fn mutate_and_check(label: &str, mut rng: Rng, rounds: std::ops::Range<usize>) {
     let base = cases();
-    let dir = scratch(name);
+    let dir = scratch(label);
     let (mut accepted, mut refused, mut ran) = (0, 0, 0);
     for round in rounds {
         let (name, text) = &base[round % base.len()];
@@ -96,7 +96,7 @@ fn mutate_and_check(name: &str, mut rng: Rng, rounds: std::ops::Range<usize>) {
             }
         }
     }
-    eprintln!("{name}: {accepted} accepted, {refused} refused, {ran} run");
+    eprintln!("{label}: {accepted} accepted, {refused} refused, {ran} run");
     assert!(accepted > 5 && refused > 50, "accepted {accepted}, refused {refused}");
     assert!(ran >= 5, "only {ran} accepted cases were run");
 }
