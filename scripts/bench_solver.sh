@@ -13,10 +13,13 @@
 # (the stretched bar of issue 15's table); ball = tests/cases/ball.yaml (its [0,1]^2 box) at
 # N x N cells with N = NX/sqrt(2) (the bar's cell counts), steps of 2.5e-3 s (falling, before
 # contact). Configurations:
-#   default      rmt-petsc's own choice for a case without solver options (README "Solvers")
+#   default      rmt-petsc's own choice for a case without solver options (README "Solvers"):
+#                the lagged LU below 1,200,000 unknowns, the field split by physics from there
+#   lagged-lu    the lagged LU at every size (solver.preconditioning_matrix: jacobian)
+#   split        the field split by physics at every size (solver.preconditioning_matrix:
+#                condensed): (phi, xi) eliminated with block-Jacobi ILU(0), BoomerAMG on the
+#                condensed velocity block
 #   lu           MUMPS LU at every Newton iteration (issue 15's baseline)
-#   schur-hypre  field split by physics: the transport fields (phi, xi) eliminated with their
-#                diagonal, BoomerAMG on the velocity's Schur complement (README recipe)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BIN=${BIN:-target/release/rmt-petsc}
@@ -24,7 +27,7 @@ OUT=${OUT:-out/bench-solver}
 SCENES=${SCENES:-bar ball}
 SIZES=${SIZES:-32 64 128 256}
 RANKS=${RANKS:-1 2}
-CONFIGS=${CONFIGS:-default lu schur-hypre}
+CONFIGS=${CONFIGS:-default lu split}
 STEPS=${STEPS:-20}
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 SCOTCH_PTHREAD_NUMBER=${SCOTCH_PTHREAD_NUMBER:-1}
 mkdir -p "$OUT"
@@ -34,13 +37,9 @@ options() { # config
     case $1 in
         default) ;;
         lu) echo "-snes_lag_jacobian 1 -ksp_type preonly -pc_type lu -pc_factor_mat_solver_type mumps" ;;
-        schur-hypre)
-            echo "-ksp_type fgmres -pc_type fieldsplit -pc_fieldsplit_type schur" \
-                "-pc_fieldsplit_0_fields 0,2 -pc_fieldsplit_1_fields 1" \
-                "-pc_fieldsplit_schur_fact_type full -pc_fieldsplit_schur_precondition selfp" \
-                "-fieldsplit_0_ksp_type preonly -fieldsplit_0_pc_type jacobi" \
-                "-fieldsplit_v_ksp_type preonly -fieldsplit_v_pc_type hypre" ;;
-        *) echo "unknown configuration $1 (default, lu, schur-hypre)" >&2; exit 2 ;;
+        lagged-lu) echo "--set solver.preconditioning_matrix=jacobian" ;;
+        split) echo "--set solver.preconditioning_matrix=condensed" ;;
+        *) echo "unknown configuration $1 (default, lagged-lu, split, lu)" >&2; exit 2 ;;
     esac
 }
 

@@ -1,6 +1,6 @@
 //! The discrete problem `F(t, U, U_t) = 0`: the element loop over a distributed DMPlex,
 //! Dirichlet values on constrained dofs, and the TS callbacks.
-use crate::fem::assemble::{element_residual_jacobian, DomainError, Workspace};
+use crate::fem::assemble::{element_residual_jacobian, Condensation, DomainError, Workspace};
 use crate::fem::{Geometry, Pointwise};
 use crate::mesh::{Discretization, Mesh};
 use crate::petsc::{self, ts::CallbackError, Dm, MatRef, VecRef, Vector};
@@ -31,11 +31,13 @@ pub struct Assembler {
     geo_full: Vec<Geometry>,
     geo_reduced: Vec<Geometry>,
     ws: Workspace,
-    /// The Jacobian's COO pattern, set on the matrix with this PETSc id; `None` before the first
-    /// Jacobian on a matrix.
-    coo_matrix: Option<i64>,
+    /// The PETSc ids of the matrices the COO pattern is set on (the Jacobian's and, with a
+    /// condensed preconditioning matrix, that one's).
+    coo_matrices: Vec<i64>,
     /// The element matrices' entries in the pattern's order (filled by `assemble`).
     coo_values: Vec<f64>,
+    /// The condensed preconditioning matrix's entries, likewise (with a [`Condensation`]).
+    coo_values_p: Vec<f64>,
     /// Entries in the pattern.
     coo_len: usize,
     /// Per local cell: no hanging vertex and no Dirichlet dof, so that its pattern entries are
@@ -89,12 +91,25 @@ impl Assembler {
             geo_full,
             geo_reduced,
             ws,
-            coo_matrix: None,
+            coo_matrices: Vec::new(),
             coo_values: Vec::new(),
+            coo_values_p: Vec::new(),
             coo_len: 0,
             plain_cell,
             last_domain_error: None,
         })
+    }
+
+    /// Sets (or with `None` removes) the physics-based preconditioning matrix of
+    /// [`Condensation`]: the Jacobian then goes into the operator, which must be a different
+    /// matrix, and the condensed matrix into the preconditioning one.
+    pub fn set_condensation(&mut self, c: Option<Condensation>) {
+        self.ws.condense = c;
+    }
+
+    /// The condensation set, taken out (to carry it onto the assembler of a new mesh).
+    pub fn take_condensation(&mut self) -> Option<Condensation> {
+        self.ws.condense.take()
     }
 
     pub fn dm(&self) -> &Dm {
@@ -171,7 +186,7 @@ impl Assembler {
         self.coo_len = rows.len();
         self.coo_values = Vec::with_capacity(self.coo_len);
         p.set_preallocation_coo(rows, cols)?;
-        self.coo_matrix = Some(p.id()?);
+        self.coo_matrices.push(p.id()?);
         Ok(())
     }
 
@@ -184,7 +199,8 @@ impl Assembler {
     }
 
     /// Element loop. Adds residuals into `f_local` and, with `jacobian`, the element matrices'
-    /// entries into `coo_values` (in the pattern's order).
+    /// entries into `coo_values` (in the pattern's order), and with `ws.condense` those of the
+    /// condensed matrix into `coo_values_p`.
     /// Returns whether a cell of this rank left the model's domain.
     fn assemble(
         &mut self,
@@ -201,13 +217,17 @@ impl Assembler {
         let (mut ue, mut ue_t) = (vec![0.0; ndof], vec![0.0; ndof]);
         let mut re = vec![0.0; ndof];
         let mut ke = vec![0.0; if jacobian { ndof * ndof } else { 0 }];
+        let condensed = jacobian && self.ws.condense.is_some();
+        self.ws.kp.resize(if condensed { ndof * ndof } else { 0 }, 0.0);
         self.coo_values.clear();
+        self.coo_values_p.clear();
         let full: Vec<&dyn Pointwise> = self.full.iter().map(|b| b.as_ref()).collect();
         let reduced: Vec<&dyn Pointwise> = self.reduced.iter().map(|b| b.as_ref()).collect();
         for c in 0..self.mesh.local_cells() {
             self.gather(c, u, &mut ue);
             self.gather(c, u_t, &mut ue_t);
             re.iter_mut().for_each(|v| *v = 0.0);
+            self.ws.kp.iter_mut().for_each(|v| *v = 0.0);
             // A plain cell's pattern entries are its element matrix as it is: assemble it in
             // place (no copy of ndof² values per cell).
             let in_place = jacobian && self.plain_cell[c];
@@ -264,6 +284,16 @@ impl Assembler {
                 self.for_each_entry(c, |r, s, _, _, w| values.push(w * ke[r * ndof + s]));
                 self.coo_values = values;
             }
+            if condensed {
+                let mut values = std::mem::take(&mut self.coo_values_p);
+                if in_place {
+                    values.extend_from_slice(&self.ws.kp);
+                } else {
+                    let kp = &self.ws.kp;
+                    self.for_each_entry(c, |r, s, _, _, w| values.push(w * kp[r * ndof + s]));
+                }
+                self.coo_values_p = values;
+            }
         }
         Ok(false)
     }
@@ -313,7 +343,9 @@ impl Assembler {
         self.collective(bad)
     }
 
-    /// `∂F/∂U + shift ∂F/∂U_t` into `p` (and `a` if it is a different matrix).
+    /// `∂F/∂U + shift ∂F/∂U_t` into `p` (and `a` if it is a different matrix); with a
+    /// [`Condensation`], the Jacobian into `a` and the physics-based preconditioning matrix
+    /// into `p`.
     pub fn jacobian(
         &mut self,
         t: f64,
@@ -327,15 +359,18 @@ impl Assembler {
         let (ul, utl) = (dm.get_local_vector()?, dm.get_local_vector()?);
         self.to_local(u, ul.as_ref(), t, false)?;
         self.to_local(u_t, utl.as_ref(), t, true)?;
-        if self.coo_matrix != Some(p.id()?) {
-            self.set_pattern(p)?;
+        let condensed = self.ws.condense.is_some() && a != p;
+        let jac = if condensed { a } else { p };
+        for m in if condensed { vec![a, p] } else { vec![p] } {
+            if !self.coo_matrices.contains(&m.id()?) {
+                self.set_pattern(m)?;
+            }
         }
-        let bad;
-        {
+        let bad = {
             let (ua, uta) = (ul.as_ref(), utl.as_ref());
             let (ua, uta) = (ua.read()?, uta.read()?);
-            bad = self.assemble(t, &ua, &uta, shift, None, true)?;
-        }
+            self.assemble(t, &ua, &uta, shift, None, true)?
+        };
         // a cell that left the domain stops the loop: the values are incomplete, yet the call
         // below is collective; zeros keep its length (the Jacobian is discarded anyway)
         if !bad && self.coo_values.len() != self.coo_len {
@@ -346,8 +381,11 @@ impl Assembler {
             )));
         }
         self.coo_values.resize(self.coo_len, 0.0);
-        p.set_values_coo(&self.coo_values)?;
-        if a != p {
+        jac.set_values_coo(&self.coo_values)?;
+        if condensed {
+            self.coo_values_p.resize(self.coo_len, 0.0);
+            p.set_values_coo(&self.coo_values_p)?;
+        } else if a != p {
             a.assemble()?;
         }
         self.collective(bad)

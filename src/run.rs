@@ -220,7 +220,7 @@ fn run_inner(
     ending: &mut Ending,
 ) -> Result<RunReport, Error> {
     let t0 = Instant::now();
-    let (sources, default_solver) = apply_case_options(case)?;
+    let (sources, chosen) = apply_case_options(case)?;
     let loaded = match restart {
         Some(dir) => Some(load_checkpoint(world, dir, case)?),
         None => None,
@@ -230,14 +230,15 @@ fn run_inner(
         case::Method::Eulerian => Box::new(crate::eulerian::Eulerian::setup_on(world, case, leaves)?),
         case::Method::Lagrangian => Box::new(crate::lagrangian::Lagrangian::setup(world, case)?),
     };
-    drive(world, case, &sources, default_solver, method, progress, t0, loaded, ending)
+    drive(world, case, &sources, chosen, method, progress, t0, loaded, ending)
 }
 
 /// The linear solver of a solid-mechanics run whose case, command line and `PETSC_OPTIONS`
-/// choose none (no `ksp_type`, no `pc_type`): GMRES on MUMPS's LU, lagged over 4 Newton
-/// iterations and rebuilt early when it no longer fits (`solver.refresh_preconditioner`), as
-/// the shipped solid cases choose. PETSc's own default, GMRES on ILU(0), fails on them (issue
-/// 15: the bar at 128 × 64 took 80 steps instead of 20, with a different answer).
+/// choose none (no `ksp_type`, no `pc_type`), below [`SPLIT_MIN_DOFS`] unknowns: GMRES on
+/// MUMPS's LU, lagged over 4 Newton iterations and rebuilt early when it no longer fits
+/// (`solver.refresh_preconditioner`). PETSc's own default, GMRES on ILU(0), fails on the
+/// shipped cases (issue 15: the bar at 128 × 64 took 80 steps instead of 20, with a different
+/// answer).
 pub const SOLID_DEFAULT_SOLVER: [(&str, &str); 4] = [
     ("-ksp_type", "gmres"),
     ("-pc_type", "lu"),
@@ -245,32 +246,88 @@ pub const SOLID_DEFAULT_SOLVER: [(&str, &str); 4] = [
     ("-snes_lag_preconditioner", "4"),
 ];
 
+/// The default linear solver from [`SPLIT_MIN_DOFS`] unknowns up (and with
+/// `solver.preconditioning_matrix: condensed`): FGMRES on a Schur field split by physics. (φ, ξ)
+/// are eliminated with block-Jacobi ILU(0) of their transport blocks; the velocity's Schur
+/// complement is preconditioned by BoomerAMG on the condensed velocity block
+/// ([`crate::fem::assemble::Condensation`]); every other block is the Jacobian's. Each of its
+/// operations costs linearly in the mesh, but its iterations grow with it: per Newton
+/// iteration dofs^1.22 against the LU's dofs^1.34 on the bar from 328k to 656k unknowns (README
+/// "Solvers and their cost").
+pub const PHYSICS_SPLIT_SOLVER: [(&str, &str); 15] = [
+    ("-ksp_type", "fgmres"),
+    ("-pc_type", "fieldsplit"),
+    ("-pc_fieldsplit_type", "schur"),
+    ("-pc_fieldsplit_0_fields", "0,2"),
+    ("-pc_fieldsplit_1_fields", "1"),
+    ("-pc_fieldsplit_schur_fact_type", "full"),
+    ("-pc_fieldsplit_schur_precondition", "a11"),
+    ("-pc_fieldsplit_diag_use_amat", "true"),
+    ("-pc_fieldsplit_off_diag_use_amat", "true"),
+    ("-fieldsplit_0_ksp_type", "preonly"),
+    ("-fieldsplit_0_pc_type", "bjacobi"),
+    ("-fieldsplit_0_sub_pc_type", "ilu"),
+    ("-fieldsplit_v_ksp_type", "preonly"),
+    ("-fieldsplit_v_pc_type", "hypre"),
+    ("-fieldsplit_v_pc_hypre_type", "boomeramg"),
+];
+
+/// From this many unknowns up, a solid-mechanics run without a chosen solver gets
+/// [`PHYSICS_SPLIT_SOLVER`] (`solver.preconditioning_matrix: auto`): where, on 2 ranks, the
+/// split beat the lagged LU on both the stretched bar (from 328k unknowns) and the falling ball
+/// (at 1.3M; it lost at 328k) (README "Solvers and their cost").
+pub const SPLIT_MIN_DOFS: usize = 1_200_000;
+
 /// Puts the case file's `petsc:` options into PETSc's database under those of the command line
-/// and `PETSC_OPTIONS` (which win), and tells where each came from; for a solid-mechanics case
-/// that chooses no linear solver, adds [`SOLID_DEFAULT_SOLVER`] (its options not given) and
-/// says so in the second value.
-fn apply_case_options(case: &Case) -> Result<(OptionSources, Option<String>), Error> {
+/// and `PETSC_OPTIONS` (which win), and tells where each came from and whether any of them
+/// chooses the linear solver (`ksp_type` or `pc_type`).
+fn apply_case_options(case: &Case) -> Result<(OptionSources, bool), Error> {
     let sources = OptionSources::of_process(&case.petsc)?;
     for (k, v) in &case.petsc.0 {
         petsc::options_set_default(k, v)?;
     }
     let chosen = petsc::options_present("-ksp_type")? || petsc::options_present("-pc_type")?;
-    let default = if case.is_mechanics() && !chosen {
-        let mut set = Vec::new();
-        for (k, v) in SOLID_DEFAULT_SOLVER {
-            if !petsc::options_present(k)? {
-                petsc::options_set_default(k, v)?;
-                set.push(format!("{k} {v}"));
-            }
+    Ok((sources, chosen))
+}
+
+/// Whether an Eulerian solid-mechanics run with `dofs` unknowns builds its preconditioner from
+/// the condensed matrix: as `solver.preconditioning_matrix` says, and with `auto` where the
+/// options choose no solver (`chosen` false) and the mesh has [`SPLIT_MIN_DOFS`] or more.
+fn condenses(choice: case::PreconditioningMatrix, chosen: bool, dofs: usize) -> bool {
+    use case::PreconditioningMatrix as P;
+    match choice {
+        P::Condensed => true,
+        P::Jacobian => false,
+        P::Auto => !chosen && dofs >= SPLIT_MIN_DOFS,
+    }
+}
+
+/// Whether a run of `case` with `dofs` unknowns builds its preconditioner from the condensed
+/// matrix (`solver.preconditioning_matrix`, Eulerian solid mechanics only), and, for a
+/// solid-mechanics case whose options choose no solver (`chosen` false), the default solver it
+/// puts into PETSc's database (its options not given), said in the second value.
+fn default_solver(case: &Case, chosen: bool, dofs: usize) -> Result<(bool, Option<String>), Error> {
+    let eulerian = case.is_mechanics() && case.solver.method == case::Method::Eulerian;
+    let condensed = eulerian && condenses(case.solver.preconditioning_matrix, chosen, dofs);
+    if !case.is_mechanics() || chosen {
+        return Ok((condensed, None));
+    }
+    let options: &[(&str, &str)] = if condensed { &PHYSICS_SPLIT_SOLVER } else { &SOLID_DEFAULT_SOLVER };
+    let mut set = Vec::new();
+    for &(k, v) in options {
+        if !petsc::options_present(k)? {
+            petsc::options_set_default(k, v)?;
+            set.push(format!("{k} {v}"));
         }
+    }
+    let which = if condensed { "the field split by physics" } else { "the lagged LU" };
+    Ok((
+        condensed,
         Some(format!(
-            "rmt-petsc's default for solid mechanics (no ksp_type or pc_type given): {}",
+            "rmt-petsc's default for solid mechanics (no ksp_type or pc_type given), {which}: {}",
             set.join(" ")
-        ))
-    } else {
-        None
-    };
-    Ok((sources, default))
+        )),
+    ))
 }
 
 /// `check`'s share of the run's PETSc-option checks: the time stepper, its Newton and linear
@@ -278,7 +335,9 @@ fn apply_case_options(case: &Case) -> Result<(OptionSources, Option<String>), Er
 /// would, without a mesh, and a value PETSc refuses is the run's error, word for word. Call
 /// after [`petsc::Runtime::init`].
 pub fn check_petsc_options(case: &Case) -> Result<(), Error> {
-    let (sources, _) = apply_case_options(case)?;
+    let (sources, chosen) = apply_case_options(case)?;
+    // no mesh here: the default of the smallest mesh (the split's options are PETSc's own)
+    default_solver(case, chosen, 0)?;
     let unused_before = petsc::options_unused()?;
     petsc::ts::probe_options(&settings(case)).map_err(|e| options::option_error(&sources, &unused_before, e))
 }
@@ -366,14 +425,14 @@ pub const STEP_DELAY_VAR: &str = "RMT_PETSC_TEST_STEP_DELAY_MS";
 
 /// The harness proper: stepper, checks, outputs, time integration (in segments between the
 /// method's adaptations and the checkpoints), summary. `loaded`: the checkpoint a restart
-/// continues from; `default_solver`: what [`apply_case_options`] chose for the case, if anything.
+/// continues from; `chosen`: the options choose the linear solver ([`apply_case_options`]).
 #[allow(clippy::too_many_arguments)]
 fn drive(
     world: &SimpleCommunicator,
     case: &Case,
     sources: &OptionSources,
-    default_solver: Option<String>,
-    method: Box<dyn Method>,
+    chosen: bool,
+    mut method: Box<dyn Method>,
     progress: bool,
     t0: Instant,
     loaded: Option<Loaded>,
@@ -394,6 +453,10 @@ fn drive(
     };
     let dofs = u.global_size()?;
     let cells = method.assembler().mesh.global_cells();
+    let (condensed, default_solver) = default_solver(case, chosen, dofs)?;
+    if condensed {
+        method.assembler_mut().set_condensation(Some(crate::eulerian::condensation()));
+    }
     let mut summary = Summary {
         case: case.to_json(),
         ranks: world.size(),
@@ -415,6 +478,7 @@ fn drive(
         end: None,
     };
     let jac = dm.create_matrix()?;
+    let pmat = condensed.then(|| dm.create_matrix()).transpose()?;
     let settings = settings(case);
     let mut driver = Driver {
         scratch: u.duplicate()?,
@@ -468,7 +532,7 @@ fn drive(
     }
     // what the solver objects read while they are created tells which option PETSc refused
     let unused_before = petsc::options_unused()?;
-    let mut stepper = Stepper::new(&dm, &jac, driver, &settings)
+    let mut stepper = Stepper::new(&dm, &jac, pmat.as_ref(), driver, &settings)
         .map_err(|e| options::option_error(sources, &unused_before, e))?;
     if let Some(l) = &loaded {
         stepper.restart_at(l.header.t, l.header.step, l.header.dt_next)?;
@@ -648,7 +712,8 @@ fn drive(
                 driver.adaptations.push(record);
                 let new_dm = driver.method.assembler().dm().share()?;
                 let new_jac = new_dm.create_matrix()?;
-                stepper = Stepper::new(&new_dm, &new_jac, driver, &settings)?;
+                let new_pmat = condensed.then(|| new_dm.create_matrix()).transpose()?;
+                stepper = Stepper::new(&new_dm, &new_jac, new_pmat.as_ref(), driver, &settings)?;
                 stepper.restart_at(outcome.time, outcome.steps, dt_proposed)?;
                 let continued = match &history {
                     Some(h) => stepper.continue_with(&u, h)?,
@@ -1512,4 +1577,23 @@ pub fn diagnostics_columns(case: &Case) -> Vec<String> {
     }
     c.push("wall_s".into());
     c
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use case::PreconditioningMatrix as P;
+
+    /// `auto` takes the split only for a default solver on a mesh of `SPLIT_MIN_DOFS` or more;
+    /// the explicit choices hold at every size and whatever the options.
+    #[test]
+    fn the_default_solver_switches_to_the_split_at_its_size() {
+        assert!(!condenses(P::Auto, false, SPLIT_MIN_DOFS - 1));
+        assert!(condenses(P::Auto, false, SPLIT_MIN_DOFS));
+        assert!(!condenses(P::Auto, true, 10 * SPLIT_MIN_DOFS), "the options chose a solver");
+        for (chosen, dofs) in [(false, 0), (true, 0), (false, 10 * SPLIT_MIN_DOFS)] {
+            assert!(condenses(P::Condensed, chosen, dofs));
+            assert!(!condenses(P::Jacobian, chosen, dofs));
+        }
+    }
 }

@@ -483,7 +483,7 @@ fn readme_petsc_options_run() {
         .flat_map(|(a, _, _)| a.iter())
         .filter_map(|a| a.strip_prefix('-'))
         .chain(refused)
-        .chain(FIELD_SPLIT_RECIPE.iter().filter_map(|a| a.strip_prefix('-')))
+        .chain(field_split_recipe().into_iter().filter_map(|a| a.strip_prefix('-')))
         .collect();
     for readme in ["README.md", "cases/README.md"] {
         let text = std::fs::read_to_string(repo().join(readme)).unwrap();

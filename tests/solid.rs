@@ -348,28 +348,67 @@ fn a_stale_lagged_preconditioner_is_rebuilt() {
 /// the velocity's) solves the same Newton systems as the default lagged LU: on 2 ranks, the same
 /// steps and Newton iterations and the same answer to solver tolerance; every one of its options
 /// passes the unused-option check (no warning), and the PC is a field split of the DM's fields.
+/// The field split by physics (`solver.preconditioning_matrix: condensed`, the default solver
+/// from `SPLIT_MIN_DOFS` up) gives the lagged LU's steps, Newton iterations and answers, and it
+/// is the condensed velocity block that makes it work: the same split on the Jacobian's own
+/// velocity block (`jacobian`) needs several times the linear iterations.
 #[test]
-fn the_field_split_recipe_gives_the_default_solvers_answer() {
+fn the_field_split_by_physics_gives_the_default_solvers_answer() {
     let case = test_case("bar.yaml");
-    let short = ["--set", "time.t_end=0.03", "--set", "output.fields=false", "--set", "petsc={}"];
+    // steps of 0.01 s, where the elasticity dominates the velocity's Schur complement
+    let short = [
+        "--set",
+        "time.t_end=0.03",
+        "--set",
+        "time.adaptive=false",
+        "--set",
+        "time.dt=0.01",
+        "--set",
+        "output.fields=false",
+        "--set",
+        "petsc={}",
+    ];
     let default = Run::new("solver-split-default", 2, &case, &short);
     default.assert_success();
     let mut split = short.to_vec();
-    split.extend_from_slice(FIELD_SPLIT_RECIPE);
-    split.extend(["-ksp_view"]);
+    split.extend(["--set", "solver.preconditioning_matrix=condensed", "-ksp_view"]);
     let fs = Run::new("solver-split", 2, &case, &split);
     fs.assert_success();
     assert!(!fs.proc.stderr.contains("warning"), "{}", fs.proc.dump());
-    for s in ["FieldSplit with Schur preconditioner", "PC Object: (fieldsplit_v_)", "type: hypre"] {
+    let chosen = fs.summary()["default_solver"].as_str().unwrap_or_default().to_string();
+    assert!(chosen.contains("the field split by physics"), "{chosen}");
+    for s in [
+        "FieldSplit with Schur preconditioner",
+        "Preconditioner for the Schur complement formed from A11",
+        "PC Object: (fieldsplit_v_)",
+        "type: hypre",
+    ] {
         assert!(fs.proc.stdout.contains(s), "-ksp_view lacks `{s}`: {}", fs.proc.dump());
     }
     let (a, b) = (default.diagnostics(), fs.diagnostics());
     assert_eq!(a.rows.len(), b.rows.len(), "the same steps");
-    let newton = |r: &Run| r.summary()["newton_iterations"].as_u64().unwrap();
-    assert_eq!(newton(&default), newton(&fs), "the same Newton iterations");
+    let its = |r: &Run, k: &str| r.summary()[k].as_u64().unwrap();
+    assert_eq!(
+        its(&default, "newton_iterations"),
+        its(&fs, "newton_iterations"),
+        "the same Newton iterations"
+    );
     for c in ["top_y", "bottom_y", "b_x", "elastic_energy", "mass"] {
         assert!(close(a.last(c), b.last(c), 1e-6, 1e-12), "{c}: {} vs {}", a.last(c), b.last(c));
     }
+    // the README's recipe by hand on the Jacobian's velocity block (one step: it is slow)
+    let mut plain = short.to_vec();
+    plain.extend(["--set", "time.t_end=0.01", "--set", "solver.preconditioning_matrix=jacobian"]);
+    let recipe = field_split_recipe();
+    plain.extend(recipe.iter().copied());
+    let p = Run::new("solver-split-plain", 2, &case, &plain);
+    p.assert_success();
+    let per_newton = |r: &Run| its(r, "linear_iterations") as f64 / its(r, "newton_iterations") as f64;
+    let (cond, jac) = (per_newton(&fs), per_newton(&p));
+    assert!(
+        jac > 5.0 * cond,
+        "linear iterations per Newton iteration: condensed {cond}, the Jacobian's block {jac}"
+    );
 }
 
 #[test]

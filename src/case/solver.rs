@@ -44,6 +44,26 @@ pub enum BackgroundMap {
     Transport,
 }
 
+/// The matrix PETSc builds the preconditioner from (README "Solvers and their cost").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PreconditioningMatrix {
+    /// `auto` (default): `condensed` where rmt-petsc's default solver is the field split by
+    /// physics (a mesh of at least `run::SPLIT_MIN_DOFS` unknowns), else `jacobian`.
+    #[default]
+    Auto,
+    /// `jacobian`: the Jacobian itself (what an LU needs); the default solver is then the
+    /// lagged LU at every size.
+    Jacobian,
+    /// `condensed`: the Jacobian with its velocity block replaced by the momentum equation's
+    /// Schur complement, the transported fields' couplings folded in
+    /// (`fem::assemble::Condensation`): the viscous block plus the elastic stiffness over the
+    /// BDF shift, for a field split by physics with AMG on the velocity
+    /// (`-pc_fieldsplit_schur_precondition a11`); the default solver is then that split at
+    /// every size. An LU of it is not the Jacobian's. Eulerian solid mechanics only.
+    Condensed,
+}
+
 /// Which solver runs a solid-mechanics case.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -91,6 +111,11 @@ pub struct Solver {
     /// README "A lagged preconditioner is refreshed when it degrades"). Default: true.
     #[serde(default = "default_true")]
     pub refresh_preconditioner: bool,
+    /// The matrix the preconditioner is built from: `auto` (default), `jacobian` or
+    /// `condensed` (the physics-based momentum block of the field split; see
+    /// [`PreconditioningMatrix`]).
+    #[serde(default)]
+    pub preconditioning_matrix: PreconditioningMatrix,
 }
 
 /// φ and ξ at the nodes of the no-slip walls.
@@ -122,13 +147,25 @@ impl Default for Solver {
             method: Method::Eulerian,
             wall_values: WallValues::Galerkin,
             refresh_preconditioner: true,
+            preconditioning_matrix: PreconditioningMatrix::Auto,
         }
     }
 }
 
 impl Solver {
-    /// Checks `background_map_diffusion` >= 0. `key` is `solver`.
+    /// Checks `background_map_diffusion` >= 0, and that `preconditioning_matrix: condensed`
+    /// has the Eulerian method. `key` is `solver`.
     pub fn validate(&self, key: &str) -> Result<(), CaseError> {
-        check_non_negative(&format!("{key}.background_map_diffusion"), self.background_map_diffusion)
+        check_non_negative(&format!("{key}.background_map_diffusion"), self.background_map_diffusion)?;
+        if self.preconditioning_matrix == PreconditioningMatrix::Condensed && self.method != Method::Eulerian
+        {
+            return Err(CaseError::new(
+                format!("{key}.preconditioning_matrix"),
+                "condensed is not allowed with method: lagrangian (it condenses the Eulerian \
+                 transport of phi and xi); allowed there: auto, jacobian"
+                    .to_string(),
+            ));
+        }
+        Ok(())
     }
 }

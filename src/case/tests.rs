@@ -127,6 +127,7 @@ fn mechanics_case_parses_and_resolves_defaults() {
             method: Method::Eulerian,
             wall_values: WallValues::Galerkin,
             refresh_preconditioner: true,
+            preconditioning_matrix: PreconditioningMatrix::Auto,
         }
     );
     let h = c.phase_field.heaviside.to_physics();

@@ -192,7 +192,8 @@ impl Eulerian {
         }
         ad.tree = tree;
         ad.near_edge = ad.edge_flags(&world, &mesh);
-        let (asm, _) = assembler(mesh, &self.case)?;
+        let (mut asm, _) = assembler(mesh, &self.case)?;
+        asm.set_condensation(self.asm.take_condensation());
         self.asm = asm;
         let dm = self.asm.dm().share()?;
         let local = dm.get_local_vector()?;
@@ -258,6 +259,13 @@ fn assembler(mesh: Mesh, case: &Case) -> Result<(Assembler, SceneInfo), Error> {
     let disc = Discretization::new(&mesh, layout)?;
     let asm = Assembler::new(mesh, disc, terms, boundary).map_err(Error::Run)?;
     Ok((asm, (physics, effects, epsilon)))
+}
+
+/// The condensed preconditioning matrix of the Eulerian unknowns: φ and ξ are transported by v
+/// (formulation §5, `R_φ` and `R_ξ`).
+pub fn condensation() -> crate::fem::assemble::Condensation {
+    use crate::model::layout::eulerian::{PHI, V, XI};
+    crate::fem::assemble::Condensation { velocity: [V, V + 1], transported: vec![PHI, XI, XI + 1] }
 }
 
 /// The Eulerian method's diagnostics columns for `case` (formulation §8).

@@ -94,6 +94,31 @@ impl PointJacobian {
         };
         (block, self.nonzero_f0 >> ij & 1 == 1, self.nonzero_f1 >> ij & 1 == 1)
     }
+    /// Adds the point's pairs, weighed by `w`, to their element blocks (`touched`: the pairs
+    /// added to since the call began; a pair's block is zeroed when first touched).
+    #[inline]
+    fn integrate(
+        &self,
+        w: f64,
+        n: &[f64; 4],
+        dn: &[[f64; 2]; 4],
+        touched: &mut u64,
+        blocks: &mut [[[f64; 4]; 4]],
+    ) {
+        for ij in self.pairs() {
+            if *touched >> ij & 1 == 0 {
+                *touched |= 1 << ij;
+                blocks[ij] = [[0.0; 4]; 4];
+            }
+            let (d, f0, f1) = self.pair(ij);
+            let k = &mut blocks[ij];
+            match (f0, f1) {
+                (true, false) => d.add_to::<true, false>(w, n, dn, k),
+                (false, true) => d.add_to::<false, true>(w, n, dn, k),
+                _ => d.add_to::<true, true>(w, n, dn, k),
+            }
+        }
+    }
     #[inline]
     pub fn add_g0(&mut self, i: usize, j: usize, v: f64) {
         self.nonzero_f0 |= 1 << (i * self.nc + j);
@@ -113,6 +138,60 @@ impl PointJacobian {
     pub fn add_g3(&mut self, i: usize, d: usize, j: usize, e: usize, v: f64) {
         self.nonzero_f1 |= 1 << (i * self.nc + j);
         self.g3[((i * 2 + d) * self.nc + j) * 2 + e] += v;
+    }
+}
+
+/// The momentum block of a physics-based preconditioning matrix (README "Solvers and their
+/// cost"). Fields transported by the velocity, `ψ_t + (∇ψ) v = …` (φ and ξ), answer a velocity
+/// change at a point with `shift δψ ≈ −(∇ψ) δv`, so their couplings into the momentum rows fold
+/// into the velocity block:
+/// `g_{v_i v_k} += −(1/shift) Σ_m g_{v_i ψ_m} ∂_k ψ_m`
+/// (the term in `∂∂ψ δv` of the gradient is left out). That block is the momentum equation's
+/// Schur complement `A_vv − A_vψ A_ψψ⁻¹ A_ψv` with `A_ψψ ≈ shift M`: the viscous momentum block
+/// plus `1/shift` times the solid's spatial elastic stiffness, which AMG handles.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Condensation {
+    /// The velocity's two components.
+    pub velocity: [usize; 2],
+    /// The components transported by the velocity.
+    pub transported: Vec<usize>,
+}
+
+impl Condensation {
+    /// Adds to `out` the transported fields' couplings of the momentum rows in `g`, folded into
+    /// the velocity block, at a point with gradients `grad` (`grad[m] = ∇u_m`).
+    pub fn fold(&self, g: &PointJacobian, out: &mut PointJacobian, grad: &[[f64; 2]], shift: f64) {
+        if shift <= 0.0 {
+            return;
+        }
+        let nc = g.nc;
+        for &i in &self.velocity {
+            for &m in &self.transported {
+                let im = i * nc + m;
+                let c = [-grad[m][0] / shift, -grad[m][1] / shift];
+                if g.nonzero_f0 >> im & 1 == 1 {
+                    let (g0, g1) = (g.g0[im], [g.g1[im * 2], g.g1[im * 2 + 1]]);
+                    for (k, &vk) in self.velocity.iter().enumerate() {
+                        out.add_g0(i, vk, g0 * c[k]);
+                        for (l, &g1l) in g1.iter().enumerate() {
+                            out.add_g1(i, vk, l, g1l * c[k]);
+                        }
+                    }
+                }
+                if g.nonzero_f1 >> im & 1 == 1 {
+                    for d in 0..2 {
+                        let id = (i * 2 + d) * nc + m;
+                        let (g2, g3) = (g.g2[id], [g.g3[id * 2], g.g3[id * 2 + 1]]);
+                        for (k, &vk) in self.velocity.iter().enumerate() {
+                            out.add_g2(i, d, vk, g2 * c[k]);
+                            for (l, &g3l) in g3.iter().enumerate() {
+                                out.add_g3(i, d, vk, l, g3l * c[k]);
+                            }
+                        }
+                    }
+                }
+            }
+        }
     }
 }
 
@@ -140,6 +219,16 @@ pub struct Workspace {
     /// Bit `i*nc + j`: some point of the current call added to the pair (to copy into the
     /// element matrix).
     touched: u64,
+    /// Set: each Jacobian call also adds the condensed preconditioning matrix's element matrix
+    /// ([`Condensation`]) to `kp`, which the caller zeroes per cell like its own `ke`. The
+    /// assembler's one record of whether its preconditioning matrix is condensed.
+    pub condense: Option<Condensation>,
+    /// The condensed element matrix, laid out as `ke`.
+    pub kp: Vec<f64>,
+    /// The folded couplings at a point, their blocks by pair and the pairs they touched.
+    folded: PointJacobian,
+    folded_blocks: Vec<[[f64; 4]; 4]>,
+    folded_touched: u64,
 }
 
 impl Workspace {
@@ -154,6 +243,11 @@ impl Workspace {
             g: PointJacobian::new(nc),
             blocks: vec![[[0.0; 4]; 4]; nc * nc],
             touched: 0,
+            condense: None,
+            kp: Vec::new(),
+            folded: PointJacobian::new(nc),
+            folded_blocks: vec![[[0.0; 4]; 4]; nc * nc],
+            folded_touched: 0,
         }
     }
 
@@ -184,6 +278,7 @@ pub fn element_residual_jacobian(
     let nn = geo.nodes;
     let jacobian = ke.is_some();
     ws.touched = 0;
+    ws.folded_touched = 0;
     for q in 0..geo.points() {
         ws.interpolate(geo, q, ue, ue_t);
         let w = geo.jxw[q];
@@ -208,30 +303,30 @@ pub fn element_residual_jacobian(
         for term in terms {
             term.jacobian(&point, shift, &mut ws.g)?;
         }
-        for ij in ws.g.pairs() {
-            if ws.touched >> ij & 1 == 0 {
-                ws.touched |= 1 << ij;
-                ws.blocks[ij] = [[0.0; 4]; 4];
-            }
-            let (d, f0, f1) = ws.g.pair(ij);
-            let k = &mut ws.blocks[ij];
-            match (f0, f1) {
-                (true, false) => d.add_to::<true, false>(w, n, dn, k),
-                (false, true) => d.add_to::<false, true>(w, n, dn, k),
-                _ => d.add_to::<true, true>(w, n, dn, k),
-            }
+        if let Some(c) = &ws.condense {
+            ws.folded.clear();
+            c.fold(&ws.g, &mut ws.folded, &ws.grad, shift);
+            ws.folded.integrate(w, n, dn, &mut ws.folded_touched, &mut ws.folded_blocks);
         }
+        ws.g.integrate(w, n, dn, &mut ws.touched, &mut ws.blocks);
     }
     if let Some(ke) = ke {
         let ndof = nn * nc;
-        for ij in bits(ws.touched) {
-            let (i, j, block) = (ij / nc, ij % nc, &ws.blocks[ij]);
-            for (a, row) in block.iter().enumerate().take(nn) {
-                let r = (a * nc + i) * ndof + j;
-                for (b, &v) in row.iter().enumerate().take(nn) {
-                    ke[r + b * nc] += v;
+        let add = |ke: &mut [f64], mask: u64, blocks: &[[[f64; 4]; 4]]| {
+            for ij in bits(mask) {
+                let (i, j, block) = (ij / nc, ij % nc, &blocks[ij]);
+                for (a, row) in block.iter().enumerate().take(nn) {
+                    let r = (a * nc + i) * ndof + j;
+                    for (b, &v) in row.iter().enumerate().take(nn) {
+                        ke[r + b * nc] += v;
+                    }
                 }
             }
+        };
+        add(ke, ws.touched, &ws.blocks);
+        if ws.condense.is_some() {
+            add(&mut ws.kp, ws.touched, &ws.blocks);
+            add(&mut ws.kp, ws.folded_touched, &ws.folded_blocks);
         }
     }
     Ok(())
@@ -352,5 +447,129 @@ pub(crate) mod testing {
             }
         }
         worst
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fem::{ElementKind, Geometry};
+    use nalgebra::DMatrix;
+
+    /// Components: v (0, 1), ξ (2, 3).
+    const NC: usize = 4;
+
+    /// A momentum equation linear in ξ: `f0_i = ρ (v_t)_i + b_im ξ_m`, `f1_id = e_idm ξ_m +
+    /// C_idml ∂_l ξ_m` (arbitrary coefficients, not symmetric).
+    struct Momentum;
+    fn c(i: usize, d: usize, m: usize, l: usize) -> f64 {
+        1.0 + (i * 8 + d * 4 + m * 2 + l) as f64 * 0.37 - if (i + l).is_multiple_of(2) { 2.1 } else { 0.0 }
+    }
+    fn b(i: usize, m: usize) -> f64 {
+        0.3 * (i as f64) - 0.2 * (m as f64) + 0.1
+    }
+    fn e(i: usize, d: usize, m: usize) -> f64 {
+        0.05 * (1 + i + 2 * d + 3 * m) as f64
+    }
+    impl Pointwise for Momentum {
+        fn residual(&self, p: &Point, f0: &mut [f64], f1: &mut [[f64; 2]]) -> Result<(), DomainError> {
+            for i in 0..2 {
+                f0[i] += 2.0 * p.u_t[i];
+                for m in 0..2 {
+                    f0[i] += b(i, m) * p.u[2 + m];
+                    for d in 0..2 {
+                        f1[i][d] += e(i, d, m) * p.u[2 + m];
+                        for l in 0..2 {
+                            f1[i][d] += c(i, d, m, l) * p.grad[2 + m][l];
+                        }
+                    }
+                }
+            }
+            Ok(())
+        }
+        fn jacobian(&self, _p: &Point, shift: f64, g: &mut PointJacobian) -> Result<(), DomainError> {
+            for i in 0..2 {
+                g.add_g0(i, i, 2.0 * shift);
+                for m in 0..2 {
+                    g.add_g0(i, 2 + m, b(i, m));
+                    for d in 0..2 {
+                        g.add_g2(i, d, 2 + m, e(i, d, m));
+                        for l in 0..2 {
+                            g.add_g3(i, d, 2 + m, l, c(i, d, m, l));
+                        }
+                    }
+                }
+            }
+            Ok(())
+        }
+    }
+
+    /// `f0_m = (ξ_t)_m + (∇ξ v)_m` (formulation §5, `R_ξ`).
+    struct Transport;
+    impl Pointwise for Transport {
+        fn residual(&self, p: &Point, f0: &mut [f64], _f1: &mut [[f64; 2]]) -> Result<(), DomainError> {
+            for m in 0..2 {
+                f0[2 + m] += p.u_t[2 + m] + p.grad[2 + m][0] * p.u[0] + p.grad[2 + m][1] * p.u[1];
+            }
+            Ok(())
+        }
+        fn jacobian(&self, p: &Point, shift: f64, g: &mut PointJacobian) -> Result<(), DomainError> {
+            for m in 0..2 {
+                g.add_g0(2 + m, 2 + m, shift);
+                for k in 0..2 {
+                    g.add_g0(2 + m, k, p.grad[2 + m][k]);
+                    g.add_g1(2 + m, 2 + m, k, p.u[k]);
+                }
+            }
+            Ok(())
+        }
+    }
+
+    /// The element's Jacobian and its condensed matrix.
+    fn element(ue: &[f64], shift: f64) -> (DMatrix<f64>, DMatrix<f64>) {
+        let kind = ElementKind::Quad4;
+        let xe = [[0.0, 0.0], [1.2, 0.1], [1.3, 0.9], [0.1, 0.8]];
+        let geo = Geometry::new(kind, &kind.quadrature(), &xe).unwrap();
+        let mut ws = Workspace::new(NC);
+        ws.condense = Some(Condensation { velocity: [0, 1], transported: vec![2, 3] });
+        ws.kp = vec![0.0; 16 * 16];
+        let mut ke = vec![0.0; 16 * 16];
+        let terms: [&dyn Pointwise; 2] = [&Momentum, &Transport];
+        element_residual_jacobian(&geo, &terms, &mut ws, 0.0, ue, &[0.0; 16], shift, None, Some(&mut ke))
+            .unwrap();
+        (DMatrix::from_row_slice(16, 16, &ke), DMatrix::from_row_slice(16, 16, &ws.kp))
+    }
+
+    /// At rest, with an affine ξ, `A_ξξ = shift M` and `A_ξv = M ∇ξ`: the condensed velocity
+    /// block is the element's exact Schur complement `A_vv − A_vξ A_ξξ⁻¹ A_ξv`, and every other
+    /// block is the Jacobian's.
+    #[test]
+    fn condensation_is_the_exact_schur_complement_at_rest_with_an_affine_map() {
+        let xe = [[0.0, 0.0], [1.2, 0.1], [1.3, 0.9], [0.1, 0.8]];
+        let (g, x0) = ([[0.9, -0.25], [0.15, 1.1]], [0.3, -0.2]);
+        let mut ue = [0.0; 16];
+        for (a, x) in xe.iter().enumerate() {
+            for m in 0..2 {
+                ue[a * NC + 2 + m] = x0[m] + g[m][0] * x[0] + g[m][1] * x[1];
+            }
+        }
+        let shift = 1.5;
+        let (k, s) = element(&ue, shift);
+        let idx =
+            |comps: &[usize]| (0..4).flat_map(|a| comps.iter().map(move |&i| a * NC + i)).collect::<Vec<_>>();
+        let (vi, xi) = (idx(&[0, 1]), idx(&[2, 3]));
+        let block = |m: &DMatrix<f64>, r: &[usize], c: &[usize]| {
+            DMatrix::from_fn(r.len(), c.len(), |i, j| m[(r[i], c[j])])
+        };
+        let schur = block(&k, &vi, &vi)
+            - block(&k, &vi, &xi) * block(&k, &xi, &xi).try_inverse().unwrap() * block(&k, &xi, &vi);
+        let cond = block(&s, &vi, &vi);
+        let scale = schur.amax();
+        assert!((&cond - &schur).amax() < 1e-12 * scale, "condensed\n{cond}\nSchur\n{schur}");
+        // the part folded in is large: the test would see a wrong sign or a missing term
+        assert!((&block(&k, &vi, &vi) - &schur).amax() > 1e-3 * scale);
+        for (r, c) in [(&vi, &xi), (&xi, &vi), (&xi, &xi)] {
+            assert_eq!(block(&k, r, c), block(&s, r, c));
+        }
     }
 }

@@ -399,8 +399,9 @@ pub struct Outcome {
 }
 
 impl<P: Implicit> Stepper<P> {
-    /// TSBDF order 2 with TSADAPTBASIC by default; any implicit TS via `-ts_type`.
-    pub fn new(dm: &Dm, jac: &Matrix, problem: P, s: &StepSettings) -> Result<Self> {
+    /// TSBDF order 2 with TSADAPTBASIC by default; any implicit TS via `-ts_type`. The
+    /// preconditioner is built from `pmat` if given, else from the Jacobian `jac`.
+    pub fn new(dm: &Dm, jac: &Matrix, pmat: Option<&Matrix>, problem: P, s: &StepSettings) -> Result<Self> {
         let comm = dm.comm()?;
         let mut raw = ptr::null_mut();
         // SAFETY: comm is live; the new TS's one reference is owned by `ts` at once.
@@ -418,7 +419,8 @@ impl<P: Implicit> Stepper<P> {
             check(ffi::TSSetDM(t, dm.as_raw()))?;
             set_method(t)?;
             check(ffi::TSSetIFunction(t, ptr::null_mut(), Some(ifunction_tramp::<P>), cp))?;
-            check(ffi::TSSetIJacobian(t, jac.as_raw(), jac.as_raw(), Some(ijacobian_tramp::<P>), cp))?;
+            let p = pmat.unwrap_or(jac).as_raw();
+            check(ffi::TSSetIJacobian(t, jac.as_raw(), p, Some(ijacobian_tramp::<P>), cp))?;
             check(ffi::TSMonitorSet(t, Some(monitor_tramp::<P>), cp, None))?;
             check(ffi::TSSetApplicationContext(t, cp))?;
             check(ffi::TSSetPostStep(t, Some(post_step_tramp::<P>)))?;

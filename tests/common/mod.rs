@@ -393,30 +393,10 @@ pub fn mechanics_same_on_1_and_2(name: &str, case: &Path, args: &[&str], rel: f6
     a
 }
 
-/// README "Solvers and their cost": the field split by physics, as the README gives it
-/// (run by `tests/solid.rs::the_field_split_recipe_gives_the_default_solvers_answer`; its
-/// names are among those `tests/cli.rs::readme_petsc_options_run` requires a test of).
-pub const FIELD_SPLIT_RECIPE: &[&str] = &[
-    "-ksp_type",
-    "fgmres",
-    "-pc_type",
-    "fieldsplit",
-    "-pc_fieldsplit_type",
-    "schur",
-    "-pc_fieldsplit_0_fields",
-    "0,2",
-    "-pc_fieldsplit_1_fields",
-    "1",
-    "-pc_fieldsplit_schur_fact_type",
-    "full",
-    "-pc_fieldsplit_schur_precondition",
-    "selfp",
-    "-fieldsplit_0_ksp_type",
-    "preonly",
-    "-fieldsplit_0_pc_type",
-    "jacobi",
-    "-fieldsplit_v_ksp_type",
-    "preonly",
-    "-fieldsplit_v_pc_type",
-    "hypre",
-];
+/// README "Solvers and their cost": the field split by physics, as the README gives it (the
+/// library's own default from `SPLIT_MIN_DOFS` up), flattened into arguments (run by
+/// `tests/solid.rs::the_field_split_by_physics_gives_the_default_solvers_answer`; its names
+/// are among those `tests/cli.rs::readme_petsc_options_run` requires a test of).
+pub fn field_split_recipe() -> Vec<&'static str> {
+    rmt_petsc::run::PHYSICS_SPLIT_SOLVER.iter().flat_map(|&(k, v)| [k, v]).collect()
+}
