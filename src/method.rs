@@ -69,6 +69,14 @@ pub trait Method {
         None
     }
 
+    /// The step adaptor's weighted local error `e` of the step just taken (a local array of the
+    /// state's layout, [`crate::petsc::TsRef::weighted_local_error`]) summarised as named local
+    /// maxima, given the local state `a`; the harness reduces them over the ranks (exactly
+    /// [`crate::run::local_error_columns`]). Default: none.
+    fn local_error_maxima(&self, _e: &[f64], _a: &[f64]) -> Vec<(&'static str, f64)> {
+        Vec::new()
+    }
+
     /// Per-dof scale of the step adaptor's absolute tolerance (`time.atol` × scale) for the
     /// local state `a`, written into `scale` (a local array of the same layout). Default: 1 for
     /// every dof. The harness refreshes it after every accepted step.

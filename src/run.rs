@@ -8,7 +8,7 @@
 //! (`heartbeat`). The method owns the mesh and what the unknowns mean.
 use crate::case::{self, Case};
 use crate::checkpoint::{self, Harness, Loaded, SavedRow};
-use crate::diagnostics::Row;
+use crate::diagnostics::{Partial, Reduce, Row};
 use crate::error::Error;
 use crate::method::{Adaptation, Adapted, Method};
 use crate::output::{write_atomically, FieldWriter};
@@ -487,6 +487,7 @@ fn drive(
         density_weights: false,
         norm_scale: Vec::new(),
         adaptive_step: case.time.adaptive,
+        local_error_names: local_error_columns(case),
         fixed_dt: case.time.dt,
         method,
         point_names: case.points.iter().map(|p| p.name.clone()).collect(),
@@ -1167,6 +1168,8 @@ struct Driver {
     norm_scale: Vec<f64>,
     /// `time.adaptive` and `time.dt`: a fixed-step run grows back to `dt` after a cut.
     adaptive_step: bool,
+    /// [`local_error_columns`]: 0 at step 0, empty where a step has no error estimate.
+    local_error_names: Vec<String>,
     fixed_dt: f64,
     failure: Option<String>,
     /// Whether the mesh adapts (the adaptation columns are written).
@@ -1461,6 +1464,32 @@ impl Implicit for Driver {
             row.push(format!("{name}_y"), py);
             row.push(format!("{name}_found"), if x.is_some() { 1.0 } else { 0.0 });
         }
+        if self.adaptive_step {
+            // which unknowns, and where, set the step: the adaptor's weighted local error
+            let mut e = dm.create_global_vector()?;
+            let maxima = if ts.weighted_local_error(&mut e)? {
+                let le = dm.get_local_vector()?;
+                let mut lr = le.as_ref();
+                lr.set_all(0.0)?; // constrained dofs have no error estimate
+                dm.global_to_local(e.vec_ref(), le.as_ref())?;
+                let r = lr.read()?;
+                Some(self.method.local_error_maxima(&r, &a))
+            } else {
+                None
+            };
+            match maxima {
+                Some(m) => {
+                    let mut p = Partial::new();
+                    m.into_iter().for_each(|(n, v)| p.add(n, v, Reduce::Max));
+                    p.reduce(&self.world).columns.into_iter().for_each(|(n, v)| row.push(n, v));
+                }
+                // step 0 is the given state, without error; later, no estimate is no value
+                None => {
+                    let none = if step == 0 { 0.0 } else { f64::NAN };
+                    self.local_error_names.iter().for_each(|n| row.push(n.clone(), none));
+                }
+            }
+        }
         row.push("wall_s", wall);
         let progress =
             self.progress.map(|f| (f, newton - self.prev_its.0, linear - self.prev_its.1, self.t_end));
@@ -1575,8 +1604,21 @@ pub fn diagnostics_columns(case: &Case) -> Vec<String> {
         c.push(format!("{}_y", p.name));
         c.push(format!("{}_found", p.name));
     }
+    if case.time.adaptive {
+        c.extend(local_error_columns(case));
+    }
     c.push("wall_s".into());
     c
+}
+
+/// The step adaptor's local-error columns of `case` (adaptive steps only): the largest weighted
+/// local error of the step per field and per region (the Eulerian method's
+/// [`Method::local_error_maxima`]; none for the Lagrangian method).
+pub fn local_error_columns(case: &Case) -> Vec<String> {
+    match case.solver.method {
+        case::Method::Eulerian => crate::eulerian::local_error_columns(case),
+        case::Method::Lagrangian => Vec::new(),
+    }
 }
 
 #[cfg(test)]
@@ -1586,6 +1628,30 @@ mod tests {
 
     /// `auto` takes the split only for a default solver on a mesh of `SPLIT_MIN_DOFS` or more;
     /// the explicit choices hold at every size and whatever the options.
+    #[test]
+    fn the_local_error_columns_follow_the_fields_and_the_step() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let case = |file: &str, sets: &[&str]| {
+            let text = std::fs::read_to_string(root.join(file)).unwrap();
+            let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+            case::parse(&text, "t", &sets).unwrap()
+        };
+        let regions = ["lte_solid", "lte_interface", "lte_background"];
+        let cols = |c: &Case| local_error_columns(c);
+        let transport = case("tests/cases/translate.yaml", &[]);
+        assert_eq!(cols(&transport), [&["lte_phi", "lte_xi"][..], &regions].concat());
+        let solid = case("tests/cases/bar.yaml", &[]);
+        assert_eq!(cols(&solid), [&["lte_phi", "lte_v", "lte_xi"][..], &regions].concat());
+        let field = case("tests/cases/bar.yaml", &["solver.density=field"]);
+        assert_eq!(cols(&field), [&["lte_phi", "lte_v", "lte_xi", "lte_rho"][..], &regions].concat());
+        assert!(cols(&case("tests/cases/bar.yaml", &["solver.method=lagrangian"])).is_empty());
+        // in diagnostics.csv just before wall_s, and only with adaptive steps
+        let all = diagnostics_columns(&solid);
+        assert_eq!(all[all.len() - 7..], [&cols(&solid)[..], &["wall_s".to_string()]].concat()[..]);
+        let fixed = case("tests/cases/bar.yaml", &["time.adaptive=false"]);
+        assert!(!diagnostics_columns(&fixed).iter().any(|c| c.starts_with("lte_")));
+    }
+
     #[test]
     fn the_default_solver_switches_to_the_split_at_its_size() {
         assert!(!condenses(P::Auto, false, SPLIT_MIN_DOFS - 1));

@@ -71,9 +71,12 @@ fn assert_same_rows(want: &Diagnostics, got: &Diagnostics, rel: f64, what: &str)
         if ["wall_s", "snes_its", "ksp_its"].contains(&name.as_str()) {
             continue;
         }
+        // the step adaptor's weighted error estimates are round-off at about eps |u| / atol where
+        // a field is integrated exactly (1e-11 for ξ on an affine map): 1e-9 is far below 1
+        let floor = if name.starts_with("lte_") { 1e-9 } else { 1e-12 };
         for (i, (a, b)) in want.rows.iter().zip(&got.rows).enumerate() {
             let (a, b) = (a[c], b[c]);
-            let same = (a.is_nan() && b.is_nan()) || close(a, b, rel, 1e-12);
+            let same = (a.is_nan() && b.is_nan()) || close(a, b, rel, floor);
             assert!(same, "{what}: {name} at row {i}: {a} uninterrupted, {b} restarted");
         }
     }

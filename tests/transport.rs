@@ -62,7 +62,9 @@ fn rotate(ranks: u32) -> &'static Run {
 /// diagnostics.csv: the documented header, step 0 at t = 0, steps 0, 1, 2, ..., t increasing to
 /// t_end, dt = t − t_prev, finite values, `nonfinite` = 0.
 fn check_diagnostics(d: &Diagnostics, t_end: f64) {
-    assert_eq!(d.header.join(","), CSV_HEADER);
+    // a fixed-step run has no local-error columns (translation_fixed_step_2_ranks)
+    let want = if d.header.iter().any(|h| h == "lte_phi") { CSV_HEADER } else { CSV_HEADER_FIXED_STEP };
+    assert_eq!(d.header.join(","), want);
     assert!(d.rows.len() >= 2, "only {} rows", d.rows.len());
     let (step, t, dt) = (d.col("step"), d.col("t"), d.col("dt"));
     assert_eq!(t[0], 0.0);
@@ -355,6 +357,52 @@ fn translation_xi_exact_2_ranks() {
     check_translation_exact(translate(2));
 }
 
+/// The step adaptor's local-error columns (README "Output"): on the translation, whose ξ = x − c t
+/// BDF2 and Q1 integrate exactly, `lte_xi` is round-off (< 1e-9; measured ≤ 3e-12) while φ's
+/// estimate is what the adaptor controls (`lte_phi` ≥ 0.1 after the first step; measured
+/// 0.2–10 under the RMS norm); the fields' maxima and the regions' are the same maximum; the disc
+/// (w = 1.5 cells) has no node with φ ≥ 0.999, so `lte_solid` is 0; step 0 has no error (0); and
+/// 1 and 2 ranks give the same columns to 1e-6.
+#[test]
+fn the_local_error_columns_say_what_sets_the_step() {
+    let (one, two) = (translate(1).diagnostics(), translate(2).diagnostics());
+    let fields = ["lte_phi", "lte_xi"];
+    let regions = ["lte_solid", "lte_interface", "lte_background"];
+    for c in fields.iter().chain(&regions) {
+        assert_eq!(one.col(c)[0], 0.0, "{c} at step 0");
+        for (i, (a, b)) in one.col(c).iter().zip(two.col(c)).enumerate() {
+            // ξ's estimate is round-off: compared to 1e-9
+            assert!(close(*a, b, 1e-6, 1e-9), "{c} row {i}: 1 rank {a:e}, 2 ranks {b:e}");
+        }
+    }
+    for i in 1..one.rows.len() {
+        let at = |c: &str| one.col(c)[i];
+        assert!(at("lte_xi") < 1e-9, "row {i}: lte_xi {:e}", at("lte_xi"));
+        assert!(at("lte_phi") >= 0.1 || i == 1, "row {i}: lte_phi {:e}", at("lte_phi"));
+        assert_eq!(at("lte_solid"), 0.0, "row {i}");
+        let by_field = fields.iter().map(|c| at(c)).fold(0.0, f64::max);
+        let by_region = regions.iter().map(|c| at(c)).fold(0.0, f64::max);
+        assert_eq!(by_field, by_region, "row {i}: the largest error by field and by region");
+    }
+}
+
+/// Under the maximum norm (`-ts_adapt_wnormtype infinity`) the largest column is the adaptor's
+/// own weighted error: at most 1 at every accepted step, and near PETSc's target (the basic
+/// adaptor's safety 0.9 cubed for BDF2, about 0.73) on the steps it chose freely (measured
+/// 0.70–0.81; the last, shortened to land on t_end, 0.22).
+#[test]
+fn under_the_maximum_norm_the_largest_local_error_is_the_adaptors() {
+    let run =
+        Run::new("translate-inf", 1, &test_case("translate.yaml"), &["-ts_adapt_wnormtype", "infinity"]);
+    let d = run.assert_success().diagnostics();
+    let largest: Vec<f64> = (1..d.rows.len()).map(|i| d.col("lte_phi")[i].max(d.col("lte_xi")[i])).collect();
+    assert!(largest.iter().all(|&e| e <= 1.0 + 1e-9), "an accepted step above 1: {largest:?}");
+    let mut sorted = largest.clone();
+    sorted.sort_by(f64::total_cmp);
+    let median = sorted[sorted.len() / 2];
+    assert!((0.6..=0.9).contains(&median), "median {median} of {largest:?}");
+}
+
 /// The fields of the translation run on 2 ranks: readable, consistent, and at every output time
 /// and vertex ξ = x − c t, u = x − ξ = c t, v = c (to 1e-9), which also shows that
 /// /geometry/vertices and /vertex_fields/* are in the same (parallel) vertex order.
@@ -604,6 +652,7 @@ fn translation_fixed_step_2_ranks() {
     run.assert_success();
     let d = run.diagnostics();
     check_diagnostics(&d, TR_T_END);
+    assert_eq!(d.header.join(","), CSV_HEADER_FIXED_STEP);
     assert_eq!(d.rows.len() - 1, 17, "steps: {:?}", d.col("t"));
     let dt = d.col("dt");
     for (i, &h) in dt.iter().enumerate().skip(1) {

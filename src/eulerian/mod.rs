@@ -268,6 +268,49 @@ pub fn condensation() -> crate::fem::assemble::Condensation {
     crate::fem::assemble::Condensation { velocity: [V, V + 1], transported: vec![PHI, XI, XI + 1] }
 }
 
+/// The regions of [`Method::local_error_maxima`], by the node's φ: the solid (φ ≥ 1 − ε), the
+/// diffuse interface, the background (φ ≤ ε), with ε = [`LTE_REGION_EPS`].
+pub const LTE_REGIONS: [&str; 3] = ["lte_solid", "lte_interface", "lte_background"];
+
+/// The φ that bounds the interface region of [`LTE_REGIONS`] (`mesh.adapt.eps`'s default).
+pub const LTE_REGION_EPS: f64 = 1e-3;
+
+/// Which of [`LTE_REGIONS`] a node of phase `phi` lies in.
+fn lte_region(phi: f64) -> usize {
+    if phi >= 1.0 - LTE_REGION_EPS {
+        0
+    } else if phi > LTE_REGION_EPS {
+        1
+    } else {
+        2
+    }
+}
+
+#[cfg(test)]
+#[test]
+fn a_nodes_region_is_set_by_its_phase() {
+    let eps = LTE_REGION_EPS;
+    for (phi, region) in
+        [(1.0, 0), (1.0 - eps, 0), (0.5, 1), (1.001 * eps, 1), (eps, 2), (0.0, 2), (-1e-5, 2)]
+    {
+        assert_eq!(lte_region(phi), region, "phi = {phi}");
+    }
+}
+
+/// The local-error columns of an adaptive-step run of `case` ([`Method::local_error_maxima`]).
+pub fn local_error_columns(case: &Case) -> Vec<String> {
+    let mut c = vec!["lte_phi"];
+    if case.is_mechanics() {
+        c.push("lte_v");
+    }
+    c.push("lte_xi");
+    if case.is_mechanics() && case.solver.density == crate::case::DensityMode::Field {
+        c.push("lte_rho");
+    }
+    c.extend(LTE_REGIONS);
+    c.into_iter().map(String::from).collect()
+}
+
 /// The Eulerian method's diagnostics columns for `case` (formulation §8).
 pub fn columns(case: &Case) -> Vec<String> {
     let mut c = vec!["phi_min", "phi_max"];
@@ -566,6 +609,40 @@ impl Method for Eulerian {
 
     fn follows(&self) -> bool {
         self.adaptive.as_ref().is_some_and(|a| a.follow)
+    }
+
+    /// Largest weighted local error per field (`lte_phi`, `lte_v` for a solid, `lte_xi`,
+    /// `lte_rho` with a density field) and per region of the node's φ ([`LTE_REGIONS`], formulation §8): which
+    /// unknowns, and where, set the step (docs/accuracy.md, "The stiff beam: what sets its
+    /// step").
+    fn local_error_maxima(&self, e: &[f64], a: &[f64]) -> Vec<(&'static str, f64)> {
+        let (solid, density_field) = match &self.physics {
+            Physics::Solid { density_field, .. } => (true, *density_field),
+            _ => (false, false),
+        };
+        let mut fields = vec![("lte_phi", comp::PHI, 1)];
+        if solid {
+            fields.push(("lte_v", comp::V, 2));
+        }
+        fields.push(("lte_xi", comp::XI, 2));
+        if density_field {
+            fields.push(("lte_rho", comp::RHO, 1));
+        }
+        let mut field_max = vec![0.0_f64; fields.len()];
+        let mut region_max = [0.0_f64; 3];
+        for &o in &self.asm.disc.vertex_offset {
+            let mut node = 0.0_f64;
+            for (m, &(_, c, n)) in field_max.iter_mut().zip(&fields) {
+                let v = e[o + c..o + c + n].iter().fold(0.0_f64, |x, &y| x.max(y));
+                *m = m.max(v);
+                node = node.max(v);
+            }
+            let r = &mut region_max[lte_region(a[o + comp::PHI])];
+            *r = r.max(node);
+        }
+        let mut out: Vec<(&'static str, f64)> = fields.iter().map(|f| f.0).zip(field_max).collect();
+        out.extend(LTE_REGIONS.iter().copied().zip(region_max));
+        out
     }
 
     /// v's tolerance follows the node's density (formulation §5,

@@ -141,3 +141,39 @@ pub(super) unsafe fn continue_with(ts: ffi::TS, u: &Vector, h: &History) -> Resu
     (*private(ts)).steprestart = ffi::PETSC_FALSE as _;
     Ok(true)
 }
+
+/// The weighted local error estimate of the step TSBDF has just accepted, per dof, into `out`
+/// (the solution's layout): `|e_i| / (atol_i + rtol_i max(|u_i|, |u_i + e_i|))`, the terms whose
+/// norm the step adaptor held to 1 (`TSErrorWeightedNorm`). `e = vec_lte − work[0]`: TSBDF's
+/// `TSEvaluateWLTE` leaves `work[0] + e` in `vec_lte`, with `e` its order-(k+1) extrapolation's
+/// difference from the new solution. Returns false (and leaves `out`) when the layouts do not
+/// check out or the TS has no error estimate yet (its first step).
+///
+/// # Safety
+/// `ts` must be a live TS with an adaptive step, right after it accepted a step (a monitor).
+pub(super) unsafe fn weighted_local_error(ts: ffi::TS, out: &mut Vector) -> Result<bool> {
+    let Some(b) = bdf_data(ts)? else { return Ok(false) };
+    let b = &*b;
+    let mut n = 0;
+    check(ffi::VecGetLocalSize(b.work[0], &mut n))?;
+    if b.k < 1 || b.n < 2 || (*private(ts)).steps < 1 || out.local_size()? != n as usize {
+        return Ok(false);
+    }
+    let (mut atol, mut vatol, mut rtol, mut vrtol) = (0.0, ptr::null_mut(), 0.0, ptr::null_mut());
+    check(ffi::TSGetTolerances(ts, &mut atol, &mut vatol, &mut rtol, &mut vrtol))?;
+    // borrowed views: the TS holds every one of these vectors while its monitor runs
+    let view = |v: ffi::Vec| (!v.is_null()).then(|| super::VecRef::new(v));
+    let (u, y) = (super::VecRef::new(b.work[0]), super::VecRef::new(b.vec_lte));
+    let (va, vr) = (view(vatol), view(vrtol));
+    let (u, y) = (u.read()?, y.read()?);
+    let va = va.as_ref().map(|v| v.read()).transpose()?;
+    let vr = vr.as_ref().map(|v| v.read()).transpose()?;
+    let mut o = out.write()?;
+    for (i, e) in o.iter_mut().enumerate() {
+        let a = va.as_ref().map_or(atol, |v| v[i]);
+        let r = vr.as_ref().map_or(rtol, |v| v[i]);
+        let tol = a + r * u[i].abs().max(y[i].abs());
+        *e = if tol > 0.0 { (y[i] - u[i]).abs() / tol } else { 0.0 };
+    }
+    Ok(true)
+}

@@ -550,6 +550,16 @@ impl TsRef<'_> {
         Ok((n, l))
     }
 
+    /// The step adaptor's weighted local error estimate of the step just accepted, per dof, into
+    /// `out` (the solution's layout): `|e_i| / (atol_i + rtol_i max(|u_i|, |u_i + e_i|))`, whose
+    /// norm the adaptor held to 1. False (and `out` untouched) before the first step, or when the
+    /// TS is not an adaptive BDF whose private layout checks out.
+    pub fn weighted_local_error(&self, out: &mut Vector) -> Result<bool> {
+        // SAFETY: the TS is live for the view's lifetime, and a view is handed to a monitor,
+        // right after an accepted step.
+        unsafe { super::bdf::weighted_local_error(self.raw, out) }
+    }
+
     /// `TSInterpolate`: the solution at `t` inside the last step (dense output).
     pub fn interpolate(&self, t: f64, out: &mut Vector) -> Result<()> {
         // SAFETY: the TS and out are live; PETSc checks out's layout.

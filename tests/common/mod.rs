@@ -240,9 +240,15 @@ pub fn read_json(path: &Path) -> serde_json::Value {
     serde_json::from_str(&text).unwrap_or_else(|e| panic!("parse {}: {e}", path.display()))
 }
 
-/// The documented header of diagnostics.csv.
-pub const CSV_HEADER: &str =
+/// The documented header of diagnostics.csv of a fixed-step transport run.
+pub const CSV_HEADER_FIXED_STEP: &str =
     "step,t,dt,snes_its,ksp_its,phi_min,phi_max,phase_volume,xi_error_max,nonfinite,wall_s";
+
+/// The documented header of diagnostics.csv of a transport run with adaptive steps (with the
+/// step adaptor's local-error columns).
+pub const CSV_HEADER: &str =
+    "step,t,dt,snes_its,ksp_its,phi_min,phi_max,phase_volume,xi_error_max,nonfinite,lte_phi,lte_xi,\
+     lte_solid,lte_interface,lte_background,wall_s";
 
 /// diagnostics.csv: the header and one row of numbers per accepted step; an empty field (a
 /// material point not found) reads as NaN, and `NaN` itself must never be in the file.
