@@ -1464,7 +1464,7 @@ impl Implicit for Driver {
             row.push(format!("{name}_y"), py);
             row.push(format!("{name}_found"), if x.is_some() { 1.0 } else { 0.0 });
         }
-        if self.adaptive_step {
+        if self.adaptive_step && !self.local_error_names.is_empty() {
             // which unknowns, and where, set the step: the adaptor's weighted local error
             let mut e = dm.create_global_vector()?;
             let maxima = if ts.weighted_local_error(&mut e)? {
