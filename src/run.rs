@@ -1466,12 +1466,12 @@ impl Implicit for Driver {
         }
         if self.adaptive_step && !self.local_error_names.is_empty() {
             // which unknowns, and where, set the step: the adaptor's weighted local error
-            let mut e = dm.create_global_vector()?;
-            let maxima = if ts.weighted_local_error(&mut e)? {
+            // (into the scratch vector: the dense output above is done with it)
+            let maxima = if ts.weighted_local_error(&mut self.scratch)? {
                 let le = dm.get_local_vector()?;
                 let mut lr = le.as_ref();
                 lr.set_all(0.0)?; // constrained dofs have no error estimate
-                dm.global_to_local(e.vec_ref(), le.as_ref())?;
+                dm.global_to_local(self.scratch.vec_ref(), le.as_ref())?;
                 let r = lr.read()?;
                 Some(self.method.local_error_maxima(&r, &a))
             } else {
@@ -1626,8 +1626,8 @@ mod tests {
     use super::*;
     use case::PreconditioningMatrix as P;
 
-    /// `auto` takes the split only for a default solver on a mesh of `SPLIT_MIN_DOFS` or more;
-    /// the explicit choices hold at every size and whatever the options.
+    /// The local-error columns follow the case's fields (v for solid mechanics, ρ as a field),
+    /// none for the Lagrangian method, and appear just before `wall_s` with adaptive steps only.
     #[test]
     fn the_local_error_columns_follow_the_fields_and_the_step() {
         let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
@@ -1652,6 +1652,8 @@ mod tests {
         assert!(!diagnostics_columns(&fixed).iter().any(|c| c.starts_with("lte_")));
     }
 
+    /// `auto` takes the split only for a default solver on a mesh of `SPLIT_MIN_DOFS` or more;
+    /// the explicit choices hold at every size and whatever the options.
     #[test]
     fn the_default_solver_switches_to_the_split_at_its_size() {
         assert!(!condenses(P::Auto, false, SPLIT_MIN_DOFS - 1));

@@ -297,18 +297,25 @@ fn a_nodes_region_is_set_by_its_phase() {
     }
 }
 
+/// The fields of [`Method::local_error_maxima`]: (column, first component, components); v for
+/// solid mechanics, ρ when the density is a field.
+fn lte_fields(solid: bool, density_field: bool) -> Vec<(&'static str, usize, usize)> {
+    let mut f = vec![("lte_phi", comp::PHI, 1)];
+    if solid {
+        f.push(("lte_v", comp::V, 2));
+    }
+    f.push(("lte_xi", comp::XI, 2));
+    if solid && density_field {
+        f.push(("lte_rho", comp::RHO, 1));
+    }
+    f
+}
+
 /// The local-error columns of an adaptive-step run of `case` ([`Method::local_error_maxima`]).
 pub fn local_error_columns(case: &Case) -> Vec<String> {
-    let mut c = vec!["lte_phi"];
-    if case.is_mechanics() {
-        c.push("lte_v");
-    }
-    c.push("lte_xi");
-    if case.is_mechanics() && case.solver.density == crate::case::DensityMode::Field {
-        c.push("lte_rho");
-    }
-    c.extend(LTE_REGIONS);
-    c.into_iter().map(String::from).collect()
+    let density_field = case.solver.density == crate::case::DensityMode::Field;
+    let fields = lte_fields(case.is_mechanics(), density_field).into_iter().map(|f| f.0);
+    fields.chain(LTE_REGIONS).map(String::from).collect()
 }
 
 /// The Eulerian method's diagnostics columns for `case` (formulation §8).
@@ -611,23 +618,15 @@ impl Method for Eulerian {
         self.adaptive.as_ref().is_some_and(|a| a.follow)
     }
 
-    /// Largest weighted local error per field (`lte_phi`, `lte_v` for a solid, `lte_xi`,
-    /// `lte_rho` with a density field) and per region of the node's φ ([`LTE_REGIONS`], formulation §8): which
-    /// unknowns, and where, set the step (docs/accuracy.md, "The stiff beam: what sets its
-    /// step").
+    /// Largest weighted local error per field ([`lte_fields`]) and per region of the node's φ
+    /// ([`LTE_REGIONS`], formulation §8): which unknowns, and where, set the step
+    /// (docs/accuracy.md, "The stiff beam: what sets its step").
     fn local_error_maxima(&self, e: &[f64], a: &[f64]) -> Vec<(&'static str, f64)> {
         let (solid, density_field) = match &self.physics {
             Physics::Solid { density_field, .. } => (true, *density_field),
             _ => (false, false),
         };
-        let mut fields = vec![("lte_phi", comp::PHI, 1)];
-        if solid {
-            fields.push(("lte_v", comp::V, 2));
-        }
-        fields.push(("lte_xi", comp::XI, 2));
-        if density_field {
-            fields.push(("lte_rho", comp::RHO, 1));
-        }
+        let fields = lte_fields(solid, density_field);
         let mut field_max = vec![0.0_f64; fields.len()];
         let mut region_max = [0.0_f64; 3];
         for &o in &self.asm.disc.vertex_offset {
