@@ -14,20 +14,23 @@ background: {viscosity: 1.0e-3}
 gravity: [0.0, -9.81]
 points:
   - {name: mid, at: [0.5, 0.15]}
-time: {t_end: 0.25, dt: 2.0e-4, rtol: 1.0e-4, atol: 1.0e-5}
+# The velocity's error weighed by density (time.velocity_error_by_density, formulation §5):
+# the beam's motion sets the step, not the interface's light nodes (docs/accuracy.md, "The
+# stiff beam: what sets its step"): 6.4x fewer steps, the same deflection to 0.08 %.
+time: {t_end: 0.25, dt: 2.0e-4, rtol: 1.0e-4, atol: 1.0e-5, velocity_error_by_density: true}
 output: {interval: 0.01}
 solver: {background_map: transport}
 # The linear solver is rmt-petsc's default for a solid case that names none (README, `petsc`:
 # GMRES on MUMPS's LU, lagged over 4 Newton iterations, rebuilt at each step's first).
 petsc:
   snes_rtol: 1.0e-9
-# Measured on 2 ranks (2026-12-20, 2971 s with the cores shared; 2016 steps, 190 rejected;
-# 2026-12-21, scripts/check_cases.sh: 2016 steps, 513 s):
-# the first maximum at mid-span is 8.781e-3 m = 0.953 × 2δ at t = 0.057 s, mass drift
-# ≤ 1.56e-3, J ∈ [0.99968, 1.00033].
+# Measured on 2 ranks (2026-12-23): 315 steps (37 rejected), 51 s; the first maximum at mid-span
+# is 8.774e-3 m = 0.952 × 2δ at t = 0.057 s, mass drift ≤ 1.55e-3, J ∈ [0.99968, 1.00033].
+# With the velocity's error on plain atol (the default, velocity_error_by_density: false) the
+# same run took 2016 steps (190 rejected) and 513 s, and its first maximum was 8.781e-3 m.
 expect:
   - {quantity: t_final, value: 0.25, tolerance: 1.0e-9}
-  - {quantity: min(mid_y), value: 0.141219, tolerance: 2.0e-4}        # 0.15 - 8.78e-3
+  - {quantity: min(mid_y), value: 0.141226, tolerance: 2.0e-4}        # 0.15 - 8.774e-3
   - {quantity: max(mass_drift), min: 0.0, max: 0.002}
   - {quantity: min(J_min), min: 0.9995, max: 1.0}
   - {quantity: max(J_max), min: 1.0, max: 1.0005}

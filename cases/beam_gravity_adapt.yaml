@@ -18,18 +18,22 @@ background: {viscosity: 1.0e-3}
 gravity: [0.0, -9.81]
 points:
   - {name: mid, at: [0.5, 0.15]}
-time: {t_end: 0.25, dt: 2.0e-4, rtol: 1.0e-4, atol: 1.0e-5}
+# The velocity's error weighed by density (time.velocity_error_by_density, formulation §5):
+# the beam's motion sets the step, not the interface's light nodes (docs/accuracy.md, "The
+# stiff beam: what sets its step"): 6.4x fewer steps, the same deflection to 0.08 %.
+time: {t_end: 0.25, dt: 2.0e-4, rtol: 1.0e-4, atol: 1.0e-5, velocity_error_by_density: true}
 output: {interval: 0.01}
 solver: {background_map: transport}
 # The linear solver is rmt-petsc's default for a solid case that names none (README, `petsc`:
 # GMRES on MUMPS's LU, lagged over 4 Newton iterations, rebuilt at each step's first).
 petsc:
   snes_rtol: 1.0e-9
-# Measured on 2 ranks (2026-12-21, scripts/check_cases.sh): 2054 steps, 240 s (the uniform
-# case: 2016 steps, 513 s); the lowest mid-span point within 2e-7 m of the uniform case's.
+# Measured on 2 ranks (2026-12-23): 320 steps (43 rejected), 58 s; the lowest mid-span point
+# 0.1412264 m, as the uniform case's (2026-12-21, velocity error on plain atol: 2054 steps,
+# 240 s, against the uniform case's 2016 steps, 513 s).
 expect:
   - {quantity: t_final, value: 0.25, tolerance: 1.0e-9}
-  - {quantity: min(mid_y), value: 0.141219, tolerance: 2.0e-4}        # 0.15 - 8.78e-3
+  - {quantity: min(mid_y), value: 0.141226, tolerance: 2.0e-4}        # 0.15 - 8.774e-3
   - {quantity: max(mass_drift), min: 0.0, max: 0.002}                 # measured 0.00156
   - {quantity: min(J_min), min: 0.9995, max: 1.0}                     # measured 0.99968
   - {quantity: max(J_max), min: 1.0, max: 1.0005}                     # measured 1.00033
