@@ -10,27 +10,27 @@ bodies:
   - rectangle: {lower: [-0.05, 0.1], upper: [1.05, 0.2]}
 phase_field: {width_cells: 1.0}
 material: {shear: 2.0e6, bulk: 2.0e8, density: 1000.0}
-background: {viscosity: 1.0e-3}
+# The interface viscosity (formulation §4.3, 1000 μ_b) keeps the interface's light nodes with the
+# beam, so the background that the sagging beam compresses stays out of the cells the stress
+# gate reads (docs/accuracy.md, "The interface viscosity"): 4.3x fewer steps, 24x less mass drift.
+background: {viscosity: 1.0e-3, interface_viscosity: 1.0}
 gravity: [0.0, -9.81]
 points:
   - {name: mid, at: [0.5, 0.15]}
-# The velocity's error weighed by density (time.velocity_error_by_density, formulation §5):
-# the beam's motion sets the step, not the interface's light nodes (docs/accuracy.md, "The
-# stiff beam: what sets its step"): 6.4x fewer steps, the same deflection to 0.08 %.
-time: {t_end: 0.25, dt: 2.0e-4, rtol: 1.0e-4, atol: 1.0e-5, velocity_error_by_density: true}
+time: {t_end: 0.25, dt: 2.0e-4, rtol: 1.0e-4, atol: 1.0e-5}
 output: {interval: 0.01}
 solver: {background_map: transport}
 # The linear solver is rmt-petsc's default for a solid case that names none (README, `petsc`:
 # GMRES on MUMPS's LU, lagged over 4 Newton iterations, rebuilt at each step's first).
 petsc:
   snes_rtol: 1.0e-9
-# Measured on 2 ranks (2026-12-23): 315 steps (37 rejected), 51 s; the first maximum at mid-span
-# is 8.774e-3 m = 0.952 × 2δ at t = 0.057 s, mass drift ≤ 1.55e-3, J ∈ [0.99968, 1.00033].
-# With the velocity's error on plain atol (the default, velocity_error_by_density: false) the
-# same run took 2016 steps (190 rejected) and 513 s, and its first maximum was 8.781e-3 m.
+# Measured on 2 ranks (2026-12-23, another job on the cores): 474 steps (37 rejected), 134 s;
+# the first maximum at mid-span is 8.779e-3 m = 0.952 × 2δ at t = 0.057 s, mass drift
+# ≤ 6.5e-5, J ∈ [0.99968, 1.00032]. Without the interface viscosity: 2016 steps (190 rejected),
+# 513 s, first maximum 8.781e-3 m, mass drift ≤ 1.56e-3.
 expect:
   - {quantity: t_final, value: 0.25, tolerance: 1.0e-9}
-  - {quantity: min(mid_y), value: 0.141226, tolerance: 2.0e-4}        # 0.15 - 8.774e-3
-  - {quantity: max(mass_drift), min: 0.0, max: 0.002}
+  - {quantity: min(mid_y), value: 0.141221, tolerance: 2.0e-4}        # 0.15 - 8.779e-3
+  - {quantity: max(mass_drift), min: 0.0, max: 2.0e-4}                # measured 6.5e-5
   - {quantity: min(J_min), min: 0.9995, max: 1.0}
   - {quantity: max(J_max), min: 1.0, max: 1.0005}

@@ -141,7 +141,9 @@ for s in "${scenes[@]}"; do
         necking) run necking-uniform cases/bar_necking.yaml; run necking-adapt cases/bar_necking_adapt.yaml
               run necking-lagrangian cases/bar_necking.yaml --set solver.method=lagrangian
               ratio necking-uniform necking-adapt; versus necking-lagrangian necking-uniform necking-adapt ;;
-        beam) run beam-uniform cases/beam_gravity.yaml; run beam-adapt cases/beam_gravity_adapt.yaml
+        # the shipped adaptive beam has its interface at 1/200: the uniform mesh of that cell
+        beam) run beam-uniform cases/beam_gravity.yaml --set 'mesh.cells=[200,60]'
+              run beam-adapt cases/beam_gravity_adapt.yaml
               run beam-lagrangian cases/beam_gravity.yaml --set solver.method=lagrangian
               ratio beam-uniform beam-adapt; versus beam-lagrangian beam-uniform beam-adapt ;;
         *) echo "unknown scene $s (translate rotate ball ballfine ball96 ball192 bar necking beam)" >&2; exit 2 ;;

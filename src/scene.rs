@@ -4,8 +4,8 @@ use crate::case::{self, Case};
 use crate::model::layout::eulerian as comp;
 use crate::model::solid::{
     BackgroundBulkViscosity, BackgroundMapDiffusion, BackgroundViscosity, Convection, Density,
-    DensityProjection, Drive, Gravity, Inertia, PhaseRelaxation, Solid, SolidPressure, SolidStress,
-    StressPart, WallContact,
+    DensityProjection, Drive, Gravity, Inertia, InterfaceViscosity, PhaseRelaxation, Solid, SolidPressure,
+    SolidStress, StressPart, WallContact,
 };
 use crate::model::stabilization::{PhaseSupg, ReferenceMapSupg};
 use crate::model::transport::{PhaseTransport, PrescribedVelocity, ReferenceMapTransport, VelocityField};
@@ -170,6 +170,11 @@ impl Scene {
         if mu_b > 0.0 {
             terms.push(Term::Full(Box::new(BackgroundViscosity { viscosity: mu_b, heaviside: hv })));
             effects.push(format!("background viscosity ({mu_b:e} Pa s)"));
+        }
+        let mu_i = case.background.interface_viscosity;
+        if mu_i > 0.0 {
+            terms.push(Term::Full(Box::new(InterfaceViscosity::new(mu_i, hv))));
+            effects.push(format!("interface viscosity ({mu_i:e} Pa s, phi > 1e-4)"));
         }
         let lambda_b = case.background.bulk_viscosity;
         if lambda_b > 0.0 {

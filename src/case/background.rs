@@ -32,12 +32,25 @@ pub struct Background {
     /// Default 0 (off); finite and >= 0.
     #[serde(default)]
     pub bulk_viscosity: f64,
+    /// Interface viscosity μ_i, in Pa·s: the stress `μ_i ω(φ) (∇v + ∇vᵀ)` in the light half of
+    /// the diffuse interface, `ω = (1 − H) r(φ)` with `r` rising from 0 at φ = 1e-4 to 1 at
+    /// φ = 1e-3 (formulation §4.3). It makes the interface's nodes move with the solid, so the
+    /// background's compression (a solid advancing into it) stays below φ = 1e-3, where no stress
+    /// reads ξ, instead of reaching the cells that straddle the stress gate. Default 0 (off);
+    /// finite and >= 0.
+    #[serde(default)]
+    pub interface_viscosity: f64,
 }
 
 impl Default for Background {
     /// Placeholder density 0 (resolved while parsing from `material.density`), viscosity 1e-3.
     fn default() -> Self {
-        Background { density: 0.0, viscosity: DEFAULT_BACKGROUND_VISCOSITY, bulk_viscosity: 0.0 }
+        Background {
+            density: 0.0,
+            viscosity: DEFAULT_BACKGROUND_VISCOSITY,
+            bulk_viscosity: 0.0,
+            interface_viscosity: 0.0,
+        }
     }
 }
 
@@ -47,6 +60,7 @@ impl Background {
         check_non_negative(&format!("{key}.density"), self.density)?;
         check_non_negative(&format!("{key}.viscosity"), self.viscosity)?;
         check_non_negative(&format!("{key}.bulk_viscosity"), self.bulk_viscosity)?;
+        check_non_negative(&format!("{key}.interface_viscosity"), self.interface_viscosity)?;
         if self.density == 0.0 && self.viscosity == 0.0 {
             return Err(CaseError::new(
                 key,

@@ -368,7 +368,8 @@ mod tests {
         assert!(parse(MECH, "m", &s(&["background={viscosity: 0}"])).is_ok());
         // Built in code, too.
         let mut c = parse(MECH, "m", &[]).unwrap();
-        c.background = Background { density: 0.0, viscosity: 0.0, bulk_viscosity: 0.0 };
+        c.background =
+            Background { density: 0.0, viscosity: 0.0, bulk_viscosity: 0.0, interface_viscosity: 0.0 };
         assert!(c.validate().unwrap_err().to_string().starts_with("background: density 0 and viscosity 0"));
         c.background.viscosity = 1e-3;
         c.material.as_mut().unwrap().bulk = f64::NAN;

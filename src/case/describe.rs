@@ -264,7 +264,7 @@ mod tests {
         assert_eq!(
             err(MECH, &["background.viscocity=1"]),
             "background.viscocity: unknown key `viscocity`; did you mean `viscosity`? allowed: \
-             density, viscosity, bulk_viscosity"
+             density, viscosity, bulk_viscosity, interface_viscosity"
         );
         assert_eq!(
             err(MECH, &["phase_field.heavyside.center=0.4"]),

@@ -83,7 +83,10 @@ fn mechanics_case_parses_and_resolves_defaults() {
     assert!(c.is_mechanics());
     assert_eq!(c.velocity, None);
     assert_eq!(c.material, Some(Material { shear: 1e4, bulk: 1e6, density: 1000.0 }));
-    assert_eq!(c.background, Background { density: 1.0, viscosity: 2e-3, bulk_viscosity: 0.0 });
+    assert_eq!(
+        c.background,
+        Background { density: 1.0, viscosity: 2e-3, bulk_viscosity: 0.0, interface_viscosity: 0.0 }
+    );
     assert_eq!(c.background_density(), Some(1.0));
     assert_eq!(c.background_viscosity(), Some(2e-3));
     assert_eq!(c.gravity, Some([0.0, -9.81]));
@@ -141,7 +144,10 @@ fn mechanics_case_parses_and_resolves_defaults() {
     assert_eq!(c.phase_field.heaviside.kind, HeavisideKind::Rescaled);
     assert_eq!((c.phase_field.heaviside.center, c.phase_field.heaviside.width), (0.5, 0.1));
     assert_eq!(c.epsilon(), None);
-    assert_eq!(c.background, Background { density: 1.0, viscosity: 1e-3, bulk_viscosity: 0.0 });
+    assert_eq!(
+        c.background,
+        Background { density: 1.0, viscosity: 1e-3, bulk_viscosity: 0.0, interface_viscosity: 0.0 }
+    );
     assert_eq!(c.gravity, None);
     assert!(c.drives.is_empty() && c.points.is_empty());
     assert_eq!(c.solver, Solver::default());
@@ -175,7 +181,10 @@ fn mechanics_case_parses_and_resolves_defaults() {
     let adapted = parse(MECH_MINIMAL, "drop", &s(&[drive, &base])).unwrap();
     assert_eq!(adapted.cell_size(), uniform.cell_size());
     assert_eq!(adapted.drives[0].relaxation_time, uniform.drives[0].relaxation_time);
-    assert_eq!(c.background, Background { density: 1.0, viscosity: 0.0, bulk_viscosity: 0.0 });
+    assert_eq!(
+        c.background,
+        Background { density: 1.0, viscosity: 0.0, bulk_viscosity: 0.0, interface_viscosity: 0.0 }
+    );
     assert_eq!(c.epsilon(), Some(2.5e-3));
     assert_eq!(c.phase_field.relaxation.as_ref().unwrap().mobility, 1.0);
     assert_eq!(c.phase_field.heaviside, Heaviside::default());

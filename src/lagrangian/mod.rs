@@ -150,7 +150,7 @@ impl Lagrangian {
                 d.0.release.map(|r| format!(", released at {r} s")).unwrap_or_default()
             ));
         }
-        effects.push("no background medium (Eulerian-only: rho_b, mu_b)".into());
+        effects.push("no background medium (Eulerian-only: rho_b, mu_b, lambda_b, mu_i)".into());
         let model = Model { material: nm, density: material.density, gravity: case.gravity, drives, reduced };
 
         let disc = Discretization::new(&mesh, Layout::lagrangian())?;

@@ -9,7 +9,7 @@ phase_field:
   width_cells: 1.5
   relaxation: {mobility: 1.0, epsilon: auto}
 material: {shear: 1.0, bulk: 10.0, density: 1.0}
-background: {density: 0.1, viscosity: 0.05}
+background: {density: 0.1, viscosity: 0.05, interface_viscosity: 0.5}
 gravity: [0.3, -1.0]
 # a range that ends at the disc's edge (0.2 m from every wall), so its diffuse interface reaches in
 contact: {distance: 0.2, stiffness: 2.0}

@@ -35,6 +35,74 @@ impl Pointwise for BackgroundViscosity {
     }
 }
 
+/// `∫ μ_i ω(φ) (∇v + ∇vᵀ) : ∇w`, a viscosity in the light half of the diffuse interface
+/// (formulation §4.3): `ω = (1 − H) r(φ)`, `r` the C¹ smoothstep from 0 at `φ = φ_lo` to 1 at
+/// `φ = φ_hi`. The nodes whose ξ a straddling cell's gated stress reads then move with the
+/// solid, so the background's compression stays outside them (in `φ < φ_hi`, where no stress
+/// reads ξ).
+pub struct InterfaceViscosity {
+    pub viscosity: f64,
+    pub heaviside: phasefield::Heaviside,
+    pub phi_lo: f64,
+    pub phi_hi: f64,
+}
+
+impl InterfaceViscosity {
+    /// Where the weight rises: from 0 at φ = 1e-4 to 1 at φ = 1e-3, about 6 and 4 interface
+    /// widths w outside the stress gate's φ ≈ 0.16 (the profile of formulation §3).
+    pub const PHI_LO: f64 = 1e-4;
+    pub const PHI_HI: f64 = 1e-3;
+
+    pub fn new(viscosity: f64, heaviside: phasefield::Heaviside) -> Self {
+        InterfaceViscosity { viscosity, heaviside, phi_lo: Self::PHI_LO, phi_hi: Self::PHI_HI }
+    }
+
+    /// `ω(φ)` and `ω'(φ)`.
+    #[inline]
+    pub fn weight(&self, phi: f64) -> (f64, f64) {
+        let s = (phi - self.phi_lo) / (self.phi_hi - self.phi_lo);
+        let (r, dr) = if s <= 0.0 {
+            (0.0, 0.0)
+        } else if s >= 1.0 {
+            (1.0, 0.0)
+        } else {
+            (s * s * (3.0 - 2.0 * s), 6.0 * s * (1.0 - s) / (self.phi_hi - self.phi_lo))
+        };
+        let (h, dh) = self.heaviside.value_deriv(phi);
+        ((1.0 - h) * r, (1.0 - h) * dr - dh * r)
+    }
+}
+
+impl Pointwise for InterfaceViscosity {
+    fn residual(&self, p: &Point, _f0: &mut [f64], f1: &mut [[f64; 2]]) -> Result<(), DomainError> {
+        let m = self.weight(p.u[PHI]).0 * self.viscosity;
+        if m == 0.0 {
+            return Ok(());
+        }
+        for i in 0..2 {
+            for d in 0..2 {
+                f1[V + i][d] += m * (p.grad[V + i][d] + p.grad[V + d][i]);
+            }
+        }
+        Ok(())
+    }
+    fn jacobian(&self, p: &Point, _shift: f64, j: &mut PointJacobian) -> Result<(), DomainError> {
+        let (w, dw) = self.weight(p.u[PHI]);
+        if w == 0.0 && dw == 0.0 {
+            return Ok(());
+        }
+        let (m, dm) = (w * self.viscosity, dw * self.viscosity);
+        for i in 0..2 {
+            for d in 0..2 {
+                j.add_g2(V + i, d, PHI, dm * (p.grad[V + i][d] + p.grad[V + d][i]));
+                j.add_g3(V + i, d, V + i, d, m);
+                j.add_g3(V + i, d, V + d, i, m);
+            }
+        }
+        Ok(())
+    }
+}
+
 /// `∫ (1 − H) λ_b (∇·v) (∇·w)`: the background's bulk viscosity (one-point rule), which makes it
 /// resist compression so that it flows out of a closing gap instead of being squeezed.
 pub struct BackgroundBulkViscosity {

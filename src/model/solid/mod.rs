@@ -17,6 +17,7 @@ mod phase;
 
 pub use background::{
     BackgroundBulkViscosity, BackgroundMapDiffusion, BackgroundViscosity, DensityProjection,
+    InterfaceViscosity,
 };
 pub use body::{Drive, Gravity, WallContact};
 pub use momentum::{Convection, Density, Inertia, SolidPressure, SolidStress, StressPart};
@@ -148,6 +149,12 @@ mod tests {
             ("convection", Box::new(Convection { density: dens, heaviside: hv })),
             ("viscosity", Box::new(BackgroundViscosity { viscosity: 0.7, heaviside: hv })),
             ("bulk viscosity", Box::new(BackgroundBulkViscosity { bulk_viscosity: 3.0, heaviside: hv })),
+            ("interface viscosity", Box::new(InterfaceViscosity::new(0.9, hv))),
+            (
+                // the ramp inside the sampled φ ∈ [0.35, 0.65], so that it is differentiated too
+                "interface viscosity, ramp",
+                Box::new(InterfaceViscosity { viscosity: 0.9, heaviside: hv, phi_lo: 0.4, phi_hi: 0.6 }),
+            ),
             ("gravity", Box::new(Gravity { solid: s, g: [0.3, -9.81] })),
             ("contact", Box::new(WallContact { solid: s, walls: contact_walls() })),
             ("drive", Box::new(drive)),
@@ -181,6 +188,43 @@ mod tests {
             stiffness: 50.0,
             walls: Wall::ALL.to_vec(),
         }
+    }
+
+    #[test]
+    fn interface_viscosity_lives_in_the_light_half_of_the_interface_and_spares_rigid_motion() {
+        let hv = phasefield::Heaviside::default();
+        let t = InterfaceViscosity::new(2.0, hv);
+        // off in the background beyond φ_lo, 1 − H from φ_hi on: small in the solid's half
+        assert_eq!(t.weight(0.0), (0.0, 0.0));
+        assert_eq!(t.weight(InterfaceViscosity::PHI_LO), (0.0, 0.0));
+        for phi in [2e-3, 0.1, 0.157, 0.5, 0.9, 1.0] {
+            assert!((t.weight(phi).0 - (1.0 - hv.value(phi))).abs() < 1e-15, "φ = {phi}");
+        }
+        assert!(t.weight(1.0).0.abs() < 1e-12 && t.weight(0.157).0 > 0.99);
+        // C¹ across the ramp and its ends: the derivative is the difference quotient
+        for phi in [1e-4, 3e-4, 5.5e-4, 9e-4, 1e-3, 0.3] {
+            // (at the ramp's ends the second derivative jumps: the quotient is O(e) off)
+            let e = 1e-10;
+            let fd = (t.weight(phi + e).0 - t.weight(phi - e).0) / (2.0 * e);
+            assert!(
+                (fd - t.weight(phi).1).abs() < 1e-3 * (1.0 + fd.abs()),
+                "φ = {phi}: {fd} against {}",
+                t.weight(phi).1
+            );
+        }
+        // a rigid motion v = c + ω × x has no symmetric gradient: no stress
+        let grad = {
+            let mut g = [[0.0; 2]; comp::COUNT];
+            g[V] = [0.0, -0.7];
+            g[V + 1] = [0.7, 0.0];
+            g
+        };
+        let mut u = [0.0; comp::COUNT];
+        u[PHI] = 0.05;
+        let p = Point { t: 0.0, x: [0.3, 0.4], h: 0.1, u: &u, u_t: &[0.0; comp::COUNT], grad: &grad };
+        let (mut f0, mut f1) = ([0.0; comp::COUNT], [[0.0; 2]; comp::COUNT]);
+        t.residual(&p, &mut f0, &mut f1).unwrap();
+        assert!(f1.iter().flatten().all(|v| v.abs() < 1e-15), "{f1:?}");
     }
 
     #[test]
