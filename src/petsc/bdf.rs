@@ -146,8 +146,9 @@ pub(super) unsafe fn continue_with(ts: ffi::TS, u: &Vector, h: &History) -> Resu
 /// (the solution's layout): `|e_i| / (atol_i + rtol_i max(|u_i|, |u_i + e_i|))`, the terms whose
 /// norm the step adaptor held to 1 (`TSErrorWeightedNorm`). `e = vec_lte − work[0]`: TSBDF's
 /// `TSEvaluateWLTE` leaves `work[0] + e` in `vec_lte`, with `e` from `TSBDF_VecLTE` (the
-/// difference of the order-k and order-(k+1) derivative formulas, scaled to the solution). Returns false (and leaves `out`) when the layouts do not
-/// check out or the TS has no error estimate yet (its first step).
+/// difference of the order-k and order-(k+1) derivative formulas, scaled to the solution).
+/// Returns false (and leaves `out`) when the layouts do not check out or the TS has no error
+/// estimate yet (its first step).
 ///
 /// # Safety
 /// `ts` must be a live TS with an adaptive step, right after it accepted a step (a monitor).

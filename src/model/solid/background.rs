@@ -1,9 +1,29 @@
 //! The background medium around the solid (formulation §4.1, §4.3): its viscosity, bulk
 //! viscosity, the extension of its reference map, and the density field.
-use super::{grad_xi, Solid};
+use super::{grad_xi, smoothstep, Solid};
 use crate::fem::assemble::{DomainError, Point, PointJacobian, Pointwise};
 use crate::model::layout::eulerian::{PHI, RHO, V, XI};
 use crate::physics::{mixture, phasefield};
+
+/// Adds the viscous stress `m (∇v + ∇vᵀ)` to the velocity rows of `f1`.
+fn add_viscous_stress(p: &Point, m: f64, f1: &mut [[f64; 2]]) {
+    for i in 0..2 {
+        for d in 0..2 {
+            f1[V + i][d] += m * (p.grad[V + i][d] + p.grad[V + d][i]);
+        }
+    }
+}
+
+/// The Jacobian of `m(φ) (∇v + ∇vᵀ)`, with `dm = m'(φ)`.
+fn add_viscous_jacobian(p: &Point, m: f64, dm: f64, j: &mut PointJacobian) {
+    for i in 0..2 {
+        for d in 0..2 {
+            j.add_g2(V + i, d, PHI, dm * (p.grad[V + i][d] + p.grad[V + d][i]));
+            j.add_g3(V + i, d, V + i, d, m);
+            j.add_g3(V + i, d, V + d, i, m);
+        }
+    }
+}
 
 /// `∫ (1 − H) μ_b (∇v + ∇vᵀ) : ∇w`, the background medium's viscous stress (§4.1).
 pub struct BackgroundViscosity {
@@ -13,24 +33,12 @@ pub struct BackgroundViscosity {
 
 impl Pointwise for BackgroundViscosity {
     fn residual(&self, p: &Point, _f0: &mut [f64], f1: &mut [[f64; 2]]) -> Result<(), DomainError> {
-        let m = (1.0 - self.heaviside.value(p.u[PHI])) * self.viscosity;
-        for i in 0..2 {
-            for d in 0..2 {
-                f1[V + i][d] += m * (p.grad[V + i][d] + p.grad[V + d][i]);
-            }
-        }
+        add_viscous_stress(p, (1.0 - self.heaviside.value(p.u[PHI])) * self.viscosity, f1);
         Ok(())
     }
     fn jacobian(&self, p: &Point, _shift: f64, j: &mut PointJacobian) -> Result<(), DomainError> {
         let (h, dh) = self.heaviside.value_deriv(p.u[PHI]);
-        let (m, dm) = ((1.0 - h) * self.viscosity, -dh * self.viscosity);
-        for i in 0..2 {
-            for d in 0..2 {
-                j.add_g2(V + i, d, PHI, dm * (p.grad[V + i][d] + p.grad[V + d][i]));
-                j.add_g3(V + i, d, V + i, d, m);
-                j.add_g3(V + i, d, V + d, i, m);
-            }
-        }
+        add_viscous_jacobian(p, (1.0 - h) * self.viscosity, -dh * self.viscosity, j);
         Ok(())
     }
 }
@@ -60,44 +68,25 @@ impl InterfaceViscosity {
     /// `ω(φ)` and `ω'(φ)`.
     #[inline]
     pub fn weight(&self, phi: f64) -> (f64, f64) {
-        let s = (phi - self.phi_lo) / (self.phi_hi - self.phi_lo);
-        let (r, dr) = if s <= 0.0 {
-            (0.0, 0.0)
-        } else if s >= 1.0 {
-            (1.0, 0.0)
-        } else {
-            (s * s * (3.0 - 2.0 * s), 6.0 * s * (1.0 - s) / (self.phi_hi - self.phi_lo))
-        };
+        let width = self.phi_hi - self.phi_lo;
+        let (r, dr) = smoothstep((phi - self.phi_lo) / width);
         let (h, dh) = self.heaviside.value_deriv(phi);
-        ((1.0 - h) * r, (1.0 - h) * dr - dh * r)
+        ((1.0 - h) * r, (1.0 - h) * (dr / width) - dh * r)
     }
 }
 
 impl Pointwise for InterfaceViscosity {
     fn residual(&self, p: &Point, _f0: &mut [f64], f1: &mut [[f64; 2]]) -> Result<(), DomainError> {
         let m = self.weight(p.u[PHI]).0 * self.viscosity;
-        if m == 0.0 {
-            return Ok(());
-        }
-        for i in 0..2 {
-            for d in 0..2 {
-                f1[V + i][d] += m * (p.grad[V + i][d] + p.grad[V + d][i]);
-            }
+        if m != 0.0 {
+            add_viscous_stress(p, m, f1);
         }
         Ok(())
     }
     fn jacobian(&self, p: &Point, _shift: f64, j: &mut PointJacobian) -> Result<(), DomainError> {
         let (w, dw) = self.weight(p.u[PHI]);
-        if w == 0.0 && dw == 0.0 {
-            return Ok(());
-        }
-        let (m, dm) = (w * self.viscosity, dw * self.viscosity);
-        for i in 0..2 {
-            for d in 0..2 {
-                j.add_g2(V + i, d, PHI, dm * (p.grad[V + i][d] + p.grad[V + d][i]));
-                j.add_g3(V + i, d, V + i, d, m);
-                j.add_g3(V + i, d, V + d, i, m);
-            }
+        if w != 0.0 || dw != 0.0 {
+            add_viscous_jacobian(p, w * self.viscosity, dw * self.viscosity, j);
         }
         Ok(())
     }

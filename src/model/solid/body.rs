@@ -130,10 +130,7 @@ impl Drive {
     pub fn on(&self, t: f64) -> f64 {
         match self.release {
             None => 1.0,
-            Some(r) => {
-                let s = ((t - r) / self.ramp).clamp(0.0, 1.0);
-                1.0 - s * s * (3.0 - 2.0 * s)
-            }
+            Some(r) => 1.0 - super::smoothstep((t - r) / self.ramp).0,
         }
     }
 

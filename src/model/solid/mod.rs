@@ -33,6 +33,19 @@ pub(crate) fn domain(e: kinematics::DomainError, p: &Point) -> DomainError {
     DomainError { message: e.to_string(), x: p.x }
 }
 
+/// The C¹ smoothstep `r(s) = s²(3 − 2s)` on [0, 1] (0 below, 1 above) and `dr/ds`: the ramps of
+/// the stress gate, the interface viscosity's weight and a drive's release.
+#[inline]
+pub(crate) fn smoothstep(s: f64) -> (f64, f64) {
+    if s <= 0.0 {
+        (0.0, 0.0)
+    } else if s >= 1.0 {
+        (1.0, 0.0)
+    } else {
+        (s * s * (3.0 - 2.0 * s), 6.0 * s * (1.0 - s))
+    }
+}
+
 /// What every solid term needs to know about the material and the phase field.
 #[derive(Debug, Clone, Copy)]
 pub struct Solid {
@@ -56,16 +69,8 @@ impl Solid {
     #[inline]
     pub fn stress_weight(&self, phi: f64) -> (f64, f64) {
         let (h, dh) = self.h(phi);
-        let s = (h - self.h_tol) / self.h_tol;
-        if s <= 0.0 {
-            (0.0, 0.0)
-        } else if s >= 1.0 {
-            (h, dh)
-        } else {
-            let c = s * s * (3.0 - 2.0 * s);
-            let dc = 6.0 * s * (1.0 - s) / self.h_tol;
-            (h * c, dh * (c + h * dc))
-        }
+        let (c, dc) = smoothstep((h - self.h_tol) / self.h_tol);
+        (h * c, dh * (c + h * (dc / self.h_tol)))
     }
 }
 
