@@ -24,17 +24,17 @@ points:
   - {name: bottom, at: [0.5, 0.17]}
 time: {t_end: 0.7, dt: 1.0e-3, rtol: 1.0e-3, atol: 1.0e-3}
 output: {interval: 0.01}
-# The linear solver is rmt-petsc's default for a solid case that names none (README, `petsc`:
-# GMRES on MUMPS's LU, lagged over 4 Newton iterations, rebuilt at each step's first).
-petsc:
-  snes_rtol: 1.0e-8
+# The solver is rmt-petsc's default for a solid case that names none (README, `petsc`: MUMPS's
+# LU on a Jacobian kept across steps, Newton converged in the step adaptor's error norm).
 # Measured on 2 ranks (2026-12-20): 313 steps (91 rejected); 893 s with the 2 cores shared
 # (91 s alone); 2026-12-21 (scripts/check_cases.sh): 313 steps, 70 s. The centre falls from 0.300 to 0.219 m and bounces.
+# 2026-12-23, the default solver reusing its Jacobian (scripts/check_cases.sh, 2 ranks): 340 steps
+# (130 rejected), 365 Jacobians for 1645 Newton iterations, 25 s; every expectation met.
 expect:
   - {quantity: t_final, value: 0.7, tolerance: 1.0e-9}
   - {quantity: min(center_y), value: 0.2186, tolerance: 0.002}
   - {quantity: last(center_y), value: 0.2238, tolerance: 0.005}
-  - {quantity: max(mass_drift), min: 0.0, max: 0.005}              # measured 0.0039
+  - {quantity: max(mass_drift), min: 0.0, max: 0.0015}             # measured 0.00064 (0.0039 before 2026-12-23)
   - {quantity: min(J_min), min: 0.997, max: 1.0}                   # measured 0.9979
   - {quantity: max(J_dev_max), min: 0.0, max: 0.003}               # measured 0.0021
   - {quantity: max(total_energy - external_work), max: 1.0e-9}     # energy never exceeds the work

@@ -30,16 +30,16 @@ points:
   - {name: bottom, at: [0.5, 0.17]}
 time: {t_end: 0.7, dt: 1.0e-3, rtol: 1.0e-3, atol: 1.0e-3}
 output: {interval: 0.01}
-# The linear solver is rmt-petsc's default for a solid case that names none (README, `petsc`:
-# GMRES on MUMPS's LU, lagged over 4 Newton iterations, rebuilt at each step's first).
-petsc:
-  snes_rtol: 1.0e-8
+# The solver is rmt-petsc's default for a solid case that names none (README, `petsc`: MUMPS's
+# LU on a Jacobian kept across steps, Newton converged in the step adaptor's error norm).
 # Measured on 2 ranks (2026-12-21, scripts/check_cases.sh): 192 steps, 0 adaptations (the band
 # of this fixed w covers the ball's whole path), 105 s. The mass drift grows in steps at each
 # contact, to 0.98 % (the uniform 48² case: 0.39 %; cases/README.md).
+# 2026-12-23, the default solver reusing its Jacobian (scripts/check_cases.sh, 2 ranks): 230 steps
+# (59 rejected), 265 Jacobians for 974 Newton iterations, 73 s; every expectation met.
 expect:
   - {quantity: t_final, value: 0.7, tolerance: 1.0e-9}
   - {quantity: min(center_y), value: 0.2178, tolerance: 0.002}           # measured 0.21782
-  - {quantity: max(mass_drift), min: 0.0, max: 0.0115}                   # measured 0.0098
+  - {quantity: max(mass_drift), min: 0.0, max: 0.0015}                   # measured 0.00062 (0.0098 before 2026-12-23)
   - {quantity: min(J_min), min: 0.997, max: 1.0}                         # measured 0.99738
   - {quantity: max(total_energy - external_work), max: 1.0e-9}

@@ -21,14 +21,14 @@ points:
   - {name: bottom, at: [0.5, 0.25]}
 time: {t_end: 5.0, dt: 1.0e-3, rtol: 1.0e-3, atol: 1.0e-3}
 output: {interval: 0.25}
-# The linear solver is rmt-petsc's default for a solid case that names none (README, `petsc`:
-# GMRES on MUMPS's LU, lagged over 4 Newton iterations, rebuilt at each step's first).
-petsc:
-  snes_rtol: 1.0e-8
+# The solver is rmt-petsc's default for a solid case that names none (README, `petsc`: MUMPS's
+# LU on a Jacobian kept across steps, Newton converged in the step adaptor's error norm).
 # Measured on 2 ranks (2026-12-20): 223 steps (71 rejected; issue 16, item 7: the counts differ
 # from run to run), 951 s with the 2 cores shared; 2026-12-21 (scripts/check_cases.sh): 202
 # steps, 97 s, with GMRES on an LU at every Newton iteration; 2026-12-22 with the default
 # solver: 213 steps, 90 s, every expectation met.
+# 2026-12-23, the default solver reusing its Jacobian (scripts/check_cases.sh, 2 ranks): 261 steps
+# (106 rejected), 397 Jacobians for 1361 Newton iterations, 40 s; every expectation met.
 expect:
   - {quantity: t_final, value: 5.0, tolerance: 1.0e-9}
   - {quantity: last(tip_x), value: 1.3212, tolerance: 0.003}              # 0.95 -> 1.32 m

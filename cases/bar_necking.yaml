@@ -20,13 +20,13 @@ points:
   - {name: right, at: [1.75, 0.3]}
 time: {t_end: 3.0, dt: 1.0e-3, rtol: 1.0e-3, atol: 1.0e-3}
 output: {interval: 0.2}
-# The linear solver is rmt-petsc's default for a solid case that names none (README, `petsc`:
-# GMRES on MUMPS's LU, lagged over 4 Newton iterations, rebuilt at each step's first).
-petsc:
-  snes_rtol: 1.0e-8
+# The solver is rmt-petsc's default for a solid case that names none (README, `petsc`: MUMPS's
+# LU on a Jacobian kept across steps, Newton converged in the step adaptor's error norm).
 # Measured on 2 ranks (2026-12-20): 144 steps (30 rejected), 645 s with the 2 cores shared;
 # 2026-12-21 (scripts/check_cases.sh): 144 steps, 70 s, with GMRES on an LU at every Newton
 # iteration; 2026-12-22 with the default solver: 144 steps, 78 s, every expectation met.
+# 2026-12-23, the default solver reusing its Jacobian (scripts/check_cases.sh, 2 ranks): 178 steps
+# (55 rejected), 261 Jacobians for 934 Newton iterations, 31 s; every expectation met.
 expect:
   - {quantity: t_final, value: 3.0, tolerance: 1.0e-9}
   - {quantity: last(top_y - bottom_y), value: 0.0697, tolerance: 0.002}   # 0.100 -> 0.070 m

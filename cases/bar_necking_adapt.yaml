@@ -24,13 +24,13 @@ points:
   - {name: right, at: [1.75, 0.3]}
 time: {t_end: 3.0, dt: 1.0e-3, rtol: 1.0e-3, atol: 1.0e-3}
 output: {interval: 0.2}
-# The linear solver is rmt-petsc's default for a solid case that names none (README, `petsc`:
-# GMRES on MUMPS's LU, lagged over 4 Newton iterations, rebuilt at each step's first).
-petsc:
-  snes_rtol: 1.0e-8
+# The solver is rmt-petsc's default for a solid case that names none (README, `petsc`: MUMPS's
+# LU on a Jacobian kept across steps, Newton converged in the step adaptor's error norm).
 # Measured on 2 ranks (2026-12-21, scripts/check_cases.sh, LU at every Newton iteration): 143
 # steps, 82 s; 2026-12-22 with the default solver: 143 steps, 59 s, every expectation met; the uniform case's
 # results to 1e-4 (right end 1.97247 against 1.9725 m, thickness 0.06972 against 0.0697 m).
+# 2026-12-23, the default solver reusing its Jacobian (scripts/check_cases.sh, 2 ranks): 182 steps
+# (65 rejected), 263 Jacobians for 945 Newton iterations, 27 s; every expectation met.
 expect:
   - {quantity: t_final, value: 3.0, tolerance: 1.0e-9}
   - {quantity: last(top_y - bottom_y), value: 0.0697, tolerance: 0.002}   # 0.100 -> 0.070 m

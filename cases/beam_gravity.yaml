@@ -20,14 +20,14 @@ points:
 time: {t_end: 0.25, dt: 2.0e-4, rtol: 1.0e-4, atol: 1.0e-5}
 output: {interval: 0.01}
 solver: {background_map: transport}
-# The linear solver is rmt-petsc's default for a solid case that names none (README, `petsc`:
-# GMRES on MUMPS's LU, lagged over 4 Newton iterations, rebuilt at each step's first).
-petsc:
-  snes_rtol: 1.0e-9
+# The solver is rmt-petsc's default for a solid case that names none (README, `petsc`: MUMPS's
+# LU on a Jacobian kept across steps, Newton converged in the step adaptor's error norm).
 # Measured on 2 ranks (2026-12-23, another job on the cores): 474 steps (37 rejected), 134 s;
 # the first maximum at mid-span is 8.779e-3 m = 0.952 × 2δ at t = 0.057 s, mass drift
 # ≤ 6.5e-5, J ∈ [0.99968, 1.00032]. Without the interface viscosity: 2016 steps (190 rejected),
 # 513 s, first maximum 8.781e-3 m, mass drift ≤ 1.56e-3.
+# 2026-12-23, the default solver reusing its Jacobian (scripts/check_cases.sh, 2 ranks): 475 steps
+# (40 rejected), 174 Jacobians for 1650 Newton iterations, 25 s; every expectation met.
 expect:
   - {quantity: t_final, value: 0.25, tolerance: 1.0e-9}
   - {quantity: min(mid_y), value: 0.141221, tolerance: 2.0e-4}        # 0.15 - 8.779e-3

@@ -27,14 +27,14 @@ points:
 time: {t_end: 0.25, dt: 2.0e-4, rtol: 1.0e-4, atol: 1.0e-5}
 output: {interval: 0.01}
 solver: {background_map: transport}
-# The linear solver is rmt-petsc's default for a solid case that names none (README, `petsc`:
-# GMRES on MUMPS's LU, lagged over 4 Newton iterations, rebuilt at each step's first).
-petsc:
-  snes_rtol: 1.0e-9
+# The solver is rmt-petsc's default for a solid case that names none (README, `petsc`: MUMPS's
+# LU on a Jacobian kept across steps, Newton converged in the step adaptor's error norm).
 # Measured on 2 ranks (2026-12-23): 645 steps (46 rejected), 517 s; 8,400 cells, no adaptation (the sag stays
 # inside the band); the first maximum at mid-span 8.925e-3 m, 0.41 % short of the Lagrangian
 # solver's 8.962e-3 m at 100 × 10 cells (0.57 % of its 8.977e-3 m at 200 × 20), against 2.0 %
 # for the uniform case; mass drift ≤ 8.5e-5, J ∈ [0.99960, 1.00041].
+# 2026-12-23, the default solver reusing its Jacobian (scripts/check_cases.sh, 2 ranks): 645 steps
+# (49 rejected), 352 Jacobians for 2773 Newton iterations, 134 s; every expectation met.
 expect:
   - {quantity: t_final, value: 0.25, tolerance: 1.0e-9}
   - {quantity: min(mid_y), value: 0.141075, tolerance: 1.0e-4}        # 0.15 - 8.925e-3

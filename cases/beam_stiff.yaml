@@ -26,10 +26,12 @@ points:
 # The default step tolerances (rtol = atol = 1e-4).
 time: {t_end: 0.34, dt: 1.0e-3, velocity_error_by_density: true}
 output: {interval: 0.01}
-# The linear solver is rmt-petsc's default for a solid case that names none (README, `petsc`:
-# GMRES on MUMPS's LU, lagged over 4 Newton iterations, rebuilt at each step's first).
+# The solver is rmt-petsc's default for a solid case that names none (README, `petsc`: MUMPS's
+# LU on a Jacobian kept across steps, Newton converged in the step adaptor's error norm).
 # Measured on 2 ranks (198 steps; 145 s with two other jobs on the cores; 18 s on 2026-12-21,
 # scripts/check_cases.sh).
+# 2026-12-23, the default solver reusing its Jacobian (scripts/check_cases.sh, 2 ranks): 200 steps
+# (41 rejected), 186 Jacobians for 858 Newton iterations, 7 s; every expectation met.
 expect:
   - {quantity: t_final, value: 0.34, tolerance: 1.0e-9}
   - {quantity: steps, min: 100, max: 300}

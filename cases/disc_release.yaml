@@ -25,13 +25,13 @@ points:
   - {name: top, at: [0.5, 0.68]}
 time: {t_end: 1.0, dt: 1.0e-3, rtol: 1.0e-3, atol: 1.0e-4}
 output: {interval: 0.02}
-# The linear solver is rmt-petsc's default for a solid case that names none (README, `petsc`:
-# GMRES on MUMPS's LU, lagged over 4 Newton iterations, rebuilt at each step's first).
-petsc:
-  snes_rtol: 1.0e-8
+# The solver is rmt-petsc's default for a solid case that names none (README, `petsc`: MUMPS's
+# LU on a Jacobian kept across steps, Newton converged in the step adaptor's error norm).
 # From the run of cases/README.md (64², 2 ranks, 424 steps; not re-measured on 2026-12-20,
 # when the run was ended by an outside signal after 54 s): the width between `left` and `right`
 # in [0.327, 0.394], mass drift ≤ 8.4e-4, J ∈ [0.996, 1.004].
+# 2026-12-23, the default solver reusing its Jacobian (scripts/check_cases.sh, 2 ranks): 425 steps
+# (51 rejected), 227 Jacobians for 1751 Newton iterations, 50 s; every expectation met.
 expect:
   - {quantity: t_final, value: 1.0, tolerance: 1.0e-9}
   - {quantity: max(right_x - left_x), min: 0.385, max: 0.400}

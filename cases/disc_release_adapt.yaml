@@ -29,12 +29,12 @@ points:
   - {name: top, at: [0.5, 0.68]}
 time: {t_end: 1.0, dt: 1.0e-3, rtol: 1.0e-3, atol: 1.0e-4}
 output: {interval: 0.02}
-# The linear solver is rmt-petsc's default for a solid case that names none (README, `petsc`:
-# GMRES on MUMPS's LU, lagged over 4 Newton iterations, rebuilt at each step's first).
-petsc:
-  snes_rtol: 1.0e-8
+# The solver is rmt-petsc's default for a solid case that names none (README, `petsc`: MUMPS's
+# LU on a Jacobian kept across steps, Newton converged in the step adaptor's error norm).
 # Measured on 2 ranks (2026-12-21, scripts/check_cases.sh): 428 steps (the uniform case: 424);
 # the uniform case's results to 1e-4 (largest extension 0.39370 against 0.39365 m).
+# 2026-12-23, the default solver reusing its Jacobian (scripts/check_cases.sh, 2 ranks): 426 steps
+# (55 rejected), 219 Jacobians for 1632 Newton iterations, 28 s; every expectation met.
 expect:
   - {quantity: t_final, value: 1.0, tolerance: 1.0e-9}
   - {quantity: max(right_x - left_x), min: 0.385, max: 0.4}     # measured 0.39370

@@ -14,8 +14,11 @@
 # N x N cells with N = NX/sqrt(2) (the bar's cell counts), steps of 2.5e-3 s (falling, before
 # contact). Configurations:
 #   default      rmt-petsc's own choice for a case without solver options (README "Solvers"):
-#                the lagged LU below 1,200,000 unknowns, the field split by physics from there
-#   lagged-lu    the lagged LU at every size (solver.preconditioning_matrix: jacobian)
+#                MUMPS's LU on a Jacobian reused across steps below 1,200,000 unknowns, the
+#                field split by physics from there
+#   reused-lu    the reused LU at every size (solver.preconditioning_matrix: jacobian)
+#   lagged-lu    the lagged LU, the default before 2026-12-23 (GMRES on an LU rebuilt at each
+#                step's first Newton iteration, lagged over 4; solver.reuse_jacobian: false)
 #   split        the field split by physics at every size (solver.preconditioning_matrix:
 #                condensed): (phi, xi) eliminated with block-Jacobi ILU(0), BoomerAMG on the
 #                condensed velocity block
@@ -27,7 +30,7 @@ OUT=${OUT:-out/bench-solver}
 SCENES=${SCENES:-bar ball}
 SIZES=${SIZES:-32 64 128 256}
 RANKS=${RANKS:-1 2}
-CONFIGS=${CONFIGS:-default lu split}
+CONFIGS=${CONFIGS:-default lagged-lu lu split}
 STEPS=${STEPS:-20}
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 SCOTCH_PTHREAD_NUMBER=${SCOTCH_PTHREAD_NUMBER:-1}
 mkdir -p "$OUT"
@@ -37,9 +40,10 @@ options() { # config
     case $1 in
         default) ;;
         lu) echo "-snes_lag_jacobian 1 -ksp_type preonly -pc_type lu -pc_factor_mat_solver_type mumps" ;;
-        lagged-lu) echo "--set solver.preconditioning_matrix=jacobian" ;;
+        reused-lu) echo "--set solver.preconditioning_matrix=jacobian" ;;
+        lagged-lu) echo "--set solver.preconditioning_matrix=jacobian --set solver.reuse_jacobian=false" ;;
         split) echo "--set solver.preconditioning_matrix=condensed" ;;
-        *) echo "unknown configuration $1 (default, lagged-lu, split, lu)" >&2; exit 2 ;;
+        *) echo "unknown configuration $1 (default, reused-lu, lagged-lu, split, lu)" >&2; exit 2 ;;
     esac
 }
 
@@ -80,6 +84,8 @@ try:
     row = dict(scene=scene, config=config, nx=int(nx), ranks=int(n), cells=s["cells"], dofs=s["dofs"],
                steps=s["steps"], complete=s["complete"], s_per_step=s["timings"]["solve_s"] / steps,
                newton=s["newton_iterations"] / steps, linear=s["linear_iterations"] / steps,
+               builds=(s.get("jacobian_builds") if s.get("jacobian_builds") is not None
+                       else s["newton_iterations"]) / steps,
                peak_mib=peak, wall=wall)
 except Exception as e:  # no summary: the run did not start
     row = dict(scene=scene, config=config, nx=int(nx), ranks=int(n), complete=False, error=str(e), wall=wall)
@@ -88,7 +94,8 @@ if rc != 0:
 print(json.dumps(row), file=open(runs, "a"))
 if "dofs" in row:
     print(f"{scene:5s} {config:12s} {row['cells']:7d} cells {row['dofs']:7d} dofs n={n}  "
-          f"{row['s_per_step']:8.3f} s/step  {row['newton']:5.2f} Newton/step  {row['linear']:7.1f} linear/step  "
+          f"{row['s_per_step']:8.3f} s/step  {row['newton']:5.2f} Newton/step  {row['builds']:5.2f} Jacobians/step  "
+          f"{row['linear']:7.1f} linear/step  "
           f"{peak:7.0f} MiB  {'complete' if row['complete'] else 'INCOMPLETE (' + d + '.log)'}", flush=True)
 else:
     print(f"{scene:5s} {config:12s} nx={nx} n={n}: failed ({row['error']}; {d}.log)", flush=True)
@@ -103,11 +110,12 @@ import json, math, sys
 out = sys.argv[1]
 rows = [json.loads(l) for l in open(f"{out}/runs.txt")]
 ok = [r for r in rows if r.get("complete") and "dofs" in r]
-lines = ["scene config       ranks    cells     dofs  s/step  Newton/step  linear/step  peak MiB",
-         "----- ------------ ----- -------- -------- ------- ------------ ------------ ---------"]
+lines = ["scene config       ranks    cells     dofs  s/step  Newton/step  Jacobians/step  linear/step  peak MiB",
+         "----- ------------ ----- -------- -------- ------- ------------ --------------- ------------ ---------"]
 for r in sorted(ok, key=lambda r: (r["scene"], r["config"], r["ranks"], r["dofs"])):
     lines.append(f"{r['scene']:5s} {r['config']:12s} {r['ranks']:5d} {r['cells']:8d} {r['dofs']:8d} "
-                 f"{r['s_per_step']:7.3f} {r['newton']:12.2f} {r['linear']:12.1f} {r['peak_mib']:9.0f}")
+                 f"{r['s_per_step']:7.3f} {r['newton']:12.2f} {r.get('builds', r['newton']):15.2f} {r['linear']:12.1f} "
+                 f"{r['peak_mib']:9.0f}")
 lines.append("")
 groups = {}
 for r in ok:

@@ -63,7 +63,7 @@ pub struct Summary {
     /// The BLAS in use (`crate::blas::in_use`), e.g. `openblas-pthread, 1 thread (/usr/lib/…)`.
     pub blas: String,
     /// The linear solver rmt-petsc chose because the case and the command line chose none
-    /// ([`SOLID_DEFAULT_SOLVER`]); absent when they chose.
+    /// ([`REUSED_LU_SOLVER`], [`LAGGED_LU_SOLVER`] or [`PHYSICS_SPLIT_SOLVER`]); absent when they chose.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub default_solver: Option<String>,
     /// The method's own entries (Eulerian: `interface_width`, `epsilon`; Lagrangian: `method`, `body`).
@@ -95,6 +95,10 @@ pub struct EndOfRun {
     /// Rebuilds of a lagged preconditioner after a linear solve that took more than
     /// `PC_REFRESH_ITS` iterations (this run's, not those before a restart).
     pub preconditioner_refreshes: u64,
+    /// Jacobians (and LU factorisations) built by the default solver's Newton on a reused
+    /// Jacobian (`solver.reuse_jacobian`; this run's, not those before a restart); `null` when
+    /// Newton builds one at every iteration.
+    pub jacobian_builds: Option<u64>,
     pub t_final: f64,
     /// Only for a run that did not complete: where its last accepted state is.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -236,14 +240,25 @@ fn run_inner(
 /// The linear solver of a solid-mechanics run whose case, command line and `PETSC_OPTIONS`
 /// choose none (no `ksp_type`, no `pc_type`), below [`SPLIT_MIN_DOFS`] unknowns: GMRES on
 /// MUMPS's LU, lagged over 4 Newton iterations and rebuilt early when it no longer fits
-/// (`solver.refresh_preconditioner`). PETSc's own default, GMRES on ILU(0), fails on the
+/// (`solver.refresh_preconditioner`), with `solver.reuse_jacobian: false`. PETSc's own default, GMRES on ILU(0), fails on the
 /// shipped cases (issue 15: the bar at 128 × 64 took 80 steps instead of 20, with a different
 /// answer).
-pub const SOLID_DEFAULT_SOLVER: [(&str, &str); 4] = [
+pub const LAGGED_LU_SOLVER: [(&str, &str); 4] = [
     ("-ksp_type", "gmres"),
     ("-pc_type", "lu"),
     ("-pc_factor_mat_solver_type", "mumps"),
     ("-snes_lag_preconditioner", "4"),
+];
+
+/// The default linear solver of a solid-mechanics run below [`SPLIT_MIN_DOFS`] unknowns with
+/// `solver.reuse_jacobian` (the default): MUMPS's LU applied once per Newton iteration, on a
+/// Jacobian that [`petsc::newton`] keeps across steps and rebuilds when it no longer fits. A
+/// full step (`basic`): a line search on a kept Jacobian's direction would stop Newton early.
+pub const REUSED_LU_SOLVER: [(&str, &str); 4] = [
+    ("-ksp_type", "preonly"),
+    ("-pc_type", "lu"),
+    ("-pc_factor_mat_solver_type", "mumps"),
+    ("-snes_linesearch_type", "basic"),
 ];
 
 /// The default linear solver from [`SPLIT_MIN_DOFS`] unknowns up (and with
@@ -306,13 +321,31 @@ fn condenses(choice: case::PreconditioningMatrix, chosen: bool, dofs: usize) -> 
 /// matrix (`solver.preconditioning_matrix`, Eulerian solid mechanics only), and, for a
 /// solid-mechanics case whose options choose no solver (`chosen` false), the default solver it
 /// puts into PETSc's database (its options not given), said in the second value.
-fn default_solver(case: &Case, chosen: bool, dofs: usize) -> Result<(bool, Option<String>), Error> {
+fn default_solver(case: &Case, chosen: bool, dofs: usize) -> Result<(bool, bool, Option<String>), Error> {
     let eulerian = case.is_mechanics() && case.solver.method == case::Method::Eulerian;
     let condensed = eulerian && condenses(case.solver.preconditioning_matrix, chosen, dofs);
     if !case.is_mechanics() || chosen {
-        return Ok((condensed, None));
+        return Ok((condensed, false, None));
     }
-    let options: &[(&str, &str)] = if condensed { &PHYSICS_SPLIT_SOLVER } else { &SOLID_DEFAULT_SOLVER };
+    // Newton's own tolerances or lagging, given anywhere, ask for PETSc's Newton
+    let mut newton_chosen = None;
+    for o in NEWTON_OPTIONS {
+        if newton_chosen.is_none() && petsc::options_present(o)? {
+            newton_chosen = Some(o);
+        }
+    }
+    let reuse = !condensed && case.solver.reuse_jacobian && newton_chosen.is_none();
+    let (options, which): (&[(&str, &str)], String) = match (condensed, reuse) {
+        (true, _) => (&PHYSICS_SPLIT_SOLVER, "the field split by physics".into()),
+        (false, true) => (&REUSED_LU_SOLVER, "LU on a Jacobian reused across steps".into()),
+        (false, false) => (
+            &LAGGED_LU_SOLVER,
+            match newton_chosen {
+                Some(o) => format!("the lagged LU ({o} given: PETSc's Newton)"),
+                None => "the lagged LU".into(),
+            },
+        ),
+    };
     let mut set = Vec::new();
     for &(k, v) in options {
         if !petsc::options_present(k)? {
@@ -320,15 +353,27 @@ fn default_solver(case: &Case, chosen: bool, dofs: usize) -> Result<(bool, Optio
             set.push(format!("{k} {v}"));
         }
     }
-    let which = if condensed { "the field split by physics" } else { "the lagged LU" };
     Ok((
         condensed,
+        reuse,
         Some(format!(
             "rmt-petsc's default for solid mechanics (no ksp_type or pc_type given), {which}: {}",
             set.join(" ")
         )),
     ))
 }
+
+/// Options that set PETSc's Newton convergence test or its Jacobian lagging. Given anywhere,
+/// they turn `solver.reuse_jacobian` off: its Newton has a test and a lagging of its own.
+pub const NEWTON_OPTIONS: [&str; 7] = [
+    "-snes_rtol",
+    "-snes_atol",
+    "-snes_stol",
+    "-snes_type",
+    "-snes_lag_jacobian",
+    "-snes_lag_preconditioner",
+    "-snes_linesearch_type",
+];
 
 /// `check`'s share of the run's PETSc-option checks: the time stepper, its Newton and linear
 /// solvers and its step adaptor read the options (case file and command line) as the run's
@@ -339,7 +384,8 @@ pub fn check_petsc_options(case: &Case) -> Result<(), Error> {
     // no mesh here: the default of the smallest mesh (the split's options are PETSc's own)
     default_solver(case, chosen, 0)?;
     let unused_before = petsc::options_unused()?;
-    petsc::ts::probe_options(&settings(case)).map_err(|e| options::option_error(&sources, &unused_before, e))
+    petsc::ts::probe_options(&settings(case, false))
+        .map_err(|e| options::option_error(&sources, &unused_before, e))
 }
 
 /// The last checkpoint in `dir` (rank 0 reads it; every rank gets its header), checked against
@@ -402,7 +448,8 @@ fn load_checkpoint(world: &SimpleCommunicator, dir: &Path, case: &Case) -> Resul
     })
 }
 
-fn settings(case: &Case) -> StepSettings {
+/// The run's step settings; `reuse_jacobian`: it solves with [`REUSED_LU_SOLVER`].
+fn settings(case: &Case, reuse_jacobian: bool) -> StepSettings {
     StepSettings {
         t_end: case.time.t_end,
         dt: case.time.dt,
@@ -413,6 +460,15 @@ fn settings(case: &Case) -> StepSettings {
         atol: case.time.atol,
         max_steps: case.time.max_steps.min(i32::MAX as u64) as i32,
         refresh_preconditioner: case.solver.refresh_preconditioner,
+        reuse_jacobian,
+    }
+}
+
+/// Jacobian builds of the segments so far and of one more (`None`: none reused its Jacobian).
+fn add_builds(so_far: Option<u64>, segment: Option<u64>) -> Option<u64> {
+    match (so_far, segment) {
+        (None, None) => None,
+        (a, b) => Some(a.unwrap_or(0) + b.unwrap_or(0)),
     }
 }
 
@@ -453,7 +509,7 @@ fn drive(
     };
     let dofs = u.global_size()?;
     let cells = method.assembler().mesh.global_cells();
-    let (condensed, default_solver) = default_solver(case, chosen, dofs)?;
+    let (condensed, reuse, default_solver) = default_solver(case, chosen, dofs)?;
     if condensed {
         method.assembler_mut().set_condensation(Some(crate::eulerian::condensation()));
     }
@@ -479,7 +535,7 @@ fn drive(
     };
     let jac = dm.create_matrix()?;
     let pmat = condensed.then(|| dm.create_matrix()).transpose()?;
-    let settings = settings(case);
+    let settings = settings(case, reuse);
     let mut driver = Driver {
         scratch: u.duplicate()?,
         atol: None,
@@ -648,6 +704,7 @@ fn drive(
     // there) and a checkpoint is written where BDF2 restarts.
     let mut seen = Counts::default();
     let mut refreshes = 0;
+    let mut builds = None;
     let mut interrupted: Option<(i32, PathBuf)> = None;
     let (solved, outcome) = loop {
         let t_now = stepper.outcome()?.time;
@@ -688,6 +745,7 @@ fn drive(
                 stepper.problem_mut().method.adapt(outcome.time, outcome.steps, why, &u, history.as_ref())?;
             if let Some(Adapted { state, history, record }) = adapted {
                 refreshes += stepper.preconditioner_refreshes();
+                builds = add_builds(builds, stepper.jacobian_builds());
                 let mut driver = stepper.into_problem()?;
                 u = state;
                 driver.scratch = u.duplicate()?;
@@ -813,6 +871,7 @@ fn drive(
         newton_iterations: totals.newton,
         linear_iterations: totals.linear,
         preconditioner_refreshes: refreshes + stepper.preconditioner_refreshes(),
+        jacobian_builds: add_builds(builds, stepper.jacobian_builds()),
         t_final: outcome.time,
         last_good_state: (!complete).then(|| LastGoodState {
             t: outcome.time,

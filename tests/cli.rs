@@ -471,6 +471,7 @@ fn readme_petsc_options_run() {
         ),
         (&["-snes_lag_preconditioner", "2"], "", &[]),
         (&["-snes_lag_jacobian", "1"], "", &[]),
+        (&["-snes_linesearch_type", "basic"], "", &[]),
     ];
     // the READMEs' examples of options refused or warned of, tested elsewhere in this file:
     // `-snes_rtoll` and `-ts_converged_reason` in unused_petsc_option_is_bad_input, `-ts_type foo`,

@@ -354,13 +354,9 @@ fn a_stale_lagged_preconditioner_is_rebuilt() {
     }
 }
 
-/// A solid case that chooses no linear solver (no `ksp_type` or `pc_type` in its `petsc:`
-/// section, on the command line or in `PETSC_OPTIONS`) gets rmt-petsc's default, GMRES on a
-/// lagged MUMPS LU (issue 15, item 2; PETSc's GMRES + ILU(0) failed on the bar at 128 × 64),
-/// named in the banner and `summary.json`, and gives the case's own solver's answer; a choice
-/// on the command line (here PETSc's own LU, no Krylov method) is left alone.
 /// The README's field split by physics (Schur complement of the transport fields, BoomerAMG on
-/// the velocity's) solves the same Newton systems as the default lagged LU: on 2 ranks, the same
+/// the velocity's) solves the same Newton systems as the lagged LU (`solver.reuse_jacobian:
+/// false`): on 2 ranks, the same
 /// steps and Newton iterations and the same answer to solver tolerance; every one of its options
 /// passes the unused-option check (no warning), and the PC is a field split of the DM's fields.
 /// The field split by physics (`solver.preconditioning_matrix: condensed`, the default solver
@@ -383,7 +379,9 @@ fn the_field_split_by_physics_gives_the_default_solvers_answer() {
         "--set",
         "petsc={}",
     ];
-    let default = Run::new("solver-split-default", 2, &case, &short);
+    let mut lagged = short.to_vec();
+    lagged.extend(["--set", "solver.reuse_jacobian=false"]);
+    let default = Run::new("solver-split-default", 2, &case, &lagged);
     default.assert_success();
     let mut split = short.to_vec();
     split.extend(["--set", "solver.preconditioning_matrix=condensed", "-ksp_view"]);
@@ -426,22 +424,33 @@ fn the_field_split_by_physics_gives_the_default_solvers_answer() {
     );
 }
 
+/// A solid case that chooses no linear solver (no `ksp_type` or `pc_type` in its `petsc:`
+/// section, on the command line or in `PETSC_OPTIONS`) gets rmt-petsc's default (issue 15,
+/// item 2; PETSc's GMRES + ILU(0) failed on the bar at 128 × 64): MUMPS's LU on a Jacobian kept
+/// across steps (`petsc::newton`), named in the banner and `summary.json`, which builds fewer
+/// Jacobians than it takes steps and gives the case's own solver's answer to the step
+/// adaptor's tolerance; `solver.reuse_jacobian: false` gives the lagged LU, and a choice on the
+/// command line (here PETSc's own LU, no Krylov method) is left alone.
 #[test]
-fn a_solid_case_without_a_solver_gets_the_lagged_lu() {
+fn a_solid_case_without_a_solver_gets_lu_on_a_reused_jacobian() {
     let case = test_case("bar.yaml");
     let short = ["--set", "time.t_end=0.03", "--set", "output.fields=false"];
     let own = Run::new("solver-own", 1, &case, &short);
     own.assert_success();
     assert!(own.summary().get("default_solver").is_none(), "the case chose its solver");
+    assert!(own.summary()["jacobian_builds"].is_null(), "a Jacobian at every Newton iteration");
     let mut none = short.to_vec();
     none.extend(["--set", "petsc={}"]);
     let default = Run::new("solver-default", 1, &case, &none);
     default.assert_success();
     let s = default.summary();
     let chosen = s["default_solver"].as_str().expect("default_solver in summary.json");
-    for o in
-        ["-ksp_type gmres", "-pc_type lu", "-pc_factor_mat_solver_type mumps", "-snes_lag_preconditioner 4"]
-    {
+    for o in [
+        "-ksp_type preonly",
+        "-pc_type lu",
+        "-pc_factor_mat_solver_type mumps",
+        "-snes_linesearch_type basic",
+    ] {
         assert!(chosen.contains(o), "{chosen}");
     }
     assert!(
@@ -449,10 +458,36 @@ fn a_solid_case_without_a_solver_gets_the_lagged_lu() {
         "{}",
         default.proc.dump()
     );
+    // the Jacobian is kept across steps: fewer builds than steps, and than Newton iterations
+    let n = |r: &Run, k: &str| r.summary()[k].as_f64().unwrap_or_else(|| panic!("{k}: {}", r.proc.dump()));
+    let (builds, newton, steps) =
+        (n(&default, "jacobian_builds"), n(&default, "newton_iterations"), n(&default, "steps"));
+    assert!(
+        builds < 0.5 * steps && builds < 0.2 * newton,
+        "{builds} builds, {steps} steps, {newton} Newton iterations"
+    );
+    // the answer is the case's own solver's (Newton to snes_rtol 1e-8) to well within the step
+    // adaptor's tolerance, which the default holds Newton's correction to a third of (measured:
+    // the same 44 steps, 16 Jacobians for 141 Newton iterations, b_x within 2e-8 m)
     let (a, b) = (own.diagnostics(), default.diagnostics());
-    assert_eq!(a.rows.len(), b.rows.len(), "the same steps");
-    for c in ["top_y", "bottom_y", "b_x", "elastic_energy"] {
-        assert!(close(a.last(c), b.last(c), 1e-6, 1e-12), "{c}: {} vs {}", a.last(c), b.last(c));
+    for c in ["t", "top_y", "bottom_y", "b_x"] {
+        let (x, y) = (a.last(c), b.last(c));
+        assert!(close(x, y, 1e-6, 1e-9), "{c}: {x} (own) vs {y} (default)");
+    }
+    // and `solver.reuse_jacobian: false` is the lagged LU, which builds one every iteration
+    let mut lagged = none.clone();
+    lagged.extend(["--set", "solver.reuse_jacobian=false"]);
+    let l = Run::new("solver-default-lagged", 1, &case, &lagged);
+    l.assert_success();
+    let chosen = l.summary()["default_solver"].as_str().unwrap_or_default().to_string();
+    for o in ["-ksp_type gmres", "-pc_type lu", "-snes_lag_preconditioner 4"] {
+        assert!(chosen.contains(o), "{chosen}");
+    }
+    assert!(l.summary()["jacobian_builds"].is_null(), "{}", l.proc.dump());
+    let c = l.diagnostics();
+    assert_eq!(a.rows.len(), c.rows.len(), "the lagged LU takes the case's own solver's steps");
+    for k in ["top_y", "bottom_y", "b_x", "elastic_energy"] {
+        assert!(close(a.last(k), c.last(k), 1e-6, 1e-12), "{k}: {} vs {}", a.last(k), c.last(k));
     }
     // (PETSc's own LU at every Newton iteration is slow: a few steps suffice)
     let mut lu = none.clone();

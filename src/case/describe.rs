@@ -307,7 +307,7 @@ mod tests {
             err(MECH, &["solver.volumetrc=full"]),
             "solver.volumetrc: unknown key `volumetrc`; did you mean `volumetric`? allowed: \
              volumetric, convection, density, background_map, background_map_diffusion, method, \
-             wall_values, refresh_preconditioner, preconditioning_matrix"
+             wall_values, refresh_preconditioner, preconditioning_matrix, reuse_jacobian"
         );
         assert_eq!(
             err(MECH, &["solver.density=fields"]),

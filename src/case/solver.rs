@@ -116,6 +116,14 @@ pub struct Solver {
     /// [`PreconditioningMatrix`]).
     #[serde(default)]
     pub preconditioning_matrix: PreconditioningMatrix,
+    /// With rmt-petsc's default direct solver (no `ksp_type` or `pc_type` given, below the field
+    /// split's size): `true` (default) keeps the Jacobian and its LU from step to step, rebuilt
+    /// only when the BDF shift changed by more than 25 %, Newton slows down or a solve failed,
+    /// and stops Newton when its correction is a third of the step adaptor's error norm
+    /// (README "Solvers and their cost"; IDA's modified Newton); `false`: GMRES on an LU
+    /// rebuilt at every step's first Newton iteration and lagged over 4, to PETSc's `snes_rtol`.
+    #[serde(default = "default_true")]
+    pub reuse_jacobian: bool,
 }
 
 /// φ and ξ at the nodes of the no-slip walls.
@@ -148,6 +156,7 @@ impl Default for Solver {
             wall_values: WallValues::Galerkin,
             refresh_preconditioner: true,
             preconditioning_matrix: PreconditioningMatrix::Auto,
+            reuse_jacobian: true,
         }
     }
 }

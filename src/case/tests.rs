@@ -130,6 +130,7 @@ fn mechanics_case_parses_and_resolves_defaults() {
             method: Method::Eulerian,
             wall_values: WallValues::Galerkin,
             refresh_preconditioner: true,
+            reuse_jacobian: true,
             preconditioning_matrix: PreconditioningMatrix::Auto,
         }
     );

@@ -178,3 +178,12 @@ pub(super) unsafe fn weighted_local_error(ts: ffi::TS, out: &mut Vector) -> Resu
     }
     Ok(true)
 }
+
+/// The shift `α/dt` of the step TSBDF is solving (`∂u̇/∂u` of its formula, which the Jacobian
+/// holds), or `None` when the layouts do not check out.
+///
+/// # Safety
+/// `ts` must be a live TS, inside a step's nonlinear solve.
+pub(super) unsafe fn shift(ts: ffi::TS) -> Result<Option<f64>> {
+    Ok(bdf_data(ts)?.map(|b| (*b).shift).filter(|s| s.is_finite() && *s > 0.0))
+}

@@ -10,6 +10,7 @@ pub use petsc_sys as ffi;
 pub mod bdf;
 mod comm;
 mod error;
+pub mod newton;
 mod objects;
 mod runtime;
 pub mod signals;

@@ -70,6 +70,7 @@ pub struct Stepper<P: Implicit> {
     ts: Ts,
     ctx: Box<RefCell<P>>,
     refresh: Option<Box<PcRefresh>>,
+    newton: Option<Box<super::newton::NewtonControl>>,
 }
 
 /// A lagged preconditioner (`-snes_lag_preconditioner` > 1) is rebuilt for a linear solve when
@@ -332,6 +333,9 @@ pub struct StepSettings {
     /// Rebuild a lagged preconditioner early when it no longer fits ([`PC_REFRESH_ITS`],
     /// [`PC_REFRESH_DT_CHANGE`]).
     pub refresh_preconditioner: bool,
+    /// Newton on a Jacobian kept across steps, converged in the step adaptor's error norm
+    /// ([`super::newton`]): for a direct solver, whose factorisation is then reused.
+    pub reuse_jacobian: bool,
 }
 
 /// BDF2 on a nonlinear implicit problem.
@@ -427,7 +431,10 @@ impl<P: Implicit> Stepper<P> {
             set_steps_and_options(t, s)?;
         }
         let refresh = if s.refresh_preconditioner { Self::refresh_lagged_preconditioner(t)? } else { None };
-        Ok(Stepper { ts, ctx, refresh })
+        // SAFETY: t is live; the box is kept by the Stepper, which destroys the TS first.
+        let newton =
+            if s.reuse_jacobian { Some(unsafe { super::newton::NewtonControl::install(t)? }) } else { None };
+        Ok(Stepper { ts, ctx, refresh, newton })
     }
 
     /// With a lagged preconditioner, installs [`pc_refresh_pre`] and [`pc_refresh_post`]
@@ -461,6 +468,11 @@ impl<P: Implicit> Stepper<P> {
     /// [`PC_REFRESH_DT_CHANGE`]).
     pub fn preconditioner_refreshes(&self) -> u64 {
         self.refresh.as_ref().map_or(0, |r| r.count.get())
+    }
+
+    /// Jacobians built by [`super::newton`] (`None`: every Newton iteration builds one).
+    pub fn jacobian_builds(&self) -> Option<u64> {
+        self.newton.as_ref().map(|n| n.builds())
     }
 
     /// A borrowed view of the TS (iteration counts, dense output).
@@ -629,9 +641,10 @@ impl<P: Implicit> Stepper<P> {
 
     /// Destroys the TS (so that PETSc calls back no more) and returns the problem.
     pub fn into_problem(self) -> Result<P> {
-        let Stepper { ts, ctx, refresh } = self;
+        let Stepper { ts, ctx, refresh, newton } = self;
         drop(ts);
         drop(refresh);
+        drop(newton);
         Ok(ctx.into_inner())
     }
 }

@@ -24,5 +24,3 @@ time: {t_end: 0.3, dt: 1.0e-3, rtol: 1.0e-3, atol: 1.0e-4}
 output: {fields: false}
 # The linear solver is rmt-petsc's default for solid cases (README, `petsc`): the hard scenes
 # test that it holds on them (issue 15).
-petsc:
-  snes_rtol: 1.0e-8
