@@ -240,9 +240,9 @@ fn run_inner(
 /// The linear solver of a solid-mechanics run whose case, command line and `PETSC_OPTIONS`
 /// choose none (no `ksp_type`, no `pc_type`), below [`SPLIT_MIN_DOFS`] unknowns: GMRES on
 /// MUMPS's LU, lagged over 4 Newton iterations and rebuilt early when it no longer fits
-/// (`solver.refresh_preconditioner`), with `solver.reuse_jacobian: false`. PETSc's own default, GMRES on ILU(0), fails on the
-/// shipped cases (issue 15: the bar at 128 × 64 took 80 steps instead of 20, with a different
-/// answer).
+/// (`solver.refresh_preconditioner`), with `solver.reuse_jacobian: false` or Newton options
+/// given ([`NEWTON_OPTIONS`]). PETSc's own default, GMRES on ILU(0), fails on the shipped cases
+/// (issue 15: the bar at 128 × 64 took 80 steps instead of 20, with a different answer).
 pub const LAGGED_LU_SOLVER: [(&str, &str); 4] = [
     ("-ksp_type", "gmres"),
     ("-pc_type", "lu"),
@@ -320,7 +320,8 @@ fn condenses(choice: case::PreconditioningMatrix, chosen: bool, dofs: usize) -> 
 /// Whether a run of `case` with `dofs` unknowns builds its preconditioner from the condensed
 /// matrix (`solver.preconditioning_matrix`, Eulerian solid mechanics only), and, for a
 /// solid-mechanics case whose options choose no solver (`chosen` false), the default solver it
-/// puts into PETSc's database (its options not given), said in the second value.
+/// puts into PETSc's database (its options not given): whether it reuses its Jacobian
+/// ([`REUSED_LU_SOLVER`]), and the solver said in the third value.
 fn default_solver(case: &Case, chosen: bool, dofs: usize) -> Result<(bool, bool, Option<String>), Error> {
     let eulerian = case.is_mechanics() && case.solver.method == case::Method::Eulerian;
     let condensed = eulerian && condenses(case.solver.preconditioning_matrix, chosen, dofs);

@@ -356,8 +356,8 @@ fn a_stale_lagged_preconditioner_is_rebuilt() {
 
 /// The README's field split by physics (Schur complement of the transport fields, BoomerAMG on
 /// the velocity's) solves the same Newton systems as the lagged LU (`solver.reuse_jacobian:
-/// false`): on 2 ranks, the same
-/// steps and Newton iterations and the same answer to solver tolerance; every one of its options
+/// false`): on 2 ranks, the same steps and Newton iterations and the same answer to solver
+/// tolerance; every one of its options
 /// passes the unused-option check (no warning), and the PC is a field split of the DM's fields.
 /// The field split by physics (`solver.preconditioning_matrix: condensed`, the default solver
 /// from `SPLIT_MIN_DOFS` up) gives the lagged LU's steps, Newton iterations and answers, and it
