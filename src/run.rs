@@ -331,8 +331,9 @@ fn default_solver(case: &Case, chosen: bool, dofs: usize) -> Result<(bool, bool,
     // Newton's own tolerances or lagging, given anywhere, ask for PETSc's Newton
     let mut newton_chosen = None;
     for o in NEWTON_OPTIONS {
-        if newton_chosen.is_none() && petsc::options_present(o)? {
+        if petsc::options_present(o)? {
             newton_chosen = Some(o);
+            break;
         }
     }
     let reuse = !condensed && case.solver.reuse_jacobian && newton_chosen.is_none();

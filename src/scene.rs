@@ -174,7 +174,8 @@ impl Scene {
         let mu_i = case.background.interface_viscosity;
         if mu_i > 0.0 {
             terms.push(Term::Full(Box::new(InterfaceViscosity::new(mu_i, hv))));
-            effects.push(format!("interface viscosity ({mu_i:e} Pa s, phi > 1e-4)"));
+            effects
+                .push(format!("interface viscosity ({mu_i:e} Pa s, phi > {:e})", InterfaceViscosity::PHI_LO));
         }
         let lambda_b = case.background.bulk_viscosity;
         if lambda_b > 0.0 {

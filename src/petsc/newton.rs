@@ -77,9 +77,7 @@ pub struct NewtonControl {
     builds: Cell<u64>,
     /// Jacobians built in this solve.
     solve_builds: Cell<u32>,
-    /// The last rate measured, and whether the last solve converged slower than
-    /// [`RATE_REBUILD`].
-    rate: Cell<f64>,
+    /// The last solve converged slower than [`RATE_REBUILD`].
     slow: Cell<bool>,
     /// Solves that start on a new Jacobian before a kept one is tried again, and how many the
     /// next failure of a kept one imposes ([`REUSE_BACKOFF`], doubled per failure in a row).
@@ -108,7 +106,6 @@ impl NewtonControl {
             converged: Cell::new(true),
             builds: Cell::new(0),
             solve_builds: Cell::new(0),
-            rate: Cell::new(0.0),
             slow: Cell::new(false),
             blocked: Cell::new(0),
             backoff: Cell::new(REUSE_BACKOFF),
@@ -235,7 +232,11 @@ impl NewtonControl {
             // the rate of an earlier solve does not vouch for this one: a second correction
             // measures it, unless the first is negligible
             self.first.set(d);
-            return Ok(if d <= FIRST_EPS * NEWTON_EPS { self.done() } else { ffi::SNES_CONVERGED_ITERATING });
+            return Ok(if d <= FIRST_EPS * NEWTON_EPS {
+                self.done(0.0)
+            } else {
+                ffi::SNES_CONVERGED_ITERATING
+            });
         }
         let rate = (d / self.first.get()).powf(1.0 / (m - 1) as f64);
         if rate > RATE_MAX {
@@ -251,9 +252,8 @@ impl NewtonControl {
             self.request(snes)?;
             return Ok(ffi::SNES_CONVERGED_ITERATING);
         }
-        self.rate.set(rate);
         if rate / (1.0 - rate) * d <= NEWTON_EPS {
-            return Ok(self.done());
+            return Ok(self.done(rate));
         }
         if m >= MAX_ITS {
             self.request(snes)?;
@@ -261,12 +261,13 @@ impl NewtonControl {
         Ok(ffi::SNES_CONVERGED_ITERATING)
     }
 
-    fn done(&self) -> ffi::SNESConvergedReason {
+    /// Converged, at the observed `rate` (0 after a single negligible correction).
+    fn done(&self, rate: f64) -> ffi::SNESConvergedReason {
         self.converged.set(true);
         if !self.fresh.get() {
             self.backoff.set(REUSE_BACKOFF);
         }
-        self.slow.set(self.m.get() >= 2 && self.rate.get() > RATE_REBUILD);
+        self.slow.set(rate > RATE_REBUILD);
         ffi::SNES_CONVERGED_SNORM_RELATIVE
     }
 }
