@@ -1,13 +1,15 @@
 //! Benchmark: the element kernel alone (pure Rust, no PETSc): time per cell of the residual and
-//! of the Jacobian (the Jacobian pass skips the residual terms, as the solver's does) with the
-//! terms a case's scene assembles, on a cell that straddles the interface with a stretched map.
-//! Prints ns per cell for each, their ratio, and the terms.
+//! of the Jacobian (the Jacobian pass skips the residual terms, and writes the pattern's pairs
+//! of the element matrix, as the solver's does) with the terms a case's scene assembles, on a
+//! cell that straddles the interface with a stretched map. Prints ns per cell for each, their
+//! ratio, and the terms.
 //!
 //!     cargo run --release --example kernel_bench [CASE.yaml] [cells]
 //!
-//! (default `tests/cases/bar.yaml`, 200000 cells).
+//! (default `tests/cases/bar.yaml`, 200000 cells, in 20 rounds: the fastest round is printed).
+use rmt_petsc::fem::assemble::element_accumulate;
 use rmt_petsc::fem::assemble::Workspace;
-use rmt_petsc::fem::{element_residual_jacobian, ElementKind, Geometry, Pointwise};
+use rmt_petsc::fem::{ElementKind, Geometry, Pointwise};
 use rmt_petsc::problem::Term;
 use rmt_petsc::scene::Scene;
 use std::hint::black_box;
@@ -48,26 +50,38 @@ fn main() {
     let ue_t: Vec<f64> = ue.iter().map(|u| 0.1 * u).collect();
     let ndof = 4 * nc;
     let mut ws = Workspace::new(nc);
+    ws.set_pattern(full.iter().chain(&reduced).fold(0, |m, t| m | t.couplings(nc)));
     let (mut re, mut ke) = (vec![0.0; ndof], vec![0.0; ndof * ndof]);
-    let mut time = |jacobian: bool| {
+    // the fastest of 20 rounds: a shared machine's interruptions only slow some of them
+    let rounds = 20;
+    let mut round = |jacobian: bool| {
         let t = Instant::now();
-        for _ in 0..cells {
+        for _ in 0..cells / rounds {
             re.iter_mut().for_each(|v| *v = 0.0);
-            ke.iter_mut().for_each(|v| *v = 0.0);
             for (geo, terms) in [(&geo_f, &full), (&geo_r, &reduced)] {
                 if terms.is_empty() {
                     continue;
                 }
-                let (r, k) = if jacobian { (None, Some(&mut ke[..])) } else { (Some(&mut re[..]), None) };
-                element_residual_jacobian(geo, terms, &mut ws, 0.1, &ue, &ue_t, 150.0, r, k)
+                let r = (!jacobian).then_some(&mut re[..]);
+                element_accumulate(geo, terms, &mut ws, 0.1, &ue, &ue_t, 150.0, r, jacobian)
                     .expect("in domain");
+            }
+            if jacobian {
+                ws.take_element_matrix(4, true, &mut ke, None).expect("declared couplings");
             }
             black_box((&re, &ke));
         }
-        t.elapsed().as_secs_f64() / cells as f64 * 1e9
+        t.elapsed().as_secs_f64() / (cells / rounds) as f64 * 1e9
     };
+    let mut time = |jacobian: bool| (0..rounds).map(|_| round(jacobian)).fold(f64::INFINITY, f64::min);
     let (r, j) = (time(false), time(true));
-    println!("case {path}: {} full-rule and {} one-point terms, {nc} components", full.len(), reduced.len());
+    let pairs = ws.pattern().count_ones();
+    println!(
+        "case {path}: {} full-rule and {} one-point terms, {nc} components, {pairs} of {} component pairs coupled",
+        full.len(),
+        reduced.len(),
+        nc * nc
+    );
     println!("effects: {}", scene.effects.join(", "));
     println!("residual {r:.0} ns/cell, Jacobian {j:.0} ns/cell, ratio {:.2}", j / r);
 }

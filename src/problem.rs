@@ -1,6 +1,6 @@
 //! The discrete problem `F(t, U, U_t) = 0`: the element loop over a distributed DMPlex,
 //! Dirichlet values on constrained dofs, and the TS callbacks.
-use crate::fem::assemble::{element_residual_jacobian, Condensation, DomainError, Workspace};
+use crate::fem::assemble::{element_accumulate, pairs, Condensation, DomainError, Workspace};
 use crate::fem::{Geometry, Pointwise};
 use crate::mesh::{Discretization, Mesh};
 use crate::petsc::{self, ts::CallbackError, Dm, MatRef, VecRef, Vector};
@@ -81,7 +81,8 @@ impl Assembler {
                     && disc.global_rows[c * ndof..(c + 1) * ndof].iter().all(|&r| r >= 0)
             })
             .collect();
-        let ws = Workspace::new(disc.per_node());
+        let mut ws = Workspace::new(disc.per_node());
+        ws.set_pattern(full.iter().chain(&reduced).fold(0, |m, t| m | t.couplings(disc.per_node())));
         Ok(Assembler {
             mesh,
             disc,
@@ -104,6 +105,11 @@ impl Assembler {
     /// [`Condensation`]: the Jacobian then goes into the operator, which must be a different
     /// matrix, and the condensed matrix into the preconditioning one.
     pub fn set_condensation(&mut self, c: Option<Condensation>) {
+        if let Some(c) = &c {
+            // the folded couplings land in the velocity block
+            let nc = self.disc.per_node();
+            self.ws.set_pattern(self.ws.pattern() | pairs(nc, &c.velocity, &c.velocity));
+        }
         self.ws.condense = c;
     }
 
@@ -163,9 +169,13 @@ impl Assembler {
                 }
             }
         }
+        let pattern = self.ws.pattern();
         for r in 0..ndof {
             for &(row, wr) in &exp[r][..count[r]] {
                 for s in 0..ndof {
+                    if pattern >> ((r % nc) * nc + s % nc) & 1 == 0 {
+                        continue;
+                    }
                     for &(col, ws) in &exp[s][..count[s]] {
                         f(r, s, row, col, wr * ws);
                     }
@@ -184,7 +194,6 @@ impl Assembler {
             });
         }
         self.coo_len = rows.len();
-        self.coo_values = Vec::with_capacity(self.coo_len);
         p.set_preallocation_coo(rows, cols)?;
         self.coo_matrices.push(p.id()?);
         Ok(())
@@ -216,33 +225,23 @@ impl Assembler {
         let ndof = nn * nc;
         let (mut ue, mut ue_t) = (vec![0.0; ndof], vec![0.0; ndof]);
         let mut re = vec![0.0; ndof];
-        let mut ke = vec![0.0; if jacobian { ndof * ndof } else { 0 }];
         let condensed = jacobian && self.ws.condense.is_some();
-        self.ws.kp.resize(if condensed { ndof * ndof } else { 0 }, 0.0);
-        self.coo_values.clear();
-        self.coo_values_p.clear();
+        let mut ke = vec![0.0; if jacobian { ndof * ndof } else { 0 }];
+        let mut kp = vec![0.0; if condensed { ndof * ndof } else { 0 }];
+        if jacobian {
+            // every entry is written below, in the pattern's order
+            self.coo_values.resize(self.coo_len, 0.0);
+            self.coo_values_p.resize(if condensed { self.coo_len } else { 0 }, 0.0);
+        }
+        let mut next = 0; // the next COO entry
         let full: Vec<&dyn Pointwise> = self.full.iter().map(|b| b.as_ref()).collect();
         let reduced: Vec<&dyn Pointwise> = self.reduced.iter().map(|b| b.as_ref()).collect();
         for c in 0..self.mesh.local_cells() {
             self.gather(c, u, &mut ue);
             self.gather(c, u_t, &mut ue_t);
             re.iter_mut().for_each(|v| *v = 0.0);
-            self.ws.kp.iter_mut().for_each(|v| *v = 0.0);
-            // A plain cell's pattern entries are its element matrix as it is: assemble it in
-            // place (no copy of ndof² values per cell).
-            let in_place = jacobian && self.plain_cell[c];
-            let start = self.coo_values.len();
-            let mut k = if in_place {
-                self.coo_values.resize(start + ndof * ndof, 0.0);
-                Some(&mut self.coo_values[start..])
-            } else if jacobian {
-                ke.iter_mut().for_each(|v| *v = 0.0);
-                Some(&mut ke[..])
-            } else {
-                None
-            };
             let mut r = f_local.is_some().then_some(&mut re[..]);
-            let mut res = element_residual_jacobian(
+            let mut res = element_accumulate(
                 &self.geo_full[c],
                 &full,
                 &mut self.ws,
@@ -251,10 +250,10 @@ impl Assembler {
                 &ue_t,
                 shift,
                 r.as_deref_mut(),
-                k.as_deref_mut(),
+                jacobian,
             );
             if res.is_ok() && !reduced.is_empty() {
-                res = element_residual_jacobian(
+                res = element_accumulate(
                     &self.geo_reduced[c],
                     &reduced,
                     &mut self.ws,
@@ -263,7 +262,7 @@ impl Assembler {
                     &ue_t,
                     shift,
                     r,
-                    k,
+                    jacobian,
                 );
             }
             if let Err(e) = res {
@@ -279,21 +278,43 @@ impl Assembler {
                     }
                 }
             }
-            if jacobian && !in_place {
-                let mut values = std::mem::take(&mut self.coo_values);
-                self.for_each_entry(c, |r, s, _, _, w| values.push(w * ke[r * ndof + s]));
-                self.coo_values = values;
+            if !jacobian {
+                continue;
             }
-            if condensed {
-                let mut values = std::mem::take(&mut self.coo_values_p);
-                if in_place {
-                    values.extend_from_slice(&self.ws.kp);
-                } else {
-                    let kp = &self.ws.kp;
-                    self.for_each_entry(c, |r, s, _, _, w| values.push(w * kp[r * ndof + s]));
+            if self.plain_cell[c] {
+                // A plain cell's pattern entries are its element matrices' pattern pairs as
+                // they are: written in place.
+                let kp = condensed.then(|| &mut self.coo_values_p[next..]);
+                next += self
+                    .ws
+                    .take_element_matrix(nn, true, &mut self.coo_values[next..], kp)
+                    .map_err(CallbackError::Fatal)?;
+            } else {
+                self.ws
+                    .take_element_matrix(nn, false, &mut ke, condensed.then_some(&mut kp[..]))
+                    .map_err(CallbackError::Fatal)?;
+                let (mut values, mut values_p) =
+                    (std::mem::take(&mut self.coo_values), std::mem::take(&mut self.coo_values_p));
+                let start = next;
+                self.for_each_entry(c, |r, s, _, _, w| {
+                    values[next] = w * ke[r * ndof + s];
+                    next += 1;
+                });
+                if condensed {
+                    let mut at = start;
+                    self.for_each_entry(c, |r, s, _, _, w| {
+                        values_p[at] = w * kp[r * ndof + s];
+                        at += 1;
+                    });
                 }
-                self.coo_values_p = values;
+                (self.coo_values, self.coo_values_p) = (values, values_p);
             }
+        }
+        if jacobian && next != self.coo_len {
+            return Err(CallbackError::Fatal(format!(
+                "the Jacobian has {next} entries, its pattern {}",
+                self.coo_len
+            )));
         }
         Ok(false)
     }
@@ -372,18 +393,9 @@ impl Assembler {
             self.assemble(t, &ua, &uta, shift, None, true)?
         };
         // a cell that left the domain stops the loop: the values are incomplete, yet the call
-        // below is collective; zeros keep its length (the Jacobian is discarded anyway)
-        if !bad && self.coo_values.len() != self.coo_len {
-            return Err(CallbackError::Fatal(format!(
-                "the Jacobian has {} entries, its pattern {}",
-                self.coo_values.len(),
-                self.coo_len
-            )));
-        }
-        self.coo_values.resize(self.coo_len, 0.0);
+        // below is collective (the Jacobian is discarded anyway)
         jac.set_values_coo(&self.coo_values)?;
         if condensed {
-            self.coo_values_p.resize(self.coo_len, 0.0);
             p.set_values_coo(&self.coo_values_p)?;
         } else if a != p {
             a.assemble()?;

@@ -638,14 +638,24 @@ fn wall_clock_checkpoints_restart_where_the_run_restarted() {
     let _g = serial();
     let case = test_case("rotate.yaml");
     let out = scratch("wall").join("out");
-    let args = ["--set", "output.checkpoint_wall_s=1"];
+    // three turns (6-9 s), so that the second checkpoint, 2 s in, is not the run's last one
+    let args = ["--set", "output.checkpoint_wall_s=1", "--set", "time.t_end=3"];
     let mut a = vec![s(&case), "--out", s(&out), "-q"];
     a.extend_from_slice(&args);
     let p = mpi_env(1, &a, &[(CRASH_VAR, "1")]);
     assert_ne!(p.code, Some(0), "the run should have been killed in its second checkpoint:\n{}", p.dump());
     let killed = Diagnostics::read(&out.join("diagnostics.csv"));
     // no wall-clock checkpoint in the restarted run before the kill's step (output.* may change)
-    let a = [s(&case), "--restart", s(&out), "-q", "--set", "output.checkpoint_wall_s=1000"];
+    let a = [
+        s(&case),
+        "--restart",
+        s(&out),
+        "-q",
+        "--set",
+        "output.checkpoint_wall_s=1000",
+        "--set",
+        "time.t_end=3",
+    ];
     let p = run_mpi(2, &a, out.parent().unwrap());
     assert_eq!(p.code, Some(0), "{}", p.dump());
     let summary = read_json(&out.join("summary.json"));

@@ -12,7 +12,9 @@
 //! `cases/bar_clamped.yaml` (15135, 60265, 240525 dofs: 145, 454, 1774 MB); the model meets
 //! them within 5 %. Each further rank adds about [`MEMORY_BASE_BYTES`]. The Jacobian's COO
 //! pattern (`src/problem.rs`) holds about 16 B per element-matrix entry (PETSc's permutation and
-//! our values; 80 entries per dof with 5 unknowns per vertex) on top of the matrix.
+//! our values) on top of the matrix: 80 entries per dof with 5 unknowns per vertex when it was
+//! fitted, 61–67 since the pattern holds only the coupled component pairs (an overestimate of
+//! up to 0.3 kB per dof).
 
 use super::*;
 use crate::fem::ogrid::o_grid_counts;

@@ -32,17 +32,12 @@ pub struct Point<'a> {
     pub grad: &'a [[f64; 2]],
 }
 
-/// Pointwise Jacobian blocks, dense over components (`nc` of them, at most 8).
+/// Pointwise Jacobian blocks, one [`PairBlock`] per component pair (`nc` components, at most 8).
 pub struct PointJacobian {
     pub nc: usize,
-    /// `g0[i*nc + j] = ∂f0_i/∂u_j + shift ∂f0_i/∂(u_t)_j`
-    pub g0: Vec<f64>,
-    /// `g1[(i*nc + j)*2 + d] = ∂f0_i/∂(∂_d u_j)`
-    pub g1: Vec<f64>,
-    /// `g2[(i*2 + d)*nc + j] = ∂f1_{i,d}/∂u_j`
-    pub g2: Vec<f64>,
-    /// `g3[((i*2 + d)*nc + j)*2 + e] = ∂f1_{i,d}/∂(∂_e u_j)`
-    pub g3: Vec<f64>,
+    /// `blocks[i*nc + j]`: `∂f0_i/∂u_j + shift ∂f0_i/∂(u_t)_j`, `∂f0_i/∂(∂_d u_j)`,
+    /// `∂f1_{i,d}/∂u_j`, `∂f1_{i,d}/∂(∂_e u_j)`.
+    blocks: Vec<PairBlock>,
     /// Bit `i*nc + j`: a term added to the pair `(i, j)`'s `g0`/`g1` (the test function's value)
     /// or to its `g2`/`g3` (its gradient). Physics couples few pairs.
     nonzero_f0: u64,
@@ -52,15 +47,7 @@ pub struct PointJacobian {
 impl PointJacobian {
     pub fn new(nc: usize) -> Self {
         assert!(nc * nc <= 64, "at most 8 components per node");
-        PointJacobian {
-            nc,
-            g0: vec![0.0; nc * nc],
-            g1: vec![0.0; nc * nc * 2],
-            g2: vec![0.0; nc * nc * 2],
-            g3: vec![0.0; nc * nc * 4],
-            nonzero_f0: 0,
-            nonzero_f1: 0,
-        }
+        PointJacobian { nc, blocks: vec![PairBlock::ZERO; nc * nc], nonzero_f0: 0, nonzero_f1: 0 }
     }
     /// The pairs `i*nc + j` some term added to, in increasing order.
     fn pairs(&self) -> impl Iterator<Item = usize> {
@@ -68,34 +55,18 @@ impl PointJacobian {
     }
     /// Zeroes the pairs that were added to (the others are zero already).
     fn clear(&mut self) {
-        let nc = self.nc;
-        for ij in self.pairs() {
-            let (i, j) = (ij / nc, ij % nc);
-            self.g0[ij] = 0.0;
-            self.g1[ij * 2..ij * 2 + 2].fill(0.0);
-            for d in 0..2 {
-                let id = (i * 2 + d) * nc + j;
-                self.g2[id] = 0.0;
-                self.g3[id * 2..id * 2 + 2].fill(0.0);
-            }
+        for ij in bits(self.nonzero_f0 | self.nonzero_f1) {
+            self.blocks[ij] = PairBlock::ZERO;
         }
         self.nonzero_f0 = 0;
         self.nonzero_f1 = 0;
     }
-    /// The block of pair `(i, j)` = `ij`, and whether it has `g0`/`g1` and `g2`/`g3` entries.
-    fn pair(&self, ij: usize) -> (PairBlock, bool, bool) {
-        let (i, j) = (ij / self.nc, ij % self.nc);
-        let id = [i * 2 * self.nc + j, (i * 2 + 1) * self.nc + j];
-        let block = PairBlock {
-            g0: self.g0[ij],
-            g1: [self.g1[ij * 2], self.g1[ij * 2 + 1]],
-            g2: [self.g2[id[0]], self.g2[id[1]]],
-            g3: [[self.g3[id[0] * 2], self.g3[id[0] * 2 + 1]], [self.g3[id[1] * 2], self.g3[id[1] * 2 + 1]]],
-        };
-        (block, self.nonzero_f0 >> ij & 1 == 1, self.nonzero_f1 >> ij & 1 == 1)
+    /// Pair `(i, j)`'s block (zero where no term added to it).
+    pub fn block(&self, i: usize, j: usize) -> &PairBlock {
+        &self.blocks[i * self.nc + j]
     }
     /// Adds the point's pairs, weighed by `w`, to their element blocks (`touched`: the pairs
-    /// added to since the call began; a pair's block is zeroed when first touched).
+    /// added to since the element began; untouched element blocks are zero).
     #[inline]
     fn integrate(
         &self,
@@ -105,14 +76,10 @@ impl PointJacobian {
         touched: &mut u64,
         blocks: &mut [[[f64; 4]; 4]],
     ) {
+        *touched |= self.nonzero_f0 | self.nonzero_f1;
         for ij in self.pairs() {
-            if *touched >> ij & 1 == 0 {
-                *touched |= 1 << ij;
-                blocks[ij] = [[0.0; 4]; 4];
-            }
-            let (d, f0, f1) = self.pair(ij);
-            let k = &mut blocks[ij];
-            match (f0, f1) {
+            let (d, k) = (&self.blocks[ij], &mut blocks[ij]);
+            match (self.nonzero_f0 >> ij & 1 == 1, self.nonzero_f1 >> ij & 1 == 1) {
                 (true, false) => d.add_to::<true, false>(w, n, dn, k),
                 (false, true) => d.add_to::<false, true>(w, n, dn, k),
                 _ => d.add_to::<true, true>(w, n, dn, k),
@@ -121,23 +88,27 @@ impl PointJacobian {
     }
     #[inline]
     pub fn add_g0(&mut self, i: usize, j: usize, v: f64) {
-        self.nonzero_f0 |= 1 << (i * self.nc + j);
-        self.g0[i * self.nc + j] += v;
+        let ij = i * self.nc + j;
+        self.nonzero_f0 |= 1 << ij;
+        self.blocks[ij].g0 += v;
     }
     #[inline]
     pub fn add_g1(&mut self, i: usize, j: usize, d: usize, v: f64) {
-        self.nonzero_f0 |= 1 << (i * self.nc + j);
-        self.g1[(i * self.nc + j) * 2 + d] += v;
+        let ij = i * self.nc + j;
+        self.nonzero_f0 |= 1 << ij;
+        self.blocks[ij].g1[d] += v;
     }
     #[inline]
     pub fn add_g2(&mut self, i: usize, d: usize, j: usize, v: f64) {
-        self.nonzero_f1 |= 1 << (i * self.nc + j);
-        self.g2[(i * 2 + d) * self.nc + j] += v;
+        let ij = i * self.nc + j;
+        self.nonzero_f1 |= 1 << ij;
+        self.blocks[ij].g2[d] += v;
     }
     #[inline]
     pub fn add_g3(&mut self, i: usize, d: usize, j: usize, e: usize, v: f64) {
-        self.nonzero_f1 |= 1 << (i * self.nc + j);
-        self.g3[((i * 2 + d) * self.nc + j) * 2 + e] += v;
+        let ij = i * self.nc + j;
+        self.nonzero_f1 |= 1 << ij;
+        self.blocks[ij].g3[d][e] += v;
     }
 }
 
@@ -169,22 +140,20 @@ impl Condensation {
             for &m in &self.transported {
                 let im = i * nc + m;
                 let c = [-grad[m][0] / shift, -grad[m][1] / shift];
+                let b = g.block(i, m);
                 if g.nonzero_f0 >> im & 1 == 1 {
-                    let (g0, g1) = (g.g0[im], [g.g1[im * 2], g.g1[im * 2 + 1]]);
                     for (k, &vk) in self.velocity.iter().enumerate() {
-                        out.add_g0(i, vk, g0 * c[k]);
-                        for (l, &g1l) in g1.iter().enumerate() {
+                        out.add_g0(i, vk, b.g0 * c[k]);
+                        for (l, &g1l) in b.g1.iter().enumerate() {
                             out.add_g1(i, vk, l, g1l * c[k]);
                         }
                     }
                 }
                 if g.nonzero_f1 >> im & 1 == 1 {
                     for d in 0..2 {
-                        let id = (i * 2 + d) * nc + m;
-                        let (g2, g3) = (g.g2[id], [g.g3[id * 2], g.g3[id * 2 + 1]]);
                         for (k, &vk) in self.velocity.iter().enumerate() {
-                            out.add_g2(i, d, vk, g2 * c[k]);
-                            for (l, &g3l) in g3.iter().enumerate() {
+                            out.add_g2(i, d, vk, b.g2[d] * c[k]);
+                            for (l, &g3l) in b.g3[d].iter().enumerate() {
                                 out.add_g3(i, d, vk, l, g3l * c[k]);
                             }
                         }
@@ -202,6 +171,38 @@ pub trait Pointwise {
     fn residual(&self, p: &Point, f0: &mut [f64], f1: &mut [[f64; 2]]) -> Result<(), DomainError>;
     /// Adds this term's exact derivatives at a point (`shift` = ∂u_t/∂u of the time integrator).
     fn jacobian(&self, p: &Point, shift: f64, g: &mut PointJacobian) -> Result<(), DomainError>;
+    /// The component pairs `(i, j)` (bit `i*nc + j`, see [`pairs`]) that [`Pointwise::jacobian`]
+    /// may add to, for nodes of `nc` components. The matrix holds the pairs some term declares
+    /// (a transported field's row does not couple to the other fields' values: a quarter of
+    /// the solid's 25 pairs), so a term must declare every pair it adds to. Default: all.
+    fn couplings(&self, nc: usize) -> u64 {
+        all_pairs(nc)
+    }
+}
+
+/// Every pair of `nc` components.
+pub fn all_pairs(nc: usize) -> u64 {
+    if nc * nc == 64 {
+        u64::MAX
+    } else {
+        (1u64 << (nc * nc)) - 1
+    }
+}
+
+/// The pairs of rows `rows` with every column.
+pub fn row_pairs(nc: usize, rows: &[usize]) -> u64 {
+    rows.iter().fold(0, |m, &i| m | ((1u64 << nc) - 1) << (i * nc))
+}
+
+/// The pairs `rows × cols` as a [`Pointwise::couplings`] mask (bit `i*nc + j`).
+pub fn pairs(nc: usize, rows: &[usize], cols: &[usize]) -> u64 {
+    let mut m = 0;
+    for &i in rows {
+        for &j in cols {
+            m |= 1u64 << (i * nc + j);
+        }
+    }
+    m
 }
 
 /// Reusable scratch for the element loop (no allocation per cell).
@@ -214,17 +215,17 @@ pub struct Workspace {
     f1: Vec<[f64; 2]>,
     g: PointJacobian,
     /// The element matrix by component pair, `blocks[i*nc + j][a][b]`: contiguous 4×4 blocks
-    /// that a point adds to without the node-major layout's strided stores.
+    /// that a point adds to without the node-major layout's strided stores. Zero between
+    /// elements: [`Workspace::take_element_matrix`] zeroes what it reads.
     blocks: Vec<[[f64; 4]; 4]>,
-    /// Bit `i*nc + j`: some point of the current call added to the pair (to copy into the
-    /// element matrix).
+    /// Bit `i*nc + j`: some point of the current element added to the pair.
     touched: u64,
-    /// Set: each Jacobian call also adds the condensed preconditioning matrix's element matrix
-    /// ([`Condensation`]) to `kp`, which the caller zeroes per cell like its own `ke`. The
+    /// The pairs the matrix holds ([`Pointwise::couplings`]); all until set.
+    pattern: u64,
+    /// Set: the Jacobian calls also accumulate the condensed preconditioning matrix's element
+    /// matrix ([`Condensation`]), which [`Workspace::take_element_matrix`] writes. The
     /// assembler's one record of whether its preconditioning matrix is condensed.
     pub condense: Option<Condensation>,
-    /// The condensed element matrix, laid out as `ke`.
-    pub kp: Vec<f64>,
     /// The folded couplings at a point, their blocks by pair and the pairs they touched.
     folded: PointJacobian,
     folded_blocks: Vec<[[f64; 4]; 4]>,
@@ -243,8 +244,8 @@ impl Workspace {
             g: PointJacobian::new(nc),
             blocks: vec![[[0.0; 4]; 4]; nc * nc],
             touched: 0,
+            pattern: all_pairs(nc),
             condense: None,
-            kp: Vec::new(),
             folded: PointJacobian::new(nc),
             folded_blocks: vec![[[0.0; 4]; 4]; nc * nc],
             folded_touched: 0,
@@ -256,14 +257,104 @@ impl Workspace {
         super::interp::interpolate(&geo.n[q], &geo.dn[q], geo.nodes, ue, &mut self.u, &mut self.grad);
         super::interp::values(&geo.n[q], geo.nodes, ue_t, &mut self.u_t);
     }
+
+    /// Sets the component pairs the matrix holds: the union of the terms'
+    /// [`Pointwise::couplings`], and the velocity block if the matrix is condensed.
+    pub fn set_pattern(&mut self, pairs: u64) {
+        self.pattern = pairs;
+    }
+
+    /// The component pairs the matrix holds.
+    pub fn pattern(&self) -> u64 {
+        self.pattern
+    }
+
+    /// Writes the element matrix accumulated since the last call into `ke`, and the condensed
+    /// one, if [`Workspace::condense`] is set, into `kp`; then zeroes them for the next element.
+    /// `compressed = false`: row-major `(a*nc+i) × (b*nc+j)` over `nodes` nodes, every entry
+    /// overwritten; `true`: only the pattern's pairs, in the same order. Returns the number of
+    /// entries written, or names the pair a term added to outside the pattern (a term whose
+    /// [`Pointwise::couplings`] is wrong).
+    pub fn take_element_matrix(
+        &mut self,
+        nodes: usize,
+        compressed: bool,
+        ke: &mut [f64],
+        kp: Option<&mut [f64]>,
+    ) -> Result<usize, String> {
+        let nc = self.nc;
+        let stray = (self.touched | self.folded_touched) & !self.pattern;
+        if stray != 0 {
+            let ij = stray.trailing_zeros() as usize;
+            self.discard_element_matrix();
+            return Err(format!(
+                "a term adds to the Jacobian's component pair ({}, {}), which no term declares",
+                ij / nc,
+                ij % nc
+            ));
+        }
+        // per row component, the pairs written, in column order
+        let mut row_pairs = [[0usize; 8]; 8];
+        let mut count = [0usize; 8];
+        for i in 0..nc {
+            for j in 0..nc {
+                let ij = i * nc + j;
+                if !compressed || self.pattern >> ij & 1 == 1 {
+                    row_pairs[i][count[i]] = ij;
+                    count[i] += 1;
+                }
+            }
+        }
+        let write = |out: &mut [f64], blocks: &[[[f64; 4]; 4]], extra: Option<&[[[f64; 4]; 4]]>| {
+            let mut k = 0;
+            for a in 0..nodes {
+                for i in 0..nc {
+                    let row = &row_pairs[i][..count[i]];
+                    for b in 0..nodes {
+                        let out = &mut out[k..k + row.len()];
+                        match extra {
+                            None => out.iter_mut().zip(row).for_each(|(o, &ij)| *o = blocks[ij][a][b]),
+                            Some(e) => out
+                                .iter_mut()
+                                .zip(row)
+                                .for_each(|(o, &ij)| *o = blocks[ij][a][b] + e[ij][a][b]),
+                        }
+                        k += row.len();
+                    }
+                }
+            }
+            k
+        };
+        let written = write(ke, &self.blocks, None);
+        if let Some(kp) = kp {
+            write(kp, &self.blocks, Some(&self.folded_blocks));
+        }
+        self.discard_element_matrix();
+        Ok(written)
+    }
+
+    /// Zeroes the element matrix accumulated since the last [`Workspace::take_element_matrix`]
+    /// (after a domain error, whose element is not written).
+    pub fn discard_element_matrix(&mut self) {
+        for ij in bits(self.touched) {
+            self.blocks[ij] = [[0.0; 4]; 4];
+        }
+        for ij in bits(self.folded_touched) {
+            self.folded_blocks[ij] = [[0.0; 4]; 4];
+        }
+        self.touched = 0;
+        self.folded_touched = 0;
+    }
 }
 
-/// Adds the terms' element residual to `re` (node-major, `a*nc + i`), if given, and their exact
-/// element Jacobian to `ke` (row-major, `(a*nc+i) × (b*nc+j)`), if given, integrated with the rule
-/// behind `geo`. The Jacobian alone skips the residual terms: SNES has evaluated the residual
-/// at the same state already.
+/// Adds the terms' element residual to `re` (node-major, `a*nc + i`), if given, and, with
+/// `jacobian`, their exact element Jacobian to the workspace's element matrix (read with
+/// [`Workspace::take_element_matrix`]), integrated with the rule behind `geo`: the full and the
+/// reduced rule's terms add up in one element matrix. The Jacobian alone skips the residual
+/// terms: SNES has evaluated the residual at the same state already. A domain error discards
+/// the element matrix.
 #[allow(clippy::too_many_arguments)]
-pub fn element_residual_jacobian(
+pub fn element_accumulate(
     geo: &Geometry,
     terms: &[&dyn Pointwise],
     ws: &mut Workspace,
@@ -272,19 +363,16 @@ pub fn element_residual_jacobian(
     ue_t: &[f64],
     shift: f64,
     mut re: Option<&mut [f64]>,
-    ke: Option<&mut [f64]>,
+    jacobian: bool,
 ) -> Result<(), DomainError> {
     let nc = ws.nc;
     let nn = geo.nodes;
-    let jacobian = ke.is_some();
-    ws.touched = 0;
-    ws.folded_touched = 0;
-    for q in 0..geo.points() {
+    let point = |ws: &mut Workspace, q: usize, re: Option<&mut [f64]>| -> Result<(), DomainError> {
         ws.interpolate(geo, q, ue, ue_t);
         let w = geo.jxw[q];
         let (n, dn) = (&geo.n[q], &geo.dn[q]);
         let point = Point { t, x: geo.x[q], h: geo.h, u: &ws.u, u_t: &ws.u_t, grad: &ws.grad };
-        if let Some(re) = re.as_deref_mut() {
+        if let Some(re) = re {
             ws.f0.iter_mut().for_each(|v| *v = 0.0);
             ws.f1.iter_mut().for_each(|v| *v = [0.0; 2]);
             for term in terms {
@@ -297,7 +385,7 @@ pub fn element_residual_jacobian(
             }
         }
         if !jacobian {
-            continue;
+            return Ok(());
         }
         ws.g.clear();
         for term in terms {
@@ -309,25 +397,37 @@ pub fn element_residual_jacobian(
             ws.folded.integrate(w, n, dn, &mut ws.folded_touched, &mut ws.folded_blocks);
         }
         ws.g.integrate(w, n, dn, &mut ws.touched, &mut ws.blocks);
-    }
-    if let Some(ke) = ke {
-        let ndof = nn * nc;
-        let add = |ke: &mut [f64], mask: u64, blocks: &[[[f64; 4]; 4]]| {
-            for ij in bits(mask) {
-                let (i, j, block) = (ij / nc, ij % nc, &blocks[ij]);
-                for (a, row) in block.iter().enumerate().take(nn) {
-                    let r = (a * nc + i) * ndof + j;
-                    for (b, &v) in row.iter().enumerate().take(nn) {
-                        ke[r + b * nc] += v;
-                    }
-                }
-            }
-        };
-        add(ke, ws.touched, &ws.blocks);
-        if ws.condense.is_some() {
-            add(&mut ws.kp, ws.touched, &ws.blocks);
-            add(&mut ws.kp, ws.folded_touched, &ws.folded_blocks);
+        Ok(())
+    };
+    for q in 0..geo.points() {
+        if let Err(e) = point(ws, q, re.as_deref_mut()) {
+            ws.discard_element_matrix();
+            return Err(e);
         }
+    }
+    Ok(())
+}
+
+/// [`element_accumulate`] for one rule, with the element Jacobian, if `ke` is given, added to
+/// `ke` (row-major, `(a*nc+i) × (b*nc+j)`): the unit tests' element.
+#[cfg(test)]
+#[allow(clippy::too_many_arguments)]
+pub fn element_residual_jacobian(
+    geo: &Geometry,
+    terms: &[&dyn Pointwise],
+    ws: &mut Workspace,
+    t: f64,
+    ue: &[f64],
+    ue_t: &[f64],
+    shift: f64,
+    re: Option<&mut [f64]>,
+    ke: Option<&mut [f64]>,
+) -> Result<(), DomainError> {
+    element_accumulate(geo, terms, ws, t, ue, ue_t, shift, re, ke.is_some())?;
+    if let Some(ke) = ke {
+        let mut k = vec![0.0; ke.len()];
+        ws.take_element_matrix(geo.nodes, false, &mut k, None).expect("the terms declare their couplings");
+        ke.iter_mut().zip(&k).for_each(|(a, b)| *a += b);
     }
     Ok(())
 }
@@ -345,14 +445,17 @@ fn bits(mut mask: u64) -> impl Iterator<Item = usize> {
 
 /// The pointwise Jacobian of one component pair `(i, j)`: `g0 = ∂f0_i/∂u_j`, `g1[d] =
 /// ∂f0_i/∂(∂_d u_j)`, `g2[d] = ∂f1_{i,d}/∂u_j`, `g3[d][e] = ∂f1_{i,d}/∂(∂_e u_j)`.
-struct PairBlock {
-    g0: f64,
-    g1: [f64; 2],
-    g2: [f64; 2],
-    g3: [[f64; 2]; 2],
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PairBlock {
+    pub g0: f64,
+    pub g1: [f64; 2],
+    pub g2: [f64; 2],
+    pub g3: [[f64; 2]; 2],
 }
 
 impl PairBlock {
+    const ZERO: PairBlock = PairBlock { g0: 0.0, g1: [0.0; 2], g2: [0.0; 2], g3: [[0.0; 2]; 2] };
+
     /// `K_ab += w (N_a, ∇N_a)ᵀ [g0 g1; g2 g3] (N_b, ∇N_b)` over the 4 (padded) nodes; a padded
     /// node's zero basis adds zeros. `F0`/`F1`: the block has `g0`/`g1` (`g2`/`g3`) entries (the
     /// other half is zero and skipped: most pairs are a mass or an advection).
@@ -414,6 +517,8 @@ pub(crate) mod testing {
         let geo = Geometry::new(kind, &kind.quadrature(), xe).unwrap();
         let ndof = kind.nodes() * nc;
         let mut ws = Workspace::new(nc);
+        // only the declared pairs: a term adding to another one fails here
+        ws.set_pattern(terms.iter().fold(0, |m, t| m | t.couplings(nc)));
         let rate = |u: &[f64]| u.iter().zip(u_old).map(|(a, b)| (a - b) * shift).collect::<Vec<_>>();
         let mut re = vec![0.0; ndof];
         let mut ke = vec![0.0; ndof * ndof];
@@ -532,12 +637,11 @@ mod tests {
         let geo = Geometry::new(kind, &kind.quadrature(), &xe).unwrap();
         let mut ws = Workspace::new(NC);
         ws.condense = Some(Condensation { velocity: [0, 1], transported: vec![2, 3] });
-        ws.kp = vec![0.0; 16 * 16];
-        let mut ke = vec![0.0; 16 * 16];
+        let (mut ke, mut kp) = (vec![0.0; 16 * 16], vec![0.0; 16 * 16]);
         let terms: [&dyn Pointwise; 2] = [&Momentum, &Transport];
-        element_residual_jacobian(&geo, &terms, &mut ws, 0.0, ue, &[0.0; 16], shift, None, Some(&mut ke))
-            .unwrap();
-        (DMatrix::from_row_slice(16, 16, &ke), DMatrix::from_row_slice(16, 16, &ws.kp))
+        element_accumulate(&geo, &terms, &mut ws, 0.0, ue, &[0.0; 16], shift, None, true).unwrap();
+        ws.take_element_matrix(4, false, &mut ke, Some(&mut kp)).unwrap();
+        (DMatrix::from_row_slice(16, 16, &ke), DMatrix::from_row_slice(16, 16, &kp))
     }
 
     /// At rest, with an affine ξ, `A_ξξ = shift M` and `A_ξv = M ∇ξ`: the condensed velocity
@@ -571,5 +675,72 @@ mod tests {
         for (r, c) in [(&vi, &xi), (&xi, &vi), (&xi, &xi)] {
             assert_eq!(block(&k, r, c), block(&s, r, c));
         }
+    }
+
+    /// The transport's declared couplings: its rows hold ξ_m and v only.
+    struct DeclaredTransport;
+    impl Pointwise for DeclaredTransport {
+        fn residual(&self, p: &Point, f0: &mut [f64], f1: &mut [[f64; 2]]) -> Result<(), DomainError> {
+            Transport.residual(p, f0, f1)
+        }
+        fn jacobian(&self, p: &Point, shift: f64, g: &mut PointJacobian) -> Result<(), DomainError> {
+            Transport.jacobian(p, shift, g)
+        }
+        fn couplings(&self, nc: usize) -> u64 {
+            pairs(nc, &[2], &[2, 0, 1]) | pairs(nc, &[3], &[3, 0, 1])
+        }
+    }
+
+    /// A compressed element matrix is the dense one's pattern entries, row by row; a term that
+    /// adds outside the pattern is named, not dropped.
+    #[test]
+    fn the_element_matrix_holds_the_declared_pairs_and_refuses_others() {
+        let kind = ElementKind::Quad4;
+        let xe = [[0.0, 0.0], [1.2, 0.1], [1.3, 0.9], [0.1, 0.8]];
+        let geo = Geometry::new(kind, &kind.quadrature(), &xe).unwrap();
+        let ue: Vec<f64> = (0..16).map(|k| 0.1 * k as f64 - 0.4 * (k % 3) as f64).collect();
+        let terms: [&dyn Pointwise; 2] = [&Momentum, &DeclaredTransport];
+        let pattern = row_pairs(NC, &[0, 1]) | DeclaredTransport.couplings(NC);
+        assert_eq!(pattern.count_ones(), 8 + 6, "the ξ rows leave out (ξ_0, ξ_1) and (ξ_1, ξ_0)");
+        let mut ws = Workspace::new(NC);
+        ws.set_pattern(pattern);
+        let mut dense = vec![0.0; 16 * 16];
+        element_accumulate(&geo, &terms, &mut ws, 0.0, &ue, &[0.0; 16], 2.0, None, true).unwrap();
+        assert_eq!(ws.take_element_matrix(4, false, &mut dense, None), Ok(256));
+        let mut packed = vec![f64::NAN; 16 * 16];
+        element_accumulate(&geo, &terms, &mut ws, 0.0, &ue, &[0.0; 16], 2.0, None, true).unwrap();
+        assert_eq!(ws.take_element_matrix(4, true, &mut packed, None), Ok(16 * 14));
+        let expected: Vec<f64> = (0..256)
+            .filter(|rs| pattern >> ((rs / 16 % NC) * NC + rs % 16 % NC) & 1 == 1)
+            .map(|rs| dense[rs])
+            .collect();
+        assert_eq!(&packed[..16 * 14], &expected[..]);
+        // the left-out pairs are zero in the dense matrix: nothing was dropped
+        assert!(
+            (0..256).all(|rs| pattern >> ((rs / 16 % NC) * NC + rs % 16 % NC) & 1 == 1 || dense[rs] == 0.0)
+        );
+        // the undeclared transport adds to (ξ, ξ) and (ξ, v) only, but the pattern left out
+        // the ξ rows' v columns: refused, and the workspace is clean for the next element
+        ws.set_pattern(row_pairs(NC, &[0, 1]) | pairs(NC, &[2], &[2]) | pairs(NC, &[3], &[3]));
+        let terms: [&dyn Pointwise; 2] = [&Momentum, &Transport];
+        element_accumulate(&geo, &terms, &mut ws, 0.0, &ue, &[0.0; 16], 2.0, None, true).unwrap();
+        let err = ws.take_element_matrix(4, true, &mut packed, None).unwrap_err();
+        assert!(err.contains("(2, 0)"), "{err}");
+        ws.set_pattern(pattern);
+        let mut again = vec![0.0; 16 * 16];
+        element_accumulate(
+            &geo,
+            &[&Momentum, &DeclaredTransport],
+            &mut ws,
+            0.0,
+            &ue,
+            &[0.0; 16],
+            2.0,
+            None,
+            true,
+        )
+        .unwrap();
+        ws.take_element_matrix(4, false, &mut again, None).unwrap();
+        assert_eq!(again, dense);
     }
 }

@@ -6,6 +6,8 @@ pub mod basis;
 pub mod interp;
 pub mod ogrid;
 
-pub use assemble::{element_residual_jacobian, Point, PointJacobian, Pointwise};
+#[cfg(test)]
+pub use assemble::element_residual_jacobian;
+pub use assemble::{Point, PointJacobian, Pointwise};
 pub use basis::{ElementKind, Geometry, Quadrature};
 pub use interp::Interpolated;

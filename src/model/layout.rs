@@ -11,6 +11,14 @@ pub mod eulerian {
     pub const COUNT: usize = 5;
     /// the density field, when the scene keeps ρ as an unknown
     pub const RHO: usize = 5;
+    /// The momentum rows' couplings ([`crate::fem::Pointwise::couplings`]): every component.
+    pub fn momentum_rows(nc: usize) -> u64 {
+        crate::fem::assemble::row_pairs(nc, &[V, V + 1])
+    }
+    /// The couplings of a field `c` transported by the velocity: its own value and `v`.
+    pub fn transported(nc: usize, c: usize) -> u64 {
+        crate::fem::assemble::pairs(nc, &[c], &[c, V, V + 1])
+    }
     /// Field indices (for [`super::Layout::dirichlet`]).
     pub const FIELD_PHI: usize = 0;
     pub const FIELD_V: usize = 1;

@@ -40,6 +40,7 @@
 //! The Jacobian is exact: it includes `∂τ/∂v` and `∂(v·∇w)/∂v`, since `v` is an unknown of the
 //! solid problem (and a projected field in the transport problem).
 use crate::fem::assemble::{DomainError, Point, PointJacobian, Pointwise};
+use crate::model::layout::eulerian::transported;
 use crate::model::layout::eulerian::{PHI, V, XI};
 use crate::physics::phasefield;
 
@@ -101,6 +102,9 @@ impl PhaseSupg {
 }
 
 impl Pointwise for PhaseSupg {
+    fn couplings(&self, nc: usize) -> u64 {
+        transported(nc, PHI)
+    }
     fn residual(&self, p: &Point, _f0: &mut [f64], f1: &mut [[f64; 2]]) -> Result<(), DomainError> {
         let (v, tau, _, r) = self.eval(p);
         f1[PHI][0] += tau * v[0] * r;
@@ -130,6 +134,9 @@ pub struct ReferenceMapSupg {
 }
 
 impl Pointwise for ReferenceMapSupg {
+    fn couplings(&self, nc: usize) -> u64 {
+        transported(nc, XI) | transported(nc, XI + 1)
+    }
     fn residual(&self, p: &Point, _f0: &mut [f64], f1: &mut [[f64; 2]]) -> Result<(), DomainError> {
         let v = [p.u[V], p.u[V + 1]];
         let (tau, _) = tau(v, p.h, self.time_scale, 0.0);

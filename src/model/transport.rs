@@ -1,6 +1,8 @@
 //! The first physics: transport of φ and ξ by a prescribed velocity (formulation §5 with `v`
 //! given). Each equation is its own [`Pointwise`] term.
+use crate::fem::assemble::pairs;
 use crate::fem::assemble::{DomainError, Point, PointJacobian, Pointwise};
+use crate::model::layout::eulerian::transported;
 
 use crate::model::layout::eulerian::{PHI, V, XI};
 
@@ -40,6 +42,9 @@ impl VelocityField {
 pub struct PhaseTransport;
 
 impl Pointwise for PhaseTransport {
+    fn couplings(&self, nc: usize) -> u64 {
+        transported(nc, PHI)
+    }
     fn residual(&self, p: &Point, f0: &mut [f64], _f1: &mut [[f64; 2]]) -> Result<(), DomainError> {
         let g = p.grad[PHI];
         f0[PHI] += p.u_t[PHI] + p.u[V] * g[0] + p.u[V + 1] * g[1];
@@ -59,6 +64,9 @@ impl Pointwise for PhaseTransport {
 pub struct ReferenceMapTransport;
 
 impl Pointwise for ReferenceMapTransport {
+    fn couplings(&self, nc: usize) -> u64 {
+        transported(nc, XI) | transported(nc, XI + 1)
+    }
     fn residual(&self, p: &Point, f0: &mut [f64], _f1: &mut [[f64; 2]]) -> Result<(), DomainError> {
         for k in 0..2 {
             let g = p.grad[XI + k];
@@ -83,6 +91,9 @@ impl Pointwise for ReferenceMapTransport {
 pub struct PrescribedVelocity(pub VelocityField);
 
 impl Pointwise for PrescribedVelocity {
+    fn couplings(&self, nc: usize) -> u64 {
+        pairs(nc, &[V], &[V]) | pairs(nc, &[V + 1], &[V + 1])
+    }
     fn residual(&self, p: &Point, f0: &mut [f64], _f1: &mut [[f64; 2]]) -> Result<(), DomainError> {
         let vp = self.0.at(p.x);
         for d in 0..2 {

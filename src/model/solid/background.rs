@@ -1,7 +1,9 @@
 //! The background medium around the solid (formulation §4.1, §4.3): its viscosity, bulk
 //! viscosity, the extension of its reference map, and the density field.
 use super::{grad_xi, smoothstep, Solid};
+use crate::fem::assemble::pairs;
 use crate::fem::assemble::{DomainError, Point, PointJacobian, Pointwise};
+use crate::model::layout::eulerian::momentum_rows;
 use crate::model::layout::eulerian::{PHI, RHO, V, XI};
 use crate::physics::{mixture, phasefield};
 
@@ -32,6 +34,9 @@ pub struct BackgroundViscosity {
 }
 
 impl Pointwise for BackgroundViscosity {
+    fn couplings(&self, nc: usize) -> u64 {
+        momentum_rows(nc)
+    }
     fn residual(&self, p: &Point, _f0: &mut [f64], f1: &mut [[f64; 2]]) -> Result<(), DomainError> {
         add_viscous_stress(p, (1.0 - self.heaviside.value(p.u[PHI])) * self.viscosity, f1);
         Ok(())
@@ -76,6 +81,9 @@ impl InterfaceViscosity {
 }
 
 impl Pointwise for InterfaceViscosity {
+    fn couplings(&self, nc: usize) -> u64 {
+        momentum_rows(nc)
+    }
     fn residual(&self, p: &Point, _f0: &mut [f64], f1: &mut [[f64; 2]]) -> Result<(), DomainError> {
         let m = self.weight(p.u[PHI]).0 * self.viscosity;
         if m != 0.0 {
@@ -100,6 +108,9 @@ pub struct BackgroundBulkViscosity {
 }
 
 impl Pointwise for BackgroundBulkViscosity {
+    fn couplings(&self, nc: usize) -> u64 {
+        momentum_rows(nc)
+    }
     fn residual(&self, p: &Point, _f0: &mut [f64], f1: &mut [[f64; 2]]) -> Result<(), DomainError> {
         let m = (1.0 - self.heaviside.value(p.u[PHI])) * self.bulk_viscosity;
         let div = p.grad[V][0] + p.grad[V + 1][1];
@@ -152,6 +163,9 @@ impl BackgroundMapDiffusion {
 }
 
 impl Pointwise for BackgroundMapDiffusion {
+    fn couplings(&self, nc: usize) -> u64 {
+        (0..2).fold(0, |m, k| m | pairs(nc, &[XI + k], &[XI + k, PHI, V, V + 1]))
+    }
     fn residual(&self, p: &Point, f0: &mut [f64], f1: &mut [[f64; 2]]) -> Result<(), DomainError> {
         let phi = p.u[PHI];
         let (s, ds, _) = self.speed([p.u[V], p.u[V + 1]]);
@@ -213,6 +227,9 @@ pub struct DensityProjection {
 }
 
 impl Pointwise for DensityProjection {
+    fn couplings(&self, nc: usize) -> u64 {
+        pairs(nc, &[RHO], &[RHO, PHI, XI, XI + 1])
+    }
     fn residual(&self, p: &Point, f0: &mut [f64], _f1: &mut [[f64; 2]]) -> Result<(), DomainError> {
         let (h, dh) = self.solid.h(p.u[PHI]);
         let r = mixture::mixture_density(h, dh, self.solid.density, self.background, &grad_xi(p));

@@ -1,6 +1,7 @@
 //! Forces on the solid's mass (formulation §4.4, §4.6): gravity, the walls' repulsion, drives.
 use super::{grad_xi, Solid};
 use crate::fem::assemble::{DomainError, Point, PointJacobian, Pointwise};
+use crate::model::layout::eulerian::momentum_rows;
 use crate::model::layout::eulerian::{PHI, V, XI};
 use crate::physics::contact::WallRepulsion;
 use crate::physics::{mixture, phasefield};
@@ -56,6 +57,9 @@ pub struct Gravity {
 }
 
 impl Pointwise for Gravity {
+    fn couplings(&self, nc: usize) -> u64 {
+        momentum_rows(nc)
+    }
     fn residual(&self, p: &Point, f0: &mut [f64], _f1: &mut [[f64; 2]]) -> Result<(), DomainError> {
         solid_body_force_residual(&self.solid, Mass::Solid, p, self.g, f0);
         Ok(())
@@ -76,6 +80,9 @@ pub struct WallContact {
 }
 
 impl Pointwise for WallContact {
+    fn couplings(&self, nc: usize) -> u64 {
+        momentum_rows(nc)
+    }
     fn residual(&self, p: &Point, f0: &mut [f64], _f1: &mut [[f64; 2]]) -> Result<(), DomainError> {
         let a = self.walls.acceleration(p.x);
         if a != [0.0, 0.0] {
@@ -144,6 +151,9 @@ impl Drive {
 }
 
 impl Pointwise for Drive {
+    fn couplings(&self, nc: usize) -> u64 {
+        momentum_rows(nc)
+    }
     fn residual(&self, p: &Point, f0: &mut [f64], _f1: &mut [[f64; 2]]) -> Result<(), DomainError> {
         let f = self.force(p);
         for i in 0..2 {

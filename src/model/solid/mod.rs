@@ -181,6 +181,13 @@ mod tests {
         }
         let all: Vec<&dyn Pointwise> = terms.iter().map(|(_, t)| t.as_ref()).collect();
         check(&all, comp::COUNT);
+        // every effect on, the matrix still leaves out φ's and each ξ's couplings to the
+        // other transported fields (checked above to hold every pair a term adds to)
+        let nc = comp::COUNT;
+        let pattern = all.iter().fold(0, |m, t| m | t.couplings(nc));
+        let absent = [(PHI, XI), (PHI, XI + 1), (XI, XI + 1), (XI + 1, XI)];
+        assert_eq!(pattern.count_ones(), 21);
+        assert!(absent.iter().all(|&(i, j)| pattern >> (i * nc + j) & 1 == 0));
     }
 
     /// Walls of the unit box whose ranges cover the checked element, two of them overlapping.

@@ -1,6 +1,7 @@
 //! The solid's momentum balance: stress (split for SRI), inertia, convection (formulation §5).
 use super::{domain, grad_xi, Solid};
 use crate::fem::assemble::{DomainError, Point, PointJacobian, Pointwise};
+use crate::model::layout::eulerian::momentum_rows;
 use crate::model::layout::eulerian::{PHI, RHO, V, XI};
 use crate::physics::{mixture, phasefield};
 use nalgebra::Matrix2;
@@ -21,6 +22,9 @@ pub struct SolidStress {
 }
 
 impl Pointwise for SolidStress {
+    fn couplings(&self, nc: usize) -> u64 {
+        momentum_rows(nc)
+    }
     fn residual(&self, p: &Point, _f0: &mut [f64], f1: &mut [[f64; 2]]) -> Result<(), DomainError> {
         let (h, _) = self.solid.stress_weight(p.u[PHI]);
         if h == 0.0 {
@@ -71,6 +75,9 @@ impl Pointwise for SolidStress {
 pub struct SolidPressure(pub Solid);
 
 impl Pointwise for SolidPressure {
+    fn couplings(&self, nc: usize) -> u64 {
+        momentum_rows(nc)
+    }
     fn residual(&self, p: &Point, _f0: &mut [f64], f1: &mut [[f64; 2]]) -> Result<(), DomainError> {
         let (h, _) = self.0.stress_weight(p.u[PHI]);
         if h == 0.0 {
@@ -146,6 +153,9 @@ fn add_density_derivs(
 pub struct Inertia(pub Density);
 
 impl Pointwise for Inertia {
+    fn couplings(&self, nc: usize) -> u64 {
+        momentum_rows(nc)
+    }
     fn residual(&self, p: &Point, f0: &mut [f64], _f1: &mut [[f64; 2]]) -> Result<(), DomainError> {
         let rho = self.0.eval(p).0;
         for i in 0..2 {
@@ -170,6 +180,9 @@ pub struct Convection {
 }
 
 impl Pointwise for Convection {
+    fn couplings(&self, nc: usize) -> u64 {
+        momentum_rows(nc)
+    }
     fn residual(&self, p: &Point, f0: &mut [f64], _f1: &mut [[f64; 2]]) -> Result<(), DomainError> {
         let rho = self.density.eval(p).0;
         let h = self.heaviside.value(p.u[PHI]);

@@ -1,4 +1,5 @@
 //! The phase field's Allen–Cahn relaxation (formulation §3, §5 `R_φ`).
+use crate::fem::assemble::pairs;
 use crate::fem::assemble::{DomainError, Point, PointJacobian, Pointwise};
 use crate::model::layout::eulerian::PHI;
 use crate::physics::phasefield;
@@ -11,6 +12,9 @@ pub struct PhaseRelaxation {
 }
 
 impl Pointwise for PhaseRelaxation {
+    fn couplings(&self, nc: usize) -> u64 {
+        pairs(nc, &[PHI], &[PHI])
+    }
     fn residual(&self, p: &Point, f0: &mut [f64], f1: &mut [[f64; 2]]) -> Result<(), DomainError> {
         let e2 = self.mobility * self.epsilon * self.epsilon;
         f0[PHI] += self.mobility * phasefield::double_well_deriv(p.u[PHI]);
