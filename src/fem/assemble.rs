@@ -55,7 +55,7 @@ impl PointJacobian {
     }
     /// Zeroes the pairs that were added to (the others are zero already).
     fn clear(&mut self) {
-        for ij in bits(self.nonzero_f0 | self.nonzero_f1) {
+        for ij in self.pairs() {
             self.blocks[ij] = PairBlock::ZERO;
         }
         self.nonzero_f0 = 0;
@@ -408,30 +408,6 @@ pub fn element_accumulate(
     Ok(())
 }
 
-/// [`element_accumulate`] for one rule, with the element Jacobian, if `ke` is given, added to
-/// `ke` (row-major, `(a*nc+i) × (b*nc+j)`): the unit tests' element.
-#[cfg(test)]
-#[allow(clippy::too_many_arguments)]
-pub fn element_residual_jacobian(
-    geo: &Geometry,
-    terms: &[&dyn Pointwise],
-    ws: &mut Workspace,
-    t: f64,
-    ue: &[f64],
-    ue_t: &[f64],
-    shift: f64,
-    re: Option<&mut [f64]>,
-    ke: Option<&mut [f64]>,
-) -> Result<(), DomainError> {
-    element_accumulate(geo, terms, ws, t, ue, ue_t, shift, re, ke.is_some())?;
-    if let Some(ke) = ke {
-        let mut k = vec![0.0; ke.len()];
-        ws.take_element_matrix(geo.nodes, false, &mut k, None).expect("the terms declare their couplings");
-        ke.iter_mut().zip(&k).for_each(|(a, b)| *a += b);
-    }
-    Ok(())
-}
-
 /// The set bits of `mask`, in increasing order.
 fn bits(mut mask: u64) -> impl Iterator<Item = usize> {
     std::iter::from_fn(move || {
@@ -503,7 +479,7 @@ pub(crate) mod testing {
     use crate::fem::{ElementKind, Geometry};
 
     /// Largest |K − K_fd| / max(1, |K|) over the element, with `ue_t = (ue − u_old) · shift`.
-    #[allow(clippy::too_many_arguments)] // reason: a test helper mirroring element_residual_jacobian's inputs
+    #[allow(clippy::too_many_arguments)] // reason: a test helper mirroring element_accumulate's inputs
     pub fn max_jacobian_error(
         kind: ElementKind,
         xe: &[[f64; 2]],
@@ -522,18 +498,8 @@ pub(crate) mod testing {
         let rate = |u: &[f64]| u.iter().zip(u_old).map(|(a, b)| (a - b) * shift).collect::<Vec<_>>();
         let mut re = vec![0.0; ndof];
         let mut ke = vec![0.0; ndof * ndof];
-        element_residual_jacobian(
-            &geo,
-            terms,
-            &mut ws,
-            t,
-            ue,
-            &rate(ue),
-            shift,
-            Some(&mut re),
-            Some(&mut ke),
-        )
-        .unwrap();
+        element_accumulate(&geo, terms, &mut ws, t, ue, &rate(ue), shift, Some(&mut re), true).unwrap();
+        ws.take_element_matrix(kind.nodes(), false, &mut ke, None).unwrap_or_else(|e| panic!("{e}"));
         let mut worst: f64 = 0.0;
         for col in 0..ndof {
             let h = 1e-6 * (1.0 + ue[col].abs());
@@ -541,9 +507,9 @@ pub(crate) mod testing {
             up[col] += h;
             um[col] -= h;
             let (mut rp, mut rm) = (vec![0.0; ndof], vec![0.0; ndof]);
-            element_residual_jacobian(&geo, terms, &mut ws, t, &up, &rate(&up), shift, Some(&mut rp), None)
+            element_accumulate(&geo, terms, &mut ws, t, &up, &rate(&up), shift, Some(&mut rp), false)
                 .unwrap();
-            element_residual_jacobian(&geo, terms, &mut ws, t, &um, &rate(&um), shift, Some(&mut rm), None)
+            element_accumulate(&geo, terms, &mut ws, t, &um, &rate(&um), shift, Some(&mut rm), false)
                 .unwrap();
             for row in 0..ndof {
                 let fd = (rp[row] - rm[row]) / (2.0 * h);

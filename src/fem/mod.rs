@@ -6,8 +6,6 @@ pub mod basis;
 pub mod interp;
 pub mod ogrid;
 
-#[cfg(test)]
-pub use assemble::element_residual_jacobian;
-pub use assemble::{Point, PointJacobian, Pointwise};
+pub use assemble::{element_accumulate, Point, PointJacobian, Pointwise};
 pub use basis::{ElementKind, Geometry, Quadrature};
 pub use interp::Interpolated;

@@ -258,25 +258,15 @@ mod tests {
         let mut ws = crate::fem::assemble::Workspace::new(COUNT);
         let u = vec![0.0; 4 * COUNT];
         let mut re = vec![0.0; 4 * COUNT];
-        crate::fem::element_residual_jacobian(&geo, &[&t], &mut ws, 0.0, &u, &u, 0.0, Some(&mut re), None)
-            .unwrap();
+        crate::fem::element_accumulate(&geo, &[&t], &mut ws, 0.0, &u, &u, 0.0, Some(&mut re), false).unwrap();
         assert!(re.iter().all(|r| r.abs() < 1e-14));
         // a reflected deformation (u_x = −2X: F = diag(−1, 1), J = −1) is a domain error
         let mut bad = vec![0.0; 4 * COUNT];
         for (a, x) in xe.iter().enumerate() {
             bad[a * COUNT + U] = -2.0 * x[0];
         }
-        let r = crate::fem::element_residual_jacobian(
-            &geo,
-            &[&t],
-            &mut ws,
-            0.0,
-            &bad,
-            &u,
-            0.0,
-            Some(&mut re),
-            None,
-        );
+        let r =
+            crate::fem::element_accumulate(&geo, &[&t], &mut ws, 0.0, &bad, &u, 0.0, Some(&mut re), false);
         assert!(r.unwrap_err().message.contains("inverted"));
         // with H = 1 and ξ = X the drive force is the Eulerian drive's
         let d = drive();

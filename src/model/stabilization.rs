@@ -170,7 +170,7 @@ impl Pointwise for ReferenceMapSupg {
 mod tests {
     use super::*;
     use crate::fem::assemble::testing::max_jacobian_error;
-    use crate::fem::assemble::{element_residual_jacobian, Workspace};
+    use crate::fem::assemble::{element_accumulate, Workspace};
     use crate::fem::{ElementKind, Geometry};
     use crate::model::layout::eulerian as comp;
     use crate::model::solid::{
@@ -296,7 +296,7 @@ mod tests {
         let geo = Geometry::new(kind, &kind.quadrature(), xe).unwrap();
         let mut ws = Workspace::new(comp::COUNT);
         let mut re = vec![0.0; ue.len()];
-        element_residual_jacobian(&geo, terms, &mut ws, t, ue, ue_t, 0.0, Some(&mut re), None).unwrap();
+        element_accumulate(&geo, terms, &mut ws, t, ue, ue_t, 0.0, Some(&mut re), false).unwrap();
         re
     }
 

@@ -279,17 +279,7 @@ mod tests {
         let mut re = vec![0.0; 4 * comp::COUNT];
         let term = SolidStress { solid: s, part: StressPart::Full };
         let mut residual = |u: &[f64]| {
-            crate::fem::element_residual_jacobian(
-                &geo,
-                &[&term],
-                &mut ws,
-                0.0,
-                u,
-                u,
-                0.0,
-                Some(&mut re),
-                None,
-            )
+            crate::fem::element_accumulate(&geo, &[&term], &mut ws, 0.0, u, u, 0.0, Some(&mut re), false)
         };
         let r = residual(&u);
         assert!(r.is_err() && r.unwrap_err().message.contains("det"));
