@@ -99,6 +99,13 @@ pub struct EndOfRun {
     /// Jacobian (`solver.reuse_jacobian`; this run's, not those before a restart); `null` when
     /// Newton builds one at every iteration.
     pub jacobian_builds: Option<u64>,
+    /// The default solver's estimate of a Jacobian build and MUMPS factorisation in the work of
+    /// a Newton iteration on a kept Jacobian, at the last build (formulation §5, "Newton on a
+    /// reused Jacobian"); `null` when not known.
+    pub jacobian_build_cost: Option<f64>,
+    /// Why those Jacobians were rebuilt, per reason (`first`, `failed`, `slow`, `shift`,
+    /// `stalled`, `cost`: formulation §5); empty when Newton builds one at every iteration.
+    pub jacobian_builds_by_reason: std::collections::BTreeMap<&'static str, u64>,
     pub t_final: f64,
     /// Only for a run that did not complete: where its last accepted state is.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -463,6 +470,14 @@ fn settings(case: &Case, reuse_jacobian: bool) -> StepSettings {
         max_steps: case.time.max_steps.min(i32::MAX as u64) as i32,
         refresh_preconditioner: case.solver.refresh_preconditioner,
         reuse_jacobian,
+        rebuild_by_cost: case.solver.rebuild_by_cost,
+    }
+}
+
+/// Adds a stepper's rebuilds per reason to the run's.
+fn add_reasons(so_far: &mut std::collections::BTreeMap<&'static str, u64>, segment: &[(&'static str, u64)]) {
+    for &(why, n) in segment {
+        *so_far.entry(why).or_insert(0) += n;
     }
 }
 
@@ -707,6 +722,7 @@ fn drive(
     let mut seen = Counts::default();
     let mut refreshes = 0;
     let mut builds = None;
+    let mut reasons = std::collections::BTreeMap::new();
     let mut interrupted: Option<(i32, PathBuf)> = None;
     let (solved, outcome) = loop {
         let t_now = stepper.outcome()?.time;
@@ -748,6 +764,7 @@ fn drive(
             if let Some(Adapted { state, history, record }) = adapted {
                 refreshes += stepper.preconditioner_refreshes();
                 builds = add_builds(builds, stepper.jacobian_builds());
+                add_reasons(&mut reasons, &stepper.jacobian_builds_by_reason());
                 let mut driver = stepper.into_problem()?;
                 u = state;
                 driver.scratch = u.duplicate()?;
@@ -874,6 +891,11 @@ fn drive(
         linear_iterations: totals.linear,
         preconditioner_refreshes: refreshes + stepper.preconditioner_refreshes(),
         jacobian_builds: add_builds(builds, stepper.jacobian_builds()),
+        jacobian_builds_by_reason: {
+            add_reasons(&mut reasons, &stepper.jacobian_builds_by_reason());
+            reasons
+        },
+        jacobian_build_cost: stepper.jacobian_build_cost(),
         t_final: outcome.time,
         last_good_state: (!complete).then(|| LastGoodState {
             t: outcome.time,

@@ -307,7 +307,8 @@ mod tests {
             err(MECH, &["solver.volumetrc=full"]),
             "solver.volumetrc: unknown key `volumetrc`; did you mean `volumetric`? allowed: \
              volumetric, convection, density, background_map, background_map_diffusion, method, \
-             wall_values, refresh_preconditioner, preconditioning_matrix, reuse_jacobian"
+             wall_values, refresh_preconditioner, preconditioning_matrix, reuse_jacobian, \
+             rebuild_by_cost"
         );
         assert_eq!(
             err(MECH, &["solver.density=fields"]),

@@ -6,7 +6,7 @@
 //!
 //! With `δ_m` the weighted maximum norm (`TSErrorWeightedNorm`, the TS's per-dof `atol`/`rtol`) of
 //! the m-th correction since the Jacobian was built and `R = (δ_m/δ_1)^{1/(m−1)}` its observed
-//! rate, Newton has converged when `R/(1 − R) δ_m ≤` [`NEWTON_EPS`] (m ≥ 2): the estimated
+//! rate (with [`rebuild_pays`], the larger of `R` and the last contraction), Newton has converged when `R/(1 − R) δ_m ≤` [`NEWTON_EPS`] (m ≥ 2): the estimated
 //! distance to the solution is a third of the error the step adaptor allows. The Jacobian is
 //! rebuilt
 //! - at the first solve, after a solve that failed (a diverged Newton, a failed linear solve, a
@@ -14,8 +14,13 @@
 //!   after one failed on a kept Jacobian;
 //! - when the BDF shift (`α/dt`, which the Jacobian holds as `shift ∂F/∂u̇`) has changed by
 //!   more than [`SHIFT_CHANGE`] since it was built;
-//! - when its corrections shrink slower than [`RATE_MAX`], not within [`MAX_ITS`], or, in the
-//!   last solve, slower than [`RATE_REBUILD`].
+//! - when its corrections shrink slower than [`RATE_MAX`], or, in the last solve, slower than
+//!   [`RATE_REBUILD`];
+//! - after [`MAX_ITS`] corrections on it, or, with `solver.rebuild_by_cost`, when going on with it
+//!   would cost more than a new one ([`rebuild_pays`]): with `q` the last correction's
+//!   contraction, `n = log(ε(1 − q)/(q δ_m)) / log q` more corrections reach the test, against
+//!   [`FRESH_ITS`] on a new Jacobian plus the build's own cost in corrections, estimated from
+//!   MUMPS's factorisation ([`build_cost`]; without it, after [`MAX_ITS`]).
 //!
 //! Corrections that grow on a kept Jacobian fail the solve, and TS retries the step from its
 //! start at the same size (on a new Jacobian); a solve that stays slow over [`MAX_BUILDS`] new
@@ -39,8 +44,22 @@ pub const RATE_MAX: f64 = 0.9;
 /// ball at 91²: 0.002, 0.01, 0.08, 0.4, then a failure), and a failure costs more than a build.
 pub const RATE_REBUILD: f64 = 0.2;
 
-/// Corrections on one Jacobian before it is rebuilt.
+/// Corrections on one Jacobian before it is rebuilt, when the cost of a build is not known.
 pub const MAX_ITS: u32 = 4;
+
+/// Corrections on one Jacobian in one solve after which it is rebuilt whatever the cost says.
+pub const MAX_ITS_KEPT: u32 = 20;
+
+/// Corrections a new Jacobian takes to converge (the bar and the ball: 2–3).
+pub const FRESH_ITS: f64 = 2.0;
+
+/// The cost model of [`build_cost`], in triangular solves (measured with `-log_view` on the
+/// bar of `tests/cases/bar.yaml` at 128×64 and 256×128, 1 rank, OpenBLAS): MUMPS's
+/// factorisation runs at 13–15× the flop rate of its solves (dense fronts against a pass over
+/// the factors), a Jacobian assembly costs 1.8 solves and a residual 0.5.
+pub const FACTOR_RATE_PER_SOLVE_RATE: f64 = 14.0;
+pub const JACOBIAN_IN_SOLVES: f64 = 1.8;
+pub const RESIDUAL_IN_SOLVES: f64 = 0.5;
 
 /// After a kept Jacobian failed a solve, this many solves start on a new one (doubled for each
 /// such failure in a row, up to [`REUSE_BACKOFF_MAX`]): where the Jacobian changes faster than
@@ -57,10 +76,55 @@ pub const MAX_BUILDS: u32 = 4;
 /// Relative change of the BDF shift since the Jacobian was built that rebuilds it (IDA: 0.25).
 pub const SHIFT_CHANGE: f64 = 0.25;
 
+/// Why a Jacobian was rebuilt (`summary.json` `jacobian_builds_by_reason`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Rebuild {
+    /// The run's first solve.
+    First,
+    /// The last solve failed (or a kept Jacobian failed one lately: [`REUSE_BACKOFF`]).
+    Failed,
+    /// The last solve converged slower than [`RATE_REBUILD`].
+    Slow,
+    /// The BDF shift changed by more than [`SHIFT_CHANGE`].
+    Shift,
+    /// The corrections shrank slower than [`RATE_MAX`].
+    Stalled,
+    /// [`MAX_ITS`] corrections on it (the build's cost not weighed).
+    Count,
+    /// Going on would cost more than a new one ([`rebuild_pays`]).
+    Cost,
+}
+
+impl Rebuild {
+    pub const ALL: [Rebuild; 7] = [
+        Rebuild::First,
+        Rebuild::Failed,
+        Rebuild::Slow,
+        Rebuild::Shift,
+        Rebuild::Stalled,
+        Rebuild::Count,
+        Rebuild::Cost,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Rebuild::First => "first",
+            Rebuild::Failed => "failed",
+            Rebuild::Slow => "slow",
+            Rebuild::Shift => "shift",
+            Rebuild::Stalled => "stalled",
+            Rebuild::Count => "count",
+            Rebuild::Cost => "cost",
+        }
+    }
+}
+
 /// The convergence test's state: the TS (for its error norm and shift), a work vector, and what
 /// the Jacobian and the corrections since it did.
 pub struct NewtonControl {
     ts: ffi::TS,
+    /// Rebuild by [`rebuild_pays`] (`solver.rebuild_by_cost`), else after [`MAX_ITS`].
+    by_cost: bool,
     work: std::cell::OnceCell<Vector>,
     /// The shift of the current solve and of the Jacobian in use (0: none built yet).
     shift_solve: Cell<f64>,
@@ -72,9 +136,15 @@ pub struct NewtonControl {
     /// Corrections on the Jacobian in use, and the first one's norm.
     m: Cell<u32>,
     first: Cell<f64>,
+    /// The last correction's norm on the Jacobian in use.
+    last: Cell<f64>,
+    /// A build and factorisation in corrections' work ([`build_cost`]; 0: not known).
+    cost: Cell<f64>,
     /// The last solve ended in convergence (else the next one rebuilds).
     converged: Cell<bool>,
     builds: Cell<u64>,
+    /// Rebuilds requested, per [`Rebuild`] (in [`Rebuild::ALL`]'s order).
+    reasons: [Cell<u64>; 7],
     /// Jacobians built in this solve.
     solve_builds: Cell<u32>,
     /// The last solve converged slower than [`RATE_REBUILD`].
@@ -93,9 +163,10 @@ impl NewtonControl {
     ///
     /// # Safety
     /// `ts` must be a live TS, and the returned box must outlive it.
-    pub unsafe fn install(ts: ffi::TS) -> Result<Box<NewtonControl>> {
+    pub unsafe fn install(ts: ffi::TS, by_cost: bool) -> Result<Box<NewtonControl>> {
         let c = Box::new(NewtonControl {
             ts,
+            by_cost,
             work: std::cell::OnceCell::new(),
             shift_solve: Cell::new(0.0),
             shift_built: Cell::new(0.0),
@@ -103,8 +174,11 @@ impl NewtonControl {
             fresh: Cell::new(false),
             m: Cell::new(0),
             first: Cell::new(0.0),
+            last: Cell::new(0.0),
+            cost: Cell::new(0.0),
             converged: Cell::new(true),
             builds: Cell::new(0),
+            reasons: Default::default(),
             solve_builds: Cell::new(0),
             slow: Cell::new(false),
             blocked: Cell::new(0),
@@ -119,6 +193,7 @@ impl NewtonControl {
         let mut snes = ptr::null_mut();
         check(ffi::TSGetSNES(ts, &mut snes))?;
         check(ffi::SNESSetLagJacobian(snes, -2))?;
+        c.reasons[Rebuild::First as usize].set(1); // requested above
         let cp = &*c as *const NewtonControl as *mut std::ffi::c_void;
         check(ffi::SNESSetConvergenceTest(snes, Some(converged_test), cp, None))?;
         Ok(c)
@@ -127,6 +202,11 @@ impl NewtonControl {
     /// Jacobians built so far.
     pub fn builds(&self) -> u64 {
         self.builds.get()
+    }
+
+    /// The last build's cost in corrections' work ([`build_cost`]), if it is known.
+    pub fn build_cost(&self) -> Option<f64> {
+        Some(self.cost.get()).filter(|c| *c > 0.0)
     }
 
     /// The shift TSBDF solves with now (its private `shift`), else `1/dt`.
@@ -146,8 +226,15 @@ impl NewtonControl {
         check(ffi::TSAdaptSetScaleSolveFailed(adapt, scale))
     }
 
-    unsafe fn request(&self, snes: ffi::SNES) -> Result<()> {
+    /// The rebuilds requested so far, per reason.
+    pub fn builds_by_reason(&self) -> Vec<(&'static str, u64)> {
+        Rebuild::ALL.iter().zip(&self.reasons).map(|(r, n)| (r.name(), n.get())).collect()
+    }
+
+    unsafe fn request(&self, snes: ffi::SNES, why: Rebuild) -> Result<()> {
         if !self.requested.get() {
+            let n = &self.reasons[why as usize];
+            n.set(n.get() + 1);
             check(ffi::SNESSetLagJacobian(snes, -2))?;
             self.requested.set(true);
         }
@@ -192,13 +279,19 @@ impl NewtonControl {
             }
             let blocked = self.blocked.get() > 0;
             self.blocked.set(self.blocked.get().saturating_sub(1));
-            if failed
-                || blocked
-                || self.slow.get()
-                || built <= 0.0
-                || (shift / built - 1.0).abs() > SHIFT_CHANGE
-            {
-                self.request(snes)?;
+            let why = if built <= 0.0 {
+                Some(Rebuild::First)
+            } else if failed || blocked {
+                Some(Rebuild::Failed)
+            } else if self.slow.get() {
+                Some(Rebuild::Slow)
+            } else if (shift / built - 1.0).abs() > SHIFT_CHANGE {
+                Some(Rebuild::Shift)
+            } else {
+                None
+            };
+            if let Some(why) = why {
+                self.request(snes, why)?;
             }
             self.set_scale_failed(self.scale_failed)?;
             self.converged.set(false);
@@ -221,6 +314,7 @@ impl NewtonControl {
             self.builds.set(self.builds.get() + 1);
             self.solve_builds.set(self.solve_builds.get() + 1);
             self.m.set(0);
+            self.cost.set(build_cost(snes)?.unwrap_or(0.0));
         }
         let m = self.m.get() + 1;
         self.m.set(m);
@@ -232,6 +326,7 @@ impl NewtonControl {
             // the rate of an earlier solve does not vouch for this one: a second correction
             // measures it, unless the first is negligible
             self.first.set(d);
+            self.last.set(d);
             return Ok(if d <= FIRST_EPS * NEWTON_EPS {
                 self.done(0.0)
             } else {
@@ -249,14 +344,19 @@ impl NewtonControl {
                 self.set_scale_failed(1.0)?;
                 return Ok(ffi::SNES_DIVERGED_DTOL);
             }
-            self.request(snes)?;
+            self.request(snes, Rebuild::Stalled)?;
             return Ok(ffi::SNES_CONVERGED_ITERATING);
         }
-        if rate / (1.0 - rate) * d <= NEWTON_EPS {
-            return Ok(self.done(rate));
+        // the slower of the mean rate and the last contraction: over a long chord on one
+        // Jacobian the mean hides a contraction that has slowed (IDA's mean spans at most 4)
+        let q = d / self.last.replace(d);
+        let r = if self.by_cost { rate.max(q) } else { rate };
+        if r < 1.0 && r / (1.0 - r) * d <= NEWTON_EPS {
+            return Ok(self.done(r));
         }
-        if m >= MAX_ITS {
-            self.request(snes)?;
+        let cost = if self.by_cost { self.cost.get() } else { 0.0 };
+        if rebuild_pays(m, q, d, cost) {
+            self.request(snes, if cost > 0.0 { Rebuild::Cost } else { Rebuild::Count })?;
         }
         Ok(ffi::SNES_CONVERGED_ITERATING)
     }
@@ -270,6 +370,61 @@ impl NewtonControl {
         self.slow.set(rate > RATE_REBUILD);
         ffi::SNES_CONVERGED_SNORM_RELATIVE
     }
+}
+
+/// Whether the `m`-th correction `d` on the Jacobian in use, which contracted the one before by
+/// `q`, calls for a new Jacobian: `n = log(ε(1 − q)/(q d)) / log q` more corrections at `q`
+/// reach the test `q/(1 − q) δ ≤ ε` ([`NEWTON_EPS`]), against [`FRESH_ITS`] on a new one plus
+/// `cost`, the build's work in corrections. `cost` 0 (not known): after [`MAX_ITS`].
+pub fn rebuild_pays(m: u32, q: f64, d: f64, cost: f64) -> bool {
+    if cost <= 0.0 {
+        return m >= MAX_ITS;
+    }
+    if m >= MAX_ITS_KEPT || q.is_nan() || q >= 1.0 {
+        return true;
+    }
+    if q <= 0.0 {
+        return false;
+    }
+    let n = (NEWTON_EPS * (1.0 - q) / (q * d)).ln() / q.ln();
+    n > FRESH_ITS + cost
+}
+
+/// A build and factorisation of the Jacobian in the work of a correction on a kept one (a
+/// triangular solve and a residual), from the factorisation MUMPS has just made: its flops
+/// (`RINFOG(3)`) over those of a solve, twice the entries in the factors (`INFOG(29)`), at
+/// [`FACTOR_RATE_PER_SOLVE_RATE`], plus an assembly, over a solve and a residual. Both counts
+/// are global, so every rank decides alike, and they depend on the matrix alone, so a run
+/// repeats itself. `None` for any other factorisation.
+///
+/// # Safety
+/// `snes` must be a live SNES whose preconditioner has just been set up.
+unsafe fn build_cost(snes: ffi::SNES) -> Result<Option<f64>> {
+    let (mut ksp, mut pc) = (ptr::null_mut(), ptr::null_mut());
+    check(ffi::SNESGetKSP(snes, &mut ksp))?;
+    check(ffi::KSPGetPC(ksp, &mut pc))?;
+    let mut ty: ffi::PCType = ptr::null();
+    check(ffi::PCGetType(pc, &mut ty))?;
+    if ty.is_null() || !matches!(std::ffi::CStr::from_ptr(ty).to_bytes(), b"lu" | b"cholesky") {
+        return Ok(None);
+    }
+    let mut solver: ffi::MatSolverType = ptr::null();
+    check(ffi::PCFactorGetMatSolverType(pc, &mut solver))?;
+    if solver.is_null() || std::ffi::CStr::from_ptr(solver).to_bytes() != b"mumps" {
+        return Ok(None);
+    }
+    let mut f = ptr::null_mut();
+    check(ffi::PCFactorGetMatrix(pc, &mut f))?;
+    let (mut flops, mut entries) = (0.0, 0);
+    check(ffi::MatMumpsGetRinfog(f, 3, &mut flops))?;
+    check(ffi::MatMumpsGetInfog(f, 29, &mut entries))?;
+    // a negative count is in millions
+    let entries = if entries < 0 { -(entries as f64) * 1e6 } else { entries as f64 };
+    if !(flops > 0.0 && entries > 0.0) {
+        return Ok(None);
+    }
+    let factor = flops / (2.0 * entries) / FACTOR_RATE_PER_SOLVE_RATE;
+    Ok(Some((factor + JACOBIAN_IN_SOLVES) / (1.0 + RESIDUAL_IN_SOLVES)))
 }
 
 /// `SNESSetConvergenceTest`'s callback: [`NewtonControl::test`], with PETSc's maximum
@@ -300,5 +455,29 @@ unsafe extern "C" fn converged_test(
             }
             Err(e) => super::raise(ffi::PETSC_ERR_LIB as i32, &format!("Newton's convergence test: {e}")),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_kept_jacobian_is_rebuilt_when_its_corrections_cost_more_than_a_new_one() {
+        // cost unknown: the fixed count
+        assert!(!rebuild_pays(MAX_ITS - 1, 0.5, 100.0, 0.0));
+        assert!(rebuild_pays(MAX_ITS, 0.01, 1e-3, 0.0));
+        // corrections that stopped shrinking, or too many on one Jacobian
+        assert!(rebuild_pays(2, 1.0, 1.0, 50.0));
+        assert!(rebuild_pays(2, f64::NAN, 1.0, 50.0));
+        assert!(rebuild_pays(MAX_ITS_KEPT, 0.1, 1.0, 50.0));
+        // q = 0.5 from d = 100: log(0.33 · 0.5 / 50) / log 0.5 = 8.2 more corrections
+        let n = (NEWTON_EPS * 0.5 / 50.0).ln() / 0.5f64.ln();
+        assert!((n - 8.24).abs() < 0.01, "{n}");
+        assert!(rebuild_pays(5, 0.5, 100.0, n - FRESH_ITS - 0.1));
+        assert!(!rebuild_pays(5, 0.5, 100.0, n - FRESH_ITS + 0.1));
+        // a fast contraction keeps even a cheap Jacobian; a costlier build keeps it longer
+        assert!(!rebuild_pays(2, 0.05, 10.0, 1.0));
+        assert!(rebuild_pays(3, 0.7, 10.0, 5.0) && !rebuild_pays(3, 0.7, 10.0, 20.0));
     }
 }

@@ -336,6 +336,9 @@ pub struct StepSettings {
     /// Newton on a Jacobian kept across steps, converged in the step adaptor's error norm
     /// ([`super::newton`]): for a direct solver, whose factorisation is then reused.
     pub reuse_jacobian: bool,
+    /// With `reuse_jacobian`: a kept Jacobian is rebuilt when going on with it would cost more
+    /// than a new one ([`super::newton::rebuild_pays`]), not after a fixed count.
+    pub rebuild_by_cost: bool,
 }
 
 /// BDF2 on a nonlinear implicit problem.
@@ -432,8 +435,11 @@ impl<P: Implicit> Stepper<P> {
         }
         let refresh = if s.refresh_preconditioner { Self::refresh_lagged_preconditioner(t)? } else { None };
         // SAFETY: t is live; the box is kept by the Stepper, which destroys the TS first.
-        let newton =
-            if s.reuse_jacobian { Some(unsafe { super::newton::NewtonControl::install(t)? }) } else { None };
+        let newton = if s.reuse_jacobian {
+            Some(unsafe { super::newton::NewtonControl::install(t, s.rebuild_by_cost)? })
+        } else {
+            None
+        };
         Ok(Stepper { ts, ctx, refresh, newton })
     }
 
@@ -473,6 +479,16 @@ impl<P: Implicit> Stepper<P> {
     /// Jacobians built by [`super::newton`] (`None`: every Newton iteration builds one).
     pub fn jacobian_builds(&self) -> Option<u64> {
         self.newton.as_ref().map(|n| n.builds())
+    }
+
+    /// [`super::newton`]'s rebuilds per reason (empty when every Newton iteration builds one).
+    pub fn jacobian_builds_by_reason(&self) -> Vec<(&'static str, u64)> {
+        self.newton.as_ref().map(|n| n.builds_by_reason()).unwrap_or_default()
+    }
+
+    /// [`super::newton`]'s cost of the last Jacobian build, in Newton iterations on a kept one.
+    pub fn jacobian_build_cost(&self) -> Option<f64> {
+        self.newton.as_ref().and_then(|n| n.build_cost())
     }
 
     /// A borrowed view of the TS (iteration counts, dense output).
