@@ -104,7 +104,7 @@ pub struct EndOfRun {
     /// reused Jacobian"); `null` when not known.
     pub jacobian_build_cost: Option<f64>,
     /// Why those Jacobians were rebuilt, per reason (`first`, `failed`, `slow`, `shift`,
-    /// `stalled`, `cost`: formulation §5); empty when Newton builds one at every iteration.
+    /// `stalled`, `count`, `cost`: formulation §5); empty when Newton builds one at every iteration.
     pub jacobian_builds_by_reason: std::collections::BTreeMap<&'static str, u64>,
     pub t_final: f64,
     /// Only for a run that did not complete: where its last accepted state is.

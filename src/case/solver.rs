@@ -126,7 +126,7 @@ pub struct Solver {
     pub reuse_jacobian: bool,
     /// With `reuse_jacobian`: `true` rebuilds a kept Jacobian when going on with it would cost
     /// more than a new one, from MUMPS's own count of the factorisation's work (formulation §5,
-    /// "Newton on a reused Jacobian"; 20–30 % fewer factorisations on the bar from 64×32 to
+    /// "Newton on a reused Jacobian"; 16–20 % fewer factorisations on the bar from 64×32 to
     /// 256×128), and judges Newton's rate by its last contraction where that is slower than the
     /// mean; `false` (default) after 4 corrections on it. Not the default: it moves Newton's path
     /// within its tolerance, and `cases/ball_bounce_adapt.yaml` then folds at t = 0.61 s.

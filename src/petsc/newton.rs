@@ -6,9 +6,9 @@
 //!
 //! With `δ_m` the weighted maximum norm (`TSErrorWeightedNorm`, the TS's per-dof `atol`/`rtol`) of
 //! the m-th correction since the Jacobian was built and `R = (δ_m/δ_1)^{1/(m−1)}` its observed
-//! rate (with [`rebuild_pays`], the larger of `R` and the last contraction), Newton has converged when `R/(1 − R) δ_m ≤` [`NEWTON_EPS`] (m ≥ 2): the estimated
-//! distance to the solution is a third of the error the step adaptor allows. The Jacobian is
-//! rebuilt
+//! rate (with `solver.rebuild_by_cost`, the larger of `R` and the last contraction), Newton has
+//! converged when `R/(1 − R) δ_m ≤` [`NEWTON_EPS`] (m ≥ 2): the estimated distance to the
+//! solution is a third of the error the step adaptor allows. The Jacobian is rebuilt
 //! - at the first solve, after a solve that failed (a diverged Newton, a failed linear solve, a
 //!   state outside the model's domain), and for the next [`REUSE_BACKOFF`] (doubling) solves
 //!   after one failed on a kept Jacobian;
