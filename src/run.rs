@@ -883,6 +883,7 @@ fn drive(
     summary.complete = complete;
     summary.reason = reason.clone();
     summary.updated_at = heartbeat::now_utc();
+    add_reasons(&mut reasons, &stepper.jacobian_builds_by_reason());
     summary.end = Some(EndOfRun {
         steps: outcome.steps,
         rejected_steps: totals.rejected,
@@ -891,10 +892,7 @@ fn drive(
         linear_iterations: totals.linear,
         preconditioner_refreshes: refreshes + stepper.preconditioner_refreshes(),
         jacobian_builds: add_builds(builds, stepper.jacobian_builds()),
-        jacobian_builds_by_reason: {
-            add_reasons(&mut reasons, &stepper.jacobian_builds_by_reason());
-            reasons
-        },
+        jacobian_builds_by_reason: reasons,
         jacobian_build_cost: stepper.jacobian_build_cost(),
         t_final: outcome.time,
         last_good_state: (!complete).then(|| LastGoodState {

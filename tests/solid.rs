@@ -475,19 +475,6 @@ fn a_solid_case_without_a_solver_gets_lu_on_a_reused_jacobian() {
     let cost = n(&default, "jacobian_build_cost");
     assert!(cost > 1.5 && cost < 20.0, "a build costs {cost} Newton iterations");
     assert_eq!(by["cost"].as_f64(), Some(0.0), "rebuilt after 4 corrections, not by cost: {by:?}");
-    // rebuilding by cost keeps Jacobians longer and gives the same answer
-    let mut by_cost = none.clone();
-    by_cost.extend(["--set", "solver.rebuild_by_cost=true"]);
-    let c = Run::new("solver-default-by-cost", 1, &case, &by_cost);
-    c.assert_success();
-    let reasons = &c.summary()["jacobian_builds_by_reason"];
-    assert_eq!(reasons["count"].as_f64(), Some(0.0), "{reasons}");
-    assert!(n(&c, "jacobian_builds") <= builds, "{} against {builds}", n(&c, "jacobian_builds"));
-    let (d, e) = (default.diagnostics(), c.diagnostics());
-    for k in ["t", "top_y", "bottom_y", "b_x"] {
-        let (x, y) = (d.last(k), e.last(k));
-        assert!(close(x, y, 1e-6, 1e-9), "{k}: {x} (by count) vs {y} (by cost)");
-    }
     // the answer is the case's own solver's (Newton to snes_rtol 1e-8) to well within the step
     // adaptor's tolerance, which the default holds Newton's correction to a third of (measured:
     // the same 44 steps, 16 Jacobians for 141 Newton iterations, b_x within 2e-8 m)
@@ -495,6 +482,20 @@ fn a_solid_case_without_a_solver_gets_lu_on_a_reused_jacobian() {
     for c in ["t", "top_y", "bottom_y", "b_x"] {
         let (x, y) = (a.last(c), b.last(c));
         assert!(close(x, y, 1e-6, 1e-9), "{c}: {x} (own) vs {y} (default)");
+    }
+    // rebuilding by cost keeps Jacobians longer and gives the same answer
+    let mut by_cost = none.clone();
+    by_cost.extend(["--set", "solver.rebuild_by_cost=true"]);
+    let costed = Run::new("solver-default-by-cost", 1, &case, &by_cost);
+    costed.assert_success();
+    let reasons = &costed.summary()["jacobian_builds_by_reason"];
+    assert_eq!(reasons["count"].as_f64(), Some(0.0), "{reasons}");
+    let cost_builds = n(&costed, "jacobian_builds");
+    assert!(cost_builds <= builds, "{cost_builds} against {builds}");
+    let e = costed.diagnostics();
+    for k in ["t", "top_y", "bottom_y", "b_x"] {
+        let (x, y) = (b.last(k), e.last(k));
+        assert!(close(x, y, 1e-6, 1e-9), "{k}: {x} (by count) vs {y} (by cost)");
     }
     // and `solver.reuse_jacobian: false` is the lagged LU, which builds one every iteration
     let mut lagged = none.clone();

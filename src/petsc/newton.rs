@@ -144,7 +144,7 @@ pub struct NewtonControl {
     converged: Cell<bool>,
     builds: Cell<u64>,
     /// Rebuilds requested, per [`Rebuild`] (in [`Rebuild::ALL`]'s order).
-    reasons: [Cell<u64>; 7],
+    reasons: [Cell<u64>; Rebuild::ALL.len()],
     /// Jacobians built in this solve.
     solve_builds: Cell<u32>,
     /// The last solve converged slower than [`RATE_REBUILD`].
