@@ -34,12 +34,18 @@ pub struct Assembler {
     /// The PETSc ids of the matrices the COO pattern is set on (the Jacobian's and, with a
     /// condensed preconditioning matrix, that one's).
     coo_matrices: Vec<i64>,
-    /// The element matrices' entries in the pattern's order (filled by `assemble`).
+    /// The matrix's local entries, one per distinct `(row, col)` of the element matrices, in
+    /// the pattern's (sorted) order: `assemble` sums the element matrices into them itself, so
+    /// that PETSc's `MatSetValuesCOO` reads each once, in order, instead of gathering 2–3 times
+    /// as many element entries through a permutation (the larger part of its cost).
     coo_values: Vec<f64>,
     /// The condensed preconditioning matrix's entries, likewise (with a [`Condensation`]).
     coo_values_p: Vec<f64>,
-    /// Entries in the pattern.
-    coo_len: usize,
+    /// Per element-matrix entry, in the order of `for_each_entry` over the local cells: its
+    /// index in `coo_values`.
+    coo_slot: Vec<u32>,
+    /// The distinct `(row, col)` of the pattern, sorted (kept to set it on a second matrix).
+    coo_pattern: Option<(Vec<i32>, Vec<i32>)>,
     /// Per local cell: no hanging vertex and no Dirichlet dof, so that its pattern entries are
     /// its element matrix as it is, row by row.
     plain_cell: Vec<bool>,
@@ -95,7 +101,8 @@ impl Assembler {
             coo_matrices: Vec::new(),
             coo_values: Vec::new(),
             coo_values_p: Vec::new(),
-            coo_len: 0,
+            coo_slot: Vec::new(),
+            coo_pattern: None,
             plain_cell,
             last_domain_error: None,
         })
@@ -111,6 +118,9 @@ impl Assembler {
             self.ws.set_pattern(self.ws.pattern() | pairs(nc, &c.velocity, &c.velocity));
         }
         self.ws.condense = c;
+        // the matrices' pattern follows the pairs: set anew on the next Jacobian
+        (self.coo_pattern, self.coo_slot) = (None, Vec::new());
+        self.coo_matrices.clear();
     }
 
     /// The condensation set, taken out (to carry it onto the assembler of a new mesh).
@@ -184,16 +194,39 @@ impl Assembler {
         }
     }
 
-    /// Sets the Jacobian's COO pattern on `p`: every local cell's entries (`for_each_entry`).
+    /// Sets the Jacobian's COO pattern on `p`: the distinct `(row, col)` of every local cell's
+    /// entries (`for_each_entry`), with each entry's slot among them.
     fn set_pattern(&mut self, p: MatRef<'_>) -> Result<(), CallbackError> {
-        let (mut rows, mut cols) = (Vec::new(), Vec::new());
-        for c in 0..self.mesh.local_cells() {
-            self.for_each_entry(c, |_, _, row, col, _| {
-                rows.push(row);
-                cols.push(col);
-            });
+        if self.coo_pattern.is_none() {
+            let mut keys = Vec::new();
+            for c in 0..self.mesh.local_cells() {
+                self.for_each_entry(c, |_, _, row, col, _| {
+                    // both are non-negative: Dirichlet rows and columns are dropped
+                    keys.push(((row as u64) << 32 | col as u64, keys.len() as u32));
+                });
+            }
+            if keys.len() > u32::MAX as usize {
+                return Err(CallbackError::Fatal(format!(
+                    "this rank's Jacobian has {} element entries, more than 2^32",
+                    keys.len()
+                )));
+            }
+            keys.sort_unstable();
+            let mut slot = vec![0u32; keys.len()];
+            let (mut rows, mut cols) = (Vec::new(), Vec::new());
+            let mut last = u64::MAX;
+            for &(key, k) in &keys {
+                if key != last {
+                    rows.push((key >> 32) as i32);
+                    cols.push(key as u32 as i32);
+                    last = key;
+                }
+                slot[k as usize] = (rows.len() - 1) as u32;
+            }
+            self.coo_slot = slot;
+            self.coo_pattern = Some((rows, cols));
         }
-        self.coo_len = rows.len();
+        let (rows, cols) = self.coo_pattern.clone().expect("set above");
         p.set_preallocation_coo(rows, cols)?;
         self.coo_matrices.push(p.id()?);
         Ok(())
@@ -229,9 +262,12 @@ impl Assembler {
         let mut ke = vec![0.0; if jacobian { ndof * ndof } else { 0 }];
         let mut kp = vec![0.0; if condensed { ndof * ndof } else { 0 }];
         if jacobian {
-            // every entry is written below, in the pattern's order
-            self.coo_values.resize(self.coo_len, 0.0);
-            self.coo_values_p.resize(if condensed { self.coo_len } else { 0 }, 0.0);
+            // the element matrices are summed into them below
+            let distinct = self.coo_pattern.as_ref().map_or(0, |(rows, _)| rows.len());
+            self.coo_values.clear();
+            self.coo_values.resize(distinct, 0.0);
+            self.coo_values_p.clear();
+            self.coo_values_p.resize(if condensed { distinct } else { 0 }, 0.0);
         }
         let mut next = 0; // the next COO entry
         let full: Vec<&dyn Pointwise> = self.full.iter().map(|b| b.as_ref()).collect();
@@ -283,12 +319,21 @@ impl Assembler {
             }
             if self.plain_cell[c] {
                 // A plain cell's pattern entries are its element matrices' pattern pairs as
-                // they are: written in place.
-                let kp = condensed.then(|| &mut self.coo_values_p[next..]);
-                next += self
+                // they are, in order.
+                let m = self
                     .ws
-                    .take_element_matrix(nn, true, &mut self.coo_values[next..], kp)
+                    .take_element_matrix(nn, true, &mut ke, condensed.then_some(&mut kp[..]))
                     .map_err(CallbackError::Fatal)?;
+                let slots = &self.coo_slot[next..next + m];
+                for (&k, &v) in slots.iter().zip(&ke[..m]) {
+                    self.coo_values[k as usize] += v;
+                }
+                if condensed {
+                    for (&k, &v) in slots.iter().zip(&kp[..m]) {
+                        self.coo_values_p[k as usize] += v;
+                    }
+                }
+                next += m;
             } else {
                 self.ws
                     .take_element_matrix(nn, false, &mut ke, condensed.then_some(&mut kp[..]))
@@ -297,23 +342,23 @@ impl Assembler {
                     (std::mem::take(&mut self.coo_values), std::mem::take(&mut self.coo_values_p));
                 let start = next;
                 self.for_each_entry(c, |r, s, _, _, w| {
-                    values[next] = w * ke[r * ndof + s];
+                    values[self.coo_slot[next] as usize] += w * ke[r * ndof + s];
                     next += 1;
                 });
                 if condensed {
                     let mut at = start;
                     self.for_each_entry(c, |r, s, _, _, w| {
-                        values_p[at] = w * kp[r * ndof + s];
+                        values_p[self.coo_slot[at] as usize] += w * kp[r * ndof + s];
                         at += 1;
                     });
                 }
                 (self.coo_values, self.coo_values_p) = (values, values_p);
             }
         }
-        if jacobian && next != self.coo_len {
+        if jacobian && next != self.coo_slot.len() {
             return Err(CallbackError::Fatal(format!(
                 "the Jacobian has {next} entries, its pattern {}",
-                self.coo_len
+                self.coo_slot.len()
             )));
         }
         Ok(false)

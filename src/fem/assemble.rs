@@ -66,9 +66,43 @@ impl PointJacobian {
         &self.blocks[i * self.nc + j]
     }
     /// Adds the point's pairs, weighed by `w`, to their element blocks (`touched`: the pairs
-    /// added to since the element began; untouched element blocks are zero).
+    /// added to since the element began; untouched element blocks are zero). The same
+    /// arithmetic in the same order on every CPU; on one with AVX2 it runs four nodes wide.
     #[inline]
     fn integrate(
+        &self,
+        w: f64,
+        n: &[f64; 4],
+        dn: &[[f64; 2]; 4],
+        touched: &mut u64,
+        blocks: &mut [[[f64; 4]; 4]],
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        #[allow(unsafe_code)]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2, the only feature the function is compiled for
+            return unsafe { self.integrate_avx2(w, n, dn, touched, blocks) };
+        }
+        self.integrate_portable(w, n, dn, touched, blocks)
+    }
+
+    /// [`PointJacobian::integrate`] compiled for AVX2 (no FMA: the rounding stays the portable
+    /// code's, so results do not depend on the machine).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn integrate_avx2(
+        &self,
+        w: f64,
+        n: &[f64; 4],
+        dn: &[[f64; 2]; 4],
+        touched: &mut u64,
+        blocks: &mut [[[f64; 4]; 4]],
+    ) {
+        self.integrate_portable(w, n, dn, touched, blocks)
+    }
+
+    #[inline(always)]
+    fn integrate_portable(
         &self,
         w: f64,
         n: &[f64; 4],
@@ -230,6 +264,9 @@ pub struct Workspace {
     folded: PointJacobian,
     folded_blocks: Vec<[[f64; 4]; 4]>,
     folded_touched: u64,
+    /// [`element_order`] for the `(nodes, compressed, pattern)` of the last element matrix taken.
+    order_key: (usize, bool, u64),
+    order: Vec<u32>,
 }
 
 impl Workspace {
@@ -249,6 +286,8 @@ impl Workspace {
             folded: PointJacobian::new(nc),
             folded_blocks: vec![[[0.0; 4]; 4]; nc * nc],
             folded_touched: 0,
+            order_key: (0, false, 0),
+            order: Vec::new(),
         }
     }
 
@@ -293,37 +332,22 @@ impl Workspace {
                 ij % nc
             ));
         }
-        // per row component, the pairs written, in column order
-        let mut row_pairs = [[0usize; 8]; 8];
-        let mut count = [0usize; 8];
-        for i in 0..nc {
-            for j in 0..nc {
-                let ij = i * nc + j;
-                if !compressed || self.pattern >> ij & 1 == 1 {
-                    row_pairs[i][count[i]] = ij;
-                    count[i] += 1;
-                }
-            }
+        if self.order_key != (nodes, compressed, self.pattern) {
+            self.order_key = (nodes, compressed, self.pattern);
+            self.order = element_order(nc, nodes, compressed, self.pattern);
         }
+        let order = &self.order;
         let write = |out: &mut [f64], blocks: &[[[f64; 4]; 4]], extra: Option<&[[[f64; 4]; 4]]>| {
-            let mut k = 0;
-            for a in 0..nodes {
-                for i in 0..nc {
-                    let row = &row_pairs[i][..count[i]];
-                    for b in 0..nodes {
-                        let out = &mut out[k..k + row.len()];
-                        match extra {
-                            None => out.iter_mut().zip(row).for_each(|(o, &ij)| *o = blocks[ij][a][b]),
-                            Some(e) => out
-                                .iter_mut()
-                                .zip(row)
-                                .for_each(|(o, &ij)| *o = blocks[ij][a][b] + e[ij][a][b]),
-                        }
-                        k += row.len();
-                    }
+            let flat = blocks.as_flattened().as_flattened();
+            let out = &mut out[..order.len()];
+            match extra {
+                None => out.iter_mut().zip(order).for_each(|(o, &k)| *o = flat[k as usize]),
+                Some(e) => {
+                    let e = e.as_flattened().as_flattened();
+                    out.iter_mut().zip(order).for_each(|(o, &k)| *o = flat[k as usize] + e[k as usize])
                 }
             }
-            k
+            order.len()
         };
         let written = write(ke, &self.blocks, None);
         if let Some(kp) = kp {
@@ -406,6 +430,26 @@ pub fn element_accumulate(
         }
     }
     Ok(())
+}
+
+/// Where each entry of an element matrix comes from: entry `k` of the row-major `(a*nc+i) ×
+/// (b*nc+j)` matrix over `nodes` nodes (only `pattern`'s pairs when `compressed`) is entry
+/// `order[k]` of the flattened blocks `[i*nc + j][a][b]`.
+fn element_order(nc: usize, nodes: usize, compressed: bool, pattern: u64) -> Vec<u32> {
+    let mut order = Vec::new();
+    for a in 0..nodes {
+        for i in 0..nc {
+            for b in 0..nodes {
+                for j in 0..nc {
+                    let ij = i * nc + j;
+                    if !compressed || pattern >> ij & 1 == 1 {
+                        order.push((ij * 16 + a * 4 + b) as u32);
+                    }
+                }
+            }
+        }
+    }
+    order
 }
 
 /// The set bits of `mask`, in increasing order.

@@ -147,9 +147,23 @@ impl Heaviside {
     }
 }
 
-/// `1 / (1 + e^{−2(φ−a)/h})`.
+/// `1 / (1 + e^{−2(φ−a)/h})`. Remembers its last argument: the several terms at a quadrature
+/// point each evaluate `H` at the same φ, and the `exp` is most of their cost there.
 fn logistic(center: f64, width: f64, phi: f64) -> f64 {
-    1.0 / (1.0 + (-2.0 * (phi - center) / width).exp())
+    use std::cell::Cell;
+    thread_local! {
+        static LAST: Cell<([u64; 3], f64)> = const { Cell::new(([u64::MAX; 3], 0.0)) };
+    }
+    let key = [center.to_bits(), width.to_bits(), phi.to_bits()];
+    LAST.with(|last| {
+        let (k, v) = last.get();
+        if k == key {
+            return v;
+        }
+        let v = 1.0 / (1.0 + (-2.0 * (phi - center) / width).exp());
+        last.set((key, v));
+        v
+    })
 }
 
 /// Initial profile `φ₀ = ½[1 − tanh(d / (√2 w))]` from a signed distance `d` (negative
@@ -260,6 +274,19 @@ mod tests {
         for phi in [-0.3f64, 0.0, 0.2, 0.4, 0.6, 1.0, 1.3] {
             let tanh_form = 0.5 * (((phi - 0.4) / 0.07).tanh() + 1.0);
             assert!((raw.value(phi) - tanh_form).abs() < 1e-15);
+        }
+    }
+
+    /// The remembered last evaluation answers only the same φ of the same profile: two
+    /// profiles and two φ interleaved each get their own exact value.
+    #[test]
+    fn heaviside_remembers_only_its_own_last_value() {
+        let (a, b) = (Heaviside::default(), Heaviside::new(0.4, 0.07, HeavisideKind::Raw));
+        let direct = |c: f64, w: f64, phi: f64| 1.0 / (1.0 + (-2.0 * (phi - c) / w).exp());
+        for phi in [0.3, 0.3, 0.45, 0.3, -0.0, 0.0] {
+            assert_eq!(a.raw(phi), direct(0.5, 0.1, phi));
+            assert_eq!(b.raw(phi), direct(0.4, 0.07, phi));
+            assert_eq!(a.raw(phi), direct(0.5, 0.1, phi));
         }
     }
 

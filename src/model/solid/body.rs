@@ -119,9 +119,17 @@ impl Drive {
     /// `χ_R(ξ)` and its gradient: a product of smoothed steps.
     pub fn indicator(&self, xi: [f64; 2]) -> (f64, [f64; 2]) {
         let step = |d: f64| {
-            let th = (d / self.width).tanh();
+            // tanh is ±1 in double precision beyond ±22 (glibc returns exactly that): most
+            // points are far from the region's edges, and the tanh is most of the drive's cost
+            let x = d / self.width;
+            let th = if x.abs() > 22.0 { x.signum() } else { x.tanh() };
             (0.5 * (1.0 + th), 0.5 * (1.0 - th * th) / self.width)
         };
+        // outside by more than 22 widths in one direction: that factor and its derivative are
+        // exactly 0, and so are the product and its gradient (no tanh needed)
+        if (0..2).any(|k| (xi[k] - self.lower[k]).min(self.upper[k] - xi[k]) < -22.0 * self.width) {
+            return (0.0, [0.0; 2]);
+        }
         let mut s = [[0.0; 2]; 2]; // s[k] = (value, derivative) of the k-direction factor
         let mut value = [0.0; 2];
         for k in 0..2 {

@@ -305,6 +305,24 @@ mod tests {
         assert!((d.indicator([0.5, 0.5]).0 - 1.0).abs() < 1e-12);
         assert!(d.indicator([1.5, 0.5]).0 < 1e-12);
         assert!((d.indicator([1.0, 0.5]).0 - 0.5).abs() < 1e-12);
+        // far outside (no tanh evaluated) and just inside that distance: exactly the product
+        // of saturated steps, zero with a zero gradient
+        for x in [1.5, 1.0 + 22.0 * 0.01 + 1e-9, 1.0 + 22.0 * 0.01 - 1e-9, 1.2, -0.3] {
+            assert_eq!(d.indicator([x, 0.5]), (0.0, [0.0, 0.0]), "{x}");
+            assert_eq!(d.indicator([0.5, x]), (0.0, [0.0, 0.0]), "{x}");
+        }
+        // its gradient is the derivative of its value, near an edge
+        let e = 1e-7;
+        let (chi, grad) = d.indicator([1.003, 0.998]);
+        assert!(chi > 0.1 && chi < 0.9, "{chi}");
+        for k in 0..2 {
+            let mut xp = [1.003, 0.998];
+            let mut xm = xp;
+            xp[k] += e;
+            xm[k] -= e;
+            let fd = (d.indicator(xp).0 - d.indicator(xm).0) / (2.0 * e);
+            assert!((fd - grad[k]).abs() < 1e-5 * grad[k].abs().max(1.0), "{k}: {fd} {}", grad[k]);
+        }
         assert_eq!(d.on(0.5), 1.0);
         assert_eq!(d.on(1.2), 0.0);
         assert!((d.on(1.05) - 0.5).abs() < 1e-12);

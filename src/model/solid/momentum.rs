@@ -136,11 +136,16 @@ fn add_density_derivs(
     c: [f64; 2],
     density: &Density,
 ) {
+    // the solid's ∂ρ/∂∇ξ is exactly zero where H is (the background): adding its zeros would
+    // only make the element integrate four empty blocks
+    let solid = rho.2 != Matrix2::zeros();
     for i in 0..2 {
         j.add_g0(V + i, PHI, rho.1 * c[i]);
-        for k in 0..2 {
-            for l in 0..2 {
-                j.add_g1(V + i, XI + k, l, rho.2[(k, l)] * c[i]);
+        if solid {
+            for k in 0..2 {
+                for l in 0..2 {
+                    j.add_g1(V + i, XI + k, l, rho.2[(k, l)] * c[i]);
+                }
             }
         }
         if matches!(density, Density::Field) {
