@@ -294,6 +294,31 @@ pub const PHYSICS_SPLIT_SOLVER: [(&str, &str); 15] = [
     ("-fieldsplit_v_pc_hypre_type", "boomeramg"),
 ];
 
+/// From this many unknowns up, the default LU solvers ([`REUSED_LU_SOLVER`],
+/// [`LAGGED_LU_SOLVER`]) factor with MUMPS's block low-rank compression ([`BLR_OPTIONS`]): on the
+/// stretched bar it takes 27 % off the time per step at 328k unknowns (2 ranks, 22 % on 1) and
+/// 35 % off the factorisation at 656k, with the same Newton iterations and Jacobians, and 3–8 %
+/// at 164k; below that MUMPS's fronts are too small to compress (at 41k nothing is), so it
+/// would only move the answers by round-off (README "Solvers and their cost").
+pub const BLR_MIN_DOFS: usize = 150_000;
+
+/// MUMPS's block low-rank factorisation (`ICNTL(35) = 2`: compressed factors, used in the solve
+/// too) with a relative dropping threshold `CNTL(7) = 1e-6`. The factor is then an
+/// approximation of the Jacobian's to 1e-6, far closer than a Jacobian kept across Newton
+/// iterations and steps is to the current one, which the default solvers live with anyway.
+pub const BLR_OPTIONS: [(&str, &str); 2] = [("-mat_mumps_icntl_35", "2"), ("-mat_mumps_cntl_7", "1e-6")];
+
+/// The default solver's options: `solver`'s, with [`BLR_OPTIONS`] for an LU of
+/// [`BLR_MIN_DOFS`] unknowns or more.
+fn default_options(
+    solver: &[(&'static str, &'static str)],
+    dofs: usize,
+) -> Vec<(&'static str, &'static str)> {
+    let lu = solver.contains(&("-pc_type", "lu"));
+    let blr = if lu && dofs >= BLR_MIN_DOFS { &BLR_OPTIONS[..] } else { &[] };
+    solver.iter().chain(blr).copied().collect()
+}
+
 /// From this many unknowns up, a solid-mechanics run without a chosen solver gets
 /// [`PHYSICS_SPLIT_SOLVER`] (`solver.preconditioning_matrix: auto`): where, on 2 ranks, the
 /// split beat the lagged LU on both the stretched bar (from 328k unknowns) and the falling ball
@@ -356,7 +381,7 @@ fn default_solver(case: &Case, chosen: bool, dofs: usize) -> Result<(bool, bool,
         ),
     };
     let mut set = Vec::new();
-    for &(k, v) in options {
+    for (k, v) in default_options(options, dofs) {
         if !petsc::options_present(k)? {
             petsc::options_set_default(k, v)?;
             set.push(format!("{k} {v}"));
@@ -1731,6 +1756,22 @@ mod tests {
         assert_eq!(all[all.len() - 7..], [&cols(&solid)[..], &["wall_s".to_string()]].concat()[..]);
         let fixed = case("tests/cases/bar.yaml", &["time.adaptive=false"]);
         assert!(!diagnostics_columns(&fixed).iter().any(|c| c.starts_with("lte_")));
+    }
+
+    /// The default LU compresses its factors from `BLR_MIN_DOFS` unknowns up; the split has no
+    /// factorisation to compress.
+    #[test]
+    fn the_default_lu_compresses_its_factors_only_on_large_meshes() {
+        for lu in [&REUSED_LU_SOLVER, &LAGGED_LU_SOLVER] {
+            assert_eq!(default_options(lu, BLR_MIN_DOFS - 1), lu.to_vec());
+            let large = default_options(lu, BLR_MIN_DOFS);
+            assert_eq!(&large[..lu.len()], &lu[..]);
+            assert_eq!(&large[lu.len()..], &BLR_OPTIONS[..]);
+        }
+        assert_eq!(
+            default_options(&PHYSICS_SPLIT_SOLVER, 10 * SPLIT_MIN_DOFS),
+            PHYSICS_SPLIT_SOLVER.to_vec()
+        );
     }
 
     /// `auto` takes the split only for a default solver on a mesh of `SPLIT_MIN_DOFS` or more;

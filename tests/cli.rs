@@ -448,6 +448,13 @@ fn readme_petsc_options_run() {
         (&["-sub_pc_factor_mat_solver_type", "mumps"], "", &[]),
         (&["-ts_view"], "TS Object", &[]),
         (&["-pc_type", "lu", "-pc_factor_mat_solver_type", "mumps", "-mat_mumps_icntl_14", "40"], "", &[]),
+        // the default LU's block low-rank options from 150,000 unknowns (README "Solvers")
+        (
+            &["-pc_type", "lu", "-pc_factor_mat_solver_type", "mumps", "-mat_mumps_icntl_35", "2"],
+            "",
+            &[],
+        ),
+        (&["-pc_type", "lu", "-pc_factor_mat_solver_type", "mumps", "-mat_mumps_cntl_7", "1e-6"], "", &[]),
         (&["-ksp_rtol", "1e-8"], "", &[]),
         (&["-snes_rtol", "1e-9"], "", &[]),
         (&["-pc_type", "lu", "-pc_factor_mat_solver_type", "superlu_dist"], "", &[]),
