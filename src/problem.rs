@@ -340,18 +340,14 @@ impl Assembler {
                     .map_err(CallbackError::Fatal)?;
                 let (mut values, mut values_p) =
                     (std::mem::take(&mut self.coo_values), std::mem::take(&mut self.coo_values_p));
-                let start = next;
                 self.for_each_entry(c, |r, s, _, _, w| {
-                    values[self.coo_slot[next] as usize] += w * ke[r * ndof + s];
+                    let k = self.coo_slot[next] as usize;
+                    values[k] += w * ke[r * ndof + s];
+                    if condensed {
+                        values_p[k] += w * kp[r * ndof + s];
+                    }
                     next += 1;
                 });
-                if condensed {
-                    let mut at = start;
-                    self.for_each_entry(c, |r, s, _, _, w| {
-                        values_p[self.coo_slot[at] as usize] += w * kp[r * ndof + s];
-                        at += 1;
-                    });
-                }
                 (self.coo_values, self.coo_values_p) = (values, values_p);
             }
         }

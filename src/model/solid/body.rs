@@ -118,16 +118,17 @@ pub struct Drive {
 impl Drive {
     /// `χ_R(ξ)` and its gradient: a product of smoothed steps.
     pub fn indicator(&self, xi: [f64; 2]) -> (f64, [f64; 2]) {
+        // tanh is ±1 in double precision beyond ±SATURATED (glibc returns exactly that): most
+        // points are far from the region's edges, and the tanh is most of the drive's cost
+        const SATURATED: f64 = 22.0;
         let step = |d: f64| {
-            // tanh is ±1 in double precision beyond ±22 (glibc returns exactly that): most
-            // points are far from the region's edges, and the tanh is most of the drive's cost
             let x = d / self.width;
-            let th = if x.abs() > 22.0 { x.signum() } else { x.tanh() };
+            let th = if x.abs() > SATURATED { x.signum() } else { x.tanh() };
             (0.5 * (1.0 + th), 0.5 * (1.0 - th * th) / self.width)
         };
-        // outside by more than 22 widths in one direction: that factor and its derivative are
-        // exactly 0, and so are the product and its gradient (no tanh needed)
-        if (0..2).any(|k| (xi[k] - self.lower[k]).min(self.upper[k] - xi[k]) < -22.0 * self.width) {
+        // outside by more than that many widths in one direction: that factor and its
+        // derivative are exactly 0, and so are the product and its gradient (no tanh needed)
+        if (0..2).any(|k| (xi[k] - self.lower[k]).min(self.upper[k] - xi[k]) < -SATURATED * self.width) {
             return (0.0, [0.0; 2]);
         }
         let mut s = [[0.0; 2]; 2]; // s[k] = (value, derivative) of the k-direction factor
