@@ -1,14 +1,14 @@
 //! Benchmark: the element kernel alone (pure Rust, no PETSc): time per cell of the residual and
-//! of the Jacobian (the Jacobian pass skips the residual terms, and writes the pattern's pairs
-//! of the element matrix, as the solver's does) with the terms a case's scene assembles, on a
+//! of the Jacobian (the Jacobian pass skips the residual terms, and adds the pattern's pairs
+//! of the element matrix by runs, as the solver's does) with the terms a case's scene assembles, on a
 //! cell that straddles the interface with a stretched map and on a background cell (φ = 0).
 //! Prints ns per cell for each, their ratio, and the terms.
 //!
 //!     cargo run --release --example kernel_bench [CASE.yaml] [cells]
 //!
 //! (default `tests/cases/bar.yaml`, 200000 cells, in 20 rounds: the fastest round is printed).
-use rmt_petsc::fem::assemble::element_accumulate;
 use rmt_petsc::fem::assemble::Workspace;
+use rmt_petsc::fem::assemble::{compressed_runs, element_accumulate};
 use rmt_petsc::fem::{ElementKind, Geometry, Pointwise};
 use rmt_petsc::problem::Term;
 use rmt_petsc::scene::Scene;
@@ -37,6 +37,9 @@ fn main() {
     let ndof = 4 * nc;
     let mut ws = Workspace::new(nc);
     ws.set_pattern(full.iter().chain(&reduced).fold(0, |m, t| m | t.couplings(nc)));
+    // the solver adds a cell's element matrix into the matrix's entries by runs; here into
+    // the compressed element matrix itself
+    let runs = compressed_runs(nc, 4, ws.pattern());
     let (mut re, mut ke) = (vec![0.0; ndof], vec![0.0; ndof * ndof]);
     // ns per cell of the residual and of the Jacobian on the state `ue`
     let mut time_cell = |ue: &[f64]| {
@@ -56,7 +59,7 @@ fn main() {
                         .expect("in domain");
                 }
                 if jacobian {
-                    ws.take_element_matrix(4, true, &mut ke, None).expect("declared couplings");
+                    ws.add_element_matrix(4, &runs, &mut ke, None).expect("declared couplings");
                 }
                 black_box((&re, &ke));
             }

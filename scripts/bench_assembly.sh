@@ -26,7 +26,9 @@ for i in $(seq "$N"); do
             --set time.dt=0.01 --set "time.t_end=$T_END" --set "output.dir=$OUT/run-$k" \
             -snes_lag_jacobian 1 -ksp_type preonly -pc_type lu -pc_factor_mat_solver_type mumps \
             -log_view ":$OUT/log-$k.txt" >"$OUT/run-$k.log" 2>&1
-        awk -v k="$k" '$1 == "SNESFunctionEval" { r = $4 / $2; nr = $2 }
+        # on one rank the Jacobian is summed into the AIJ matrix's values directly: no
+        # MatSetValuesCOO (0 below)
+        awk -v k="$k" 'BEGIN { c = 0 } $1 == "SNESFunctionEval" { r = $4 / $2; nr = $2 }
             $1 == "SNESJacobianEval" { j = $4 / $2; nj = $2 } $1 == "MatSetValuesCOO" { c = $4 / $2 }
             END { print k, r, j, c, nr, nj }' "$OUT/log-$k.txt" >>"$OUT/runs.txt"
     done

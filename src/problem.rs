@@ -1,6 +1,8 @@
 //! The discrete problem `F(t, U, U_t) = 0`: the element loop over a distributed DMPlex,
 //! Dirichlet values on constrained dofs, and the TS callbacks.
-use crate::fem::assemble::{element_accumulate, pairs, Condensation, DomainError, Workspace};
+use crate::fem::assemble::{
+    bits, element_accumulate, pairs, Condensation, DomainError, Workspace, FIRST_TOUCH,
+};
 use crate::fem::{Geometry, Pointwise};
 use crate::mesh::{Discretization, Mesh};
 use crate::petsc::{self, ts::CallbackError, Dm, MatRef, VecRef, Vector};
@@ -34,6 +36,10 @@ pub struct Assembler {
     /// The PETSc ids of the matrices the COO pattern is set on (the Jacobian's and, with a
     /// condensed preconditioning matrix, that one's).
     coo_matrices: Vec<i64>,
+    /// Those of them that are SeqAIJ with the pattern's entries as their stored entries, in
+    /// order, with their nonzero state then: while it is unchanged, `assemble` sums into their
+    /// value arrays directly, with no `MatSetValuesCOO`.
+    direct_matrices: Vec<(i64, i64)>,
     /// The matrix's local entries, one per distinct `(row, col)` of the element matrices, in
     /// the pattern's (sorted) order: `assemble` sums the element matrices into them itself, so
     /// that PETSc's `MatSetValuesCOO` reads each once, in order, instead of gathering 2–3 times
@@ -41,13 +47,23 @@ pub struct Assembler {
     coo_values: Vec<f64>,
     /// The condensed preconditioning matrix's entries, likewise (with a [`Condensation`]).
     coo_values_p: Vec<f64>,
-    /// Per element-matrix entry, in the order of `for_each_entry` over the local cells: its
-    /// index in `coo_values`.
+    /// Per element-matrix entry of the cells that are not plain, in the order of
+    /// `for_each_entry` over those cells: its index in `coo_values`.
     coo_slot: Vec<u32>,
+    /// Per plain cell, in cell order: its element matrix's runs into `coo_values`
+    /// ([`Workspace::add_element_matrix`]; `nodes × nc × nodes` each).
+    coo_runs: Vec<u32>,
+    /// The slots and runs that are the first contribution to their entries in the loop over
+    /// the cells carry [`FIRST_TOUCH`] and overwrite them, so the matrix is not zeroed before
+    /// the loop. Off (and the matrix zeroed) if some run's entries are first touched by
+    /// different cells.
+    first_touch: bool,
     /// The distinct `(row, col)` of the pattern, sorted (kept to set it on a second matrix).
     coo_pattern: Option<(Vec<i32>, Vec<i32>)>,
     /// Per local cell: no hanging vertex and no Dirichlet dof, so that its pattern entries are
-    /// its element matrix as it is, row by row.
+    /// its element matrix as it is, row by row, each row's columns of a node consecutive in
+    /// the sorted pattern (checked when the pattern is built: a cell where they are not is
+    /// assembled entry by entry).
     plain_cell: Vec<bool>,
     /// The last domain error seen (for the failure report).
     pub last_domain_error: Option<DomainError>,
@@ -99,9 +115,12 @@ impl Assembler {
             geo_reduced,
             ws,
             coo_matrices: Vec::new(),
+            direct_matrices: Vec::new(),
             coo_values: Vec::new(),
             coo_values_p: Vec::new(),
             coo_slot: Vec::new(),
+            coo_runs: Vec::new(),
+            first_touch: false,
             coo_pattern: None,
             plain_cell,
             last_domain_error: None,
@@ -119,8 +138,9 @@ impl Assembler {
         }
         self.ws.condense = c;
         // the matrices' pattern follows the pairs: set anew on the next Jacobian
-        (self.coo_pattern, self.coo_slot) = (None, Vec::new());
+        (self.coo_pattern, self.coo_slot, self.coo_runs) = (None, Vec::new(), Vec::new());
         self.coo_matrices.clear();
+        self.direct_matrices.clear();
     }
 
     /// The condensation set, taken out (to carry it onto the assembler of a new mesh).
@@ -179,15 +199,15 @@ impl Assembler {
                 }
             }
         }
-        let pattern = self.ws.pattern();
+        let (pattern, nn) = (self.ws.pattern(), ndof / nc);
         for r in 0..ndof {
+            let cols = pattern >> (r % nc * nc) & ((1u64 << nc) - 1);
             for &(row, wr) in &exp[r][..count[r]] {
-                for s in 0..ndof {
-                    if pattern >> ((r % nc) * nc + s % nc) & 1 == 0 {
-                        continue;
-                    }
-                    for &(col, ws) in &exp[s][..count[s]] {
-                        f(r, s, row, col, wr * ws);
+                for b in 0..nn {
+                    for s in bits(cols).map(|j| b * nc + j) {
+                        for &(col, ws) in &exp[s][..count[s]] {
+                            f(r, s, row, col, wr * ws);
+                        }
                     }
                 }
             }
@@ -199,11 +219,13 @@ impl Assembler {
     fn set_pattern(&mut self, p: MatRef<'_>) -> Result<(), CallbackError> {
         if self.coo_pattern.is_none() {
             let mut keys = Vec::new();
+            let mut ends = Vec::with_capacity(self.mesh.local_cells());
             for c in 0..self.mesh.local_cells() {
                 self.for_each_entry(c, |_, _, row, col, _| {
                     // both are non-negative: Dirichlet rows and columns are dropped
                     keys.push(((row as u64) << 32 | col as u64, keys.len() as u32));
                 });
+                ends.push(keys.len());
             }
             if keys.len() > u32::MAX as usize {
                 return Err(CallbackError::Fatal(format!(
@@ -223,12 +245,42 @@ impl Assembler {
                 }
                 slot[k as usize] = (rows.len() - 1) as u32;
             }
-            self.coo_slot = slot;
+            // a plain cell's entries go in by runs, the others entry by entry
+            let (nn, nc, pattern) = (self.mesh.kind.nodes(), self.disc.per_node(), self.ws.pattern());
+            let (mut general, mut runs) = (Vec::new(), Vec::new());
+            let mut start = 0;
+            for (c, &end) in ends.iter().enumerate() {
+                let entries = &slot[start..end];
+                match self.plain_cell[c].then(|| cell_runs(entries, nn, nc, pattern)).flatten() {
+                    Some(r) => runs.extend(r),
+                    None => {
+                        self.plain_cell[c] = false;
+                        general.extend_from_slice(entries);
+                    }
+                }
+                start = end;
+            }
+            self.first_touch = flag_first_touches(
+                &mut general,
+                &mut runs,
+                &self.plain_cell,
+                &ends,
+                nn,
+                pattern,
+                nc,
+                rows.len(),
+            );
+            (self.coo_slot, self.coo_runs) = (general, runs);
             self.coo_pattern = Some((rows, cols));
         }
         let (rows, cols) = self.coo_pattern.clone().expect("set above");
         p.set_preallocation_coo(rows, cols)?;
         self.coo_matrices.push(p.id()?);
+        // on one rank, PETSc's AIJ stores the distinct entries sorted by row and column, which is
+        // the pattern's order: checked, not assumed
+        if p.seq_aij_entries()?.as_ref() == self.coo_pattern.as_ref() {
+            self.direct_matrices.push((p.id()?, p.nonzero_state()?));
+        }
         Ok(())
     }
 
@@ -240,9 +292,9 @@ impl Assembler {
         }
     }
 
-    /// Element loop. Adds residuals into `f_local` and, with `jacobian`, the element matrices'
-    /// entries into `coo_values` (in the pattern's order), and with `ws.condense` those of the
-    /// condensed matrix into `coo_values_p`.
+    /// Element loop. Adds residuals into `f_local` and, with `matrix`, the element matrices'
+    /// entries into its first slice (in the pattern's order, zeroed by the caller), and with
+    /// `ws.condense` those of the condensed matrix into its second.
     /// Returns whether a cell of this rank left the model's domain.
     fn assemble(
         &mut self,
@@ -251,8 +303,10 @@ impl Assembler {
         u_t: &[f64],
         shift: f64,
         mut f_local: Option<&mut [f64]>,
-        jacobian: bool,
+        matrix: Option<(&mut [f64], &mut [f64])>,
     ) -> Result<bool, CallbackError> {
+        let jacobian = matrix.is_some();
+        let (values, values_p) = matrix.unwrap_or_default();
         let nn = self.mesh.kind.nodes();
         let nc = self.disc.per_node();
         let ndof = nn * nc;
@@ -261,14 +315,8 @@ impl Assembler {
         let condensed = jacobian && self.ws.condense.is_some();
         let mut ke = vec![0.0; if jacobian { ndof * ndof } else { 0 }];
         let mut kp = vec![0.0; if condensed { ndof * ndof } else { 0 }];
-        if jacobian {
-            // the element matrices are summed into them below
-            let distinct = self.coo_pattern.as_ref().map_or(0, |(rows, _)| rows.len());
-            self.coo_values.clear();
-            self.coo_values.resize(distinct, 0.0);
-            self.coo_values_p.clear();
-            self.coo_values_p.resize(if condensed { distinct } else { 0 }, 0.0);
-        }
+        let run_len = run_len(nn, nc);
+        let mut run = 0; // the next plain cell's runs
         let mut next = 0; // the next COO entry
         let full: Vec<&dyn Pointwise> = self.full.iter().map(|b| b.as_ref()).collect();
         let reduced: Vec<&dyn Pointwise> = self.reduced.iter().map(|b| b.as_ref()).collect();
@@ -318,43 +366,41 @@ impl Assembler {
                 continue;
             }
             if self.plain_cell[c] {
-                // A plain cell's pattern entries are its element matrices' pattern pairs as
-                // they are, in order.
-                let m = self
-                    .ws
-                    .take_element_matrix(nn, true, &mut ke, condensed.then_some(&mut kp[..]))
+                self.ws
+                    .add_element_matrix(
+                        nn,
+                        &self.coo_runs[run..run + run_len],
+                        values,
+                        condensed.then_some(&mut values_p[..]),
+                    )
                     .map_err(CallbackError::Fatal)?;
-                let slots = &self.coo_slot[next..next + m];
-                for (&k, &v) in slots.iter().zip(&ke[..m]) {
-                    self.coo_values[k as usize] += v;
-                }
-                if condensed {
-                    for (&k, &v) in slots.iter().zip(&kp[..m]) {
-                        self.coo_values_p[k as usize] += v;
-                    }
-                }
-                next += m;
+                run += run_len;
             } else {
                 self.ws
-                    .take_element_matrix(nn, false, &mut ke, condensed.then_some(&mut kp[..]))
+                    .take_element_matrix(nn, &mut ke, condensed.then_some(&mut kp[..]))
                     .map_err(CallbackError::Fatal)?;
-                let (mut values, mut values_p) =
-                    (std::mem::take(&mut self.coo_values), std::mem::take(&mut self.coo_values_p));
                 self.for_each_entry(c, |r, s, _, _, w| {
-                    let k = self.coo_slot[next] as usize;
-                    values[k] += w * ke[r * ndof + s];
-                    if condensed {
-                        values_p[k] += w * kp[r * ndof + s];
+                    let k = (self.coo_slot[next] & !FIRST_TOUCH) as usize;
+                    if self.coo_slot[next] & FIRST_TOUCH != 0 {
+                        values[k] = w * ke[r * ndof + s];
+                        if condensed {
+                            values_p[k] = w * kp[r * ndof + s];
+                        }
+                    } else {
+                        values[k] += w * ke[r * ndof + s];
+                        if condensed {
+                            values_p[k] += w * kp[r * ndof + s];
+                        }
                     }
                     next += 1;
                 });
-                (self.coo_values, self.coo_values_p) = (values, values_p);
             }
         }
-        if jacobian && next != self.coo_slot.len() {
+        if jacobian && (next != self.coo_slot.len() || run != self.coo_runs.len()) {
             return Err(CallbackError::Fatal(format!(
-                "the Jacobian has {next} entries, its pattern {}",
-                self.coo_slot.len()
+                "the Jacobian has {next} entries and {run} runs, its pattern {} and {}",
+                self.coo_slot.len(),
+                self.coo_runs.len()
             )));
         }
         Ok(false)
@@ -397,7 +443,7 @@ impl Assembler {
             let (ua, uta) = (ul.as_ref(), utl.as_ref());
             let (ua, uta) = (ua.read()?, uta.read()?);
             let mut fa = flr.write()?;
-            bad = self.assemble(t, &ua, &uta, 0.0, Some(&mut fa), false)?;
+            bad = self.assemble(t, &ua, &uta, 0.0, Some(&mut fa), None)?;
         }
         let mut fg = f;
         fg.set_all(0.0)?;
@@ -428,17 +474,54 @@ impl Assembler {
                 self.set_pattern(m)?;
             }
         }
-        let bad = {
-            let (ua, uta) = (ul.as_ref(), utl.as_ref());
-            let (ua, uta) = (ua.read()?, uta.read()?);
-            self.assemble(t, &ua, &uta, shift, None, true)?
+        let (ua, uta) = (ul.as_ref(), utl.as_ref());
+        let (ua, uta) = (ua.read()?, uta.read()?);
+        let direct = |m: MatRef<'_>| -> petsc::Result<bool> {
+            Ok(self.direct_matrices.contains(&(m.id()?, m.nonzero_state()?)))
         };
-        // a cell that left the domain stops the loop: the values are incomplete, yet the call
-        // below is collective (the Jacobian is discarded anyway)
-        jac.set_values_coo(&self.coo_values)?;
-        if condensed {
-            p.set_values_coo(&self.coo_values_p)?;
-        } else if a != p {
+        // a cell that left the domain stops the loop: the values are incomplete, yet the calls
+        // below are collective (the Jacobian is discarded anyway)
+        let bad = if direct(jac)? && (!condensed || direct(p)?) {
+            let mut va = seq_aij_values(&jac)?;
+            let mut vp = if condensed { Some(seq_aij_values(&p)?) } else { None };
+            if !self.first_touch {
+                va.fill(0.0);
+                vp.iter_mut().for_each(|v| v.fill(0.0));
+            }
+            let bad = self.assemble(
+                t,
+                &ua,
+                &uta,
+                shift,
+                None,
+                Some((&mut va, vp.as_deref_mut().unwrap_or(&mut []))),
+            )?;
+            drop((va, vp));
+            jac.assemble()?;
+            if condensed {
+                p.assemble()?;
+            }
+            bad
+        } else {
+            let distinct = self.coo_pattern.as_ref().map_or(0, |(rows, _)| rows.len());
+            let (mut va, mut vp) =
+                (std::mem::take(&mut self.coo_values), std::mem::take(&mut self.coo_values_p));
+            if !self.first_touch {
+                va.clear();
+                vp.clear();
+            }
+            va.resize(distinct, 0.0);
+            vp.resize(if condensed { distinct } else { 0 }, 0.0);
+            let bad = self.assemble(t, &ua, &uta, shift, None, Some((&mut va, &mut vp)));
+            (self.coo_values, self.coo_values_p) = (va, vp);
+            let bad = bad?;
+            jac.set_values_coo(&self.coo_values)?;
+            if condensed {
+                p.set_values_coo(&self.coo_values_p)?;
+            }
+            bad
+        };
+        if !condensed && a != p {
             a.assemble()?;
         }
         self.collective(bad)
@@ -555,5 +638,126 @@ impl Assembler {
             &self.cell_values(c, a),
             self.disc.per_node(),
         )
+    }
+}
+
+/// The number of runs of a plain cell ([`Workspace::add_element_matrix`]).
+fn run_len(nodes: usize, nc: usize) -> usize {
+    nodes * nc * nodes
+}
+
+/// Flags with [`FIRST_TOUCH`] the general cells' slots and the plain cells' runs that are the
+/// first contribution to their entries, in the assembly's order (cells in order; a plain cell's
+/// runs, or a general cell's slots, in order), and says whether that is consistent: every
+/// entry of a run first touched by the run, or none. `ends[c]`: the end of cell `c`'s element
+/// entries (of `nodes` nodes); `distinct` the pattern's size. Leaves no flag when it is not
+/// consistent.
+#[allow(clippy::too_many_arguments)]
+fn flag_first_touches(
+    general: &mut [u32],
+    runs: &mut [u32],
+    plain: &[bool],
+    ends: &[usize],
+    nodes: usize,
+    pattern: u64,
+    nc: usize,
+    distinct: usize,
+) -> bool {
+    if distinct >= FIRST_TOUCH as usize {
+        return false;
+    }
+    let len: Vec<usize> =
+        (0..nc).map(|i| (pattern >> (i * nc) & ((1u64 << nc) - 1)).count_ones() as usize).collect();
+    let per_cell = run_len(nodes, nc);
+    let mut seen = vec![false; distinct];
+    let (mut g, mut r) = (0, 0);
+    let mut start = 0;
+    let mut consistent = true;
+    for (c, &end) in ends.iter().enumerate() {
+        if plain[c] {
+            for q in 0..per_cell {
+                let n = len[q / nodes % nc];
+                let s = runs[r + q] as usize;
+                if n == 0 {
+                    continue;
+                }
+                let first = !seen[s];
+                consistent &= seen[s..s + n].iter().all(|&t| t != first);
+                seen[s..s + n].iter_mut().for_each(|t| *t = true);
+                if first {
+                    runs[r + q] |= FIRST_TOUCH;
+                }
+            }
+            r += per_cell;
+        } else {
+            for k in &mut general[g..g + (end - start)] {
+                if !std::mem::replace(&mut seen[*k as usize], true) {
+                    *k |= FIRST_TOUCH;
+                }
+            }
+            g += end - start;
+        }
+        start = end;
+    }
+    if !consistent {
+        general.iter_mut().chain(runs.iter_mut()).for_each(|k| *k &= !FIRST_TOUCH);
+    }
+    consistent
+}
+
+/// A matrix checked to be SeqAIJ when its pattern was set: its value array.
+fn seq_aij_values<'m>(m: &'m MatRef<'_>) -> Result<petsc::MatValuesWrite<'m>, CallbackError> {
+    m.seq_aij_values()?
+        .ok_or_else(|| CallbackError::Fatal("the Jacobian is no longer a SeqAIJ matrix".into()))
+}
+
+/// The [`Workspace::add_element_matrix`] runs of a plain cell whose element entries, in
+/// `for_each_entry`'s order (row `(a, i)`, then node `b`, then the pattern's components `j`),
+/// have the slots `entries`; `None` where a run's slots are not consecutive.
+fn cell_runs(entries: &[u32], nodes: usize, nc: usize, pattern: u64) -> Option<Vec<u32>> {
+    let mut runs = Vec::with_capacity(nodes * nc * nodes);
+    let mut at = 0;
+    for _a in 0..nodes {
+        for i in 0..nc {
+            let len = (pattern >> (i * nc) & ((1u64 << nc) - 1)).count_ones() as usize;
+            for _b in 0..nodes {
+                let run = entries.get(at..at + len)?;
+                let first = run.first().copied().unwrap_or(0);
+                if run.iter().enumerate().any(|(t, &k)| k != first + t as u32) {
+                    return None;
+                }
+                runs.push(first);
+                at += len;
+            }
+        }
+    }
+    (at == entries.len()).then_some(runs)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two 1-node "cells" of 2 components, all 4 pairs: one run per row component, of 2 slots.
+    #[test]
+    fn a_plain_cells_runs_are_its_consecutive_slots_and_the_first_touch_of_each_is_flagged() {
+        let (nodes, nc, pattern) = (1, 2, 0b1111);
+        assert_eq!(cell_runs(&[4, 5, 0, 1], nodes, nc, pattern), Some(vec![4, 0]));
+        assert_eq!(cell_runs(&[4, 6, 0, 1], nodes, nc, pattern), None, "slots 4, 6 are not one run");
+        assert_eq!(cell_runs(&[4, 5, 0], nodes, nc, pattern), None, "too few entries");
+        // cell 0 plain (runs at 0 and 2), cell 1 general (slots 2, 3, 4, 5), cell 2 plain again
+        let mut runs = vec![0, 2, 0, 4];
+        let mut general = vec![2, 3, 4, 5];
+        let plain = [true, false, true];
+        let ends = [4, 8, 12];
+        assert!(flag_first_touches(&mut general, &mut runs, &plain, &ends, nodes, pattern, nc, 6));
+        let f = FIRST_TOUCH;
+        assert_eq!(runs, vec![f, 2 | f, 0, 4]);
+        assert_eq!(general, vec![2, 3, 4 | f, 5 | f]);
+        // a run of slots 5 (touched by cell 1) and 6 (not yet): no flag anywhere
+        let mut runs = vec![0, 2, 0, 5];
+        let mut general = vec![2, 3, 4, 5];
+        assert!(!flag_first_touches(&mut general, &mut runs, &plain, &ends, nodes, pattern, nc, 7));
+        assert!(runs.iter().chain(&general).all(|k| k & FIRST_TOUCH == 0));
     }
 }

@@ -120,28 +120,31 @@ impl PointJacobian {
             }
         }
     }
+    // A pair is marked only by a value that is not exactly 0 (a NaN marks it): adding 0 leaves
+    // its zero block as it is, and an unmarked pair is not integrated. Where a field is absent
+    // (the drive's region, the gated stress) terms add many exact zeros.
     #[inline]
     pub fn add_g0(&mut self, i: usize, j: usize, v: f64) {
         let ij = i * self.nc + j;
-        self.nonzero_f0 |= 1 << ij;
+        self.nonzero_f0 |= ((v != 0.0) as u64) << ij;
         self.blocks[ij].g0 += v;
     }
     #[inline]
     pub fn add_g1(&mut self, i: usize, j: usize, d: usize, v: f64) {
         let ij = i * self.nc + j;
-        self.nonzero_f0 |= 1 << ij;
+        self.nonzero_f0 |= ((v != 0.0) as u64) << ij;
         self.blocks[ij].g1[d] += v;
     }
     #[inline]
     pub fn add_g2(&mut self, i: usize, d: usize, j: usize, v: f64) {
         let ij = i * self.nc + j;
-        self.nonzero_f1 |= 1 << ij;
+        self.nonzero_f1 |= ((v != 0.0) as u64) << ij;
         self.blocks[ij].g2[d] += v;
     }
     #[inline]
     pub fn add_g3(&mut self, i: usize, d: usize, j: usize, e: usize, v: f64) {
         let ij = i * self.nc + j;
-        self.nonzero_f1 |= 1 << ij;
+        self.nonzero_f1 |= ((v != 0.0) as u64) << ij;
         self.blocks[ij].g3[d][e] += v;
     }
 }
@@ -250,28 +253,33 @@ pub struct Workspace {
     g: PointJacobian,
     /// The element matrix by component pair, `blocks[i*nc + j][a][b]`: contiguous 4×4 blocks
     /// that a point adds to without the node-major layout's strided stores. Zero between
-    /// elements: [`Workspace::take_element_matrix`] zeroes what it reads.
+    /// elements: [`Workspace::take_element_matrix`] and [`Workspace::add_element_matrix`] zero what
+    /// they read.
     blocks: Vec<[[f64; 4]; 4]>,
     /// Bit `i*nc + j`: some point of the current element added to the pair.
     touched: u64,
     /// The pairs the matrix holds ([`Pointwise::couplings`]); all until set.
     pattern: u64,
+    /// Per row component `i`, the flat offsets in `blocks` of its pattern pairs `(i, j)`, in
+    /// increasing `j`, and how many there are.
+    row_offsets: [[usize; 8]; 8],
+    row_len: [usize; 8],
     /// Set: the Jacobian calls also accumulate the condensed preconditioning matrix's element
-    /// matrix ([`Condensation`]), which [`Workspace::take_element_matrix`] writes. The
+    /// matrix ([`Condensation`]), which [`Workspace::take_element_matrix`] writes too. The
     /// assembler's one record of whether its preconditioning matrix is condensed.
     pub condense: Option<Condensation>,
     /// The folded couplings at a point, their blocks by pair and the pairs they touched.
     folded: PointJacobian,
     folded_blocks: Vec<[[f64; 4]; 4]>,
     folded_touched: u64,
-    /// [`element_order`] for the `(nodes, compressed, pattern)` of the last element matrix taken.
-    order_key: (usize, bool, u64),
+    /// [`element_order`] for the `nodes` of the last element matrix taken.
+    order_key: usize,
     order: Vec<u32>,
 }
 
 impl Workspace {
     pub fn new(nc: usize) -> Self {
-        Workspace {
+        let mut ws = Workspace {
             nc,
             u: vec![0.0; nc],
             u_t: vec![0.0; nc],
@@ -281,14 +289,18 @@ impl Workspace {
             g: PointJacobian::new(nc),
             blocks: vec![[[0.0; 4]; 4]; nc * nc],
             touched: 0,
-            pattern: all_pairs(nc),
+            pattern: 0,
+            row_offsets: [[0; 8]; 8],
+            row_len: [0; 8],
             condense: None,
             folded: PointJacobian::new(nc),
             folded_blocks: vec![[[0.0; 4]; 4]; nc * nc],
             folded_touched: 0,
-            order_key: (0, false, 0),
+            order_key: 0,
             order: Vec::new(),
-        }
+        };
+        ws.set_pattern(all_pairs(nc));
+        ws
     }
 
     /// Interpolates values, rates and gradients at point `q` of `geo` into the workspace.
@@ -301,6 +313,14 @@ impl Workspace {
     /// [`Pointwise::couplings`], and the velocity block if the matrix is condensed.
     pub fn set_pattern(&mut self, pairs: u64) {
         self.pattern = pairs;
+        let nc = self.nc;
+        for i in 0..nc {
+            self.row_len[i] = 0;
+            for j in bits(pairs >> (i * nc) & ((1u64 << nc) - 1)) {
+                self.row_offsets[i][self.row_len[i]] = (i * nc + j) * 16;
+                self.row_len[i] += 1;
+            }
+        }
     }
 
     /// The component pairs the matrix holds.
@@ -308,33 +328,36 @@ impl Workspace {
         self.pattern
     }
 
+    /// The pair a term added to outside the pattern (a term whose [`Pointwise::couplings`] is
+    /// wrong), named; the element matrix is then discarded.
+    fn check_pattern(&mut self) -> Result<(), String> {
+        let stray = (self.touched | self.folded_touched) & !self.pattern;
+        if stray == 0 {
+            return Ok(());
+        }
+        let ij = stray.trailing_zeros() as usize;
+        self.discard_element_matrix();
+        Err(format!(
+            "a term adds to the Jacobian's component pair ({}, {}), which no term declares",
+            ij / self.nc,
+            ij % self.nc
+        ))
+    }
+
     /// Writes the element matrix accumulated since the last call into `ke`, and the condensed
-    /// one, if [`Workspace::condense`] is set, into `kp`; then zeroes them for the next element.
-    /// `compressed = false`: row-major `(a*nc+i) × (b*nc+j)` over `nodes` nodes, every entry
-    /// overwritten; `true`: only the pattern's pairs, in the same order. Returns the number of
-    /// entries written, or names the pair a term added to outside the pattern (a term whose
-    /// [`Pointwise::couplings`] is wrong).
+    /// one, if [`Workspace::condense`] is set, into `kp`, row-major `(a*nc+i) × (b*nc+j)` over
+    /// `nodes` nodes, every entry overwritten; then zeroes them for the next element. Returns
+    /// the number of entries written, or names the pair a term added to outside the pattern.
     pub fn take_element_matrix(
         &mut self,
         nodes: usize,
-        compressed: bool,
         ke: &mut [f64],
         kp: Option<&mut [f64]>,
     ) -> Result<usize, String> {
-        let nc = self.nc;
-        let stray = (self.touched | self.folded_touched) & !self.pattern;
-        if stray != 0 {
-            let ij = stray.trailing_zeros() as usize;
-            self.discard_element_matrix();
-            return Err(format!(
-                "a term adds to the Jacobian's component pair ({}, {}), which no term declares",
-                ij / nc,
-                ij % nc
-            ));
-        }
-        if self.order_key != (nodes, compressed, self.pattern) {
-            self.order_key = (nodes, compressed, self.pattern);
-            self.order = element_order(nc, nodes, compressed, self.pattern);
+        self.check_pattern()?;
+        if self.order_key != nodes {
+            self.order_key = nodes;
+            self.order = element_order(self.nc, nodes);
         }
         let order = &self.order;
         let write = |out: &mut [f64], blocks: &[[[f64; 4]; 4]], extra: Option<&[[[f64; 4]; 4]]>| {
@@ -357,7 +380,58 @@ impl Workspace {
         Ok(written)
     }
 
-    /// Zeroes the element matrix accumulated since the last [`Workspace::take_element_matrix`]
+    /// Adds the element matrix accumulated since the last call to `values`, and the condensed
+    /// one, if [`Workspace::condense`] is set, to `values_p`; then zeroes them. Only the
+    /// pattern's pairs are added: for nodes `a`, `b` and row component `i`, the pairs `(i, j)`
+    /// in increasing `j` go to the consecutive entries from `runs[(a*nc + i)*nodes + b]` (in a
+    /// CSR-ordered matrix, a row's columns of one node, whose components are numbered
+    /// consecutively). One pass from the blocks to the matrix's entries, with one index per
+    /// run instead of one per entry. A run flagged [`FIRST_TOUCH`] overwrites its entries
+    /// instead (the first contribution to them in the loop over the cells: the matrix is not
+    /// zeroed first). Names a pair added to outside the pattern, as
+    /// [`Workspace::take_element_matrix`] does.
+    pub fn add_element_matrix(
+        &mut self,
+        nodes: usize,
+        runs: &[u32],
+        values: &mut [f64],
+        values_p: Option<&mut [f64]>,
+    ) -> Result<(), String> {
+        self.check_pattern()?;
+        let nc = self.nc;
+        let runs = &runs[..nodes * nc * nodes];
+        let (offsets, len) = (&self.row_offsets, &self.row_len);
+        let add = |out: &mut [f64], blocks: &[[[f64; 4]; 4]], extra: Option<&[[[f64; 4]; 4]]>| {
+            let flat = blocks.as_flattened().as_flattened();
+            let extra = extra.map(|e| e.as_flattened().as_flattened());
+            for a in 0..nodes {
+                for i in 0..nc {
+                    let offsets = &offsets[i][..len[i]];
+                    for b in 0..nodes {
+                        let run = runs[(a * nc + i) * nodes + b];
+                        let s = (run & !FIRST_TOUCH) as usize;
+                        let out = &mut out[s..s + offsets.len()];
+                        let ab = a * 4 + b;
+                        let entries = out.iter_mut().zip(offsets);
+                        match (extra, run & FIRST_TOUCH != 0) {
+                            (None, false) => entries.for_each(|(o, &k)| *o += flat[k + ab]),
+                            (None, true) => entries.for_each(|(o, &k)| *o = flat[k + ab]),
+                            (Some(e), false) => entries.for_each(|(o, &k)| *o += flat[k + ab] + e[k + ab]),
+                            (Some(e), true) => entries.for_each(|(o, &k)| *o = flat[k + ab] + e[k + ab]),
+                        }
+                    }
+                }
+            }
+        };
+        add(values, &self.blocks, None);
+        if let Some(vp) = values_p {
+            add(vp, &self.blocks, Some(&self.folded_blocks));
+        }
+        self.discard_element_matrix();
+        Ok(())
+    }
+
+    /// Zeroes the element matrix accumulated since it was last taken or added
     /// (after a domain error, whose element is not written).
     pub fn discard_element_matrix(&mut self) {
         for ij in bits(self.touched) {
@@ -373,7 +447,7 @@ impl Workspace {
 
 /// Adds the terms' element residual to `re` (node-major, `a*nc + i`), if given, and, with
 /// `jacobian`, their exact element Jacobian to the workspace's element matrix (read with
-/// [`Workspace::take_element_matrix`]), integrated with the rule behind `geo`: the full and the
+/// [`Workspace::take_element_matrix`] or [`Workspace::add_element_matrix`]), integrated with the rule behind `geo`: the full and the
 /// reduced rule's terms add up in one element matrix. The Jacobian alone skips the residual
 /// terms: SNES has evaluated the residual at the same state already. A domain error discards
 /// the element matrix.
@@ -433,18 +507,15 @@ pub fn element_accumulate(
 }
 
 /// Where each entry of an element matrix comes from: entry `k` of the row-major `(a*nc+i) ×
-/// (b*nc+j)` matrix over `nodes` nodes (only `pattern`'s pairs when `compressed`) is entry
-/// `order[k]` of the flattened blocks `[i*nc + j][a][b]`.
-fn element_order(nc: usize, nodes: usize, compressed: bool, pattern: u64) -> Vec<u32> {
+/// (b*nc+j)` matrix over `nodes` nodes is entry `order[k]` of the flattened blocks
+/// `[i*nc + j][a][b]`.
+fn element_order(nc: usize, nodes: usize) -> Vec<u32> {
     let mut order = Vec::new();
     for a in 0..nodes {
         for i in 0..nc {
             for b in 0..nodes {
                 for j in 0..nc {
-                    let ij = i * nc + j;
-                    if !compressed || pattern >> ij & 1 == 1 {
-                        order.push((ij * 16 + a * 4 + b) as u32);
-                    }
+                    order.push(((i * nc + j) * 16 + a * 4 + b) as u32);
                 }
             }
         }
@@ -452,8 +523,30 @@ fn element_order(nc: usize, nodes: usize, compressed: bool, pattern: u64) -> Vec
     order
 }
 
+/// A flag on a run of [`Workspace::add_element_matrix`] (or an entry's slot in the assembler):
+/// the first contribution to its entries, which overwrites them.
+pub const FIRST_TOUCH: u32 = 1 << 31;
+
+/// The [`Workspace::add_element_matrix`] runs of the element matrix itself, compressed to
+/// `pattern`'s pairs row by row (the order in which a plain cell's entries enter the matrix's
+/// pattern): run `(a*nc + i)*nodes + b` starts where row `(a, i)`'s entries of node `b` begin.
+pub fn compressed_runs(nc: usize, nodes: usize, pattern: u64) -> Vec<u32> {
+    let mut runs = Vec::with_capacity(nodes * nc * nodes);
+    let mut at = 0;
+    for _a in 0..nodes {
+        for i in 0..nc {
+            let len = (pattern >> (i * nc) & ((1u64 << nc) - 1)).count_ones();
+            for _b in 0..nodes {
+                runs.push(at);
+                at += len;
+            }
+        }
+    }
+    runs
+}
+
 /// The set bits of `mask`, in increasing order.
-fn bits(mut mask: u64) -> impl Iterator<Item = usize> {
+pub fn bits(mut mask: u64) -> impl Iterator<Item = usize> {
     std::iter::from_fn(move || {
         (mask != 0).then(|| {
             let b = mask.trailing_zeros() as usize;
@@ -543,7 +636,7 @@ pub(crate) mod testing {
         let mut re = vec![0.0; ndof];
         let mut ke = vec![0.0; ndof * ndof];
         element_accumulate(&geo, terms, &mut ws, t, ue, &rate(ue), shift, Some(&mut re), true).unwrap();
-        ws.take_element_matrix(kind.nodes(), false, &mut ke, None).unwrap_or_else(|e| panic!("{e}"));
+        ws.take_element_matrix(kind.nodes(), &mut ke, None).unwrap_or_else(|e| panic!("{e}"));
         let mut worst: f64 = 0.0;
         for col in 0..ndof {
             let h = 1e-6 * (1.0 + ue[col].abs());
@@ -650,7 +743,7 @@ mod tests {
         let (mut ke, mut kp) = (vec![0.0; 16 * 16], vec![0.0; 16 * 16]);
         let terms: [&dyn Pointwise; 2] = [&Momentum, &Transport];
         element_accumulate(&geo, &terms, &mut ws, 0.0, ue, &[0.0; 16], shift, None, true).unwrap();
-        ws.take_element_matrix(4, false, &mut ke, Some(&mut kp)).unwrap();
+        ws.take_element_matrix(4, &mut ke, Some(&mut kp)).unwrap();
         (DMatrix::from_row_slice(16, 16, &ke), DMatrix::from_row_slice(16, 16, &kp))
     }
 
@@ -701,8 +794,8 @@ mod tests {
         }
     }
 
-    /// A compressed element matrix is the dense one's pattern entries, row by row; a term that
-    /// adds outside the pattern is named, not dropped.
+    /// The element matrix added through runs is the dense one's pattern entries, row by row,
+    /// added to what is there; a term that adds outside the pattern is named, not dropped.
     #[test]
     fn the_element_matrix_holds_the_declared_pairs_and_refuses_others() {
         let kind = ElementKind::Quad4;
@@ -716,15 +809,19 @@ mod tests {
         ws.set_pattern(pattern);
         let mut dense = vec![0.0; 16 * 16];
         element_accumulate(&geo, &terms, &mut ws, 0.0, &ue, &[0.0; 16], 2.0, None, true).unwrap();
-        assert_eq!(ws.take_element_matrix(4, false, &mut dense, None), Ok(256));
-        let mut packed = vec![f64::NAN; 16 * 16];
-        element_accumulate(&geo, &terms, &mut ws, 0.0, &ue, &[0.0; 16], 2.0, None, true).unwrap();
-        assert_eq!(ws.take_element_matrix(4, true, &mut packed, None), Ok(16 * 14));
+        assert_eq!(ws.take_element_matrix(4, &mut dense, None), Ok(256));
+        // added twice onto ones through the compressed element's runs
+        let runs = compressed_runs(NC, 4, pattern);
+        let mut packed = vec![1.0; 16 * 14];
+        for _ in 0..2 {
+            element_accumulate(&geo, &terms, &mut ws, 0.0, &ue, &[0.0; 16], 2.0, None, true).unwrap();
+            ws.add_element_matrix(4, &runs, &mut packed, None).unwrap();
+        }
         let expected: Vec<f64> = (0..256)
             .filter(|rs| pattern >> ((rs / 16 % NC) * NC + rs % 16 % NC) & 1 == 1)
-            .map(|rs| dense[rs])
+            .map(|rs| 1.0 + dense[rs] + dense[rs])
             .collect();
-        assert_eq!(&packed[..16 * 14], &expected[..]);
+        assert_eq!(packed, expected);
         // the left-out pairs are zero in the dense matrix: nothing was dropped
         assert!(
             (0..256).all(|rs| pattern >> ((rs / 16 % NC) * NC + rs % 16 % NC) & 1 == 1 || dense[rs] == 0.0)
@@ -734,7 +831,7 @@ mod tests {
         ws.set_pattern(row_pairs(NC, &[0, 1]) | pairs(NC, &[2], &[2]) | pairs(NC, &[3], &[3]));
         let terms: [&dyn Pointwise; 2] = [&Momentum, &Transport];
         element_accumulate(&geo, &terms, &mut ws, 0.0, &ue, &[0.0; 16], 2.0, None, true).unwrap();
-        let err = ws.take_element_matrix(4, true, &mut packed, None).unwrap_err();
+        let err = ws.add_element_matrix(4, &runs, &mut packed, None).unwrap_err();
         assert!(err.contains("(2, 0)"), "{err}");
         ws.set_pattern(pattern);
         let mut again = vec![0.0; 16 * 16];
@@ -750,7 +847,7 @@ mod tests {
             true,
         )
         .unwrap();
-        ws.take_element_matrix(4, false, &mut again, None).unwrap();
+        ws.take_element_matrix(4, &mut again, None).unwrap();
         assert_eq!(again, dense);
     }
 }

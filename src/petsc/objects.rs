@@ -187,11 +187,11 @@ mod checkout {
         static VIEWS: RefCell<HashMap<usize, i32>> = RefCell::new(HashMap::new());
     }
 
-    fn state(vec: ffi::Vec) -> i32 {
+    fn state<T>(vec: *mut T) -> i32 {
         VIEWS.with(|v| v.borrow().get(&(vec as usize)).copied().unwrap_or(0))
     }
 
-    fn set(vec: ffi::Vec, s: i32) {
+    fn set<T>(vec: *mut T, s: i32) {
         VIEWS.with(|v| {
             let mut v = v.borrow_mut();
             if s == 0 {
@@ -205,12 +205,12 @@ mod checkout {
     fn busy(what: &str) -> super::super::PetscError {
         super::super::PetscError {
             code: ffi::PETSC_ERR_ARG_WRONGSTATE as i32,
-            message: format!("the vector's array is checked out {what}"),
+            message: format!("the vector's or matrix's array is checked out {what}"),
         }
     }
 
     /// Before PETSc or a view reads `vec`: no writer may be out.
-    pub(in crate::petsc) fn readable(vec: ffi::Vec) -> super::Result<()> {
+    pub(in crate::petsc) fn readable<T>(vec: *mut T) -> super::Result<()> {
         if state(vec) < 0 {
             return Err(busy("for writing"));
         }
@@ -218,7 +218,7 @@ mod checkout {
     }
 
     /// Before PETSc or a view writes `vec`: no view at all may be out.
-    pub(in crate::petsc) fn writable(vec: ffi::Vec) -> super::Result<()> {
+    pub(in crate::petsc) fn writable<T>(vec: *mut T) -> super::Result<()> {
         match state(vec) {
             0 => Ok(()),
             s if s < 0 => Err(busy("for writing")),
@@ -226,11 +226,11 @@ mod checkout {
         }
     }
 
-    pub(super) fn begin(vec: ffi::Vec, write: bool) {
+    pub(super) fn begin<T>(vec: *mut T, write: bool) {
         set(vec, if write { -1 } else { state(vec) + 1 });
     }
 
-    pub(super) fn end(vec: ffi::Vec, write: bool) {
+    pub(super) fn end<T>(vec: *mut T, write: bool) {
         set(vec, if write { 0 } else { state(vec) - 1 });
     }
 }
@@ -395,6 +395,102 @@ impl MatRef<'_> {
             check(ffi::MatAssemblyBegin(self.raw, ffi::MAT_FINAL_ASSEMBLY))?;
             check(ffi::MatAssemblyEnd(self.raw, ffi::MAT_FINAL_ASSEMBLY))
         }
+    }
+    /// `MatGetNonzeroState`: changes whenever the matrix's nonzero structure does.
+    pub fn nonzero_state(&self) -> Result<i64> {
+        let mut state = 0;
+        // SAFETY: the matrix is live; PETSc writes one state.
+        unsafe { check(ffi::MatGetNonzeroState(self.raw, &mut state))? };
+        Ok(state)
+    }
+    /// The compressed rows of a sequential AIJ matrix (`MatGetRowIJ`): its `k`-th stored entry
+    /// is at (`rows[k]`, `cols[k]`), or `None` for any other matrix type.
+    pub fn seq_aij_entries(&self) -> Result<Option<(Vec<i32>, Vec<i32>)>> {
+        self.seq_aij_row_ij(|starts, cols| {
+            let rows = (0..starts.len() - 1)
+                .flat_map(|r| std::iter::repeat_n(r as i32, (starts[r + 1] - starts[r]) as usize))
+                .collect();
+            (rows, cols.to_vec())
+        })
+    }
+    /// `f(row starts, columns)` of a SeqAIJ matrix's compressed rows, or `None` for any other
+    /// matrix type.
+    fn seq_aij_row_ij<R>(&self, f: impl FnOnce(&[i32], &[i32]) -> R) -> Result<Option<R>> {
+        let mut seqaij = ffi::PETSC_FALSE;
+        // SAFETY: the matrix is live; PETSc compares its type name with a literal.
+        unsafe {
+            check(ffi::PetscObjectTypeCompare(self.raw as ffi::PetscObject, c"seqaij".as_ptr(), &mut seqaij))?
+        };
+        if seqaij != ffi::PETSC_TRUE {
+            return Ok(None);
+        }
+        let (mut n, mut done) = (0, ffi::PETSC_FALSE);
+        let (mut ia, mut ja): (*const i32, *const i32) = (ptr::null(), ptr::null());
+        let (shift, sym, inode) = (0, ffi::PETSC_FALSE, ffi::PETSC_FALSE);
+        // SAFETY: for SeqAIJ, MatGetRowIJ (0-based, not symmetrized, not inode-compressed) hands
+        // out its own row starts (n + 1 of them) and columns (ia[n]) until MatRestoreRowIJ.
+        unsafe {
+            check(ffi::MatGetRowIJ(self.raw, shift, sym, inode, &mut n, &mut ia, &mut ja, &mut done))?;
+            if done != ffi::PETSC_TRUE {
+                return Ok(None);
+            }
+            let starts = std::slice::from_raw_parts(ia, n as usize + 1);
+            let nz = starts[n as usize] as usize;
+            let cols = if nz == 0 { &[][..] } else { std::slice::from_raw_parts(ja, nz) };
+            let out = f(starts, cols);
+            check(ffi::MatRestoreRowIJ(self.raw, shift, sym, inode, &mut n, &mut ia, &mut ja, &mut done))?;
+            Ok(Some(out))
+        }
+    }
+    /// The stored values of a sequential AIJ matrix, in [`Self::seq_aij_entries`]' order, to
+    /// write (`MatSeqAIJGetArrayWrite` … `MatSeqAIJRestoreArrayWrite`, which marks the matrix
+    /// changed), or `None` for any other matrix type. The caller assembles the matrix after.
+    pub fn seq_aij_values(&self) -> Result<Option<MatValuesWrite<'_>>> {
+        let Some(entries) = self.seq_aij_stored()? else { return Ok(None) };
+        writable(self.raw)?;
+        let mut p: *mut f64 = ptr::null_mut();
+        // SAFETY: the matrix is live and SeqAIJ with `entries` stored values; PETSc hands out
+        // its value array until the restore in Drop, and no other view of it is out (checked).
+        unsafe {
+            check(ffi::MatSeqAIJGetArrayWrite(self.raw, &mut p))?;
+            let data = if entries == 0 { &mut [][..] } else { std::slice::from_raw_parts_mut(p, entries) };
+            checkout::begin(self.raw, true);
+            Ok(Some(MatValuesWrite { mat: self.raw, data }))
+        }
+    }
+    /// The number of stored entries of a SeqAIJ matrix, or `None` for any other type.
+    fn seq_aij_stored(&self) -> Result<Option<usize>> {
+        self.seq_aij_row_ij(|starts, _| starts[starts.len() - 1] as usize)
+    }
+}
+
+/// `MatSeqAIJGetArrayWrite` … `MatSeqAIJRestoreArrayWrite`.
+pub struct MatValuesWrite<'a> {
+    mat: ffi::Mat,
+    data: &'a mut [f64],
+}
+
+impl Deref for MatValuesWrite<'_> {
+    type Target = [f64];
+    fn deref(&self) -> &[f64] {
+        self.data
+    }
+}
+
+impl DerefMut for MatValuesWrite<'_> {
+    fn deref_mut(&mut self) -> &mut [f64] {
+        self.data
+    }
+}
+
+impl Drop for MatValuesWrite<'_> {
+    fn drop(&mut self) {
+        let mut p = self.data.as_mut_ptr();
+        // SAFETY: gives back the array obtained in `seq_aij_values`.
+        unsafe {
+            ffi::MatSeqAIJRestoreArrayWrite(self.mat, &mut p);
+        }
+        checkout::end(self.mat, true);
     }
 }
 
