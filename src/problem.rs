@@ -293,7 +293,8 @@ impl Assembler {
     }
 
     /// Element loop. Adds residuals into `f_local` and, with `matrix`, the element matrices'
-    /// entries into its first slice (in the pattern's order, zeroed by the caller), and with
+    /// entries into its first slice (in the pattern's order; zeroed by the caller unless
+    /// `first_touch`, when each entry's first contribution overwrites it), and with
     /// `ws.condense` those of the condensed matrix into its second.
     /// Returns whether a cell of this rank left the model's domain.
     fn assemble(
