@@ -1,7 +1,7 @@
 //! The discrete problem `F(t, U, U_t) = 0`: the element loop over a distributed DMPlex,
 //! Dirichlet values on constrained dofs, and the TS callbacks.
 use crate::fem::assemble::{
-    bits, element_accumulate, pairs, Condensation, DomainError, Workspace, FIRST_TOUCH,
+    bits, element_accumulate, pairs, row_mask, run_lengths, Condensation, DomainError, Workspace, FIRST_TOUCH,
 };
 use crate::fem::{Geometry, Pointwise};
 use crate::mesh::{Discretization, Mesh};
@@ -201,7 +201,7 @@ impl Assembler {
         }
         let (pattern, nn) = (self.ws.pattern(), ndof / nc);
         for r in 0..ndof {
-            let cols = pattern >> (r % nc * nc) & ((1u64 << nc) - 1);
+            let cols = row_mask(pattern, nc, r % nc);
             for &(row, wr) in &exp[r][..count[r]] {
                 for b in 0..nn {
                     for s in bits(cols).map(|j| b * nc + j) {
@@ -246,12 +246,13 @@ impl Assembler {
                 slot[k as usize] = (rows.len() - 1) as u32;
             }
             // a plain cell's entries go in by runs, the others entry by entry
-            let (nn, nc, pattern) = (self.mesh.kind.nodes(), self.disc.per_node(), self.ws.pattern());
+            let (nn, nc) = (self.mesh.kind.nodes(), self.disc.per_node());
+            let lens = run_lengths(nc, nn, self.ws.pattern());
             let (mut general, mut runs) = (Vec::new(), Vec::new());
             let mut start = 0;
             for (c, &end) in ends.iter().enumerate() {
                 let entries = &slot[start..end];
-                match self.plain_cell[c].then(|| cell_runs(entries, nn, nc, pattern)).flatten() {
+                match self.plain_cell[c].then(|| cell_runs(entries, &lens)).flatten() {
                     Some(r) => runs.extend(r),
                     None => {
                         self.plain_cell[c] = false;
@@ -260,16 +261,8 @@ impl Assembler {
                 }
                 start = end;
             }
-            self.first_touch = flag_first_touches(
-                &mut general,
-                &mut runs,
-                &self.plain_cell,
-                &ends,
-                nn,
-                pattern,
-                nc,
-                rows.len(),
-            );
+            self.first_touch =
+                flag_first_touches(&mut general, &mut runs, &self.plain_cell, &ends, &lens, rows.len());
             (self.coo_slot, self.coo_runs) = (general, runs);
             self.coo_pattern = Some((rows, cols));
         }
@@ -651,33 +644,26 @@ fn run_len(nodes: usize, nc: usize) -> usize {
 /// first contribution to their entries, in the assembly's order (cells in order; a plain cell's
 /// runs, or a general cell's slots, in order), and says whether that is consistent: every
 /// entry of a run first touched by the run, or none. `ends[c]`: the end of cell `c`'s element
-/// entries (of `nodes` nodes); `distinct` the pattern's size. Leaves no flag when it is not
-/// consistent.
-#[allow(clippy::too_many_arguments)]
+/// entries; `lens` a plain cell's run lengths ([`run_lengths`]); `distinct` the pattern's
+/// size. Leaves no flag when it is not consistent.
 fn flag_first_touches(
     general: &mut [u32],
     runs: &mut [u32],
     plain: &[bool],
     ends: &[usize],
-    nodes: usize,
-    pattern: u64,
-    nc: usize,
+    lens: &[usize],
     distinct: usize,
 ) -> bool {
     if distinct >= FIRST_TOUCH as usize {
         return false;
     }
-    let len: Vec<usize> =
-        (0..nc).map(|i| (pattern >> (i * nc) & ((1u64 << nc) - 1)).count_ones() as usize).collect();
-    let per_cell = run_len(nodes, nc);
     let mut seen = vec![false; distinct];
     let (mut g, mut r) = (0, 0);
     let mut start = 0;
     let mut consistent = true;
     for (c, &end) in ends.iter().enumerate() {
         if plain[c] {
-            for q in 0..per_cell {
-                let n = len[q / nodes % nc];
+            for (q, &n) in lens.iter().enumerate() {
                 let s = runs[r + q] as usize;
                 if n == 0 {
                     continue;
@@ -689,7 +675,7 @@ fn flag_first_touches(
                     runs[r + q] |= FIRST_TOUCH;
                 }
             }
-            r += per_cell;
+            r += lens.len();
         } else {
             for k in &mut general[g..g + (end - start)] {
                 if !std::mem::replace(&mut seen[*k as usize], true) {
@@ -714,23 +700,19 @@ fn seq_aij_values<'m>(m: &'m MatRef<'_>) -> Result<petsc::MatValuesWrite<'m>, Ca
 
 /// The [`Workspace::add_element_matrix`] runs of a plain cell whose element entries, in
 /// `for_each_entry`'s order (row `(a, i)`, then node `b`, then the pattern's components `j`),
-/// have the slots `entries`; `None` where a run's slots are not consecutive.
-fn cell_runs(entries: &[u32], nodes: usize, nc: usize, pattern: u64) -> Option<Vec<u32>> {
-    let mut runs = Vec::with_capacity(nodes * nc * nodes);
+/// have the slots `entries`; `lens` the runs' lengths ([`run_lengths`]). `None` where a run's
+/// slots are not consecutive.
+fn cell_runs(entries: &[u32], lens: &[usize]) -> Option<Vec<u32>> {
+    let mut runs = Vec::with_capacity(lens.len());
     let mut at = 0;
-    for _a in 0..nodes {
-        for i in 0..nc {
-            let len = (pattern >> (i * nc) & ((1u64 << nc) - 1)).count_ones() as usize;
-            for _b in 0..nodes {
-                let run = entries.get(at..at + len)?;
-                let first = run.first().copied().unwrap_or(0);
-                if run.iter().enumerate().any(|(t, &k)| k != first + t as u32) {
-                    return None;
-                }
-                runs.push(first);
-                at += len;
-            }
+    for &len in lens {
+        let run = entries.get(at..at + len)?;
+        let first = run.first().copied().unwrap_or(0);
+        if run.iter().enumerate().any(|(t, &k)| k != first + t as u32) {
+            return None;
         }
+        runs.push(first);
+        at += len;
     }
     (at == entries.len()).then_some(runs)
 }
@@ -742,23 +724,24 @@ mod tests {
     /// Two 1-node "cells" of 2 components, all 4 pairs: one run per row component, of 2 slots.
     #[test]
     fn a_plain_cells_runs_are_its_consecutive_slots_and_the_first_touch_of_each_is_flagged() {
-        let (nodes, nc, pattern) = (1, 2, 0b1111);
-        assert_eq!(cell_runs(&[4, 5, 0, 1], nodes, nc, pattern), Some(vec![4, 0]));
-        assert_eq!(cell_runs(&[4, 6, 0, 1], nodes, nc, pattern), None, "slots 4, 6 are not one run");
-        assert_eq!(cell_runs(&[4, 5, 0], nodes, nc, pattern), None, "too few entries");
+        let lens = run_lengths(2, 1, 0b1111);
+        assert_eq!(lens, vec![2, 2]);
+        assert_eq!(cell_runs(&[4, 5, 0, 1], &lens), Some(vec![4, 0]));
+        assert_eq!(cell_runs(&[4, 6, 0, 1], &lens), None, "slots 4, 6 are not one run");
+        assert_eq!(cell_runs(&[4, 5, 0], &lens), None, "too few entries");
         // cell 0 plain (runs at 0 and 2), cell 1 general (slots 2, 3, 4, 5), cell 2 plain again
         let mut runs = vec![0, 2, 0, 4];
         let mut general = vec![2, 3, 4, 5];
         let plain = [true, false, true];
         let ends = [4, 8, 12];
-        assert!(flag_first_touches(&mut general, &mut runs, &plain, &ends, nodes, pattern, nc, 6));
+        assert!(flag_first_touches(&mut general, &mut runs, &plain, &ends, &lens, 6));
         let f = FIRST_TOUCH;
         assert_eq!(runs, vec![f, 2 | f, 0, 4]);
         assert_eq!(general, vec![2, 3, 4 | f, 5 | f]);
         // a run of slots 5 (touched by cell 1) and 6 (not yet): no flag anywhere
         let mut runs = vec![0, 2, 0, 5];
         let mut general = vec![2, 3, 4, 5];
-        assert!(!flag_first_touches(&mut general, &mut runs, &plain, &ends, nodes, pattern, nc, 7));
+        assert!(!flag_first_touches(&mut general, &mut runs, &plain, &ends, &lens, 7));
         assert!(runs.iter().chain(&general).all(|k| k & FIRST_TOUCH == 0));
     }
 }

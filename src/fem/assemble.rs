@@ -316,7 +316,7 @@ impl Workspace {
         let nc = self.nc;
         for i in 0..nc {
             self.row_len[i] = 0;
-            for j in bits(pairs >> (i * nc) & ((1u64 << nc) - 1)) {
+            for j in bits(row_mask(pairs, nc, i)) {
                 self.row_offsets[i][self.row_len[i]] = (i * nc + j) * 16;
                 self.row_len[i] += 1;
             }
@@ -527,22 +527,36 @@ fn element_order(nc: usize, nodes: usize) -> Vec<u32> {
 /// the first contribution to its entries, which overwrites them.
 pub const FIRST_TOUCH: u32 = 1 << 31;
 
+/// The columns `j` of row component `i` in `pattern` (bit `j`), for nodes of `nc` components.
+pub fn row_mask(pattern: u64, nc: usize, i: usize) -> u64 {
+    pattern >> (i * nc) & ((1u64 << nc) - 1)
+}
+
+/// The lengths of a plain cell's [`Workspace::add_element_matrix`] runs, in their order
+/// `(a*nc + i)*nodes + b`: row component `i`'s pattern columns.
+pub fn run_lengths(nc: usize, nodes: usize, pattern: u64) -> Vec<usize> {
+    let mut lens = Vec::with_capacity(nodes * nc * nodes);
+    for _a in 0..nodes {
+        for i in 0..nc {
+            let len = row_mask(pattern, nc, i).count_ones() as usize;
+            lens.extend(std::iter::repeat_n(len, nodes));
+        }
+    }
+    lens
+}
+
 /// The [`Workspace::add_element_matrix`] runs of the element matrix itself, compressed to
 /// `pattern`'s pairs row by row (the order in which a plain cell's entries enter the matrix's
 /// pattern): run `(a*nc + i)*nodes + b` starts where row `(a, i)`'s entries of node `b` begin.
 pub fn compressed_runs(nc: usize, nodes: usize, pattern: u64) -> Vec<u32> {
-    let mut runs = Vec::with_capacity(nodes * nc * nodes);
     let mut at = 0;
-    for _a in 0..nodes {
-        for i in 0..nc {
-            let len = (pattern >> (i * nc) & ((1u64 << nc) - 1)).count_ones();
-            for _b in 0..nodes {
-                runs.push(at);
-                at += len;
-            }
-        }
-    }
-    runs
+    run_lengths(nc, nodes, pattern)
+        .into_iter()
+        .map(|len| {
+            at += len as u32;
+            at - len as u32
+        })
+        .collect()
 }
 
 /// The set bits of `mask`, in increasing order.

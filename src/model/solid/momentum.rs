@@ -136,16 +136,13 @@ fn add_density_derivs(
     c: [f64; 2],
     density: &Density,
 ) {
-    // the solid's ∂ρ/∂∇ξ is exactly zero where H is (the background): adding its zeros would
-    // only make the element integrate four empty blocks
-    let solid = rho.2 != Matrix2::zeros();
+    // the solid's ∂ρ/∂∇ξ is exactly zero where H is (the background): those exact zeros mark
+    // no pair (PointJacobian), so the element does not integrate four empty blocks
     for i in 0..2 {
         j.add_g0(V + i, PHI, rho.1 * c[i]);
-        if solid {
-            for k in 0..2 {
-                for l in 0..2 {
-                    j.add_g1(V + i, XI + k, l, rho.2[(k, l)] * c[i]);
-                }
+        for k in 0..2 {
+            for l in 0..2 {
+                j.add_g1(V + i, XI + k, l, rho.2[(k, l)] * c[i]);
             }
         }
         if matches!(density, Density::Field) {
