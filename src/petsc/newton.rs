@@ -164,7 +164,24 @@ impl NewtonControl {
     /// # Safety
     /// `ts` must be a live TS, and the returned box must outlive it.
     pub unsafe fn install(ts: ffi::TS, by_cost: bool) -> Result<Box<NewtonControl>> {
-        let c = Box::new(NewtonControl {
+        let scale_failed = {
+            let (mut adapt, mut scale) = (ptr::null_mut(), 0.0);
+            check(ffi::TSGetAdapt(ts, &mut adapt))?;
+            check(ffi::TSAdaptGetScaleSolveFailed(adapt, &mut scale))?;
+            scale
+        };
+        let c = Box::new(NewtonControl::new(ts, by_cost, scale_failed));
+        let mut snes = ptr::null_mut();
+        check(ffi::TSGetSNES(ts, &mut snes))?;
+        check(ffi::SNESSetLagJacobian(snes, -2))?;
+        let cp = &*c as *const NewtonControl as *mut std::ffi::c_void;
+        check(ffi::SNESSetConvergenceTest(snes, Some(converged_test), cp, None))?;
+        Ok(c)
+    }
+
+    /// The state before the first solve, which builds the first Jacobian (`ts` is only stored).
+    fn new(ts: ffi::TS, by_cost: bool, scale_failed: f64) -> NewtonControl {
+        let c = NewtonControl {
             ts,
             by_cost,
             work: std::cell::OnceCell::new(),
@@ -183,20 +200,10 @@ impl NewtonControl {
             slow: Cell::new(false),
             blocked: Cell::new(0),
             backoff: Cell::new(REUSE_BACKOFF),
-            scale_failed: {
-                let (mut adapt, mut scale) = (ptr::null_mut(), 0.0);
-                check(ffi::TSGetAdapt(ts, &mut adapt))?;
-                check(ffi::TSAdaptGetScaleSolveFailed(adapt, &mut scale))?;
-                scale
-            },
-        });
-        let mut snes = ptr::null_mut();
-        check(ffi::TSGetSNES(ts, &mut snes))?;
-        check(ffi::SNESSetLagJacobian(snes, -2))?;
-        c.reasons[Rebuild::First as usize].set(1); // requested above
-        let cp = &*c as *const NewtonControl as *mut std::ffi::c_void;
-        check(ffi::SNESSetConvergenceTest(snes, Some(converged_test), cp, None))?;
-        Ok(c)
+            scale_failed,
+        };
+        c.reasons[Rebuild::First as usize].set(1); // requested by install
+        c
     }
 
     /// Jacobians built so far.
@@ -209,66 +216,26 @@ impl NewtonControl {
         Some(self.cost.get()).filter(|c| *c > 0.0)
     }
 
-    /// The shift TSBDF solves with now (its private `shift`), else `1/dt`.
-    unsafe fn shift(&self) -> Result<f64> {
-        if let Some(s) = super::bdf::shift(self.ts)? {
-            return Ok(s);
-        }
-        let mut dt = 0.0;
-        check(ffi::TSGetTimeStep(self.ts, &mut dt))?;
-        Ok(1.0 / dt)
-    }
-
-    /// TSAdapt's factor on the step after this solve, if it fails.
-    unsafe fn set_scale_failed(&self, scale: f64) -> Result<()> {
-        let mut adapt = ptr::null_mut();
-        check(ffi::TSGetAdapt(self.ts, &mut adapt))?;
-        check(ffi::TSAdaptSetScaleSolveFailed(adapt, scale))
-    }
-
     /// The rebuilds requested so far, per reason.
     pub fn builds_by_reason(&self) -> Vec<(&'static str, u64)> {
         Rebuild::ALL.iter().zip(&self.reasons).map(|(r, n)| (r.name(), n.get())).collect()
     }
 
-    unsafe fn request(&self, snes: ffi::SNES, why: Rebuild) -> Result<()> {
-        if !self.requested.get() {
-            let n = &self.reasons[why as usize];
-            n.set(n.get() + 1);
-            check(ffi::SNESSetLagJacobian(snes, -2))?;
-            self.requested.set(true);
-        }
-        Ok(())
-    }
-
-    /// The weighted maximum norm of the last correction `y`: `TSErrorWeightedNorm(x, x + y)`.
-    /// Not the RMS: over all dofs it hides a correction at a few interface nodes (the necking
-    /// bar, `cases/bar_necking.yaml`, folded at t = 1.03 s with the RMS and completes with the
-    /// maximum).
-    unsafe fn correction_norm(&self, snes: ffi::SNES) -> Result<f64> {
-        let (mut x, mut y) = (ptr::null_mut(), ptr::null_mut());
-        check(ffi::SNESGetSolution(snes, &mut x))?;
-        check(ffi::SNESGetSolutionUpdate(snes, &mut y))?;
-        if self.work.get().is_none() {
-            let mut w = ptr::null_mut();
-            check(ffi::VecDuplicate(x, &mut w))?;
-            let _ = self.work.set(Vector::from_raw(w));
-        }
-        let w = self.work.get().expect("set above").as_raw();
-        check(ffi::VecWAXPY(w, 1.0, y, x))?;
-        let (mut n, mut na, mut nr) = (0.0, 0.0, 0.0);
-        check(ffi::TSErrorWeightedNormInfinity(self.ts, x, w, &mut n, &mut na, &mut nr))?;
-        Ok(n)
-    }
-
-    /// One call of the convergence test: iteration `it` of the solve, function norm `fnorm`.
-    unsafe fn test(&self, snes: ffi::SNES, it: i32, fnorm: f64) -> Result<ffi::SNESConvergedReason> {
+    /// One call of the convergence test: iteration `it` of the solve, function norm `fnorm`,
+    /// with the solver objects behind `s`.
+    fn test(&self, s: &impl Solver, it: i32, fnorm: f64) -> Result<ffi::SNESConvergedReason> {
         if !fnorm.is_finite() {
             self.converged.set(false);
             return Ok(ffi::SNES_DIVERGED_FNORM_NAN);
         }
         if it == 0 {
-            let shift = self.shift()?;
+            // the last solve may have failed after SNES built the Jacobian it was asked for and
+            // before this test saw the build (its line search left the domain at the first
+            // correction, or the linear solve failed): account for it now, or the request stays
+            // "pending", the next is never made, and every retry runs on that Jacobian, whatever
+            // its shift (bar_clamped, 2026-12-24: cut to dt_min on a Jacobian 10⁴ shifts old)
+            self.note_build(s, false)?;
+            let shift = s.shift()?;
             self.shift_solve.set(shift);
             let built = self.shift_built.get();
             let failed = !self.converged.get();
@@ -291,9 +258,9 @@ impl NewtonControl {
                 None
             };
             if let Some(why) = why {
-                self.request(snes, why)?;
+                self.request(s, why)?;
             }
-            self.set_scale_failed(self.scale_failed)?;
+            s.set_scale_failed(self.scale_failed)?;
             self.converged.set(false);
             self.fresh.set(false);
             self.solve_builds.set(0);
@@ -304,21 +271,10 @@ impl NewtonControl {
                 ffi::SNES_CONVERGED_ITERATING
             });
         }
-        let mut lag = 0;
-        check(ffi::SNESGetLagJacobian(snes, &mut lag))?;
-        if self.requested.get() && lag == -1 {
-            // SNESComputeJacobian built it for the correction just made
-            self.requested.set(false);
-            self.fresh.set(true);
-            self.shift_built.set(self.shift_solve.get());
-            self.builds.set(self.builds.get() + 1);
-            self.solve_builds.set(self.solve_builds.get() + 1);
-            self.m.set(0);
-            self.cost.set(build_cost(snes)?.unwrap_or(0.0));
-        }
+        self.note_build(s, true)?;
         let m = self.m.get() + 1;
         self.m.set(m);
-        let d = self.correction_norm(snes)?;
+        let d = s.correction_norm()?;
         if !d.is_finite() {
             return Ok(ffi::SNES_DIVERGED_FNORM_NAN);
         }
@@ -341,10 +297,10 @@ impl NewtonControl {
             if !self.fresh.get() && rate > 1.0 {
                 // diverging on a kept Jacobian: retry the step from its start, at the same
                 // step, on a new one (the next solve's first call restores the factor)
-                self.set_scale_failed(1.0)?;
+                s.set_scale_failed(1.0)?;
                 return Ok(ffi::SNES_DIVERGED_DTOL);
             }
-            self.request(snes, Rebuild::Stalled)?;
+            self.request(s, Rebuild::Stalled)?;
             return Ok(ffi::SNES_CONVERGED_ITERATING);
         }
         // the slower of the mean rate and the last contraction: over a long chord on one
@@ -356,9 +312,39 @@ impl NewtonControl {
         }
         let cost = if self.by_cost { self.cost.get() } else { 0.0 };
         if rebuild_pays(m, q, d, cost) {
-            self.request(snes, if cost > 0.0 { Rebuild::Cost } else { Rebuild::Count })?;
+            self.request(s, if cost > 0.0 { Rebuild::Cost } else { Rebuild::Count })?;
         }
         Ok(ffi::SNES_CONVERGED_ITERATING)
+    }
+
+    /// Asks for a new Jacobian at the next iteration, for `why` (once until it is built).
+    fn request(&self, s: &impl Solver, why: Rebuild) -> Result<()> {
+        if !self.requested.get() {
+            let n = &self.reasons[why as usize];
+            n.set(n.get() + 1);
+            s.rebuild()?;
+            self.requested.set(true);
+        }
+        Ok(())
+    }
+
+    /// Records a requested Jacobian that SNES has built (`SNESSetLagJacobian(−2)` turns into −1
+    /// when `SNESComputeJacobian` builds it), at the shift of the solve that built it. `solving`:
+    /// in that solve, for the correction just made (its factorisation's cost is then read);
+    /// else at the start of the next solve, after the one that built it failed.
+    fn note_build(&self, s: &impl Solver, solving: bool) -> Result<()> {
+        if !(self.requested.get() && s.lag()? == -1) {
+            return Ok(());
+        }
+        self.requested.set(false);
+        self.fresh.set(true);
+        self.shift_built.set(self.shift_solve.get());
+        self.builds.set(self.builds.get() + 1);
+        self.solve_builds.set(self.solve_builds.get() + 1);
+        self.m.set(0);
+        // a failed solve's factorisation may not exist; it is rebuilt anyway (the solve failed)
+        self.cost.set(if solving { s.build_cost()?.unwrap_or(0.0) } else { 0.0 });
+        Ok(())
     }
 
     /// Converged, at the observed `rate` (0 after a single negligible correction).
@@ -369,6 +355,87 @@ impl NewtonControl {
         }
         self.slow.set(rate > RATE_REBUILD);
         ffi::SNES_CONVERGED_SNORM_RELATIVE
+    }
+}
+
+/// What the convergence test reads from PETSc's solver objects and asks of them (a fake in the
+/// unit tests).
+trait Solver {
+    /// SNES's Jacobian lag: −2 builds the Jacobian at the next iteration and turns into −1,
+    /// which keeps it.
+    fn lag(&self) -> Result<i32>;
+    /// Sets the lag to −2.
+    fn rebuild(&self) -> Result<()>;
+    /// The BDF shift of this solve (`α/dt`).
+    fn shift(&self) -> Result<f64>;
+    /// The weighted maximum norm of the last correction.
+    fn correction_norm(&self) -> Result<f64>;
+    /// The Jacobian just built and factored, in corrections' work ([`build_cost`]).
+    fn build_cost(&self) -> Result<Option<f64>>;
+    /// TSAdapt's factor on the step, should this solve fail.
+    fn set_scale_failed(&self, scale: f64) -> Result<()>;
+}
+
+/// The live SNES under the control's TS.
+struct Petsc<'a> {
+    control: &'a NewtonControl,
+    snes: ffi::SNES,
+}
+
+// SAFETY (every method): `snes` is the live SNES of the live TS `control.ts`, for the duration
+// of the convergence test that made this value.
+impl Solver for Petsc<'_> {
+    fn lag(&self) -> Result<i32> {
+        let mut lag = 0;
+        check(unsafe { ffi::SNESGetLagJacobian(self.snes, &mut lag) })?;
+        Ok(lag)
+    }
+
+    fn rebuild(&self) -> Result<()> {
+        check(unsafe { ffi::SNESSetLagJacobian(self.snes, -2) })
+    }
+
+    /// The shift TSBDF solves with now (its private `shift`), else `1/dt`.
+    fn shift(&self) -> Result<f64> {
+        let ts = self.control.ts;
+        if let Some(s) = unsafe { super::bdf::shift(ts)? } {
+            return Ok(s);
+        }
+        let mut dt = 0.0;
+        check(unsafe { ffi::TSGetTimeStep(ts, &mut dt) })?;
+        Ok(1.0 / dt)
+    }
+
+    /// `TSErrorWeightedNorm(x, x + y)` of the last correction `y`. Not the RMS: over all dofs it
+    /// hides a correction at a few interface nodes (the necking bar, `cases/bar_necking.yaml`,
+    /// folded at t = 1.03 s with the RMS and completes with the maximum).
+    fn correction_norm(&self) -> Result<f64> {
+        let c = self.control;
+        unsafe {
+            let (mut x, mut y) = (ptr::null_mut(), ptr::null_mut());
+            check(ffi::SNESGetSolution(self.snes, &mut x))?;
+            check(ffi::SNESGetSolutionUpdate(self.snes, &mut y))?;
+            if c.work.get().is_none() {
+                let mut w = ptr::null_mut();
+                check(ffi::VecDuplicate(x, &mut w))?;
+                let _ = c.work.set(Vector::from_raw(w));
+            }
+            let w = c.work.get().expect("set above").as_raw();
+            check(ffi::VecWAXPY(w, 1.0, y, x))?;
+            let (mut n, mut na, mut nr) = (0.0, 0.0, 0.0);
+            check(ffi::TSErrorWeightedNormInfinity(c.ts, x, w, &mut n, &mut na, &mut nr))?;
+            Ok(n)
+        }
+    }
+
+    fn build_cost(&self) -> Result<Option<f64>> {
+        unsafe { build_cost(self.snes) }
+    }
+
+    fn set_scale_failed(&self, scale: f64) -> Result<()> {
+        let mut adapt = ptr::null_mut();
+        check(unsafe { ffi::TSGetAdapt(self.control.ts, &mut adapt) })?;
+        check(unsafe { ffi::TSAdaptSetScaleSolveFailed(adapt, scale) })
     }
 }
 
@@ -443,7 +510,7 @@ unsafe extern "C" fn converged_test(
     unsafe {
         let c = &*(ctx as *const NewtonControl);
         let verdict = || -> Result<ffi::SNESConvergedReason> {
-            let r = c.test(snes, it, fnorm)?;
+            let r = c.test(&Petsc { control: c, snes }, it, fnorm)?;
             let (mut max_it, null) = (0, ptr::null_mut());
             check(ffi::SNESGetTolerances(snes, null, null, null, &mut max_it, ptr::null_mut()))?;
             Ok(if r == ffi::SNES_CONVERGED_ITERATING && it >= max_it { ffi::SNES_DIVERGED_MAX_IT } else { r })
@@ -461,6 +528,127 @@ unsafe extern "C" fn converged_test(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// SNES as the test sees it: the lag's semantics, the shift and the corrections' norms.
+    struct FakeSnes {
+        lag: Cell<i32>,
+        built: Cell<u32>,
+        shift: Cell<f64>,
+        d: Cell<f64>,
+        scale: Cell<f64>,
+    }
+
+    impl FakeSnes {
+        fn new() -> FakeSnes {
+            // install() asks for the first Jacobian
+            let s = FakeSnes {
+                lag: Cell::new(-2),
+                built: Cell::new(0),
+                shift: Cell::new(100.0),
+                d: Cell::new(0.0),
+                scale: Cell::new(0.25),
+            };
+            s.set_scale_failed(0.25).unwrap();
+            s
+        }
+        /// SNESComputeJacobian at the start of an iteration: builds only when the lag is −2.
+        fn jacobian(&self) {
+            if self.lag.get() == -2 {
+                self.lag.set(-1);
+                self.built.set(self.built.get() + 1);
+            }
+        }
+        /// One Newton iteration that reaches the convergence test with correction `d`.
+        fn iterate(&self, c: &NewtonControl, it: i32, d: f64) -> ffi::SNESConvergedReason {
+            self.jacobian();
+            self.d.set(d);
+            c.test(self, it, 1.0).unwrap()
+        }
+    }
+
+    impl Solver for FakeSnes {
+        fn lag(&self) -> Result<i32> {
+            Ok(self.lag.get())
+        }
+        fn rebuild(&self) -> Result<()> {
+            self.lag.set(-2);
+            Ok(())
+        }
+        fn shift(&self) -> Result<f64> {
+            Ok(self.shift.get())
+        }
+        fn correction_norm(&self) -> Result<f64> {
+            Ok(self.d.get())
+        }
+        fn build_cost(&self) -> Result<Option<f64>> {
+            Ok(None)
+        }
+        fn set_scale_failed(&self, scale: f64) -> Result<()> {
+            self.scale.set(scale);
+            Ok(())
+        }
+    }
+
+    fn control() -> NewtonControl {
+        NewtonControl::new(ptr::null_mut(), false, 0.25)
+    }
+
+    #[test]
+    fn a_solve_that_fails_after_its_jacobian_was_built_is_retried_on_a_new_one() {
+        let (c, s) = (control(), FakeSnes::new());
+        // the first solve builds a Jacobian at shift 100, then its line search leaves the
+        // domain at the first correction: the test is not called again
+        assert_eq!(c.test(&s, 0, 1.0).unwrap(), ffi::SNES_CONVERGED_ITERATING);
+        s.jacobian();
+        assert_eq!(s.built.get(), 1);
+        // the retry, 4x smaller: it must ask for a new Jacobian (before the fix the request
+        // was taken as still pending, the lag stayed −1 and every retry ran on this one)
+        s.shift.set(400.0);
+        assert_eq!(c.test(&s, 0, 1.0).unwrap(), ffi::SNES_CONVERGED_ITERATING);
+        assert_eq!(s.lag.get(), -2, "the retry must build a new Jacobian");
+        assert_eq!(s.scale.get(), 0.25, "a failure on a new Jacobian cuts the step");
+        assert_eq!(s.iterate(&c, 1, 1.0), ffi::SNES_CONVERGED_ITERATING);
+        assert_eq!(s.iterate(&c, 2, 1e-3), ffi::SNES_CONVERGED_SNORM_RELATIVE);
+        assert_eq!((s.built.get(), c.builds()), (2, 2), "every build is counted");
+        assert_eq!(c.shift_built.get(), 400.0);
+        let failed = c.builds_by_reason().into_iter().find(|(n, _)| *n == "failed").unwrap().1;
+        assert_eq!(failed, 1);
+        // the next solve at the same shift keeps it
+        assert_eq!(c.test(&s, 0, 1.0).unwrap(), ffi::SNES_CONVERGED_ITERATING);
+        assert_eq!(s.lag.get(), -1);
+    }
+
+    #[test]
+    fn a_solve_that_fails_before_building_builds_once_in_the_next() {
+        let (c, s) = (control(), FakeSnes::new());
+        // the first residual leaves the domain: no Jacobian, no further call
+        assert_eq!(c.test(&s, 0, f64::NAN).unwrap(), ffi::SNES_DIVERGED_FNORM_NAN);
+        assert_eq!(c.test(&s, 0, 1.0).unwrap(), ffi::SNES_CONVERGED_ITERATING);
+        assert_eq!(s.lag.get(), -2);
+        assert_eq!(s.iterate(&c, 1, 1.0), ffi::SNES_CONVERGED_ITERATING);
+        assert_eq!(s.iterate(&c, 2, 1e-3), ffi::SNES_CONVERGED_SNORM_RELATIVE);
+        assert_eq!((s.built.get(), c.builds()), (1, 1));
+    }
+
+    #[test]
+    fn a_kept_jacobian_whose_corrections_grow_retries_the_step_at_its_size_on_a_new_one() {
+        let (c, s) = (control(), FakeSnes::new());
+        assert_eq!(c.test(&s, 0, 1.0).unwrap(), ffi::SNES_CONVERGED_ITERATING);
+        assert_eq!(s.iterate(&c, 1, 1.0), ffi::SNES_CONVERGED_ITERATING);
+        assert_eq!(s.iterate(&c, 2, 1e-3), ffi::SNES_CONVERGED_SNORM_RELATIVE);
+        // the next step keeps it, and its corrections grow
+        assert_eq!(c.test(&s, 0, 1.0).unwrap(), ffi::SNES_CONVERGED_ITERATING);
+        assert_eq!(s.lag.get(), -1);
+        assert_eq!(s.iterate(&c, 1, 1.0), ffi::SNES_CONVERGED_ITERATING);
+        assert_eq!(s.iterate(&c, 2, 2.0), ffi::SNES_DIVERGED_DTOL);
+        assert_eq!(s.scale.get(), 1.0, "retried at the same step");
+        // the retry builds a new one and restores the factor for its own failure
+        assert_eq!(c.test(&s, 0, 1.0).unwrap(), ffi::SNES_CONVERGED_ITERATING);
+        assert_eq!((s.lag.get(), s.scale.get()), (-2, 0.25));
+        assert_eq!(s.iterate(&c, 1, 1.0), ffi::SNES_CONVERGED_ITERATING);
+        assert_eq!(s.iterate(&c, 2, 1e-3), ffi::SNES_CONVERGED_SNORM_RELATIVE);
+        assert_eq!((s.built.get(), c.builds()), (2, 2));
+    }
 
     #[test]
     fn a_kept_jacobian_is_rebuilt_when_its_corrections_cost_more_than_a_new_one() {
