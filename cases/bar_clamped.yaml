@@ -29,6 +29,9 @@ output: {interval: 0.25}
 # solver: 213 steps, 90 s, every expectation met.
 # 2026-12-23, the default solver reusing its Jacobian (scripts/check_cases.sh, 2 ranks): 261 steps
 # (106 rejected), 397 Jacobians for 1361 Newton iterations, 40 s; every expectation met.
+# 2026-12-24, after the fix of the reuse's bookkeeping (a Jacobian built in a failed solve was
+# not recorded; 2-rank runs were then cut to dt_min about once in 20): 260 steps, 381 Jacobians,
+# 23 s; every expectation met.
 expect:
   - {quantity: t_final, value: 5.0, tolerance: 1.0e-9}
   - {quantity: last(tip_x), value: 1.3212, tolerance: 0.003}              # 0.95 -> 1.32 m

@@ -25,14 +25,11 @@ points:
   - {name: bottom, at: [0.5, 0.25]}
 time: {t_end: 5.0, dt: 1.0e-3, rtol: 1.0e-3, atol: 1.0e-3}
 output: {interval: 0.25}
-# The solver is rmt-petsc's default for a solid case that names none (README, `petsc`), with
-# `reuse_jacobian: false`: the lagged LU and PETSc's Newton to its default snes_rtol 1e-8. This
-# scene is marginal: the bar's right end advances into the background, whose compressed map the
-# stress gate reads there (formulation §4.3), and whether a run folds there depends on the
-# Newton path. Measured on 2026-12-23: with the Jacobian reused, 2 ranks folded at t = 4.69 s
-# at the bar's end (x = 1.40 m); 1 rank completed, and with Newton stopped at a tenth of the
-# error norm folded at t = 2.21 s (x = 1.22 m); the lagged LU completed on 1 and 2 ranks.
-solver: {reuse_jacobian: false}
+# The solver is rmt-petsc's default for a solid case that names none (README, `petsc`: MUMPS's
+# LU on a Jacobian reused across steps). Until 2026-12-24 this case kept the lagged LU: with the
+# reused Jacobian 2 ranks folded at t = 4.69 s at the bar's end. The cause was the reuse's
+# bookkeeping (a Jacobian built in a solve that failed at its first correction was not
+# recorded, so the retries ran on it at shifts far from its own), fixed then: 2 ranks complete.
 # Measured on 2 ranks (2026-12-21, scripts/check_cases.sh, LU at every Newton iteration): 213
 # steps, 76 s; 2026-12-22 with the default solver: 217 steps, 65 s, every expectation met; the uniform case's
 # results to 1e-4 (tip 1.3211 against 1.3212 m, thickness 0.07068 against 0.07070 m).

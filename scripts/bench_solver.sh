@@ -17,8 +17,9 @@
 #                MUMPS's LU on a Jacobian reused across steps below 1,200,000 unknowns, the
 #                field split by physics from there
 #   reused-lu    the reused LU at every size (solver.preconditioning_matrix: jacobian)
-#   by-cost      the default with solver.rebuild_by_cost: a kept Jacobian rebuilt when going on
-#                would cost more than a new one (formulation §5), not after 4 corrections
+#   by-count     the default with solver.rebuild_by_cost: false (the default until 2026-12-24): a
+#                kept Jacobian rebuilt after 4 corrections, not when going on with it would cost
+#                more than a new one (formulation §5)
 #   lagged-lu    the lagged LU, the default before 2026-12-23 (GMRES on an LU rebuilt at each
 #                step's first Newton iteration, lagged over 4; solver.reuse_jacobian: false)
 #   split        the field split by physics at every size (solver.preconditioning_matrix:
@@ -43,10 +44,10 @@ options() { # config
         default) ;;
         lu) echo "-snes_lag_jacobian 1 -ksp_type preonly -pc_type lu -pc_factor_mat_solver_type mumps" ;;
         reused-lu) echo "--set solver.preconditioning_matrix=jacobian" ;;
-        by-cost) echo "--set solver.rebuild_by_cost=true" ;;
+        by-count) echo "--set solver.rebuild_by_cost=false" ;;
         lagged-lu) echo "--set solver.preconditioning_matrix=jacobian --set solver.reuse_jacobian=false" ;;
         split) echo "--set solver.preconditioning_matrix=condensed" ;;
-        *) echo "unknown configuration $1 (default, by-cost, reused-lu, lagged-lu, split, lu)" >&2; exit 2 ;;
+        *) echo "unknown configuration $1 (default, by-count, reused-lu, lagged-lu, split, lu)" >&2; exit 2 ;;
     esac
 }
 

@@ -459,6 +459,7 @@ fn readme_petsc_options_run() {
         (&["-snes_rtol", "1e-9"], "", &[]),
         (&["-pc_type", "lu", "-pc_factor_mat_solver_type", "superlu_dist"], "", &[]),
         (&["-ts_adapt_wnormtype", "infinity"], "", &[]),
+        (&["-ts_adapt_safety", "0.84"], "", &[]),
         // the families read late: one member each
         (&["-options_left"], "There are no unused options.", &[]),
         (&["-malloc_dump"], "", &[]),

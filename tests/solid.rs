@@ -474,28 +474,29 @@ fn a_solid_case_without_a_solver_gets_lu_on_a_reused_jacobian() {
     assert_eq!(by["first"].as_f64(), Some(1.0), "{by:?}");
     let cost = n(&default, "jacobian_build_cost");
     assert!(cost > 1.5 && cost < 20.0, "a build costs {cost} Newton iterations");
-    assert_eq!(by["cost"].as_f64(), Some(0.0), "rebuilt after 4 corrections, not by cost: {by:?}");
+    assert_eq!(by["count"].as_f64(), Some(0.0), "rebuilt by cost, not after 4 corrections: {by:?}");
     // the answer is the case's own solver's (Newton to snes_rtol 1e-8) to well within the step
     // adaptor's tolerance, which the default holds Newton's correction to a third of (measured:
-    // the same 44 steps, 16 Jacobians for 141 Newton iterations, b_x within 2e-8 m)
+    // with the rebuild after 4 corrections: the same 44 steps, 16 Jacobians for 141 Newton
+    // iterations, b_x within 2e-8 m)
     let (a, b) = (own.diagnostics(), default.diagnostics());
     for c in ["t", "top_y", "bottom_y", "b_x"] {
         let (x, y) = (a.last(c), b.last(c));
         assert!(close(x, y, 1e-6, 1e-9), "{c}: {x} (own) vs {y} (default)");
     }
-    // rebuilding by cost keeps Jacobians longer and gives the same answer
-    let mut by_cost = none.clone();
-    by_cost.extend(["--set", "solver.rebuild_by_cost=true"]);
-    let costed = Run::new("solver-default-by-cost", 1, &case, &by_cost);
-    costed.assert_success();
-    let reasons = &costed.summary()["jacobian_builds_by_reason"];
-    assert_eq!(reasons["count"].as_f64(), Some(0.0), "{reasons}");
-    let cost_builds = n(&costed, "jacobian_builds");
-    assert!(cost_builds <= builds, "{cost_builds} against {builds}");
-    let e = costed.diagnostics();
+    // rebuilding after a fixed count of corrections builds more Jacobians for the same answer
+    let mut by_count = none.clone();
+    by_count.extend(["--set", "solver.rebuild_by_cost=false"]);
+    let counted = Run::new("solver-default-by-count", 1, &case, &by_count);
+    counted.assert_success();
+    let reasons = &counted.summary()["jacobian_builds_by_reason"];
+    assert_eq!(reasons["cost"].as_f64(), Some(0.0), "{reasons}");
+    let count_builds = n(&counted, "jacobian_builds");
+    assert!(count_builds >= builds, "{count_builds} by count against {builds} by cost");
+    let e = counted.diagnostics();
     for k in ["t", "top_y", "bottom_y", "b_x"] {
         let (x, y) = (b.last(k), e.last(k));
-        assert!(close(x, y, 1e-6, 1e-9), "{k}: {x} (by count) vs {y} (by cost)");
+        assert!(close(x, y, 1e-6, 1e-9), "{k}: {x} (by cost) vs {y} (by count)");
     }
     // and `solver.reuse_jacobian: false` is the lagged LU, which builds one every iteration
     let mut lagged = none.clone();

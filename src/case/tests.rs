@@ -131,7 +131,7 @@ fn mechanics_case_parses_and_resolves_defaults() {
             wall_values: WallValues::Galerkin,
             refresh_preconditioner: true,
             reuse_jacobian: true,
-            rebuild_by_cost: false,
+            rebuild_by_cost: true,
             preconditioning_matrix: PreconditioningMatrix::Auto,
         }
     );
