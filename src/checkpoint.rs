@@ -325,6 +325,13 @@ mod tests {
     }
 
     #[test]
+    fn a_restart_may_change_the_newton_control_but_not_the_model() {
+        let a = serde_json::json!({"solver": {"rebuild_by_cost": false, "reuse_jacobian": true, "density": "pointwise"}});
+        let b = serde_json::json!({"solver": {"rebuild_by_cost": true, "reuse_jacobian": false, "density": "field"}});
+        assert_eq!(differing_keys(&a, &b, crate::run::RESTART_MAY_CHANGE), ["solver.density"]);
+    }
+
+    #[test]
     fn keys_are_exact_lattice_positions() {
         let k = key([0.25, 1.0], [0.0, -1.0], [1.0, 1.0]);
         assert_eq!(k, [1 << 38, 1 << 40]);

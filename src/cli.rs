@@ -60,7 +60,8 @@ pub struct RunArgs {
     pub quiet: bool,
     /// Continue the run whose output directory is DIR from its last checkpoint, on any number
     /// of ranks (README "Checkpoint and restart"); the case may differ only in `time.t_end`,
-    /// `output.*` and PETSc options.
+    /// `output.*`, the Newton control (`solver.reuse_jacobian`, `solver.rebuild_by_cost`) and
+    /// PETSc options.
     #[arg(long, value_name = "DIR")]
     pub restart: Option<PathBuf>,
 }

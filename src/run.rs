@@ -422,9 +422,15 @@ pub fn check_petsc_options(case: &Case) -> Result<(), Error> {
         .map_err(|e| options::option_error(&sources, &unused_before, e))
 }
 
+/// What a restart may change in the case: the end time, the output, the expectations and the
+/// solver's choices, which hold no state (the PETSc options, and rmt-petsc's Newton control:
+/// `solver.reuse_jacobian`, `solver.rebuild_by_cost`).
+pub const RESTART_MAY_CHANGE: &[&str] =
+    &["time.t_end", "output", "petsc", "expect", "solver.reuse_jacobian", "solver.rebuild_by_cost"];
+
 /// The last checkpoint in `dir` (rank 0 reads it; every rank gets its header), checked against
-/// `case`: only `time.t_end`, `output.*`, `expect` and the PETSc options may differ, and `t_end` must lie
-/// after the checkpoint.
+/// `case`: only the keys of [`RESTART_MAY_CHANGE`] may differ, and `t_end` must lie after the
+/// checkpoint.
 fn load_checkpoint(world: &SimpleCommunicator, dir: &Path, case: &Case) -> Result<Loaded, Error> {
     use mpi::traits::Root;
     let root = world.process_at_rank(0);
@@ -439,7 +445,7 @@ fn load_checkpoint(world: &SimpleCommunicator, dir: &Path, case: &Case) -> Resul
     let header: checkpoint::Header = serde_json::from_slice(&bytes)
         .map_err(|e| Error::Input(format!("--restart: checkpoint header: {e}")))?;
     let now = case.to_json();
-    let differ = checkpoint::differing_keys(&header.case, &now, &["time.t_end", "output", "petsc", "expect"]);
+    let differ = checkpoint::differing_keys(&header.case, &now, RESTART_MAY_CHANGE);
     if !differ.is_empty() {
         let show = |v: Option<&serde_json::Value>| v.map_or("absent".to_string(), |v| v.to_string());
         let detail: Vec<String> = differ
@@ -453,7 +459,7 @@ fn load_checkpoint(world: &SimpleCommunicator, dir: &Path, case: &Case) -> Resul
             })
             .collect();
         return Err(Error::Input(format!(
-            "--restart {}: the case differs from the checkpoint's in {}; a restart may change only time.t_end, output.*, expect and PETSc options (a default that follows time.t_end, such as time.dt_min, must then be set in the case)",
+            "--restart {}: the case differs from the checkpoint's in {}; a restart may change only time.t_end, output.*, expect, solver.reuse_jacobian, solver.rebuild_by_cost and PETSc options (a default that follows time.t_end, such as time.dt_min, must then be set in the case)",
             dir.display(),
             detail.join(", ")
         )));
