@@ -34,7 +34,9 @@ expect:
   - {quantity: t_final, value: 0.7, tolerance: 1.0e-9}
   - {quantity: min(center_y), value: 0.2186, tolerance: 0.002}
   - {quantity: last(center_y), value: 0.2238, tolerance: 0.005}
-  - {quantity: max(mass_drift), min: 0.0, max: 0.0015}             # measured 0.00064 (0.0039 before 2026-12-23)
+  # measured 0.00064-0.00076 (0.0039 before 2026-12-23); with -ts_adapt_safety 0.80, 0.85, 0.95
+  # (1 rank, 2026-12-24) 0.0019, 0.0022, 0.0015: the drift follows the steps through the contacts
+  - {quantity: max(mass_drift), min: 0.0, max: 0.003}
   - {quantity: min(J_min), min: 0.997, max: 1.0}                   # measured 0.9979
   - {quantity: max(J_dev_max), min: 0.0, max: 0.003}               # measured 0.0021
   - {quantity: max(total_energy - external_work), max: 1.0e-9}     # energy never exceeds the work

@@ -40,6 +40,8 @@ output: {interval: 0.01}
 expect:
   - {quantity: t_final, value: 0.7, tolerance: 1.0e-9}
   - {quantity: min(center_y), value: 0.2178, tolerance: 0.002}           # measured 0.21782
-  - {quantity: max(mass_drift), min: 0.0, max: 0.0015}                   # measured 0.00062 (0.0098 before 2026-12-23)
+  # measured 0.00062-0.00084 (0.0098 before 2026-12-23); with -ts_adapt_safety 0.80, 0.85, 0.95
+  # (1 rank, 2026-12-24) 0.0028, 0.0011, 0.0008: the drift follows the steps through the contacts
+  - {quantity: max(mass_drift), min: 0.0, max: 0.003}
   - {quantity: min(J_min), min: 0.997, max: 1.0}                         # measured 0.99738
   - {quantity: max(total_energy - external_work), max: 1.0e-9}
