@@ -6,9 +6,13 @@
 #
 #   sh scripts/check_cases.sh                       # all cases (about 1 h on 2 quiet cores)
 #   sh scripts/check_cases.sh translate_disc mms    # only these
+#   ARGS="-ts_adapt_safety 0.8" RANKS=1 OUT=/tmp/s80 sh scripts/check_cases.sh bar_clamped ball_bounce
+#                                                   # robustness: the same cases on another step path
 #
 # Environment: BIN (default target/release/rmt-petsc), RANKS (2), OUT (out/check_cases),
-# MPIRUN (mpirun), NICE (e.g. `nice -n 19` on a shared machine), LIMIT_S per case (7200).
+# MPIRUN (mpirun), NICE (e.g. `nice -n 19` on a shared machine), LIMIT_S per case (7200), ARGS
+# (extra arguments for every run, e.g. PETSc options; a case that no solver object reads them
+# in is refused, so name the cases they apply to).
 # As root, OpenMPI needs OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 (set here if
 # unset). The cases run one at a time.
 set -u
@@ -19,6 +23,7 @@ OUT=${OUT:-out/check_cases}
 MPIRUN=${MPIRUN:-mpirun}
 NICE=${NICE:-}
 LIMIT_S=${LIMIT_S:-7200}
+ARGS=${ARGS:-}
 export OMPI_ALLOW_RUN_AS_ROOT=${OMPI_ALLOW_RUN_AS_ROOT:-1}
 export OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=${OMPI_ALLOW_RUN_AS_ROOT_CONFIRM:-1}
 export SCOTCH_PTHREAD_NUMBER=${SCOTCH_PTHREAD_NUMBER:-1}
@@ -35,7 +40,7 @@ for name in $names; do
   dir="$OUT/$name"
   start=$(date +%s)
   # shellcheck disable=SC2086
-  timeout "$LIMIT_S" $NICE "$MPIRUN" -n "$RANKS" "$BIN" "$case_file" --out "$dir" -q \
+  timeout "$LIMIT_S" $NICE "$MPIRUN" -n "$RANKS" "$BIN" "$case_file" --out "$dir" -q $ARGS \
     >"$OUT.$name.log" 2>&1 || true
   secs=$(( $(date +%s) - start ))
   if python3 - "$dir/summary.json" "$name" "$secs" <<'EOF'
