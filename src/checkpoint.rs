@@ -329,6 +329,10 @@ mod tests {
         let a = serde_json::json!({"solver": {"rebuild_by_cost": false, "reuse_jacobian": true, "density": "pointwise"}});
         let b = serde_json::json!({"solver": {"rebuild_by_cost": true, "reuse_jacobian": false, "density": "field"}});
         assert_eq!(differing_keys(&a, &b, crate::run::RESTART_MAY_CHANGE), ["solver.density"]);
+        assert_eq!(
+            crate::run::restart_may_change_text(),
+            "time.t_end, output.*, expect, solver.reuse_jacobian, solver.rebuild_by_cost and PETSc options"
+        );
     }
 
     #[test]

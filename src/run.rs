@@ -424,9 +424,21 @@ pub fn check_petsc_options(case: &Case) -> Result<(), Error> {
 
 /// What a restart may change in the case: the end time, the output, the expectations and the
 /// solver's choices, which hold no state (the PETSc options, and rmt-petsc's Newton control:
-/// `solver.reuse_jacobian`, `solver.rebuild_by_cost`).
+/// `solver.reuse_jacobian`, `solver.rebuild_by_cost`). A key covers the keys below it.
 pub const RESTART_MAY_CHANGE: &[&str] =
-    &["time.t_end", "output", "petsc", "expect", "solver.reuse_jacobian", "solver.rebuild_by_cost"];
+    &["time.t_end", "output", "expect", "solver.reuse_jacobian", "solver.rebuild_by_cost", "petsc"];
+
+/// [`RESTART_MAY_CHANGE`] as the refusal names it.
+pub(crate) fn restart_may_change_text() -> String {
+    let name = |k: &&str| match *k {
+        "petsc" => "PETSc options".to_string(),
+        "output" => "output.*".to_string(),
+        _ => k.to_string(),
+    };
+    let names: Vec<String> = RESTART_MAY_CHANGE.iter().map(name).collect();
+    let (last, rest) = names.split_last().expect("not empty");
+    format!("{} and {last}", rest.join(", "))
+}
 
 /// The last checkpoint in `dir` (rank 0 reads it; every rank gets its header), checked against
 /// `case`: only the keys of [`RESTART_MAY_CHANGE`] may differ, and `t_end` must lie after the
@@ -459,9 +471,10 @@ fn load_checkpoint(world: &SimpleCommunicator, dir: &Path, case: &Case) -> Resul
             })
             .collect();
         return Err(Error::Input(format!(
-            "--restart {}: the case differs from the checkpoint's in {}; a restart may change only time.t_end, output.*, expect, solver.reuse_jacobian, solver.rebuild_by_cost and PETSc options (a default that follows time.t_end, such as time.dt_min, must then be set in the case)",
+            "--restart {}: the case differs from the checkpoint's in {}; a restart may change only {} (a default that follows time.t_end, such as time.dt_min, must then be set in the case)",
             dir.display(),
-            detail.join(", ")
+            detail.join(", "),
+            restart_may_change_text()
         )));
     }
     let old_t_end = checkpoint::value_at(&header.case, "time.t_end").and_then(|v| v.as_f64());
