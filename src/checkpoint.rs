@@ -74,6 +74,11 @@ pub struct SavedFile {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Harness {
     pub mass0: Option<f64>,
+    /// Gauss points per direction of the mass in the cells where H turns
+    /// ([`crate::eulerian::MASS_RULE_POINTS`]); 2 in a checkpoint that predates the field (the
+    /// full rule everywhere).
+    #[serde(default = "legacy_mass_rule")]
+    pub mass_rule_points: usize,
     pub work: f64,
     pub prev_power: Option<f64>,
     /// The index of the next output time.
@@ -93,6 +98,10 @@ pub struct Harness {
     pub csv_bytes: u64,
     /// The field files (all closed) and their frames; `None` without field output.
     pub files: Option<Vec<SavedFile>>,
+}
+
+fn legacy_mass_rule() -> usize {
+    2
 }
 
 /// The checkpoint's header.

@@ -614,6 +614,44 @@ impl Assembler {
 }
 
 impl Assembler {
+    /// The correction of a finer rule over the full one: in the local cells where
+    /// `resolve(cell values)` holds, calls `f(x, u, grad_u, w)` at the points of the `n × n`
+    /// Gauss rule ([`ElementKind::gauss_quadrature`]) with their weights `w = jxw`, and at the
+    /// full rule's points with `w = −jxw`. Added to a sum over [`Self::for_each_point`], it gives
+    /// the finer rule's integral in those cells, for integrands that vary within a cell more than
+    /// the full rule resolves (the diagnostic mass, formulation §8), at the cost of those cells
+    /// only.
+    pub fn for_each_point_refined(
+        &self,
+        u: &[f64],
+        n: usize,
+        resolve: impl Fn(&[f64]) -> bool,
+        mut f: impl FnMut([f64; 2], &[f64], &[[f64; 2]], f64),
+    ) {
+        let kind = self.mesh.kind;
+        let nn = kind.nodes();
+        let nc = self.disc.per_node();
+        let fine = kind.gauss_quadrature(n);
+        let mut ue = vec![0.0; nn * nc];
+        let mut xe = vec![[0.0; 2]; nn];
+        let (mut uq, mut gq) = (vec![0.0; nc], vec![[0.0; 2]; nc]);
+        for c in 0..self.mesh.local_cells() {
+            self.gather(c, u, &mut ue);
+            if !resolve(&ue) {
+                continue;
+            }
+            self.mesh.cell_coords(c, &mut xe);
+            // the cell passed Geometry::new with the full rule at set-up: it is not degenerate
+            let Some(geo) = Geometry::new(kind, &fine, &xe) else { continue };
+            for (g, sign) in [(&geo, 1.0), (&self.geo_full[c], -1.0)] {
+                for q in 0..g.points() {
+                    crate::fem::interp::interpolate(&g.n[q], &g.dn[q], nn, &ue, &mut uq, &mut gq);
+                    f(g.x[q], &uq, &gq, sign * g.jxw[q]);
+                }
+            }
+        }
+    }
+
     /// The nodal values of local cell `c` from the local vector `a`, node-major.
     pub fn cell_values(&self, c: usize, a: &[f64]) -> Vec<f64> {
         let mut ue = vec![0.0; self.mesh.kind.nodes() * self.disc.per_node()];

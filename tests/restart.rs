@@ -689,3 +689,77 @@ fn checkpoint_keys_are_checked() {
     assert_eq!(p.code, Some(0), "{}", p.dump());
     assert!(p.stdout.contains("checkpoint_interval: 0.1"), "{}", p.stdout);
 }
+
+/// Rewrites the header of checkpoint file `path` (its JSON, between the magic line and the
+/// state) with `edit`.
+fn edit_checkpoint_header(path: &Path, edit: impl FnOnce(&mut serde_json::Value)) {
+    let bytes = std::fs::read(path).unwrap();
+    let magic = b"rmt-petsc checkpoint 1\n".len();
+    let n = u64::from_le_bytes(bytes[magic..magic + 8].try_into().unwrap()) as usize;
+    let mut header: serde_json::Value = serde_json::from_slice(&bytes[magic + 8..magic + 8 + n]).unwrap();
+    edit(&mut header);
+    let json = serde_json::to_vec(&header).unwrap();
+    let mut out = bytes[..magic].to_vec();
+    out.extend((json.len() as u64).to_le_bytes());
+    out.extend(json);
+    out.extend(&bytes[magic + 8 + n..]);
+    std::fs::write(path, out).unwrap();
+}
+
+/// A checkpoint written before the mass took its finer rule in the interface's cells (formulation
+/// §8) holds `mass(0)` and the last row's mass on the 2×2 rule. Made here from a new one: no
+/// `mass_rule_points`, both masses 0.3 % high (the old rule's error, far above the drift of a
+/// step). The restart says so, carries the drift at the checkpoint over and measures on the new
+/// rule from there: the drift is the uninterrupted run's to 1e-9, where taking the old
+/// `mass(0)` as it is would be 0.3 % off.
+#[test]
+fn a_checkpoint_from_before_the_finer_mass_rule_carries_its_drift_over() {
+    let _g = serial();
+    let case = test_case("bar.yaml");
+    let mut args = vec!["--set", "time.t_end=0.02", "--set", "output.checkpoint_interval=0.01"];
+    args.extend(MECH_TIGHT);
+    let full = Run::new("mass-rule-full", 1, &case, &args);
+    full.assert_success();
+    let want = full.diagnostics();
+    let out = scratch("mass-rule-restart").join("out");
+    copy_dir(&full.out, &out);
+    let ck = out.join("checkpoint");
+    // the run's last checkpoint is at its end; the one before it (kept) is at t = 0.01
+    let latest = std::fs::read_to_string(ck.join("latest")).unwrap();
+    let k: u32 = latest.trim().trim_start_matches("ckpt_").trim_end_matches(".bin").parse().unwrap();
+    let before = format!("ckpt_{}.bin", k - 1);
+    std::fs::write(ck.join("latest"), format!("{before}\n")).unwrap();
+    let (mut t_ck, mut step_ck) = (0.0, 0);
+    edit_checkpoint_header(&ck.join(&before), |h| {
+        t_ck = h["t"].as_f64().unwrap();
+        step_ck = h["step"].as_i64().unwrap() as usize;
+        let harness = h["harness"].as_object_mut().unwrap();
+        assert!(harness.remove("mass_rule_points").is_some(), "the checkpoint records its mass rule");
+        let m0 = harness["mass0"].as_f64().unwrap();
+        harness.insert("mass0".into(), serde_json::json!(m0 * 1.003));
+        let last = harness["last"].as_object_mut().unwrap();
+        let i = last["names"].as_array().unwrap().iter().position(|n| n == "mass").unwrap();
+        let m = last["values"][i].as_f64().unwrap();
+        last.get_mut("values").unwrap()[i] = serde_json::json!(m * 1.003);
+    });
+    assert!(t_ck > 0.0 && t_ck < 0.02, "a checkpoint inside the run: t = {t_ck}");
+    let mut a = vec![s(&case), "--restart", s(&out)];
+    a.extend_from_slice(&args);
+    let p = run_mpi(1, &a, out.parent().unwrap());
+    assert_eq!(p.code, Some(0), "restart:\n{}", p.dump());
+    assert!(p.stderr.contains("measured the mass on 2×2 points"), "the restart says so:\n{}", p.stderr);
+    let got = Diagnostics::read(&out.join("diagnostics.csv"));
+    let (dw, dg) = (want.col("mass_drift"), got.col("mass_drift"));
+    assert_eq!(dw.len(), dg.len(), "the same steps");
+    for i in step_ck + 1..dw.len() {
+        assert!(
+            (dg[i] - dw[i]).abs() <= 1e-9,
+            "step {i}: drift {} against the uninterrupted {}",
+            dg[i],
+            dw[i]
+        );
+    }
+    // the offset stands out of the run's own drift: taking the old mass(0) as it is would fail
+    let one_step = (dw[step_ck + 1] - dw[step_ck]).abs();
+    assert!(one_step < 3e-4, "the test's 0.3 % offset must stand out of a step's drift {one_step:e}");
+}

@@ -520,3 +520,45 @@ fn a_solid_case_without_a_solver_gets_lu_on_a_reused_jacobian() {
     chose.assert_success();
     assert!(chose.summary().get("default_solver").is_none(), "{}", chose.proc.dump());
 }
+
+/// The measured solid mass `∫ H ρ_s det ∇ξ` does not depend on where the interface lies in its
+/// cells (formulation §8): the box filled with solid up to one planar interface (w = 1.5 cells),
+/// at four heights a quarter cell apart, weighs ρ_s × the solid's area at t = 0 to 0.06 %. The
+/// nodal interpolant of the profile leaves up to ±0.0024 cells of solid per interface (0.032 %
+/// here); the 2×2 rule alone measured up to ±0.0109 cells (0.145 %, at a quarter cell), which
+/// is why the mass takes a finer rule in the interface's cells.
+#[test]
+fn the_measured_mass_does_not_depend_on_the_interface_position_in_its_cells() {
+    let h = 0.02; // tests/cases/bar.yaml: 70 × 20 cells on [0, 1.4] × [0, 0.4]
+    for k in 0..4 {
+        let top = 0.15 + 0.25 * h * k as f64;
+        let body = format!("bodies=[{{rectangle: {{lower: [-0.1, -0.1], upper: [1.5, {top}]}}}}]");
+        let run = Run::new(
+            &format!("mass-offset-{k}"),
+            1,
+            &test_case("bar.yaml"),
+            &[
+                "--set",
+                &body,
+                "--set",
+                "phase_field.width_cells=1.5",
+                "--set",
+                "points=[]",
+                "--set",
+                "time.t_end=1e-3",
+                "--set",
+                "time.dt=1e-3",
+            ],
+        );
+        run.assert_success();
+        let (m, exact) = (run.diagnostics().first("mass"), 1000.0 * 1.4 * top);
+        eprintln!(
+            "[mass-offset] interface {k}/4 cell above a vertex: mass {m:.6} against {exact:.6}: {:+.4} %",
+            100.0 * (m / exact - 1.0)
+        );
+        assert!(
+            (m / exact - 1.0).abs() < 6e-4,
+            "interface {k}/4 cell above a vertex: mass {m} against ρ_s × area {exact}"
+        );
+    }
+}

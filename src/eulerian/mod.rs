@@ -268,6 +268,22 @@ pub fn condensation() -> crate::fem::assemble::Condensation {
     crate::fem::assemble::Condensation { velocity: [V, V + 1], transported: vec![PHI, XI, XI + 1] }
 }
 
+/// Gauss points per direction of the diagnostic mass in a cell where `H` turns (formulation §8).
+/// `H` rises from 0.12 to 0.88 within φ ∈ [0.4, 0.6], a fifth to a third of a cell at 1–1.5
+/// cells per interface width, which the 2×2 rule does not resolve: on `cases/bar_necking.yaml`
+/// it measured a largest drift of 0.52 % where 4, 6 and 12 points per direction give 0.145,
+/// 0.142 and 0.142 %, and its error swings with the interface's position in its cells (by up to
+/// 0.011 cells of solid per planar interface at w = 1.5 cells, 0.033 at w = 1; 6 points agree
+/// with 16 to 1e-4 cells at both; docs/accuracy.md, "The measured mass and its quadrature").
+pub const MASS_RULE_POINTS: usize = 6;
+
+/// The spread of `H` over a cell's vertices above which its mass takes the finer rule. Below it
+/// `H` is nearly linear in a nearly exponential φ, which the 2×2 rule integrates to a few 1e-9
+/// of a cell's mass per interface (1D profiles at w = 1, 1.5 and 3 cells, against the finer rule
+/// everywhere); `det ∇ξ` of a Q1 map on a parallelogram is of degree 1 per direction, exact.
+/// So 5–11 cells across each interface take the finer rule, not the 30–60 of the profile's tail.
+pub const MASS_RULE_H_SPREAD: f64 = 1e-4;
+
 /// The regions of [`Method::local_error_maxima`], by the node's φ: the solid (φ ≥ 1 − ε), the
 /// diffuse interface, the background (φ ≤ ε), with ε = [`LTE_REGION_EPS`].
 pub const LTE_REGIONS: [&str; 3] = ["lte_solid", "lte_interface", "lte_background"];
@@ -402,7 +418,9 @@ impl Method for Eulerian {
         Ok(())
     }
 
-    /// Diagnostics of the state at `t` (formulation §8), local parts.
+    /// Diagnostics of the state at `t` (formulation §8), local parts. The mass `∫ H ρ_s det ∇ξ`
+    /// is integrated on [`MASS_RULE_POINTS`]² Gauss points in the cells where `H` turns (the full
+    /// 2×2 rule elsewhere, where it is exact); every other quantity on the residual's rules.
     fn diagnostics(&mut self, t: f64, a: &[f64]) -> Partial {
         let (mut pmin, mut pmax) = (f64::INFINITY, f64::NEG_INFINITY);
         let mut finite = true;
@@ -479,6 +497,20 @@ impl Method for Eulerian {
                     for d in drives {
                         power += diag::power(d.force(&pt), v) * jxw;
                     }
+                });
+                // the mass on a rule that resolves H where it turns within a cell (§8)
+                let nc = self.asm.disc.per_node();
+                let mixed = |ue: &[f64]| {
+                    let (lo, hi) = ue.chunks(nc).fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), n| {
+                        (lo.min(n[comp::PHI]), hi.max(n[comp::PHI]))
+                    });
+                    // φ of a Q1 or P1 cell lies between its vertices' values, and H is monotone
+                    s.heaviside.value(hi) - s.heaviside.value(lo) > MASS_RULE_H_SPREAD
+                };
+                self.asm.for_each_point_refined(a, MASS_RULE_POINTS, mixed, |x, uq, gq, w| {
+                    let pt = crate::fem::Point { t, x, h: 0.0, u: uq, u_t: uq, grad: gq };
+                    let det = grad_xi(&pt).determinant();
+                    mass += solid_mass(s.heaviside.value(uq[comp::PHI]), s.density, det) * w;
                 });
                 if sri {
                     self.asm.for_each_point_of(true, a, |x, uq, gq, jxw| {

@@ -125,6 +125,33 @@ impl ElementKind {
         }
     }
 
+    /// An `n`-point Gauss–Legendre rule per direction: `n × n` points on the square, and on the
+    /// triangle the collapsed (Duffy) rule `(u, v) ↦ (u, v(1 − u))` with weight `(1 − u)`. Exact
+    /// for degree `2n − 1` per direction (square) and total degree `2n − 2` (triangle). For
+    /// integrands that the full rule does not resolve: the diagnostic mass `∫ H(φ) ρ_s det ∇ξ`,
+    /// whose `H` turns from 0 to 1 within a fraction of a cell (formulation §8).
+    pub fn gauss_quadrature(self, n: usize) -> Quadrature {
+        let (g, w) = gauss_legendre(n);
+        let mut q = Quadrature { points: Vec::with_capacity(n * n), weights: Vec::with_capacity(n * n) };
+        for (gi, wi) in g.iter().zip(&w) {
+            for (gj, wj) in g.iter().zip(&w) {
+                match self {
+                    ElementKind::Quad4 => {
+                        q.points.push([*gi, *gj]);
+                        q.weights.push(wi * wj);
+                    }
+                    ElementKind::Tri3 => {
+                        // [−1, 1] → [0, 1], then collapse the square onto the triangle
+                        let (u, v) = (0.5 * (gi + 1.0), 0.5 * (gj + 1.0));
+                        q.points.push([u, v * (1.0 - u)]);
+                        q.weights.push(0.25 * wi * wj * (1.0 - u));
+                    }
+                }
+            }
+        }
+        q
+    }
+
     /// One-point rule (centroid): selective reduced integration of volumetric terms.
     pub fn reduced_quadrature(self) -> Quadrature {
         match self {
@@ -209,6 +236,42 @@ impl Geometry {
     }
 }
 
+/// The `n`-point Gauss–Legendre nodes and weights on [−1, 1] (`n` ≥ 1): Newton on the Legendre
+/// polynomial from Chebyshev's guesses, to round-off.
+pub fn gauss_legendre(n: usize) -> (Vec<f64>, Vec<f64>) {
+    let (mut x, mut w) = (vec![0.0; n], vec![0.0; n]);
+    for i in 0..n {
+        let mut z = (std::f64::consts::PI * (i as f64 + 0.75) / (n as f64 + 0.5)).cos();
+        let mut dp = 1.0;
+        for _ in 0..100 {
+            // P_n(z) and P_n'(z) by the three-term recurrence
+            let (mut p0, mut p1) = (1.0, z);
+            for k in 2..=n {
+                let p2 = ((2 * k - 1) as f64 * z * p1 - (k - 1) as f64 * p0) / k as f64;
+                p0 = p1;
+                p1 = p2;
+            }
+            let pn = if n == 0 {
+                1.0
+            } else if n == 1 {
+                z
+            } else {
+                p1
+            };
+            let pm = if n == 1 { 1.0 } else { p0 };
+            dp = n as f64 * (z * pn - pm) / (z * z - 1.0);
+            let dz = pn / dp;
+            z -= dz;
+            if dz.abs() < 1e-15 {
+                break;
+            }
+        }
+        x[i] = -z;
+        w[i] = 2.0 / ((1.0 - z * z) * dp * dp);
+    }
+    (x, w)
+}
+
 /// Shoelace area of a counter-clockwise polygon.
 pub fn polygon_area(xe: &[[f64; 2]]) -> f64 {
     let m = xe.len();
@@ -224,6 +287,49 @@ mod tests {
             // a skewed convex quad
             ElementKind::Quad4 => vec![[0.1, 0.0], [1.2, 0.2], [1.0, 1.1], [0.0, 0.9]],
             ElementKind::Tri3 => vec![[0.1, 0.0], [1.2, 0.2], [0.3, 1.1]],
+        }
+    }
+
+    #[test]
+    fn gauss_legendre_is_exact_to_degree_2n_minus_1() {
+        for n in 1..=8 {
+            let (x, w) = gauss_legendre(n);
+            for d in 0..2 * n {
+                let q: f64 = x.iter().zip(&w).map(|(x, w)| w * x.powi(d as i32)).sum();
+                let exact = if d % 2 == 1 { 0.0 } else { 2.0 / (d as f64 + 1.0) };
+                assert!((q - exact).abs() < 1e-14, "n = {n}, degree {d}: {q} against {exact}");
+            }
+            // and not beyond: x^(2n) is integrated inexactly
+            let q: f64 = x.iter().zip(&w).map(|(x, w)| w * x.powi(2 * n as i32)).sum();
+            assert!((q - 2.0 / (2 * n + 1) as f64).abs() > 1e-6, "n = {n}");
+        }
+        assert!((gauss_legendre(2).0[1] - 1.0 / 3f64.sqrt()).abs() < 1e-15);
+    }
+
+    #[test]
+    fn gauss_rules_integrate_monomials_on_both_cells() {
+        // ∫ x^a y^b over the reference square [−1,1]² and triangle (0,0),(1,0),(0,1)
+        let fact = |k: u32| (1..=k).map(f64::from).product::<f64>();
+        let integrate = |q: &Quadrature, a: u32, b: u32| -> f64 {
+            q.points.iter().zip(&q.weights).map(|(p, w)| w * p[0].powi(a as i32) * p[1].powi(b as i32)).sum()
+        };
+        let m = |k: u32| if k % 2 == 1 { 0.0 } else { 2.0 / (k as f64 + 1.0) };
+        for n in [2, 3, 6] {
+            let sq = ElementKind::Quad4.gauss_quadrature(n);
+            let tri = ElementKind::Tri3.gauss_quadrature(n);
+            for a in 0..(2 * n as u32) {
+                for b in 0..(2 * n as u32) {
+                    let q = integrate(&sq, a, b);
+                    assert!((q - m(a) * m(b)).abs() < 1e-13, "square n = {n}: x^{a} y^{b}");
+                    if a + b <= 2 * n as u32 - 2 {
+                        let (q, exact) = (integrate(&tri, a, b), fact(a) * fact(b) / fact(a + b + 2));
+                        assert!(
+                            (q - exact).abs() < 1e-14,
+                            "triangle n = {n}: x^{a} y^{b}: {q} against {exact}"
+                        );
+                    }
+                }
+            }
         }
     }
 
