@@ -36,7 +36,7 @@ expect:
   - {quantity: t_final, value: 5.0, tolerance: 1.0e-9}
   - {quantity: last(tip_x), value: 1.3212, tolerance: 0.003}              # 0.95 -> 1.32 m
   - {quantity: last(top_y - bottom_y), value: 0.0707, tolerance: 0.002}   # 0.100 -> 0.071 m
-  - {quantity: max(mass_drift), min: 0.0, max: 0.0045}                    # measured 0.0035
+  - {quantity: max(mass_drift), min: 0.0, max: 0.0035}                    # measured 0.0026 (0.0038 on the 2×2 rule before 2026-12-24)
   - {quantity: min(J_min), min: 0.999, max: 1.0}                          # measured 0.99961
   - {quantity: max(J_max), value: 1.0107, tolerance: 0.001}
   - {quantity: min(phi_min), min: -0.005, max: 0.0}                       # measured -0.0030

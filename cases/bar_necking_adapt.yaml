@@ -35,7 +35,7 @@ expect:
   - {quantity: t_final, value: 3.0, tolerance: 1.0e-9}
   - {quantity: last(top_y - bottom_y), value: 0.0697, tolerance: 0.002}   # 0.100 -> 0.070 m
   - {quantity: last(right_x), value: 1.9725, tolerance: 0.005}            # moved 0.22 of 0.3 m
-  - {quantity: max(mass_drift), min: 0.0, max: 0.0065}                    # measured 0.0056
+  - {quantity: max(mass_drift), min: 0.0, max: 0.0025}                    # measured 0.0017 (0.0055 on the 2×2 rule before 2026-12-24)
   - {quantity: min(J_min), min: 0.999, max: 1.0}                          # measured 0.99956
   - {quantity: max(J_max), value: 1.0072, tolerance: 0.001}
   - {quantity: min(phi_min), min: -0.005, max: 0.0}                       # measured -0.0024

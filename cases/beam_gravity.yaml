@@ -31,6 +31,6 @@ solver: {background_map: transport}
 expect:
   - {quantity: t_final, value: 0.25, tolerance: 1.0e-9}
   - {quantity: min(mid_y), value: 0.141221, tolerance: 2.0e-4}        # 0.15 - 8.779e-3
-  - {quantity: max(mass_drift), min: 0.0, max: 2.0e-4}                # measured 6.5e-5
+  - {quantity: max(mass_drift), min: 0.0, max: 2.0e-4}                # measured 6.2e-5
   - {quantity: min(J_min), min: 0.9995, max: 1.0}
   - {quantity: max(J_max), min: 1.0, max: 1.0005}

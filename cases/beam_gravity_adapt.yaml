@@ -38,6 +38,6 @@ solver: {background_map: transport}
 expect:
   - {quantity: t_final, value: 0.25, tolerance: 1.0e-9}
   - {quantity: min(mid_y), value: 0.141075, tolerance: 1.0e-4}        # 0.15 - 8.925e-3
-  - {quantity: max(mass_drift), min: 0.0, max: 2.0e-4}                # measured 8.5e-5
+  - {quantity: max(mass_drift), min: 0.0, max: 2.0e-4}                # measured 8.9e-5
   - {quantity: min(J_min), min: 0.9995, max: 1.0}                     # measured 0.99960
   - {quantity: max(J_max), min: 1.0, max: 1.0006}                     # measured 1.00041

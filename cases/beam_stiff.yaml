@@ -36,5 +36,5 @@ expect:
   - {quantity: t_final, value: 0.34, tolerance: 1.0e-9}
   - {quantity: steps, min: 100, max: 300}
   - {quantity: min(mid_y), value: 0.1741, tolerance: 2.0e-3}
-  - {quantity: max(mass_drift), min: 0.0, max: 0.02}
+  - {quantity: max(mass_drift), min: 0.0, max: 0.008}     # measured 0.0056 (0.016 on the 2×2 rule before 2026-12-24)
   - {quantity: min(J_min), min: 0.999, max: 1.0}

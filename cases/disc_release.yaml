@@ -36,6 +36,6 @@ expect:
   - {quantity: t_final, value: 1.0, tolerance: 1.0e-9}
   - {quantity: max(right_x - left_x), min: 0.385, max: 0.400}
   - {quantity: min(right_x - left_x), min: 0.320, max: 0.335}
-  - {quantity: max(mass_drift), min: 0.0, max: 0.0012}
+  - {quantity: max(mass_drift), min: 0.0, max: 0.0008}   # measured 0.00040 (0.00083 on the 2×2 rule before 2026-12-24)
   - {quantity: min(J_min), min: 0.995, max: 1.0}
   - {quantity: max(J_max), min: 1.0, max: 1.005}

@@ -39,6 +39,6 @@ expect:
   - {quantity: t_final, value: 1.0, tolerance: 1.0e-9}
   - {quantity: max(right_x - left_x), min: 0.385, max: 0.4}     # measured 0.39370
   - {quantity: min(right_x - left_x), min: 0.32, max: 0.335}    # measured 0.32710
-  - {quantity: max(mass_drift), min: 0.0, max: 0.0012}          # measured 0.00084
+  - {quantity: max(mass_drift), min: 0.0, max: 0.0008}          # measured 0.00040 (0.00084 on the 2×2 rule)
   - {quantity: min(J_min), min: 0.995, max: 1.0}                # measured 0.99605
   - {quantity: max(J_max), min: 1.0, max: 1.005}                # measured 1.00402
