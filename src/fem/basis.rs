@@ -244,22 +244,15 @@ pub fn gauss_legendre(n: usize) -> (Vec<f64>, Vec<f64>) {
         let mut z = (std::f64::consts::PI * (i as f64 + 0.75) / (n as f64 + 0.5)).cos();
         let mut dp = 1.0;
         for _ in 0..100 {
-            // P_n(z) and P_n'(z) by the three-term recurrence
+            // P_n(z) (p1) and P_{n−1}(z) (p0) by the three-term recurrence, then P_n'(z)
             let (mut p0, mut p1) = (1.0, z);
             for k in 2..=n {
                 let p2 = ((2 * k - 1) as f64 * z * p1 - (k - 1) as f64 * p0) / k as f64;
                 p0 = p1;
                 p1 = p2;
             }
-            let pn = if n == 0 {
-                1.0
-            } else if n == 1 {
-                z
-            } else {
-                p1
-            };
-            let pm = if n == 1 { 1.0 } else { p0 };
-            dp = n as f64 * (z * pn - pm) / (z * z - 1.0);
+            let pn = p1;
+            dp = n as f64 * (z * pn - p0) / (z * z - 1.0);
             let dz = pn / dp;
             z -= dz;
             if dz.abs() < 1e-15 {
