@@ -609,7 +609,6 @@ fn drive(
         method,
         point_names: case.points.iter().map(|p| p.name.clone()).collect(),
         mass0: None,
-        mass_rebase: None,
         work: 0.0,
         prev_power: None,
         writer: None,
@@ -647,18 +646,8 @@ fn drive(
     let mut totals = Counts::default();
     if let Some(l) = &loaded {
         driver.restore(&l.header.harness);
-        driver.rebase_mass(u.vec_ref(), l.header.t)?;
+        driver.rebase_mass(&l.header.harness, u.vec_ref(), l.header.t)?;
         totals = Counts::of(l.header.harness.counts);
-        let rule = l.header.harness.mass_rule_points;
-        if rule != crate::eulerian::MASS_RULE_POINTS && rank == 0 {
-            let n = crate::eulerian::MASS_RULE_POINTS;
-            eprintln!(
-                "warning: the checkpoint measured the mass on {rule}×{rule} points per cell; its \
-                 mass_drift up to t = {} is carried over, and measured on {n}×{n} points in the \
-                 interface's cells from there (formulation §8)",
-                l.header.t
-            );
-        }
     }
     // what the solver objects read while they are created tells which option PETSc refused
     let unused_before = petsc::options_unused()?;
@@ -1273,9 +1262,6 @@ struct Driver {
     method: Box<dyn Method>,
     point_names: Vec<String>,
     mass0: Option<f64>,
-    /// After a restart from a checkpoint whose mass was measured on another rule: its signed
-    /// drift at the checkpoint, carried over by [`Driver::rebase_mass`].
-    mass_rebase: Option<f64>,
     /// Work done by gravity and drives so far (trapezoidal in time).
     work: f64,
     prev_power: Option<f64>,
@@ -1380,15 +1366,6 @@ impl Driver {
     /// Takes the accumulators of a checkpoint over (a restart).
     fn restore(&mut self, h: &Harness) {
         self.mass0 = h.mass0;
-        if h.mass_rule_points != crate::eulerian::MASS_RULE_POINTS {
-            // the drift so far is the old rule's: carried over, then measured on this one
-            let last = h.last.as_ref().map(SavedRow::row);
-            let mass = last.as_ref().and_then(|r| r.get("mass"));
-            if let (Some(m0), Some(m)) = (h.mass0, mass) {
-                self.mass0 = None;
-                self.mass_rebase = Some(if m0 != 0.0 { (m - m0) / m0 } else { 0.0 });
-            }
-        }
         self.work = h.work;
         self.prev_power = h.prev_power;
         self.next_output = h.next_output;
@@ -1402,11 +1379,18 @@ impl Driver {
         self.dofs = h.dofs;
     }
 
-    /// After [`Driver::restore`] from a checkpoint whose mass was measured on another rule:
-    /// sets `mass(0)` so that the restored state `u` at `t`, measured on this rule, has the
-    /// checkpoint's drift (collective).
-    fn rebase_mass(&mut self, u: VecRef, t: f64) -> Result<(), Error> {
-        let Some(d) = self.mass_rebase.take() else { return Ok(()) };
+    /// After [`Driver::restore`] from `h`, a checkpoint whose mass was measured on another rule
+    /// (before 2026-12-24: 2×2 everywhere): keeps its signed drift at the checkpoint and sets
+    /// `mass(0)` so that the restored state `u` at `t`, measured on this rule, has it; rank 0 says
+    /// so (collective).
+    fn rebase_mass(&mut self, h: &Harness, u: VecRef, t: f64) -> Result<(), Error> {
+        let rule = h.mass_rule_points;
+        let last = h.last.as_ref().and_then(|r| r.row().get("mass"));
+        let (Some(m0), Some(m)) = (h.mass0, last) else { return Ok(()) };
+        if rule == crate::eulerian::MASS_RULE_POINTS {
+            return Ok(());
+        }
+        let d = if m0 != 0.0 { (m - m0) / m0 } else { 0.0 };
         let dm = self.method.assembler().dm().share()?;
         let local = dm.get_local_vector()?;
         self.method.assembler().to_local(u, local.as_ref(), t, false)?;
@@ -1414,6 +1398,14 @@ impl Driver {
         let a = lr.read()?;
         let mass = self.method.diagnostics(t, &a).reduce(&self.world).get("mass");
         self.mass0 = mass.map(|m| m / (1.0 + d));
+        if self.world.rank() == 0 {
+            let n = crate::eulerian::MASS_RULE_POINTS;
+            eprintln!(
+                "warning: the checkpoint measured the mass on {rule}×{rule} points per cell; its \
+                 mass_drift up to t = {t} is carried over, and measured on {n}×{n} points in the \
+                 interface's cells from there (formulation §8)"
+            );
+        }
         Ok(())
     }
 
