@@ -8,7 +8,13 @@ domain: {lower: [0.0, 0.0], upper: [1.0, 0.3]}
 mesh: {cells: [100, 30]}
 bodies:
   - rectangle: {lower: [-0.05, 0.1], upper: [1.05, 0.2]}
-phase_field: {width_cells: 1.0}
+# A Heaviside half as wide as the paper's (h = 0.05 in H = ½[tanh((φ − a)/h) + 1]): the smeared
+# surfaces add to the second moment of the stress weight, ∫ Ĥ y² dy, which stiffens the beam in
+# bending (1.3 % at h = 0.1 and 0.4 % at h = 0.05 for this profile on the 2×2 rule; the mass
+# ∫ Ĥ dy is exact either way). The first maximum is then 0.98 % short of the Lagrangian
+# solver's 8.9956e-3 m (400 × 40 cells, tight tolerances) instead of 2.4 %, in the same steps
+# (docs/accuracy.md, "The beams against a converged reference").
+phase_field: {width_cells: 1.0, heaviside: {width: 0.05}}
 material: {shear: 2.0e6, bulk: 2.0e8, density: 1000.0}
 # The interface viscosity (formulation §4.3, 1000 μ_b) keeps the interface's light nodes with the
 # beam, so the background that the sagging beam compresses stays out of the cells the stress
@@ -28,9 +34,12 @@ solver: {background_map: transport}
 # 513 s, first maximum 8.781e-3 m, mass drift ≤ 1.56e-3.
 # 2026-12-23, the default solver reusing its Jacobian (scripts/check_cases.sh, 2 ranks): 475 steps
 # (40 rejected), 174 Jacobians for 1650 Newton iterations, 25 s; every expectation met.
+# 2026-12-24, the Heaviside's width 0.05 (2 ranks): 455 steps (27 rejected), 119 Jacobians for 1406
+# Newton iterations, 26 s; the first maximum 8.907e-3 m (8.779e-3 m at 0.1), mass drift ≤ 3.3e-5,
+# J ∈ [0.99966, 1.00035], φ ∈ [−0.0003, 0.9992].
 expect:
   - {quantity: t_final, value: 0.25, tolerance: 1.0e-9}
-  - {quantity: min(mid_y), value: 0.141221, tolerance: 2.0e-4}        # 0.15 - 8.779e-3
-  - {quantity: max(mass_drift), min: 0.0, max: 2.0e-4}                # measured 6.2e-5
+  - {quantity: min(mid_y), value: 0.141093, tolerance: 2.0e-4}        # 0.15 - 8.907e-3
+  - {quantity: max(mass_drift), min: 0.0, max: 2.0e-4}                # measured 3.3e-5
   - {quantity: min(J_min), min: 0.9995, max: 1.0}
   - {quantity: max(J_max), min: 1.0, max: 1.0005}

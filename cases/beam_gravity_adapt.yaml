@@ -18,7 +18,9 @@ mesh:
   adapt: {levels: 2, buffer: 4, interior_level: 1}
 bodies:
   - rectangle: {lower: [-0.05, 0.1], upper: [1.05, 0.2]}
-phase_field: {width_cells: 1.0}
+# The Heaviside half as wide as the paper's, as in beam_gravity.yaml: the smeared surfaces'
+# second moment stiffens the beam (docs/accuracy.md, "The beams against a converged reference").
+phase_field: {width_cells: 1.0, heaviside: {width: 0.05}}
 material: {shear: 2.0e6, bulk: 2.0e8, density: 1000.0}
 background: {viscosity: 1.0e-3, interface_viscosity: 1.0}
 gravity: [0.0, -9.81]
@@ -35,9 +37,14 @@ solver: {background_map: transport}
 # for the uniform case; mass drift ≤ 8.5e-5, J ∈ [0.99960, 1.00041].
 # 2026-12-23, the default solver reusing its Jacobian (scripts/check_cases.sh, 2 ranks): 645 steps
 # (49 rejected), 352 Jacobians for 2773 Newton iterations, 134 s; every expectation met.
+# 2026-12-24, the Heaviside's width 0.05 (2 ranks): 1058 steps (173 rejected), 446 Jacobians for
+# 4258 Newton iterations, 233 s; the first maximum 8.9694e-3 m at t = 0.0577 s (8.925e-3 m at 0.1):
+# 0.29 % short of the Lagrangian solver's 8.9956e-3 m (400 × 40 cells in the beam, rtol 1e-6,
+# atol 1e-7; about 0.45 % of its extrapolated 9.01e-3 m); mass drift ≤ 8.4e-5,
+# J ∈ [0.99957, 1.00044], φ ∈ [−0.0031, 1.0014].
 expect:
   - {quantity: t_final, value: 0.25, tolerance: 1.0e-9}
-  - {quantity: min(mid_y), value: 0.141075, tolerance: 1.0e-4}        # 0.15 - 8.925e-3
-  - {quantity: max(mass_drift), min: 0.0, max: 2.0e-4}                # measured 8.9e-5
-  - {quantity: min(J_min), min: 0.9995, max: 1.0}                     # measured 0.99960
-  - {quantity: max(J_max), min: 1.0, max: 1.0006}                     # measured 1.00041
+  - {quantity: min(mid_y), value: 0.141031, tolerance: 1.0e-4}        # 0.15 - 8.969e-3
+  - {quantity: max(mass_drift), min: 0.0, max: 2.0e-4}                # measured 8.4e-5
+  - {quantity: min(J_min), min: 0.9995, max: 1.0}                     # measured 0.99957
+  - {quantity: max(J_max), min: 1.0, max: 1.0006}                     # measured 1.00044

@@ -87,6 +87,34 @@ fn interface_viscosity_keeps_the_beam_and_its_mass() {
     assert!(drift < 5e-5, "mass drift {drift:e} (1.8e-4 without the interface viscosity)");
 }
 
+/// The diffuse surfaces stiffen a beam in bending (formulation §3, "What h does to bending"):
+/// they keep the section's mass but add `s² t` to its second moment, s the width of H in space.
+/// Halving the Heaviside's width h brings the test beam's first maximum towards the Lagrangian
+/// solver's (no interface) on the same cells: the deficit falls from 1.57 % to 0.58 % (measured;
+/// the profile's second moment on the 2×2 rule, 12 cells through the beam, is 0.9 % and 0.25 %
+/// too large).
+#[test]
+fn a_narrower_heaviside_stiffens_the_beam_less() {
+    let first_max = |name: &str, extra: &[&str]| {
+        let run = Run::new(name, 2, &test_case("beam.yaml"), extra);
+        run.assert_success();
+        let y = run.diagnostics().col("mid_y");
+        y.iter().map(|v| y[0] - v).fold(f64::NEG_INFINITY, f64::max)
+    };
+    let lagrangian = first_max("beam-h-lagrangian", &["--set", "solver.method=lagrangian"]);
+    let deficit = |h: &str| {
+        let peak = first_max(&format!("beam-h{h}"), &["--set", &format!("phase_field.heaviside.width={h}")]);
+        let d = 1.0 - peak / lagrangian;
+        eprintln!(
+            "[beam, h = {h}] first maximum {peak:.5e} m, Lagrangian {lagrangian:.5e} m, deficit {d:.4}"
+        );
+        d
+    };
+    let (wide, narrow) = (deficit("0.1"), deficit("0.05"));
+    assert!(wide > 0.012, "h = 0.1: deficit {wide} (the smeared surfaces should stiffen the beam)");
+    assert!(narrow.abs() < 0.6 * wide, "h = 0.05: deficit {narrow} against {wide} at h = 0.1");
+}
+
 /// Without selective reduced integration Q1 locks (κ/G = 100): the same check must fail.
 #[test]
 fn clamped_beam_locks_without_reduced_integration() {
