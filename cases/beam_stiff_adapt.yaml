@@ -6,7 +6,7 @@
 # converged: 256 × 13 and 512 × 26 cells in the beam agree to 4e-6 m). Here a 64 × 16 base is
 # refined 2 levels around the interface and through the beam (`interior_level`), so the beam and
 # its band have 1/128 m cells (12.8 through the thickness) and the background stays at 1/32 m;
-# the mesh follows the sag. It gives the uniform 256 × 64 mesh's answers on about half its cells
+# the mesh follows the sag. It gives the uniform 256 × 64 mesh's answers on 55–80 % of its cells
 # (docs/accuracy.md, "The beams against a converged reference").
 name: beam-stiff-adapt
 domain: {lower: [0.0, 0.0], upper: [2.0, 0.5]}
@@ -27,8 +27,8 @@ time: {t_end: 0.34, dt: 1.0e-3, velocity_error_by_density: true}
 output: {interval: 0.01}
 # The solver is rmt-petsc's default for a solid case that names none (README, `petsc`).
 # Measured on 2 ranks (2026-12-24): 489 steps (151 rejected), 845 Jacobians for 2819 Newton
-# iterations, 12 adaptations (9,088 → 13,030 cells at most, as the band follows the sag), 435 s
-# (72 s to t = 0.1 s in a quieter repeat; this machine's timings vary by ±30 %). The mid-span
+# iterations, 12 adaptations (9,088 → 13,030 cells at most, as the band follows the sag), 435 s,
+# and 353 s in scripts/check_cases.sh (the same steps; this machine's speed varied by up to 2×). The mid-span
 # falls to 0.16740 m: the deflection 0.08260 m is 0.93 % short of the Lagrangian solver's
 # 0.08338 m (9.0 % at 64 × 16, 3.3 % at 128 × 32; the uniform 256 × 64 mesh gives 0.16740 m
 # too); mass drift ≤ 0.117 % (0.56 % at 64 × 16, 0.35 % at 128 × 32, 0.115 % at 256 × 64);
