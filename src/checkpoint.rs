@@ -75,8 +75,9 @@ pub struct SavedFile {
 pub struct Harness {
     pub mass0: Option<f64>,
     /// Gauss points per direction of the mass in the cells where H turns
-    /// ([`crate::eulerian::MASS_RULE_POINTS`]); 2 in a checkpoint that predates the field (the
-    /// full rule everywhere).
+    /// ([`crate::method::Method::mass_rule_points`]: [`crate::eulerian::MASS_RULE_POINTS`], or 2
+    /// for the Lagrangian solver); 2 in a checkpoint that predates the field (the full rule
+    /// everywhere).
     #[serde(default = "legacy_mass_rule")]
     pub mass_rule_points: usize,
     pub work: f64,

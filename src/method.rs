@@ -97,6 +97,13 @@ pub trait Method {
         None
     }
 
+    /// Gauss points per direction on which [`Method::diagnostics`] measures the mass where the
+    /// full rule does not resolve it (a checkpoint records it, `harness.mass_rule_points`).
+    /// Default: 2, the full rule everywhere (the Lagrangian mass `∫ ρ₀` is exact on it).
+    fn mass_rule_points(&self) -> usize {
+        2
+    }
+
     /// Whether the method checks after every step that its mesh still suits the state
     /// ([`Method::needs_adaptation`]).
     fn follows(&self) -> bool {

@@ -1345,7 +1345,7 @@ impl Driver {
     fn harness(&self, counts: Counts, csv_bytes: u64) -> Harness {
         Harness {
             mass0: self.mass0,
-            mass_rule_points: crate::eulerian::MASS_RULE_POINTS,
+            mass_rule_points: self.method.mass_rule_points(),
             work: self.work,
             prev_power: self.prev_power,
             next_output: self.next_output,
@@ -1380,14 +1380,16 @@ impl Driver {
     }
 
     /// After [`Driver::restore`] from `h`, a checkpoint whose mass was measured on another rule
-    /// (before 2026-12-24: 2×2 everywhere): keeps its signed drift at the checkpoint and sets
+    /// than the method's (an Eulerian one from before 2026-12-24: 2×2 everywhere; a Lagrangian
+    /// one's is the same then and now): keeps its signed drift at the checkpoint and sets
     /// `mass(0)` so that the restored state `u` at `t`, measured on this rule, has it; rank 0 says
     /// so (collective).
     fn rebase_mass(&mut self, h: &Harness, u: VecRef, t: f64) -> Result<(), Error> {
         let rule = h.mass_rule_points;
         let last = h.last.as_ref().and_then(|r| r.row().get("mass"));
         let (Some(m0), Some(m)) = (h.mass0, last) else { return Ok(()) };
-        if rule == crate::eulerian::MASS_RULE_POINTS {
+        let n = self.method.mass_rule_points();
+        if rule == n {
             return Ok(());
         }
         let d = if m0 != 0.0 { (m - m0) / m0 } else { 0.0 };
@@ -1399,7 +1401,6 @@ impl Driver {
         let mass = self.method.diagnostics(t, &a).reduce(&self.world).get("mass");
         self.mass0 = mass.map(|m| m / (1.0 + d));
         if self.world.rank() == 0 {
-            let n = crate::eulerian::MASS_RULE_POINTS;
             eprintln!(
                 "warning: the checkpoint measured the mass on {rule}×{rule} points per cell; its \
                  mass_drift up to t = {t} is carried over, and measured on {n}×{n} points in the \

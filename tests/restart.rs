@@ -191,23 +191,29 @@ fn solid_restart_repeats_the_run_on_another_rank_count() {
     crash_and_restart("solid", &test_case("bar.yaml"), &args, 2, 1, &[2], 1e-8);
 }
 
-/// The Lagrangian reference solver (its own mesh of the body, clamped at a wall, a drive):
-/// killed in checkpoint 2 on 2 ranks, restarted from checkpoint 1 on 1 and 3 ranks.
-#[test]
-fn lagrangian_restart_repeats_the_run_on_1_and_3_ranks() {
-    let _g = serial();
-    let args = [
+/// The Lagrangian solver to t = 0.02 with tight Newton tolerances and the checkpoint setting
+/// `checkpoints`.
+fn lagrangian_to_0_02(checkpoints: &str) -> [&str; 10] {
+    [
         "--set",
         "solver.method=lagrangian",
         "--set",
         "time.t_end=0.02",
         "--set",
-        "output.checkpoint_interval=0.005",
+        checkpoints,
         "-snes_rtol",
         "1e-12",
         "-snes_atol",
         "1e-13",
-    ];
+    ]
+}
+
+/// The Lagrangian reference solver (its own mesh of the body, clamped at a wall, a drive):
+/// killed in checkpoint 2 on 2 ranks, restarted from checkpoint 1 on 1 and 3 ranks.
+#[test]
+fn lagrangian_restart_repeats_the_run_on_1_and_3_ranks() {
+    let _g = serial();
+    let args = lagrangian_to_0_02("output.checkpoint_interval=0.005");
     crash_and_restart("lagrangian", &test_case("bar.yaml"), &args, 2, 2, &[1, 3], 1e-8);
 }
 
@@ -706,6 +712,65 @@ fn edit_checkpoint_header(path: &Path, edit: impl FnOnce(&mut serde_json::Value)
     std::fs::write(path, out).unwrap();
 }
 
+/// Runs `case` with `args` to t = 0.02 with a checkpoint at t = 0.01, makes that checkpoint look
+/// older (no `mass_rule_points`; `mass(0)` and the last row's mass × `scale`) and restarts from it
+/// on 1 rank. Returns the restart's stderr, the checkpoint's step and each step's drift, the
+/// uninterrupted run's and the restart's.
+fn restart_without_the_mass_rule(name: &str, case: &std::path::Path, args: &[&str], scale: f64) -> Restarted {
+    let full = Run::new(&format!("{name}-full"), 1, case, args);
+    full.assert_success();
+    let want = full.diagnostics();
+    let out = scratch(&format!("{name}-restart")).join("out");
+    copy_dir(&full.out, &out);
+    let ck = out.join("checkpoint");
+    // the run's last checkpoint is at its end; the one before it (kept) is at t = 0.01
+    let latest = std::fs::read_to_string(ck.join("latest")).unwrap();
+    let k: u32 = latest.trim().trim_start_matches("ckpt_").trim_end_matches(".bin").parse().unwrap();
+    let before = format!("ckpt_{}.bin", k - 1);
+    std::fs::write(ck.join("latest"), format!("{before}\n")).unwrap();
+    let (mut t_ck, mut step_ck, mut rule) = (0.0, 0, None);
+    edit_checkpoint_header(&ck.join(&before), |h| {
+        t_ck = h["t"].as_f64().unwrap();
+        step_ck = h["step"].as_i64().unwrap() as usize;
+        let harness = h["harness"].as_object_mut().unwrap();
+        rule = harness.remove("mass_rule_points").and_then(|r| r.as_u64());
+        let m0 = harness["mass0"].as_f64().unwrap();
+        harness.insert("mass0".into(), serde_json::json!(m0 * scale));
+        let last = harness["last"].as_object_mut().unwrap();
+        let i = last["names"].as_array().unwrap().iter().position(|n| n == "mass").unwrap();
+        let m = last["values"][i].as_f64().unwrap();
+        last.get_mut("values").unwrap()[i] = serde_json::json!(m * scale);
+    });
+    assert!(t_ck > 0.0 && t_ck < 0.02, "a checkpoint inside the run: t = {t_ck}");
+    let mut a = vec![s(case), "--restart", s(&out)];
+    a.extend_from_slice(args);
+    let p = run_mpi(1, &a, out.parent().unwrap());
+    assert_eq!(p.code, Some(0), "restart:\n{}", p.dump());
+    let got = Diagnostics::read(&out.join("diagnostics.csv"));
+    let (want, got) = (want.col("mass_drift"), got.col("mass_drift"));
+    assert_eq!(want.len(), got.len(), "the same steps");
+    Restarted { stderr: p.stderr, rule, step: step_ck, want, got }
+}
+
+struct Restarted {
+    stderr: String,
+    /// The checkpoint's own `mass_rule_points`, before the edit removed it.
+    rule: Option<u64>,
+    step: usize,
+    want: Vec<f64>,
+    got: Vec<f64>,
+}
+
+impl Restarted {
+    /// After the checkpoint, the restart's drift is the uninterrupted run's to 1e-9.
+    fn assert_drift_is_the_uninterrupted_runs(&self) {
+        for i in self.step + 1..self.want.len() {
+            let (got, want) = (self.got[i], self.want[i]);
+            assert!((got - want).abs() <= 1e-9, "step {i}: drift {got} against the uninterrupted {want}");
+        }
+    }
+}
+
 /// A checkpoint written before the mass took its finer rule in the interface's cells (formulation
 /// §8) holds `mass(0)` and the last row's mass on the 2×2 rule. Made here from a new one: no
 /// `mass_rule_points`, both masses 0.3 % high (the old rule's error, far above the drift of a
@@ -715,51 +780,26 @@ fn edit_checkpoint_header(path: &Path, edit: impl FnOnce(&mut serde_json::Value)
 #[test]
 fn a_checkpoint_from_before_the_finer_mass_rule_carries_its_drift_over() {
     let _g = serial();
-    let case = test_case("bar.yaml");
     let mut args = vec!["--set", "time.t_end=0.02", "--set", "output.checkpoint_interval=0.01"];
     args.extend(MECH_TIGHT);
-    let full = Run::new("mass-rule-full", 1, &case, &args);
-    full.assert_success();
-    let want = full.diagnostics();
-    let out = scratch("mass-rule-restart").join("out");
-    copy_dir(&full.out, &out);
-    let ck = out.join("checkpoint");
-    // the run's last checkpoint is at its end; the one before it (kept) is at t = 0.01
-    let latest = std::fs::read_to_string(ck.join("latest")).unwrap();
-    let k: u32 = latest.trim().trim_start_matches("ckpt_").trim_end_matches(".bin").parse().unwrap();
-    let before = format!("ckpt_{}.bin", k - 1);
-    std::fs::write(ck.join("latest"), format!("{before}\n")).unwrap();
-    let (mut t_ck, mut step_ck) = (0.0, 0);
-    edit_checkpoint_header(&ck.join(&before), |h| {
-        t_ck = h["t"].as_f64().unwrap();
-        step_ck = h["step"].as_i64().unwrap() as usize;
-        let harness = h["harness"].as_object_mut().unwrap();
-        assert!(harness.remove("mass_rule_points").is_some(), "the checkpoint records its mass rule");
-        let m0 = harness["mass0"].as_f64().unwrap();
-        harness.insert("mass0".into(), serde_json::json!(m0 * 1.003));
-        let last = harness["last"].as_object_mut().unwrap();
-        let i = last["names"].as_array().unwrap().iter().position(|n| n == "mass").unwrap();
-        let m = last["values"][i].as_f64().unwrap();
-        last.get_mut("values").unwrap()[i] = serde_json::json!(m * 1.003);
-    });
-    assert!(t_ck > 0.0 && t_ck < 0.02, "a checkpoint inside the run: t = {t_ck}");
-    let mut a = vec![s(&case), "--restart", s(&out)];
-    a.extend_from_slice(&args);
-    let p = run_mpi(1, &a, out.parent().unwrap());
-    assert_eq!(p.code, Some(0), "restart:\n{}", p.dump());
-    assert!(p.stderr.contains("measured the mass on 2×2 points"), "the restart says so:\n{}", p.stderr);
-    let got = Diagnostics::read(&out.join("diagnostics.csv"));
-    let (dw, dg) = (want.col("mass_drift"), got.col("mass_drift"));
-    assert_eq!(dw.len(), dg.len(), "the same steps");
-    for i in step_ck + 1..dw.len() {
-        assert!(
-            (dg[i] - dw[i]).abs() <= 1e-9,
-            "step {i}: drift {} against the uninterrupted {}",
-            dg[i],
-            dw[i]
-        );
-    }
+    let r = restart_without_the_mass_rule("mass-rule", &test_case("bar.yaml"), &args, 1.003);
+    assert_eq!(r.rule, Some(6), "the checkpoint records its mass rule");
+    assert!(r.stderr.contains("measured the mass on 2×2 points"), "the restart says so:\n{}", r.stderr);
+    r.assert_drift_is_the_uninterrupted_runs();
     // the offset stands out of the run's own drift: taking the old mass(0) as it is would fail
-    let one_step = (dw[step_ck + 1] - dw[step_ck]).abs();
+    let one_step = (r.want[r.step + 1] - r.want[r.step]).abs();
     assert!(one_step < 3e-4, "the test's 0.3 % offset must stand out of a step's drift {one_step:e}");
+}
+
+/// The Lagrangian solver's mass `∫ ρ₀` is on the full rule, before 2026-12-24 and since: its
+/// checkpoint records 2 points, one from before (no `mass_rule_points`) is on the same rule, and
+/// the restart neither rebases its mass nor warns. The drift is the uninterrupted run's.
+#[test]
+fn a_lagrangian_checkpoint_keeps_its_mass_rule() {
+    let _g = serial();
+    let args = lagrangian_to_0_02("output.checkpoint_interval=0.01");
+    let r = restart_without_the_mass_rule("mass-rule-lagrangian", &test_case("bar.yaml"), &args, 1.0);
+    assert_eq!(r.rule, Some(2), "a Lagrangian checkpoint records the full rule");
+    assert!(!r.stderr.contains("measured the mass on"), "no rebase, no warning:\n{}", r.stderr);
+    r.assert_drift_is_the_uninterrupted_runs();
 }
