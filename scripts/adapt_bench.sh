@@ -5,9 +5,10 @@
 # cost, and the scene's error measure.
 #
 #   scripts/adapt_bench.sh [SCENE ...]      scenes: translate rotate ball ballfine ball96 ball192
-#                                           bar necking beam (the solid scenes also run the
+#                                           bar necking beam stiff (the solid scenes also run the
 #                                           Lagrangian reference and print each run's error
-#                                           against it; default: translate rotate ball96 ball192)
+#                                           against it: the beams' on a converged mesh, the bars'
+#                                           on the case's; default: translate rotate ball96 ball192)
 #   RANKS=2 OUT=out/adapt-bench EXTRA="--set time.t_end=0.2" scripts/adapt_bench.sh ball
 #
 # Prints one line per run and a ratio line per scene. Needs a release build.
@@ -55,7 +56,7 @@ val = {}
 def col(c):
     return [float(r[c]) for r in rows if r.get(c) not in (None, "", "nan")]
 if col("mid_y"):
-    val["deflection"] = 0.15 - min(col("mid_y"))      # beam_gravity: mid-span, from y = 0.15
+    val["deflection"] = col("mid_y")[0] - min(col("mid_y"))  # the beams: mid-span, from its start
 if col("top_y") and col("bottom_y"):
     val["thickness"] = float(last["top_y"]) - float(last["bottom_y"])
 for c in ("tip_x", "right_x"):
@@ -144,8 +145,16 @@ for s in "${scenes[@]}"; do
         # the shipped adaptive beam has its interface at 1/200: the uniform mesh of that cell
         beam) run beam-uniform cases/beam_gravity.yaml --set 'mesh.cells=[200,60]'
               run beam-adapt cases/beam_gravity_adapt.yaml
-              run beam-lagrangian cases/beam_gravity.yaml --set solver.method=lagrangian
+              # the reference on its finest mesh and tight tolerances, to past the first
+              # maximum (docs/accuracy.md, "The beams against a converged reference")
+              run beam-lagrangian cases/beam_gravity.yaml --set solver.method=lagrangian \
+                  --set 'mesh.cells=[400,120]' --set time.rtol=1e-6 --set time.atol=1e-7 --set time.t_end=0.08
               ratio beam-uniform beam-adapt; versus beam-lagrangian beam-uniform beam-adapt ;;
-        *) echo "unknown scene $s (translate rotate ball ballfine ball96 ball192 bar necking beam)" >&2; exit 2 ;;
+        # the adaptive stiff beam (1/128 in its beam and band) against the uniform 256 x 64
+        stiff) run stiff-uniform cases/beam_stiff.yaml --set 'mesh.cells=[256,64]'
+              run stiff-adapt cases/beam_stiff_adapt.yaml
+              run stiff-lagrangian cases/beam_stiff.yaml --set solver.method=lagrangian --set 'mesh.cells=[256,64]'
+              ratio stiff-uniform stiff-adapt; versus stiff-lagrangian stiff-uniform stiff-adapt ;;
+        *) echo "unknown scene $s (translate rotate ball ballfine ball96 ball192 bar necking beam stiff)" >&2; exit 2 ;;
     esac
 done
