@@ -953,8 +953,9 @@ fn drive(
         checkpoint: ck.last.as_ref().map(|p| p.display().to_string()),
         adaptations: d.adaptive.then(|| Adaptations {
             count: d.adaptations.len(),
-            mass_change: d.adaptations.iter().map(|a| a.mass_after - a.mass_before).sum(),
-            total_s: d.adaptations.iter().map(|a| a.total_s).sum(),
+            // fold from +0.0: an empty float `sum()` is -0.0
+            mass_change: d.adaptations.iter().fold(0.0, |s, a| s + (a.mass_after - a.mass_before)),
+            total_s: d.adaptations.iter().fold(0.0, |s, a| s + a.total_s),
             final_cells: d.cells,
             final_dofs: d.dofs,
             list: d.adaptations.clone(),

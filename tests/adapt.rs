@@ -266,7 +266,15 @@ fn adaptations_at_fixed_times_keep_bdf2_second_order() {
             ],
         );
         run.assert_success();
-        let n = run.summary()["adaptations"]["count"].as_u64().unwrap();
+        let a = &run.summary()["adaptations"];
+        let n = a["count"].as_u64().unwrap();
+        if n == 0 {
+            // sums over no adaptations are 0, not the -0.0 of an empty float sum
+            for k in ["total_s", "mass_change"] {
+                let v = a[k].as_f64().unwrap();
+                assert!(v == 0.0 && v.is_sign_positive(), "{name}: adaptations.{k} = {v:?} without one");
+            }
+        }
         (*run.diagnostics().col("xi_error_max").last().unwrap(), n)
     };
     let scheduled = "mesh.adapt={levels: 1, buffer: 3, follow: false, interval: 0.05}";
