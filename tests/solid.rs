@@ -42,14 +42,20 @@ fn clamped_beam_deflection(shear: f64, bulk: f64, density: f64, g: f64, length: 
         + q * length.powi(2) / (8.0 * 5.0 / 6.0 * shear * thickness)
 }
 
+/// The largest deflection of the material point `mid` from its start, over a run that lasts
+/// to about the beam's first maximum (the test beam's `t_end`).
+fn first_maximum(d: &Diagnostics) -> f64 {
+    let y = d.col("mid_y");
+    y.iter().map(|v| y[0] - v).fold(f64::NEG_INFINITY, f64::max)
+}
+
 /// First maximum of the mid-span deflection over twice the static deflection δ, and the largest
 /// mass drift of the run.
 fn beam_peak_ratio(name: &str, ranks: u32, extra: &[&str]) -> (f64, f64) {
     let run = Run::new(name, ranks, &test_case("beam.yaml"), extra);
     run.assert_success();
     let d = run.diagnostics();
-    let y = d.col("mid_y");
-    let peak = y.iter().map(|v| y[0] - v).fold(f64::NEG_INFINITY, f64::max);
+    let peak = first_maximum(&d);
     let delta = clamped_beam_deflection(2.0e6, 2.0e8, 1000.0, 9.81, 1.0, 0.12);
     // no dissipation: the energy put in by gravity is all still there
     let (e, w) = (d.last("kinetic_energy") + d.last("elastic_energy"), d.last("external_work"));
@@ -98,8 +104,7 @@ fn a_narrower_heaviside_stiffens_the_beam_less() {
     let first_max = |name: &str, extra: &[&str]| {
         let run = Run::new(name, 2, &test_case("beam.yaml"), extra);
         run.assert_success();
-        let y = run.diagnostics().col("mid_y");
-        y.iter().map(|v| y[0] - v).fold(f64::NEG_INFINITY, f64::max)
+        first_maximum(&run.diagnostics())
     };
     let lagrangian = first_max("beam-h-lagrangian", &["--set", "solver.method=lagrangian"]);
     let deficit = |h: &str| {

@@ -676,12 +676,12 @@ impl Method for Eulerian {
         out
     }
 
-    /// v's tolerance follows the node's density (formulation §5,
-    /// [`crate::physics::mixture::velocity_tolerance_scale`]); φ, ξ and ρ keep `time.atol`.
     fn mass_rule_points(&self) -> usize {
         MASS_RULE_POINTS
     }
 
+    /// v's tolerance follows the node's density (formulation §5,
+    /// [`crate::physics::mixture::velocity_tolerance_scale`]); φ, ξ and ρ keep `time.atol`.
     fn tolerance_scale(&self, a: &[f64], scale: &mut [f64]) {
         scale.fill(1.0);
         let Physics::Solid { solid, background_density, density_field, .. } = &self.physics else { return };
