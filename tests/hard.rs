@@ -203,6 +203,28 @@ fn ball_from_twice_the_height() {
     assert!(back > 0.8, "the ball did not bounce: it rose back {:.0} % of its fall", 100.0 * back);
 }
 
+/// The same drop with the velocity's error weighed by density (`time.velocity_error_by_density`),
+/// which keeps the velocity on `time.atol` within the walls' contact range: the squeezed film's
+/// flow sets the step at impact. Measured (1 rank): 342 steps, mass drift 0.24 %, lowest centre
+/// 0.2415 m (the default norm: 536 steps, 0.13 %, 0.2415 m); weighed by density everywhere, as
+/// before 2026-12-24: 60 steps, drift 2.4 %.
+#[test]
+fn ball_from_twice_the_height_with_the_velocity_weighed_by_density() {
+    let r = Run::new(
+        "hard-ball-density",
+        2,
+        &test_case("hard_ball_high.yaml"),
+        &["--set", "time.velocity_error_by_density=true"],
+    );
+    let m = measure(&r);
+    let v = violations(&r, &m, &BALL_HIGH);
+    eprintln!("[hard-ball-density] {m:?} violations: {v:?}");
+    assert!(v.is_empty(), "[hard-ball-density] {v:?}\n{m:?}");
+    let (lowest, back) = rebound(&r);
+    assert!((lowest - 0.2415).abs() < 2e-3, "lowest centre {lowest}, by default 0.2415 m");
+    assert!(back > 0.8, "the ball did not bounce: it rose back {:.0} % of its fall", 100.0 * back);
+}
+
 /// The negative control: without contact the ball presses its interface into the last cell
 /// above the wall, whose crushed map (J ≈ 0.25) creates energy as φ moves into it. Measured
 /// (2 ranks, to t = 0.5 s): energy excess 151 %, mass drift 3.6 %, φ ≥ −0.10. The excess passes

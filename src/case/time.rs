@@ -48,8 +48,9 @@ pub struct Time {
     pub atol: f64,
     /// `true`: the step adaptor weighs the velocity's error by the node's density (its tolerance
     /// is `atol` × ρ_s / ρ: m/s of solid), so a near-void background does not set the step (a
-    /// light, stiff solid in a near-void: `cases/beam_stiff.yaml`); `false`: every velocity dof
-    /// on `atol`, so the background's flow sets the step too (formulation §5). Default: false.
+    /// light, stiff solid in a near-void: `cases/beam_stiff.yaml`), except within `contact`'s
+    /// range of a wall, where it stays `atol`; `false`: every velocity dof on `atol`, so the
+    /// background's flow sets the step too (formulation §5). Default: false.
     #[serde(default)]
     pub velocity_error_by_density: bool,
     /// Largest number of time steps. Default: 1000000; >= 1 (and, with a fixed step, at least

@@ -681,11 +681,17 @@ impl Method for Eulerian {
     }
 
     /// v's tolerance follows the node's density (formulation §5,
-    /// [`crate::physics::mixture::velocity_tolerance_scale`]); φ, ξ and ρ keep `time.atol`.
+    /// [`crate::physics::mixture::velocity_tolerance_scale`]), except within the walls' contact
+    /// range, where the squeezed film's flow is part of the impact; φ, ξ and ρ keep `time.atol`.
     fn tolerance_scale(&self, a: &[f64], scale: &mut [f64]) {
         scale.fill(1.0);
-        let Physics::Solid { solid, background_density, density_field, .. } = &self.physics else { return };
-        for &o in &self.asm.disc.vertex_offset {
+        let Physics::Solid { solid, background_density, density_field, contact, .. } = &self.physics else {
+            return;
+        };
+        for (v, &o) in self.asm.disc.vertex_offset.iter().enumerate() {
+            if contact.as_ref().is_some_and(|c| c.within_range(self.asm.mesh.coords[v])) {
+                continue;
+            }
             let rho = if *density_field {
                 a[o + comp::RHO]
             } else {

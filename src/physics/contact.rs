@@ -65,6 +65,12 @@ impl WallRepulsion {
         a
     }
 
+    /// Whether `x` lies within the range `d_c` of one of the walls: where the repulsion acts, and
+    /// where the step adaptor keeps the velocity on `time.atol` (formulation §5).
+    pub fn within_range(&self, x: [f64; 2]) -> bool {
+        self.walls.iter().any(|w| w.distance(self.lower, self.upper, x).0 < self.distance)
+    }
+
     /// `U(x) = Σ_w ½ k (d_c − d_w)₊²` (J/kg).
     pub fn potential(&self, x: [f64; 2]) -> f64 {
         self.walls
@@ -102,6 +108,18 @@ mod tests {
         assert_eq!(c.acceleration([1.0, -1.0]), [0.0, 1e3]);
         assert_eq!(c.acceleration([2.0, 0.0]), [-1e3, 0.0]);
         assert!((c.potential([1.0, 1.0]) - 0.5 * 1e4 * 0.01).abs() < 1e-12);
+    }
+
+    #[test]
+    fn within_range_where_the_repulsion_acts() {
+        let mut c = box_walls();
+        for x in [[1.0, 0.0], [0.1, -0.89], [1.89, 0.89], [0.100001, 0.0], [0.05, -0.95], [1.0, -0.92]] {
+            assert_eq!(c.within_range(x), c.potential(x) > 0.0, "{x:?}");
+        }
+        assert!(c.within_range([1.0, -0.95]) && !c.within_range([1.0, -0.85]));
+        // only the named walls count
+        c.walls = vec![Wall::Top];
+        assert!(!c.within_range([1.0, -0.95]) && c.within_range([1.0, 0.95]));
     }
 
     #[test]
