@@ -549,6 +549,27 @@ impl Assembler {
         Ok(out)
     }
 
+    /// Per dof of the local layout, `time.field_atol[f] / time.atol` for the field `f` it
+    /// belongs to, 1 for a field not named (formulation §5, per-field tolerances).
+    pub fn field_tolerance_scale(
+        &self,
+        atol: f64,
+        field_atol: &std::collections::BTreeMap<String, f64>,
+    ) -> petsc::Result<Vec<f64>> {
+        let local = self.mesh.dm.get_local_vector()?;
+        let n = local.as_ref().read()?.len();
+        let mut s = vec![1.0; n];
+        let layout = &self.disc.layout;
+        for (f, name) in layout.names.iter().enumerate() {
+            let Some(&a) = field_atol.get(*name) else { continue };
+            let off = layout.offset(f);
+            for &o in &self.disc.vertex_offset {
+                s[o + off..o + off + layout.components[f]].fill(a / atol);
+            }
+        }
+        Ok(s)
+    }
+
     /// Per-dof scales, in the local layout, that turn the step adaptor's RMS error norm into a
     /// mean over the domain on a mesh of mixed cell sizes (formulation §5): `s_i = √(m̄ / m_i)`
     /// with `m_i = ∫ N_i dx` (the lumped mass of dof i, hanging vertices' shares given to their

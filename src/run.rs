@@ -603,6 +603,7 @@ fn drive(
         base_atol: case.time.atol,
         density_weights: false,
         norm_scale: Vec::new(),
+        field_scale: Vec::new(),
         adaptive_step: case.time.adaptive,
         local_error_names: local_error_columns(case),
         fixed_dt: case.time.dt,
@@ -1285,14 +1286,17 @@ struct Driver {
     last: Option<Row>,
     scratch: Vector,
     /// Per-dof absolute tolerances of the step adaptor (`time.atol` × the method's scale ×
-    /// `norm_scale`); `None` unless the case weighs the velocity's error by density
-    /// (`time.velocity_error_by_density`) or the mesh is adapted (adaptive steps only).
+    /// `norm_scale` × `field_scale`); `None` unless the case weighs the velocity's error by
+    /// density (`time.velocity_error_by_density`), names `time.field_atol` or the mesh is
+    /// adapted (adaptive steps only).
     atol: Option<Vector>,
     base_atol: f64,
     /// Whether `atol` follows the state (density weights): refreshed after every accepted step.
     density_weights: bool,
     /// [`Assembler::error_norm_scale`] of an adapted mesh (local layout); empty otherwise.
     norm_scale: Vec<f64>,
+    /// [`Assembler::field_tolerance_scale`] of `time.field_atol` (local layout); empty without it.
+    field_scale: Vec<f64>,
     /// `time.adaptive` and `time.dt`: a fixed-step run grows back to `dt` after a cut.
     adaptive_step: bool,
     /// [`local_error_columns`]: 0 at step 0, empty where a step has no error estimate.
@@ -1321,7 +1325,8 @@ struct Driver {
 impl Driver {
     /// Recomputes the step adaptor's per-dof tolerances from the local state `a`
     /// ([`Method::tolerance_scale`] when the density weighs them, `norm_scale` on an adapted
-    /// mesh); the TS holds the same vector, so the next error norm uses it.
+    /// mesh, `field_scale` with `time.field_atol`); the TS holds the same vector, so the next
+    /// error norm uses it.
     fn refresh_tolerances(&mut self, a: &[f64]) -> petsc::Result<()> {
         let Some(atol) = self.atol.as_ref() else { return Ok(()) };
         let dm = self.method.assembler().dm().share()?;
@@ -1336,6 +1341,9 @@ impl Driver {
             }
             if !self.norm_scale.is_empty() {
                 w.iter_mut().zip(&self.norm_scale).for_each(|(x, s)| *x *= s);
+            }
+            if !self.field_scale.is_empty() {
+                w.iter_mut().zip(&self.field_scale).for_each(|(x, s)| *x *= s);
             }
             w.iter_mut().for_each(|x| *x *= self.base_atol);
         }
@@ -1681,14 +1689,16 @@ impl Implicit for Driver {
 /// method on `mesh.adapt`.
 /// With an adaptive step, gives the stepper per-dof tolerances (formulation §5) when the case
 /// weighs the velocity's error by density (`time.velocity_error_by_density`, for the state `u`
-/// at the stepper's time; every accepted step refreshes them) or the mesh is adapted and the
+/// at the stepper's time; every accepted step refreshes them), names tolerances per field
+/// (`time.field_atol`, [`Assembler::field_tolerance_scale`]), or the mesh is adapted and the
 /// error norm is PETSc's default RMS (each dof weighed by the area it stands for,
 /// [`Assembler::error_norm_scale`]; the infinity norm needs no weights).
 fn weigh_errors(stepper: &mut Stepper<Driver>, u: &Vector, time: &case::Time) -> Result<(), Error> {
     let density = time.adaptive && time.velocity_error_by_density;
     let adapted = stepper.problem_mut().method.assembler().mesh.adapt.is_some();
     let area = time.adaptive && adapted && rms_error_norm()?;
-    if !density && !area {
+    let fields = time.adaptive && !time.field_atol.is_empty();
+    if !density && !area && !fields {
         return Ok(());
     }
     let t = stepper.outcome()?.time;
@@ -1697,6 +1707,11 @@ fn weigh_errors(stepper: &mut Stepper<Driver>, u: &Vector, time: &case::Time) ->
         let dm = d.method.assembler().dm().share()?;
         d.density_weights = density;
         d.norm_scale = if area { d.method.assembler().error_norm_scale()? } else { Vec::new() };
+        d.field_scale = if fields {
+            d.method.assembler().field_tolerance_scale(time.atol, &time.field_atol)?
+        } else {
+            Vec::new()
+        };
         let atol = dm.create_global_vector()?;
         let held = atol.share()?;
         d.atol = Some(atol);

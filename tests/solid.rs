@@ -284,6 +284,23 @@ fn stiff_beam_steps_follow_the_motion() {
         y0 - y,
         y0 - yr
     );
+    // The velocity on a tolerance of its own (`time.field_atol`, 1e-2 m/s, about 1 % of the
+    // beam's largest speed) instead of the density weighing: the same steps and deflection
+    // (measured to t = 0.34 s on 1 rank: 199 steps, lowest mid-span 0.17396 m against 0.17413 m).
+    let mut own = short.to_vec();
+    own.extend(["--set", "time.velocity_error_by_density=false", "--set", "time.field_atol={v: 1.0e-2}"]);
+    let field = Run::new("stiff-beam-field-atol", 2, &case, &own);
+    field.assert_success();
+    let f = field.diagnostics();
+    let steps = f.col("step").len() - 1;
+    assert!(steps < 120, "stiff beam, field_atol.v = 1e-2: {steps} steps to t = 0.1 s");
+    let yf = f.last("mid_y");
+    assert!(
+        ((y0 - yf) - (y0 - yr)).abs() < 0.02 * (y0 - yr),
+        "deflection {} with field_atol.v = 1e-2 vs {} at 10x tighter tolerances",
+        y0 - yf,
+        y0 - yr
+    );
 }
 
 /// Issue 13: a fixed-step run whose Newton solve fails is retried at a cut step, and the step

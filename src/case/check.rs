@@ -339,10 +339,25 @@ mod tests {
             ),
             (&["gravity=[0, .inf]"], "gravity[1]: inf is not allowed; numbers must be finite"),
             (&["gravity=[0]"], "gravity: invalid length 1, expected a list of 2 entries"),
+            (&["time.field_atol={v: 0}"], "time.field_atol.v: 0 is not allowed; must be > 0"),
+            (&["time.field_atol={xi: -1e-6}"], "time.field_atol.xi: -1e-6 is not allowed; must be > 0"),
+            (
+                &["time.field_atol={rho: 1e-3}"],
+                "time.field_atol.rho: `rho` is not a field of this problem; allowed: phi, v, xi",
+            ),
+            (
+                &["solver.method=lagrangian", "time.field_atol={xi: 1e-3}"],
+                "time.field_atol.xi: `xi` is not a field of this problem; allowed: u, v",
+            ),
         ];
         for (sets, want) in cases {
             assert_eq!(err(MECH, sets), *want, "{sets:?}");
         }
+        // a density field is a field the tolerances may name
+        let c = parse(MECH, "test", &s(&["solver.density=field", "time.field_atol={rho: 1e-3, v: 1e-2}"]))
+            .unwrap();
+        assert_eq!(c.time.field_atol.get("rho"), Some(&1e-3));
+        assert_eq!(c.field_names(), ["phi", "v", "xi", "rho"]);
         // Duplicates name both indices, also further apart.
         let e = err(
             &MECH.replace(

@@ -395,6 +395,13 @@ impl Case {
             }
         }
         self.time.validate("time")?;
+        let fields = self.field_names();
+        if let Some(name) = self.time.field_atol.keys().find(|n| !fields.contains(&n.as_str())) {
+            return Err(CaseError::new(
+                format!("time.field_atol.{name}"),
+                format!("`{name}` is not a field of this problem; allowed: {}", fields.join(", ")),
+            ));
+        }
         for (i, drive) in self.drives.iter().enumerate() {
             drive.validate(&format!("drives[{i}]"), &self.bodies)?;
         }
@@ -435,6 +442,17 @@ impl Case {
         self.petsc.validate_targets("petsc", &self.output.dir)?;
         // what a method refuses of a case that is valid otherwise (the run and `check` alike)
         validate::for_method(self)
+    }
+
+    /// The names of the run's nodal fields ([`crate::model::Layout`]), which `time.field_atol`
+    /// may name.
+    pub fn field_names(&self) -> Vec<&'static str> {
+        if self.solver.method == Method::Lagrangian {
+            crate::model::Layout::lagrangian().names
+        } else {
+            crate::model::Layout::eulerian(self.is_mechanics() && self.solver.density == DensityMode::Field)
+                .names
+        }
     }
 
     /// Whether the case is the solid-mechanics problem (no `velocity:`, a `material:` section).

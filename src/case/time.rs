@@ -46,6 +46,13 @@ pub struct Time {
     /// Absolute tolerance of the step adaptor (units of the fields). Default: 1e-4; > 0.
     #[serde(default = "default_tol")]
     pub atol: f64,
+    /// Absolute tolerances of single fields, in each field's own units, replacing `atol` for the
+    /// fields named (formulation §5): `phi` (–), `v` (m/s), `xi` (m), `rho` (kg/m³, with
+    /// `solver.density: field`); `u` (m) and `v` with `solver.method: lagrangian`. A scene whose
+    /// lengths are not of order 1 m needs `xi` (and `v`) on its own scale. Default: none (every
+    /// field on `atol`); each > 0.
+    #[serde(default)]
+    pub field_atol: std::collections::BTreeMap<String, f64>,
     /// `true`: the step adaptor weighs the velocity's error by the node's density (its tolerance
     /// is `atol` × ρ_s / ρ: m/s of solid), so a near-void background does not set the step (a
     /// light, stiff solid in a near-void: `cases/beam_stiff.yaml`), except within `contact`'s
@@ -104,6 +111,9 @@ impl Time {
         }
         check_positive(&k("rtol"), self.rtol)?;
         check_positive(&k("atol"), self.atol)?;
+        for (name, &a) in &self.field_atol {
+            check_positive(&format!("{key}.field_atol.{name}"), a)?;
+        }
         if self.max_steps < 1 {
             return Err(CaseError::new(
                 k("max_steps"),
