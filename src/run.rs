@@ -308,23 +308,15 @@ pub const BLR_MIN_DOFS: usize = 150_000;
 /// iterations and steps is to the current one, which the default solvers live with anyway.
 pub const BLR_OPTIONS: [(&str, &str); 2] = [("-mat_mumps_icntl_35", "2"), ("-mat_mumps_cntl_7", "1e-6")];
 
-/// The fill-reducing ordering of the default LU solvers: SCOTCH's nested dissection
-/// (`ICNTL(7) = 3`) instead of MUMPS's automatic choice. Measured on 1 rank with the same Newton
-/// iterations and Jacobians (2026-12-24, README "Solvers and their cost"): the factorisation
-/// takes 32 % less time on the bar at 64×32, 24 % at 128×64 and 12 % at 256×128, 20 % on the
-/// ball at 91²; on 2 ranks the same at 128×64 and 14 % less at 256×128.
-pub const ORDERING_OPTION: (&str, &str) = ("-mat_mumps_icntl_7", "3");
-
-/// The default solver's options: `solver`'s, with [`ORDERING_OPTION`] for an LU and
-/// [`BLR_OPTIONS`] for an LU of [`BLR_MIN_DOFS`] unknowns or more.
+/// The default solver's options: `solver`'s, with [`BLR_OPTIONS`] for an LU of
+/// [`BLR_MIN_DOFS`] unknowns or more.
 fn default_options(
     solver: &[(&'static str, &'static str)],
     dofs: usize,
 ) -> Vec<(&'static str, &'static str)> {
     let lu = solver.contains(&("-pc_type", "lu"));
-    let ordering = if lu { &[ORDERING_OPTION][..] } else { &[] };
     let blr = if lu && dofs >= BLR_MIN_DOFS { &BLR_OPTIONS[..] } else { &[] };
-    solver.iter().chain(ordering).chain(blr).copied().collect()
+    solver.iter().chain(blr).copied().collect()
 }
 
 /// From this many unknowns up, a solid-mechanics run without a chosen solver gets
@@ -1834,16 +1826,15 @@ mod tests {
         assert!(!diagnostics_columns(&fixed).iter().any(|c| c.starts_with("lte_")));
     }
 
-    /// The default LU orders with SCOTCH at every size and compresses its factors from
-    /// `BLR_MIN_DOFS` unknowns up; the split has no factorisation to order or compress.
+    /// The default LU compresses its factors from `BLR_MIN_DOFS` unknowns up; the split has no
+    /// factorisation to compress.
     #[test]
     fn the_default_lu_compresses_its_factors_only_on_large_meshes() {
         for lu in [&REUSED_LU_SOLVER, &LAGGED_LU_SOLVER] {
-            assert_eq!(default_options(lu, BLR_MIN_DOFS - 1), [&lu[..], &[ORDERING_OPTION]].concat());
+            assert_eq!(default_options(lu, BLR_MIN_DOFS - 1), lu.to_vec());
             let large = default_options(lu, BLR_MIN_DOFS);
             assert_eq!(&large[..lu.len()], &lu[..]);
-            assert_eq!(large[lu.len()], ORDERING_OPTION);
-            assert_eq!(&large[lu.len() + 1..], &BLR_OPTIONS[..]);
+            assert_eq!(&large[lu.len()..], &BLR_OPTIONS[..]);
         }
         assert_eq!(
             default_options(&PHYSICS_SPLIT_SOLVER, 10 * SPLIT_MIN_DOFS),
