@@ -447,6 +447,7 @@ fn readme_petsc_options_run() {
         (&["-sub_pc_type", "lu"], "", &[]),
         (&["-sub_pc_factor_mat_solver_type", "mumps"], "", &[]),
         (&["-ts_view"], "TS Object", &[]),
+        (&["-ksp_view"], "KSP Object", &[]),
         (&["-pc_type", "lu", "-pc_factor_mat_solver_type", "mumps", "-mat_mumps_icntl_14", "40"], "", &[]),
         // the default LU's block low-rank options from 150,000 unknowns (README "Solvers")
         (
@@ -455,6 +456,8 @@ fn readme_petsc_options_run() {
             &[],
         ),
         (&["-pc_type", "lu", "-pc_factor_mat_solver_type", "mumps", "-mat_mumps_cntl_7", "1e-6"], "", &[]),
+        // MUMPS's ordering (README "Solvers": SCOTCH, asked for, falls back to PORD in this build)
+        (&["-pc_type", "lu", "-pc_factor_mat_solver_type", "mumps", "-mat_mumps_icntl_7", "3"], "", &[]),
         (&["-ksp_rtol", "1e-8"], "", &[]),
         (&["-snes_rtol", "1e-9"], "", &[]),
         (&["-pc_type", "lu", "-pc_factor_mat_solver_type", "superlu_dist"], "", &[]),
