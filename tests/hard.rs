@@ -190,17 +190,24 @@ fn rebound(r: &Run) -> (f64, f64) {
     (y[k], (max(&y[k..]) - y[k]) / (y[0] - y[k]))
 }
 
-#[test]
-fn ball_from_twice_the_height() {
-    let r = Run::new("hard-ball", 2, &test_case("hard_ball_high.yaml"), &[]);
+/// Runs the high ball (2 ranks) with `extra`, checks it within [`BALL_HIGH`] and that it bounces
+/// back more than 80 % of its fall, and returns the centre's lowest point.
+fn high_ball_bounces(name: &str, extra: &[&str]) -> f64 {
+    let r = Run::new(name, 2, &test_case("hard_ball_high.yaml"), extra);
     let m = measure(&r);
     let v = violations(&r, &m, &BALL_HIGH);
-    eprintln!("[hard-ball] {m:?} violations: {v:?}");
-    assert!(v.is_empty(), "[hard-ball] {v:?}\n{m:?}");
-    // it hits the wall's range (centre below R + d_c = 0.275 m) and bounces back up
+    eprintln!("[{name}] {m:?} violations: {v:?}");
+    assert!(v.is_empty(), "[{name}] {v:?}\n{m:?}");
     let (lowest, back) = rebound(&r);
+    assert!(back > 0.8, "[{name}] the ball did not bounce: it rose back {:.0} % of its fall", 100.0 * back);
+    lowest
+}
+
+#[test]
+fn ball_from_twice_the_height() {
+    let lowest = high_ball_bounces("hard-ball", &[]);
+    // it hits the wall's range (centre below R + d_c = 0.275 m) and bounces back up
     assert!(lowest < 0.26, "the ball never reached the wall: lowest centre {lowest}");
-    assert!(back > 0.8, "the ball did not bounce: it rose back {:.0} % of its fall", 100.0 * back);
 }
 
 /// The same drop with the velocity's error weighed by density (`time.velocity_error_by_density`),
@@ -210,19 +217,8 @@ fn ball_from_twice_the_height() {
 /// before 2026-12-24: 60 steps, drift 2.4 %.
 #[test]
 fn ball_from_twice_the_height_with_the_velocity_weighed_by_density() {
-    let r = Run::new(
-        "hard-ball-density",
-        2,
-        &test_case("hard_ball_high.yaml"),
-        &["--set", "time.velocity_error_by_density=true"],
-    );
-    let m = measure(&r);
-    let v = violations(&r, &m, &BALL_HIGH);
-    eprintln!("[hard-ball-density] {m:?} violations: {v:?}");
-    assert!(v.is_empty(), "[hard-ball-density] {v:?}\n{m:?}");
-    let (lowest, back) = rebound(&r);
+    let lowest = high_ball_bounces("hard-ball-density", &["--set", "time.velocity_error_by_density=true"]);
     assert!((lowest - 0.2415).abs() < 2e-3, "lowest centre {lowest}, by default 0.2415 m");
-    assert!(back > 0.8, "the ball did not bounce: it rose back {:.0} % of its fall", 100.0 * back);
 }
 
 /// The negative control: without contact the ball presses its interface into the last cell

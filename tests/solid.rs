@@ -275,15 +275,18 @@ fn stiff_beam_steps_follow_the_motion() {
     let reference = Run::new("stiff-beam-tight", 2, &case, &tight);
     reference.assert_success();
     let r = reference.diagnostics();
-    let (y0, y, yr) = (d.first("mid_y"), d.last("mid_y"), r.last("mid_y"));
+    let (y0, yr) = (d.first("mid_y"), r.last("mid_y"));
     // measured deflection 0.0487 m at t = 0.1 s
     assert!(y0 - yr > 0.03, "the beam sags: mid-span {y0} -> {yr}");
-    assert!(
-        ((y0 - y) - (y0 - yr)).abs() < 0.02 * (y0 - yr),
-        "deflection {} vs {} at 10x tighter tolerances",
-        y0 - y,
-        y0 - yr
-    );
+    let deflection_as_tight = |y: f64, how: &str| {
+        assert!(
+            ((y0 - y) - (y0 - yr)).abs() < 0.02 * (y0 - yr),
+            "deflection {} {how} vs {} at 10x tighter tolerances",
+            y0 - y,
+            y0 - yr
+        )
+    };
+    deflection_as_tight(d.last("mid_y"), "weighed by density");
     // The velocity on a tolerance of its own (`time.field_atol`, 1e-2 m/s, about 1 % of the
     // beam's largest speed) instead of the density weighing: the same steps and deflection
     // (measured to t = 0.34 s on 1 rank: 199 steps, lowest mid-span 0.17396 m against 0.17413 m).
@@ -294,13 +297,7 @@ fn stiff_beam_steps_follow_the_motion() {
     let f = field.diagnostics();
     let steps = f.col("step").len() - 1;
     assert!(steps < 120, "stiff beam, field_atol.v = 1e-2: {steps} steps to t = 0.1 s");
-    let yf = f.last("mid_y");
-    assert!(
-        ((y0 - yf) - (y0 - yr)).abs() < 0.02 * (y0 - yr),
-        "deflection {} with field_atol.v = 1e-2 vs {} at 10x tighter tolerances",
-        y0 - yf,
-        y0 - yr
-    );
+    deflection_as_tight(f.last("mid_y"), "with field_atol.v = 1e-2");
 }
 
 /// Issue 13: a fixed-step run whose Newton solve fails is retried at a cut step, and the step
