@@ -58,18 +58,31 @@ pub fn json_number(v: f64) -> serde_json::Value {
 /// Local partial values being reduced into a [`Row`].
 pub struct Partial {
     values: Vec<(String, f64, Reduce)>,
+    /// The denominators of the [`Partial::add_mean`] columns, by their index in `values`.
+    denominators: Vec<(usize, f64)>,
 }
 
 impl Partial {
     pub fn new() -> Self {
-        Partial { values: Vec::new() }
+        Partial { values: Vec::new(), denominators: Vec::new() }
     }
     pub fn add(&mut self, name: impl Into<String>, v: f64, how: Reduce) {
         self.values.push((name.into(), v, how));
     }
+    /// A weighted mean over the ranks, `Σ num / Σ den`; missing (NaN) where `Σ den = 0`.
+    pub fn add_mean(&mut self, name: impl Into<String>, num: f64, den: f64) {
+        self.denominators.push((self.values.len(), den));
+        self.add(name, num, Reduce::Sum);
+    }
     /// Reduces every column over the communicator (one collective per kind of reduction).
     pub fn reduce(self, world: &SimpleCommunicator) -> Row {
-        let pick = |r: Reduce| self.values.iter().filter(|c| c.2 == r).map(|c| c.1).collect::<Vec<f64>>();
+        let pick = |r: Reduce| {
+            let mut v = self.values.iter().filter(|c| c.2 == r).map(|c| c.1).collect::<Vec<f64>>();
+            if r == Reduce::Sum {
+                v.extend(self.denominators.iter().map(|d| d.1));
+            }
+            v
+        };
         let mut out = std::collections::HashMap::new();
         for (how, op) in [
             (Reduce::Sum, SystemOperation::sum()),
@@ -96,6 +109,14 @@ impl Partial {
                 None => *v,
             };
             row.push(name.clone(), value);
+        }
+        if let Some(sums) = out.get(&(Reduce::Sum as u8)) {
+            // the denominators follow the sums, in the order the means were added
+            let first = sums.len() - self.denominators.len();
+            for (k, (at, _)) in self.denominators.iter().enumerate() {
+                let den = sums[first + k];
+                row.columns[*at].1 = if den != 0.0 { row.columns[*at].1 / den } else { f64::NAN };
+            }
         }
         row
     }

@@ -180,6 +180,33 @@ fn stretched_bar_thins_to_the_uniaxial_solution() {
     assert!(worst < 0.02, "λ₂ off the uniaxial solution by {worst}");
 }
 
+/// A drive is a penalty (formulation §4.6): it holds its region's material at `v_d` up to a slip
+/// `F τ / (ρ_s ∫ H χ)`, with F the force it transmits. `drive0_vx` is that material's mean
+/// velocity. A disc that nothing but the background's viscosity resists moves at `v_d`
+/// (`tests/cases/hard_carry.yaml`, 1 m/s from rest at once: 0.977, 1.072, 1.024, 1.002 m/s at the
+/// first four steps of 5 ms, then 0.99815–0.99889 m/s); the
+/// stretched bar resists, and its slip halves with τ (measured at t = 0.4 s, 1 rank: 0.0210,
+/// 0.0109 and 0.0056 m/s at τ = 6.28e-4 s, the default, and its half and quarter).
+#[test]
+fn a_drive_holds_its_material_at_its_velocity_up_to_a_slip_proportional_to_tau() {
+    let carry = Run::new("drive-carry", 1, &test_case("hard_carry.yaml"), &["--set", "time.t_end=0.1"]);
+    carry.assert_success();
+    let d = carry.diagnostics();
+    for (t, v) in d.col("t").iter().zip(d.col("drive0_vx")).filter(|(t, _)| **t >= 0.025) {
+        assert!((v - 1.0).abs() < 2e-3, "the carried disc moves at {v} m/s at t = {t}, not 1 m/s");
+    }
+    let slip = |name: &str, tau: f64| {
+        let tau = format!("drives.0.relaxation_time={tau:e}");
+        let r = Run::new(name, 1, &test_case("bar.yaml"), &["--set", "time.t_end=0.4", "--set", &tau]);
+        r.assert_success();
+        0.2 - r.diagnostics().last("drive0_vx")
+    };
+    let (coarse, fine) = (slip("drive-tau", 6.2828e-4), slip("drive-tau-half", 3.1414e-4));
+    eprintln!("[drive] slip {coarse:.5} m/s at τ, {fine:.5} m/s at τ/2");
+    assert!(coarse > 0.01, "the bar does not resist its drive: slip {coarse} m/s");
+    assert!((coarse / fine - 2.0).abs() < 0.15, "slip {coarse} at τ against {fine} at τ/2: not ∝ τ");
+}
+
 /// The paper's stretch-and-release disc (paper §3.3): pulled from both sides until t = 0.2 s, then
 /// released. It must contract past its initial width and oscillate about it, and its energy
 /// after the release must never grow and decay no faster than BDF2 and the background viscosity

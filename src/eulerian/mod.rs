@@ -337,19 +337,25 @@ pub fn local_error_columns(case: &Case) -> Vec<String> {
 /// The Eulerian method's diagnostics columns for `case` (formulation §8).
 pub fn columns(case: &Case) -> Vec<String> {
     let mut c = vec!["phi_min", "phi_max"];
+    let mut drives = vec![];
     if case.is_mechanics() {
         c.extend(["mass", "phase_volume", "J_min", "J_max", "J_dev_max", "kinetic_energy", "elastic_energy"]);
         if case.contact.is_some() {
             c.push("contact_energy");
         }
-        c.extend(["external_power", "folded", "nonfinite"]);
+        c.extend(["external_power", "folded"]);
+        // the driven material's mean velocity, after `folded` (Eulerian::diagnostics)
+        drives =
+            (0..case.drives.len()).flat_map(|i| [format!("drive{i}_vx"), format!("drive{i}_vy")]).collect();
     } else {
-        c.extend(["phase_volume", "xi_error_max", "nonfinite"]);
+        c.extend(["phase_volume", "xi_error_max"]);
     }
+    let mut c: Vec<String> = c.into_iter().map(String::from).chain(drives).collect();
+    c.push("nonfinite".into());
     if case.mesh.adapt.as_ref().is_some_and(|a| a.interface) {
-        c.push("coarse_interface_cells");
+        c.push("coarse_interface_cells".into());
     }
-    c.into_iter().map(String::from).collect()
+    c
 }
 
 impl Method for Eulerian {
@@ -456,6 +462,8 @@ impl Method for Eulerian {
                 density_field,
             } => {
                 let (mut mass, mut ke, mut ee, mut power, mut ce) = (0.0, 0.0, 0.0, 0.0, 0.0);
+                // per drive: ∫ H χ and ∫ H χ v, the mean velocity of its region's material
+                let mut driven = vec![[0.0; 3]; drives.len()];
                 let mut js = JStats::default();
                 let mut bad = false;
                 let (s, rho_b, g, field) = (*solid, *background_density, *gravity, *density_field);
@@ -494,8 +502,10 @@ impl Method for Eulerian {
                         // on the mass the repulsion acts on (solid::WallContact)
                         ce += s.stress_weight(phi).0 * s.density * det * c.potential(x) * jxw;
                     }
-                    for d in drives {
+                    for (d, sum) in drives.iter().zip(&mut driven) {
                         power += diag::power(d.force(&pt), v) * jxw;
+                        let w = d.weight(&pt) * jxw;
+                        *sum = [sum[0] + w, sum[1] + w * v[0], sum[2] + w * v[1]];
                     }
                 });
                 // the mass on a rule that resolves H where it turns within a cell (§8)
@@ -540,6 +550,10 @@ impl Method for Eulerian {
                 }
                 p.add("external_power", power, Reduce::Sum);
                 p.add("folded", if bad || js.folded { 1.0 } else { 0.0 }, Reduce::Max);
+                for (i, [w, mx, my]) in driven.into_iter().enumerate() {
+                    p.add_mean(format!("drive{i}_vx"), mx, w);
+                    p.add_mean(format!("drive{i}_vy"), my, w);
+                }
             }
         }
         p.add("nonfinite", if finite { 0.0 } else { 1.0 }, Reduce::Max);

@@ -368,7 +368,7 @@ pub fn assert_same_columns(one: &Diagnostics, two: &Diagnostics, cols: &[&str], 
 }
 
 /// The mechanics diagnostics compared between 1 and 2 ranks.
-pub const MECH_COLUMNS: [&str; 11] = [
+pub const MECH_COLUMNS: [&str; 13] = [
     "t",
     "mass",
     "phase_volume",
@@ -380,6 +380,8 @@ pub const MECH_COLUMNS: [&str; 11] = [
     "external_work",
     "phi_min",
     "phi_max",
+    "drive0_vx",
+    "drive0_vy",
 ];
 
 /// Arguments of the 1-vs-2-rank mechanics comparisons: the transported background map and tight

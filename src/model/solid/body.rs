@@ -150,11 +150,16 @@ impl Drive {
         }
     }
 
-    /// Force density `f` and the coefficient `β H χ on` at a point (for the work diagnostic).
-    pub fn force(&self, p: &Point) -> [f64; 2] {
+    /// `H χ_R(ξ)` at a point: the share of the drive's region in the solid's material there.
+    pub fn weight(&self, p: &Point) -> f64 {
         let h = self.heaviside.value(p.u[PHI]);
         let (chi, _) = self.indicator([p.u[XI], p.u[XI + 1]]);
-        let c = self.beta * h * chi * self.on(p.t);
+        h * chi
+    }
+
+    /// Force density `f = −β H χ on (v − v_d)` at a point (for the work diagnostic).
+    pub fn force(&self, p: &Point) -> [f64; 2] {
+        let c = self.beta * self.weight(p) * self.on(p.t);
         [0, 1].map(|i| -c * (p.u[V + i] - self.velocity[i]))
     }
 }
