@@ -4,7 +4,12 @@
 # λ₂(λ₁) of formulation §9 (track with the material points `top`/`bottom`).
 name: bar-clamped
 domain: {lower: [0.0, 0.0], upper: [2.0, 0.6]}
-mesh: {cells: [100, 30]}
+# 1/100 m cells (issue 12: mass drift ≤ 0.2 %; 0.26 % at the 1/50 m of the case until
+# 2026-12-24). On them plain Galerkin transport folds the map under the clamped corner at
+# t = 3.2–3.6 s: a wiggle of φ in the interface tail turns the stress gate on over the
+# background's folded map. SUPG damps the wiggle (cases/README.md).
+mesh: {cells: [200, 60]}
+stabilization: supg
 bodies:
   - rectangle: {lower: [-0.1, 0.2], upper: [1.0, 0.4]}
 phase_field: {width_cells: 1.5}
@@ -12,9 +17,13 @@ material: {shear: 1.0e4, bulk: 1.0e6, density: 1000.0}
 # μ_b = 1 Pa·s (as the ball): with 1e-2 a single-node velocity mode grows in the nearly empty
 # interface tail under the clamped corner (0.3 m/s by t = 1.28 s) until the map folds there.
 background: {viscosity: 1.0}
+# τ is the default of 1/50 m cells (h / c_p), set here so that the drive, whose slip is
+# ∝ τ, does not change with the mesh (README, "The drive slips"): the end moves at 0.055 m/s
+# at t = 5 s (`drive0_vx`), not 0.1.
 drives:
   - region: {lower: [0.85, 0.1], upper: [1.1, 0.5]}
     velocity: [0.1, 0.0]
+    relaxation_time: 6.2828e-4
 points:
   - {name: tip, at: [0.95, 0.3]}
   - {name: top, at: [0.5, 0.35]}
@@ -32,11 +41,15 @@ output: {interval: 0.25}
 # 2026-12-24, after the fix of the reuse's bookkeeping (a Jacobian built in a failed solve was
 # not recorded; 2-rank runs were then cut to dt_min about once in 20): 260 steps, 381 Jacobians,
 # 23 s; every expectation met.
+# 2026-12-24, on 200 × 60 cells with SUPG and the τ above (2 ranks): 208 steps (58 rejected),
+# 219 s; tip 1.32004 m and thickness 0.07090 m against 1.3212 and 0.0707 m on 100 × 30, mass
+# drift ≤ 0.156 % against 0.259 %.
 expect:
   - {quantity: t_final, value: 5.0, tolerance: 1.0e-9}
-  - {quantity: last(tip_x), value: 1.3212, tolerance: 0.003}              # 0.95 -> 1.32 m
-  - {quantity: last(top_y - bottom_y), value: 0.0707, tolerance: 0.002}   # 0.100 -> 0.071 m
-  - {quantity: max(mass_drift), min: 0.0, max: 0.0035}                    # measured 0.0026 (0.0038 on the 2×2 rule before 2026-12-24)
-  - {quantity: min(J_min), min: 0.999, max: 1.0}                          # measured 0.99961
-  - {quantity: max(J_max), value: 1.0107, tolerance: 0.001}
-  - {quantity: min(phi_min), min: -0.005, max: 0.0}                       # measured -0.0030
+  - {quantity: last(tip_x), value: 1.3200, tolerance: 0.003}              # 0.95 -> 1.32 m
+  - {quantity: last(top_y - bottom_y), value: 0.0709, tolerance: 0.002}   # 0.100 -> 0.071 m
+  - {quantity: max(mass_drift), min: 0.0, max: 0.002}                     # measured 0.00156 (issue 12 asks ≤ 0.2 %)
+  - {quantity: last(drive0_vx), value: 0.055, tolerance: 0.005}           # the drive's slip: 0.0549
+  - {quantity: min(J_min), min: 0.999, max: 1.0}                          # measured 0.99948
+  - {quantity: max(J_max), value: 1.0117, tolerance: 0.001}
+  - {quantity: min(phi_min), min: -0.015, max: 0.0}                       # measured -0.0115 (SUPG)

@@ -5,10 +5,11 @@
 # λ₂(λ₁) of formulation §9 (track with the material points `top`/`bottom`).
 name: bar-clamped-adapt
 domain: {lower: [0.0, 0.0], upper: [2.0, 0.6]}
-# The adaptive variant (issue 12): a 50 × 15 base refined 1 level around the interface and through the bar (`interior_level`), so the bar and its band have the uniform case's cells (1/50 m) and the background twice their size; the mesh follows the bar's end as it is pulled.
+# The adaptive variant (issue 12): a 50 × 15 base refined 2 levels around the interface and through the bar (`interior_level`), so the bar and its band have the uniform case's cells (1/100 m) and the background 2–4× their size; the mesh follows the bar's end as it is pulled. SUPG as in the uniform case (a wiggle of φ in the interface tail folds the map under the clamped corner without it).
 mesh:
   cells: [50, 15]
-  adapt: {levels: 1, buffer: 3, interior_level: 1}
+  adapt: {levels: 2, buffer: 3, interior_level: 2}
+stabilization: supg
 bodies:
   - rectangle: {lower: [-0.1, 0.2], upper: [1.0, 0.4]}
 phase_field: {width_cells: 1.5}
@@ -16,9 +17,11 @@ material: {shear: 1.0e4, bulk: 1.0e6, density: 1000.0}
 # μ_b = 1 Pa·s (as the ball): with 1e-2 a single-node velocity mode grows in the nearly empty
 # interface tail under the clamped corner (0.3 m/s by t = 1.28 s) until the map folds there.
 background: {viscosity: 1.0}
+# τ as in the uniform case (the default of 1/50 m cells; the slip is ∝ τ)
 drives:
   - region: {lower: [0.85, 0.1], upper: [1.1, 0.5]}
     velocity: [0.1, 0.0]
+    relaxation_time: 6.2828e-4
 points:
   - {name: tip, at: [0.95, 0.3]}
   - {name: top, at: [0.5, 0.35]}
@@ -33,11 +36,15 @@ output: {interval: 0.25}
 # Measured on 2 ranks (2026-12-21, scripts/check_cases.sh, LU at every Newton iteration): 213
 # steps, 76 s; 2026-12-22 with the default solver: 217 steps, 65 s, every expectation met; the uniform case's
 # results to 1e-4 (tip 1.3211 against 1.3212 m, thickness 0.07068 against 0.07070 m).
+# 2026-12-24, 2 levels (1/100 m) with SUPG and the τ above (2 ranks): 221 steps (82 rejected),
+# 5,340–6,096 cells against the uniform case's 12,000, 174 s against 219 s; tip 1.32019 m and
+# thickness 0.07089 m (uniform 1.32004, 0.07090), mass drift ≤ 0.139 % (uniform 0.156 %).
 expect:
   - {quantity: t_final, value: 5.0, tolerance: 1.0e-9}
-  - {quantity: last(tip_x), value: 1.3211, tolerance: 0.003}              # 0.95 -> 1.32 m
-  - {quantity: last(top_y - bottom_y), value: 0.0707, tolerance: 0.002}   # 0.100 -> 0.071 m
-  - {quantity: max(mass_drift), min: 0.0, max: 0.0035}                    # measured 0.0024 (0.0038 on the 2×2 rule before 2026-12-24)
-  - {quantity: min(J_min), min: 0.999, max: 1.0}                          # measured 0.99961
-  - {quantity: max(J_max), value: 1.0106, tolerance: 0.001}
-  - {quantity: min(phi_min), min: -0.005, max: 0.0}                       # measured -0.0028
+  - {quantity: last(tip_x), value: 1.3202, tolerance: 0.003}              # 0.95 -> 1.32 m
+  - {quantity: last(top_y - bottom_y), value: 0.0709, tolerance: 0.002}   # 0.100 -> 0.071 m
+  - {quantity: max(mass_drift), min: 0.0, max: 0.002}                     # measured 0.00139 (issue 12 asks ≤ 0.2 %)
+  - {quantity: last(drive0_vx), value: 0.055, tolerance: 0.005}           # the drive's slip: 0.0550
+  - {quantity: min(J_min), min: 0.999, max: 1.0}                          # measured 0.99947
+  - {quantity: max(J_max), value: 1.0116, tolerance: 0.001}
+  - {quantity: min(phi_min), min: -0.015, max: 0.0}                       # measured -0.0125 (SUPG)
