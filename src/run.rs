@@ -965,6 +965,18 @@ fn drive(
     });
     let mut summary = summary.to_json()?;
     let expect = case.run_expectations();
+    if rank == 0 && !case.drives.is_empty() {
+        // how well each drive held its material (README, "The drive slips")
+        let (header, rows) = case::read_csv(&out_dir.join("diagnostics.csv")).unwrap_or_default();
+        let held = case::drives_held(&case.drives, &header, &rows);
+        for h in &held {
+            if let Some(w) = h.warning(case.drives[h.drive].relaxation_time) {
+                eprintln!("warning: {w}");
+            }
+        }
+        summary["drives"] =
+            serde_json::to_value(&held).map_err(|e| Error::Io(format!("summary.json: {e}")))?;
+    }
     if rank == 0 && !expect.is_empty() {
         // the case's expected results, measured (case::expect)
         summary["expectations"] = case::evaluate(&expect, &summary, &out_dir.join("diagnostics.csv"));

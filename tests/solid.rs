@@ -195,14 +195,20 @@ fn a_drive_holds_its_material_at_its_velocity_up_to_a_slip_proportional_to_tau()
     for (t, v) in d.col("t").iter().zip(d.col("drive0_vx")).filter(|(t, _)| **t >= 0.025) {
         assert!((v - 1.0).abs() < 2e-3, "the carried disc moves at {v} m/s at t = {t}, not 1 m/s");
     }
+    assert!(!carry.proc.stderr.contains("warning: drives[0]"), "{}", carry.proc.dump());
     let slip = |name: &str, tau: f64| {
         let tau = format!("drives.0.relaxation_time={tau:e}");
         let r = Run::new(name, 1, &test_case("bar.yaml"), &["--set", "time.t_end=0.4", "--set", &tau]);
         r.assert_success();
-        0.2 - r.diagnostics().last("drive0_vx")
+        let s = 0.2 - r.diagnostics().last("drive0_vx");
+        // summary.json states the same slip, relative to the drive's speed, and the run warns of it
+        let held = r.summary()["drives"][0]["slip"].as_f64().expect("summary.json drives[0].slip");
+        assert!((held - s / 0.2).abs() < 1e-9, "summary slip {held} against the column's {}", s / 0.2);
+        (s, r.proc.stderr.contains("warning: drives[0] held its material"))
     };
-    let (coarse, fine) = (slip("drive-tau", 6.2828e-4), slip("drive-tau-half", 3.1414e-4));
+    let ((coarse, warned), (fine, _)) = (slip("drive-tau", 6.2828e-4), slip("drive-tau-half", 3.1414e-4));
     eprintln!("[drive] slip {coarse:.5} m/s at τ, {fine:.5} m/s at τ/2");
+    assert!(warned, "a {:.0} % slip gave no warning", 100.0 * coarse / 0.2);
     assert!(coarse > 0.01, "the bar does not resist its drive: slip {coarse} m/s");
     assert!((coarse / fine - 2.0).abs() < 0.15, "slip {coarse} at τ against {fine} at τ/2: not ∝ τ");
 }

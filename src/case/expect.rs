@@ -219,7 +219,7 @@ pub fn evaluate(expect: &[Expectation], summary: &serde_json::Value, csv: &Path)
 }
 
 /// The header and rows of diagnostics.csv (an empty field is NaN).
-fn read_csv(path: &Path) -> Option<(Vec<String>, Vec<Vec<f64>>)> {
+pub fn read_csv(path: &Path) -> Option<(Vec<String>, Vec<Vec<f64>>)> {
     let text = std::fs::read_to_string(path).ok()?;
     let mut lines = text.lines();
     let header: Vec<String> = lines.next()?.split(',').map(str::to_string).collect();
