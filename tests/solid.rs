@@ -186,7 +186,8 @@ fn stretched_bar_thins_to_the_uniaxial_solution() {
 /// (`tests/cases/hard_carry.yaml`, 1 m/s from rest at once: 0.977, 1.072, 1.024, 1.002 m/s at the
 /// first four steps of 5 ms, then 0.99815–0.99889 m/s); the
 /// stretched bar resists, and its slip halves with τ (measured at t = 0.4 s, 1 rank: 0.0210,
-/// 0.0109 and 0.0056 m/s at τ = 6.28e-4 s, the default, and its half and quarter).
+/// 0.0109 and 0.0056 m/s at τ = 6.28e-4 s, the default, and its half and quarter), as in the
+/// Lagrangian solver with the same τ (0.0206 m/s).
 #[test]
 fn a_drive_holds_its_material_at_its_velocity_up_to_a_slip_proportional_to_tau() {
     let carry = Run::new("drive-carry", 1, &test_case("hard_carry.yaml"), &["--set", "time.t_end=0.1"]);
@@ -209,6 +210,13 @@ fn a_drive_holds_its_material_at_its_velocity_up_to_a_slip_proportional_to_tau()
     let ((coarse, warned), (fine, _)) = (slip("drive-tau", 6.2828e-4), slip("drive-tau-half", 3.1414e-4));
     eprintln!("[drive] slip {coarse:.5} m/s at τ, {fine:.5} m/s at τ/2");
     assert!(warned, "a {:.0} % slip gave no warning", 100.0 * coarse / 0.2);
+    // the Lagrangian solver's drive is the same penalty: the same slip (measured 0.0206 m/s)
+    let tau = "drives.0.relaxation_time=6.2828e-4";
+    let lag = ["--set", "time.t_end=0.4", "--set", tau, "--set", "solver.method=lagrangian"];
+    let l = Run::new("drive-tau-lagrangian", 1, &test_case("bar.yaml"), &lag);
+    l.assert_success();
+    let lagrangian = 0.2 - l.diagnostics().last("drive0_vx");
+    assert!((lagrangian / coarse - 1.0).abs() < 0.1, "Lagrangian slip {lagrangian} against {coarse}");
     assert!(coarse > 0.01, "the bar does not resist its drive: slip {coarse} m/s");
     assert!((coarse / fine - 2.0).abs() < 0.15, "slip {coarse} at τ against {fine} at τ/2: not ∝ τ");
 }

@@ -75,8 +75,8 @@ pub struct Lagrangian {
 }
 
 /// The Lagrangian method's diagnostics columns (formulation §8 in the reference frame).
-pub fn columns(_case: &Case) -> Vec<String> {
-    [
+pub fn columns(case: &Case) -> Vec<String> {
+    let c = [
         "mass",
         "J_min",
         "J_max",
@@ -85,11 +85,10 @@ pub fn columns(_case: &Case) -> Vec<String> {
         "elastic_energy",
         "external_power",
         "folded",
-        "nonfinite",
-    ]
-    .into_iter()
-    .map(String::from)
-    .collect()
+    ];
+    // the driven material's mean velocity, as the Eulerian method's (Lagrangian::diagnostics)
+    let drives = (0..case.drives.len()).flat_map(|i| [format!("drive{i}_vx"), format!("drive{i}_vy")]);
+    c.into_iter().map(String::from).chain(drives).chain(["nonfinite".to_string()]).collect()
 }
 
 impl Lagrangian {
@@ -204,6 +203,8 @@ impl Method for Lagrangian {
         let m = &self.model;
         let (mut mass, mut ke, mut ee, mut power, mut bad) = (0.0, 0.0, 0.0, 0.0, false);
         let mut js = JStats::default();
+        // per drive: ∫ χ_R(X) and ∫ χ_R(X) v over the reference body (H = 1)
+        let mut driven = vec![[0.0; 3]; m.drives.len()];
         let grad_f =
             |gq: &[[f64; 2]]| Matrix2::new(1.0 + gq[U][0], gq[U][1], gq[U + 1][0], 1.0 + gq[U + 1][1]);
         let full_rule_part = if m.reduced { EnergyPart::Deviatoric } else { EnergyPart::Full };
@@ -223,8 +224,10 @@ impl Method for Lagrangian {
             if let Some(g) = m.gravity {
                 power += m.density * diag::power(g, v) * jxw;
             }
-            for d in &m.drives {
+            for (d, sum) in m.drives.iter().zip(&mut driven) {
                 power += diag::power(d.force(x, t, v), v) * jxw;
+                let w = d.0.indicator(x).0 * jxw;
+                *sum = [sum[0] + w, sum[1] + w * v[0], sum[2] + w * v[1]];
             }
         });
         if m.reduced {
@@ -245,6 +248,10 @@ impl Method for Lagrangian {
         p.add("elastic_energy", ee, Reduce::Sum);
         p.add("external_power", power, Reduce::Sum);
         p.add("folded", if bad { 1.0 } else { 0.0 }, Reduce::Max);
+        for (i, [w, mx, my]) in driven.into_iter().enumerate() {
+            p.add_mean(format!("drive{i}_vx"), mx, w);
+            p.add_mean(format!("drive{i}_vy"), my, w);
+        }
         p.add("nonfinite", if finite { 0.0 } else { 1.0 }, Reduce::Max);
         p
     }
