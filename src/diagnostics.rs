@@ -122,6 +122,33 @@ impl Partial {
     }
 }
 
+/// Per drive, `∫ w` and `∫ w v` over its material (`w` the drive's weight at a point: `H χ_R(ξ)`
+/// Eulerian, `χ_R(X)` Lagrangian), reduced into the columns `drive<i>_vx`, `drive<i>_vy`: the
+/// material's mean velocity (formulation §8). Both methods' diagnostics use it.
+pub struct DrivenMotion(Vec<[f64; 3]>);
+
+impl DrivenMotion {
+    pub fn new(drives: usize) -> Self {
+        DrivenMotion(vec![[0.0; 3]; drives])
+    }
+    /// The columns of `drives` drives, in the order [`DrivenMotion::add_to`] adds them.
+    pub fn columns(drives: usize) -> impl Iterator<Item = String> {
+        (0..drives).flat_map(|i| [format!("drive{i}_vx"), format!("drive{i}_vy")])
+    }
+    /// Adds a quadrature point of drive `i`: its weight times `jxw`, and the velocity there.
+    pub fn add(&mut self, i: usize, w: f64, v: [f64; 2]) {
+        let s = &mut self.0[i];
+        *s = [s[0] + w, s[1] + w * v[0], s[2] + w * v[1]];
+    }
+    pub fn add_to(self, p: &mut Partial) {
+        let names: Vec<String> = Self::columns(self.0.len()).collect();
+        for (pair, [w, mx, my]) in names.chunks(2).zip(self.0) {
+            p.add_mean(pair[0].clone(), mx, w);
+            p.add_mean(pair[1].clone(), my, w);
+        }
+    }
+}
+
 impl Default for Partial {
     fn default() -> Self {
         Self::new()

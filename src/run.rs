@@ -602,8 +602,7 @@ fn drive(
         atol: None,
         base_atol: case.time.atol,
         density_weights: false,
-        norm_scale: Vec::new(),
-        field_scale: Vec::new(),
+        atol_scale: Vec::new(),
         adaptive_step: case.time.adaptive,
         local_error_names: local_error_columns(case),
         fixed_dt: case.time.dt,
@@ -965,10 +964,13 @@ fn drive(
     });
     let mut summary = summary.to_json()?;
     let expect = case.run_expectations();
+    // diagnostics.csv, read once for the drives' slips and the expectations
+    let table = (rank == 0 && !(case.drives.is_empty() && expect.is_empty()))
+        .then(|| case::read_csv(&out_dir.join("diagnostics.csv")))
+        .flatten();
     if rank == 0 && !case.drives.is_empty() {
         // how well each drive held its material (README, "The drive slips")
-        let (header, rows) = case::read_csv(&out_dir.join("diagnostics.csv")).unwrap_or_default();
-        let held = case::drives_held(&case.drives, &header, &rows);
+        let held = table.as_ref().map(|(h, r)| case::drives_held(&case.drives, h, r)).unwrap_or_default();
         for h in &held {
             if let Some(w) = h.warning(case.drives[h.drive].relaxation_time) {
                 eprintln!("warning: {w}");
@@ -979,7 +981,7 @@ fn drive(
     }
     if rank == 0 && !expect.is_empty() {
         // the case's expected results, measured (case::expect)
-        summary["expectations"] = case::evaluate(&expect, &summary, &out_dir.join("diagnostics.csv"));
+        summary["expectations"] = case::evaluate(&expect, &summary, table.as_ref());
     }
     if rank == 0 {
         write_json(&out_dir.join("summary.json"), &summary)?;
@@ -1298,17 +1300,17 @@ struct Driver {
     last: Option<Row>,
     scratch: Vector,
     /// Per-dof absolute tolerances of the step adaptor (`time.atol` × the method's scale ×
-    /// `norm_scale` × `field_scale`); `None` unless the case weighs the velocity's error by
+    /// `atol_scale`); `None` unless the case weighs the velocity's error by
     /// density (`time.velocity_error_by_density`), names `time.field_atol` or the mesh is
     /// adapted (adaptive steps only).
     atol: Option<Vector>,
     base_atol: f64,
     /// Whether `atol` follows the state (density weights): refreshed after every accepted step.
     density_weights: bool,
-    /// [`Assembler::error_norm_scale`] of an adapted mesh (local layout); empty otherwise.
-    norm_scale: Vec<f64>,
-    /// [`Assembler::field_tolerance_scale`] of `time.field_atol` (local layout); empty without it.
-    field_scale: Vec<f64>,
+    /// The state-independent part of `atol`'s scale (local layout): [`Assembler::error_norm_scale`]
+    /// on an adapted mesh times [`Assembler::field_tolerance_scale`] with `time.field_atol`;
+    /// empty with neither.
+    atol_scale: Vec<f64>,
     /// `time.adaptive` and `time.dt`: a fixed-step run grows back to `dt` after a cut.
     adaptive_step: bool,
     /// [`local_error_columns`]: 0 at step 0, empty where a step has no error estimate.
@@ -1336,9 +1338,8 @@ struct Driver {
 
 impl Driver {
     /// Recomputes the step adaptor's per-dof tolerances from the local state `a`
-    /// ([`Method::tolerance_scale`] when the density weighs them, `norm_scale` on an adapted
-    /// mesh, `field_scale` with `time.field_atol`); the TS holds the same vector, so the next
-    /// error norm uses it.
+    /// ([`Method::tolerance_scale`] when the density weighs them, times `atol_scale`); the TS
+    /// holds the same vector, so the next error norm uses it.
     fn refresh_tolerances(&mut self, a: &[f64]) -> petsc::Result<()> {
         let Some(atol) = self.atol.as_ref() else { return Ok(()) };
         let dm = self.method.assembler().dm().share()?;
@@ -1351,11 +1352,8 @@ impl Driver {
             } else {
                 w.fill(1.0);
             }
-            if !self.norm_scale.is_empty() {
-                w.iter_mut().zip(&self.norm_scale).for_each(|(x, s)| *x *= s);
-            }
-            if !self.field_scale.is_empty() {
-                w.iter_mut().zip(&self.field_scale).for_each(|(x, s)| *x *= s);
+            if !self.atol_scale.is_empty() {
+                w.iter_mut().zip(&self.atol_scale).for_each(|(x, s)| *x *= s);
             }
             w.iter_mut().for_each(|x| *x *= self.base_atol);
         }
@@ -1718,11 +1716,16 @@ fn weigh_errors(stepper: &mut Stepper<Driver>, u: &Vector, time: &case::Time) ->
         let mut d = stepper.problem_mut();
         let dm = d.method.assembler().dm().share()?;
         d.density_weights = density;
-        d.norm_scale = if area { d.method.assembler().error_norm_scale()? } else { Vec::new() };
-        d.field_scale = if fields {
+        let norm_scale = if area { d.method.assembler().error_norm_scale()? } else { Vec::new() };
+        let field_scale = if fields {
             d.method.assembler().field_tolerance_scale(time.atol, &time.field_atol)?
         } else {
             Vec::new()
+        };
+        d.atol_scale = match (norm_scale.is_empty(), field_scale.is_empty()) {
+            (_, true) => norm_scale.clone(),
+            (true, false) => field_scale,
+            (false, false) => norm_scale.iter().zip(&field_scale).map(|(n, f)| n * f).collect(),
         };
         let atol = dm.create_global_vector()?;
         let held = atol.share()?;
@@ -1734,7 +1737,7 @@ fn weigh_errors(stepper: &mut Stepper<Driver>, u: &Vector, time: &case::Time) ->
             {
                 let mut l = local.as_ref();
                 let mut w = l.write()?;
-                w.iter_mut().zip(&d.norm_scale).for_each(|(x, s)| *x = s * time.rtol);
+                w.iter_mut().zip(&norm_scale).for_each(|(x, s)| *x = s * time.rtol);
             }
             dm.local_to_global_insert(local.as_ref(), v.vec_ref())?;
             Some(v)

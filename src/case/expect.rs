@@ -200,15 +200,21 @@ pub fn check_expect_columns(case: &Case, columns: &[String]) -> Result<(), CaseE
     Ok(())
 }
 
+/// A diagnostics.csv read by [`read_csv`]: its header and rows.
+pub type Table = (Vec<String>, Vec<Vec<f64>>);
+
 /// Measures the expectations of a run that has ended: `summary` its summary.json (as written),
-/// `csv` its diagnostics.csv. One entry each: the quantity, what was expected, the measured
-/// value (`null` when not measurable) and `pass`.
-pub fn evaluate(expect: &[Expectation], summary: &serde_json::Value, csv: &Path) -> serde_json::Value {
-    let rows = read_csv(csv);
+/// `rows` its diagnostics.csv ([`read_csv`]; `None` if unreadable). One entry each: the
+/// quantity, what was expected, the measured value (`null` when not measurable) and `pass`.
+pub fn evaluate(
+    expect: &[Expectation],
+    summary: &serde_json::Value,
+    rows: Option<&Table>,
+) -> serde_json::Value {
     let list: Vec<serde_json::Value> = expect
         .iter()
         .map(|e| {
-            let measured = measure(e, summary, rows.as_ref());
+            let measured = measure(e, summary, rows);
             let mut entry = serde_json::to_value(e).unwrap_or_default();
             entry["measured"] = measured.filter(|m| m.is_finite()).into();
             entry["pass"] = measured.is_some_and(|m| e.holds(m)).into();
@@ -219,7 +225,7 @@ pub fn evaluate(expect: &[Expectation], summary: &serde_json::Value, csv: &Path)
 }
 
 /// The header and rows of diagnostics.csv (an empty field is NaN).
-pub fn read_csv(path: &Path) -> Option<(Vec<String>, Vec<Vec<f64>>)> {
+pub fn read_csv(path: &Path) -> Option<Table> {
     let text = std::fs::read_to_string(path).ok()?;
     let mut lines = text.lines();
     let header: Vec<String> = lines.next()?.split(',').map(str::to_string).collect();
@@ -230,11 +236,7 @@ pub fn read_csv(path: &Path) -> Option<(Vec<String>, Vec<Vec<f64>>)> {
     Some((header, rows))
 }
 
-fn measure(
-    e: &Expectation,
-    summary: &serde_json::Value,
-    rows: Option<&(Vec<String>, Vec<Vec<f64>>)>,
-) -> Option<f64> {
+fn measure(e: &Expectation, summary: &serde_json::Value, rows: Option<&Table>) -> Option<f64> {
     match parse_quantity(&e.quantity)? {
         Quantity::Summary(p) => p.iter().try_fold(summary, |v, k| v.get(k))?.as_f64(),
         Quantity::Rows { reduction, a, b } => {
@@ -358,7 +360,7 @@ mod tests {
             },
             e("final.nothing", 0.0, 1.0),
         ];
-        let out = evaluate(&list, &summary, &csv);
+        let out = evaluate(&list, &summary, read_csv(&csv).as_ref());
         let pass: Vec<bool> = out.as_array().unwrap().iter().map(|x| x["pass"].as_bool().unwrap()).collect();
         assert_eq!(pass, [true, false, true, true, true, false, false]);
         assert_eq!(out[1]["measured"], serde_json::json!(-0.03));

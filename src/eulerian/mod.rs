@@ -3,7 +3,7 @@
 mod adapt;
 
 use crate::case::Case;
-use crate::diagnostics::{Partial, Reduce};
+use crate::diagnostics::{DrivenMotion, Partial, Reduce};
 use crate::error::Error;
 use crate::mesh::{Discretization, Mesh};
 use crate::method::{Adaptation, Adapted, Description, Fields, Method};
@@ -345,8 +345,7 @@ pub fn columns(case: &Case) -> Vec<String> {
         }
         c.extend(["external_power", "folded"]);
         // the driven material's mean velocity, after `folded` (Eulerian::diagnostics)
-        drives =
-            (0..case.drives.len()).flat_map(|i| [format!("drive{i}_vx"), format!("drive{i}_vy")]).collect();
+        drives = DrivenMotion::columns(case.drives.len()).collect();
     } else {
         c.extend(["phase_volume", "xi_error_max"]);
     }
@@ -462,8 +461,7 @@ impl Method for Eulerian {
                 density_field,
             } => {
                 let (mut mass, mut ke, mut ee, mut power, mut ce) = (0.0, 0.0, 0.0, 0.0, 0.0);
-                // per drive: ∫ H χ and ∫ H χ v, the mean velocity of its region's material
-                let mut driven = vec![[0.0; 3]; drives.len()];
+                let mut driven = DrivenMotion::new(drives.len());
                 let mut js = JStats::default();
                 let mut bad = false;
                 let (s, rho_b, g, field) = (*solid, *background_density, *gravity, *density_field);
@@ -502,10 +500,10 @@ impl Method for Eulerian {
                         // on the mass the repulsion acts on (solid::WallContact)
                         ce += s.stress_weight(phi).0 * s.density * det * c.potential(x) * jxw;
                     }
-                    for (d, sum) in drives.iter().zip(&mut driven) {
-                        power += diag::power(d.force(&pt), v) * jxw;
-                        let w = d.weight(&pt) * jxw;
-                        *sum = [sum[0] + w, sum[1] + w * v[0], sum[2] + w * v[1]];
+                    for (i, d) in drives.iter().enumerate() {
+                        let w = d.weight(&pt);
+                        power += diag::power(d.force_with(w, &pt), v) * jxw;
+                        driven.add(i, w * jxw, v);
                     }
                 });
                 // the mass on a rule that resolves H where it turns within a cell (§8)
@@ -550,10 +548,7 @@ impl Method for Eulerian {
                 }
                 p.add("external_power", power, Reduce::Sum);
                 p.add("folded", if bad || js.folded { 1.0 } else { 0.0 }, Reduce::Max);
-                for (i, [w, mx, my]) in driven.into_iter().enumerate() {
-                    p.add_mean(format!("drive{i}_vx"), mx, w);
-                    p.add_mean(format!("drive{i}_vy"), my, w);
-                }
+                driven.add_to(&mut p);
             }
         }
         p.add("nonfinite", if finite { 0.0 } else { 1.0 }, Reduce::Max);

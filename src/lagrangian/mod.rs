@@ -25,7 +25,7 @@
 pub mod body;
 
 use crate::case::{self, Case};
-use crate::diagnostics::{Partial, Reduce};
+use crate::diagnostics::{DrivenMotion, Partial, Reduce};
 use crate::error::Error;
 use crate::mesh::Discretization;
 use crate::method::{Description, Fields, Method};
@@ -87,7 +87,7 @@ pub fn columns(case: &Case) -> Vec<String> {
         "folded",
     ];
     // the driven material's mean velocity, as the Eulerian method's (Lagrangian::diagnostics)
-    let drives = (0..case.drives.len()).flat_map(|i| [format!("drive{i}_vx"), format!("drive{i}_vy")]);
+    let drives = DrivenMotion::columns(case.drives.len());
     c.into_iter().map(String::from).chain(drives).chain(["nonfinite".to_string()]).collect()
 }
 
@@ -203,8 +203,7 @@ impl Method for Lagrangian {
         let m = &self.model;
         let (mut mass, mut ke, mut ee, mut power, mut bad) = (0.0, 0.0, 0.0, 0.0, false);
         let mut js = JStats::default();
-        // per drive: ∫ χ_R(X) and ∫ χ_R(X) v over the reference body (H = 1)
-        let mut driven = vec![[0.0; 3]; m.drives.len()];
+        let mut driven = DrivenMotion::new(m.drives.len());
         let grad_f =
             |gq: &[[f64; 2]]| Matrix2::new(1.0 + gq[U][0], gq[U][1], gq[U + 1][0], 1.0 + gq[U + 1][1]);
         let full_rule_part = if m.reduced { EnergyPart::Deviatoric } else { EnergyPart::Full };
@@ -224,10 +223,10 @@ impl Method for Lagrangian {
             if let Some(g) = m.gravity {
                 power += m.density * diag::power(g, v) * jxw;
             }
-            for (d, sum) in m.drives.iter().zip(&mut driven) {
-                power += diag::power(d.force(x, t, v), v) * jxw;
-                let w = d.0.indicator(x).0 * jxw;
-                *sum = [sum[0] + w, sum[1] + w * v[0], sum[2] + w * v[1]];
+            for (i, d) in m.drives.iter().enumerate() {
+                let w = d.0.indicator(x).0; // χ_R(X): H = 1 on the reference body
+                power += diag::power(d.force_with(w, t, v), v) * jxw;
+                driven.add(i, w * jxw, v);
             }
         });
         if m.reduced {
@@ -248,10 +247,7 @@ impl Method for Lagrangian {
         p.add("elastic_energy", ee, Reduce::Sum);
         p.add("external_power", power, Reduce::Sum);
         p.add("folded", if bad { 1.0 } else { 0.0 }, Reduce::Max);
-        for (i, [w, mx, my]) in driven.into_iter().enumerate() {
-            p.add_mean(format!("drive{i}_vx"), mx, w);
-            p.add_mean(format!("drive{i}_vy"), my, w);
-        }
+        driven.add_to(&mut p);
         p.add("nonfinite", if finite { 0.0 } else { 1.0 }, Reduce::Max);
         p
     }

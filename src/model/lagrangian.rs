@@ -151,7 +151,11 @@ impl LagrangianDrive {
     }
     /// The force density `f` at `X` for velocity `v` (also the drive's power `f·v`).
     pub fn force(&self, x: [f64; 2], t: f64, v: [f64; 2]) -> [f64; 2] {
-        let c = self.coefficient(x, t);
+        self.force_with(self.0.indicator(x).0, t, v)
+    }
+    /// [`LagrangianDrive::force`] for `χ_R(X)` already evaluated at the point.
+    pub fn force_with(&self, chi: f64, t: f64, v: [f64; 2]) -> [f64; 2] {
+        let c = self.0.beta * chi * self.0.on(t);
         [0, 1].map(|i| -c * (v[i] - self.0.velocity[i]))
     }
 }

@@ -157,9 +157,15 @@ impl Drive {
         h * chi
     }
 
-    /// Force density `f = −β H χ on (v − v_d)` at a point (for the work diagnostic).
+    /// Force density `f = −β H χ on (v − v_d)` at a point.
     pub fn force(&self, p: &Point) -> [f64; 2] {
-        let c = self.beta * self.weight(p) * self.on(p.t);
+        self.force_with(self.weight(p), p)
+    }
+
+    /// [`Drive::force`] for a weight `H χ` already evaluated at the point (the diagnostics need
+    /// both).
+    pub fn force_with(&self, weight: f64, p: &Point) -> [f64; 2] {
+        let c = self.beta * weight * self.on(p.t);
         [0, 1].map(|i| -c * (p.u[V + i] - self.velocity[i]))
     }
 }
