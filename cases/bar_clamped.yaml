@@ -17,18 +17,21 @@ material: {shear: 1.0e4, bulk: 1.0e6, density: 1000.0}
 # μ_b = 1 Pa·s (as the ball): with 1e-2 a single-node velocity mode grows in the nearly empty
 # interface tail under the clamped corner (0.3 m/s by t = 1.28 s) until the map folds there.
 background: {viscosity: 1.0}
-# τ is the default of 1/50 m cells (h / c_p), set here so that the drive, whose slip is
-# ∝ τ, does not change with the mesh (README, "The drive slips"): the end moves at 0.055 m/s
-# at t = 5 s (`drive0_vx`), not 0.1.
+# τ = 0.01 ρ_s L_d |v_d| / E' = 3.79e-6 s (L_d = 0.15 m; README, "The drive slips") holds the
+# end at 0.0996 m/s: 1 % slip per unit strain. The default (h / c_p = 3.1e-4 s here) let it slip
+# 45 %, to x = 1.32 m instead of 1.45 m, and changed with the mesh. dt_max keeps the end's move
+# per step within a fifth of a cell (0.1 m/s × 0.02 s = 0.002 m): without it the adaptor takes
+# steps of up to 0.12 s (1.2 cells), BDF2's transport overshoots at the end (φ up to 1.08) and
+# the mass drifts 0.59–0.66 %.
 drives:
   - region: {lower: [0.85, 0.1], upper: [1.1, 0.5]}
     velocity: [0.1, 0.0]
-    relaxation_time: 6.2828e-4
+    relaxation_time: 3.79e-6
 points:
   - {name: tip, at: [0.95, 0.3]}
   - {name: top, at: [0.5, 0.35]}
   - {name: bottom, at: [0.5, 0.25]}
-time: {t_end: 5.0, dt: 1.0e-3, rtol: 1.0e-3, atol: 1.0e-3}
+time: {t_end: 5.0, dt: 1.0e-3, dt_max: 0.02, rtol: 1.0e-3, atol: 1.0e-3}
 output: {interval: 0.25}
 # The solver is rmt-petsc's default for a solid case that names none (README, `petsc`: MUMPS's
 # LU on a Jacobian kept across steps, Newton converged in the step adaptor's error norm).
@@ -44,12 +47,15 @@ output: {interval: 0.25}
 # 2026-12-24, on 200 × 60 cells with SUPG and the τ above (2 ranks): 208 steps (58 rejected),
 # 219 s; tip 1.32004 m and thickness 0.07090 m against 1.3212 and 0.0707 m on 100 × 30, mass
 # drift ≤ 0.156 % against 0.259 %.
+# 2026-12-25, with the drive's τ holding it (3.79e-6 s), dt_max 0.02 s and the compact drive
+# indicator (formulation §4.6; scripts/check_cases.sh, 2 ranks): 288 steps, 191 s; tip 1.44947 m
+# of the 1.45 m an exact drive gives, thickness 0.06222 m, mass drift ≤ 0.162 %.
 expect:
   - {quantity: t_final, value: 5.0, tolerance: 1.0e-9}
-  - {quantity: last(tip_x), value: 1.3200, tolerance: 0.003}              # 0.95 -> 1.32 m
-  - {quantity: last(top_y - bottom_y), value: 0.0709, tolerance: 0.002}   # 0.100 -> 0.071 m
-  - {quantity: max(mass_drift), min: 0.0, max: 0.002}                     # measured 0.00156 (issue 12 asks ≤ 0.2 %)
-  - {quantity: last(drive0_vx), value: 0.055, tolerance: 0.005}           # the drive's slip: 0.0549
-  - {quantity: min(J_min), min: 0.999, max: 1.0}                          # measured 0.99948
-  - {quantity: max(J_max), value: 1.0117, tolerance: 0.001}
-  - {quantity: min(phi_min), min: -0.015, max: 0.0}                       # measured -0.0115 (SUPG)
+  - {quantity: last(tip_x), value: 1.4495, tolerance: 0.003}              # 0.95 -> 1.45 m (0.95 + 0.1 × 5)
+  - {quantity: last(top_y - bottom_y), value: 0.0622, tolerance: 0.002}   # 0.100 -> 0.062 m
+  - {quantity: max(mass_drift), min: 0.0, max: 0.002}                     # measured 0.00162 (issue 12 asks ≤ 0.2 %)
+  - {quantity: last(drive0_vx), value: 0.0996, tolerance: 0.001}          # the drive's slip: 0.36 %
+  - {quantity: min(J_min), min: 0.998, max: 1.0}                          # measured 0.99872
+  - {quantity: max(J_max), value: 1.0170, tolerance: 0.001}               # measured 1.01696
+  - {quantity: min(phi_min), min: -0.015, max: 0.0}                       # measured -0.0118 (SUPG)

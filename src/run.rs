@@ -972,7 +972,12 @@ fn drive(
         // how well each drive held its material (README, "The drive slips")
         let held = table.as_ref().map(|(h, r)| case::drives_held(&case.drives, h, r)).unwrap_or_default();
         for h in &held {
-            if let Some(w) = h.warning(case.drives[h.drive].relaxation_time) {
+            let d = &case.drives[h.drive];
+            let holding = case
+                .material
+                .as_ref()
+                .and_then(|m| case::holding_relaxation_time(d, &case.bodies, m, case.time.t_end));
+            if let Some(w) = h.warning(d.relaxation_time, holding) {
                 eprintln!("warning: {w}");
             }
         }

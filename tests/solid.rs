@@ -187,7 +187,9 @@ fn stretched_bar_thins_to_the_uniaxial_solution() {
 /// first four steps of 5 ms, then 0.99815–0.99889 m/s); the
 /// stretched bar resists, and its slip halves with τ (measured at t = 0.4 s, 1 rank: 0.0210,
 /// 0.0109 and 0.0056 m/s at τ = 6.28e-4 s, the default, and its half and quarter), as in the
-/// Lagrangian solver with the same τ (0.0206 m/s).
+/// Lagrangian solver with the same τ (0.0206 m/s). The warning names the τ that holds it
+/// (formulation §4.6: 0.01 ρ_s L_d |v_d| / E' = 5.05e-6 s here), and that τ holds it within 1 %
+/// of the drive's speed per unit strain.
 #[test]
 fn a_drive_holds_its_material_at_its_velocity_up_to_a_slip_proportional_to_tau() {
     let carry = Run::new("drive-carry", 1, &test_case("hard_carry.yaml"), &["--set", "time.t_end=0.1"]);
@@ -205,9 +207,27 @@ fn a_drive_holds_its_material_at_its_velocity_up_to_a_slip_proportional_to_tau()
         // summary.json states the same slip, relative to the drive's speed, and the run warns of it
         let held = r.summary()["drives"][0]["slip"].as_f64().expect("summary.json drives[0].slip");
         assert!((held - s / 0.2).abs() < 1e-9, "summary slip {held} against the column's {}", s / 0.2);
-        (s, r.proc.stderr.contains("warning: drives[0] held its material"))
+        (
+            s,
+            r.proc.stderr.contains("warning: drives[0] held its material")
+                && r.proc.stderr.contains("relaxation_time: 5.05e-6 would hold it"),
+        )
     };
     let ((coarse, warned), (fine, _)) = (slip("drive-tau", 6.2828e-4), slip("drive-tau-half", 3.1414e-4));
+    let holding = 0.01 * 1000.0 * 0.1 * 0.2 / (4.0 * 1e4 * (3e6 + 1e4) / (3e6 + 4e4));
+    let tau = format!("drives.0.relaxation_time={holding:e}");
+    let held =
+        Run::new("drive-tau-holding", 1, &test_case("bar.yaml"), &["--set", "time.t_end=0.4", "--set", &tau]);
+    held.assert_success();
+    let d = held.diagnostics();
+    let strain = (d.last("b_x") - d.last("a_x")) / 0.3 - 1.0;
+    let holding_slip = (0.2 - d.last("drive0_vx")) / 0.2;
+    eprintln!("[drive] τ = {holding:.3e} s: slip {:.3} % at a strain of {strain:.3}", 100.0 * holding_slip);
+    assert!(
+        holding_slip.abs() < 0.01 * strain.max(0.1),
+        "τ = {holding:e} s slips {holding_slip} at a strain {strain}"
+    );
+    assert!(!held.proc.stderr.contains("warning: drives[0]"), "{}", held.proc.dump());
     eprintln!("[drive] slip {coarse:.5} m/s at τ, {fine:.5} m/s at τ/2");
     assert!(warned, "a {:.0} % slip gave no warning", 100.0 * coarse / 0.2);
     // the Lagrangian solver's drive is the same penalty: the same slip (measured 0.0206 m/s)

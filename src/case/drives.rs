@@ -5,14 +5,76 @@ use super::*;
 /// Default width of a drive's smoothed indicator, in cells of the finest mesh.
 pub const DEFAULT_DRIVE_SMOOTHING: f64 = 2.0;
 
+/// The slip `s` that [`holding_relaxation_time`] aims at (formulation §4.6): the driven material
+/// lags its drive by about `s σ / E'` of its speed when it transmits a stress σ, so by about 1 %
+/// of the strain of the solid it stretches.
+pub const DRIVE_SLIP_TARGET: f64 = 1e-2;
+
 /// Default `drives[i].relaxation_time`: the time a pressure wave takes to cross one cell,
-/// `h / c_p` with `c_p = √((κ + 4G/3)/ρ_s)` (so the drive holds the material against any elastic
-/// stress the mesh can resolve). Only if the material or mesh cannot be read: min(this ×
-/// `time.dt`, [`DRIVE_RELAXATION_T_END_FRACTION`] × `time.t_end`).
+/// `h / c_p` with `c_p = √((κ + 4G/3)/ρ_s)`. Only if the material or mesh cannot be read:
+/// min(this × `time.dt`, [`DRIVE_RELAXATION_T_END_FRACTION`] × `time.t_end`).
 pub const DRIVE_RELAXATION_DT_FACTOR: f64 = 10.0;
 
 /// See [`DRIVE_RELAXATION_DT_FACTOR`].
 pub const DRIVE_RELAXATION_T_END_FRACTION: f64 = 1e-2;
+
+/// Placeholder for an absent `relaxation_time` until [`default_relaxation_time`] resolves it
+/// (the case tree rejects non-finite numbers, so no case file can give it).
+pub(super) fn unresolved_relaxation_time() -> f64 {
+    f64::NAN
+}
+
+/// The plane-strain Young's modulus `E' = 4G(3κ + G)/(3κ + 4G)` (= E/(1 − ν²); 4G when κ ≫ G).
+pub fn plane_strain_modulus(m: &Material) -> f64 {
+    4.0 * m.shear * (3.0 * m.bulk + m.shear) / (3.0 * m.bulk + 4.0 * m.shear)
+}
+
+/// The `τ_d` that holds a drive (formulation §4.6): `τ_d = s ρ_s L_d v_ref / E'`, with `s` =
+/// [`DRIVE_SLIP_TARGET`], `L_d` the driven material's length along `v_d` (the region's overlap
+/// with the bodies' bounding boxes; the shorter side for a drive at rest) and `v_ref = |v_d|`,
+/// or `L_d / t_a` for a drive at rest, `t_a` the time it acts (its release, or `t_end`). A
+/// transmitted stress σ then makes the material lag by `σ τ_d / (ρ_s L_d) = s (σ / E') v_ref`:
+/// 1 % of the drive's speed per unit strain, or, held at rest, a creep of 1 % of `L_d` per unit
+/// strain over `t_a`. It depends on the scene, not the mesh. It is not the default: on the
+/// 32² hard discs it gave J errors of 4–9 % and an incompressible disc failed at its release
+/// (formulation §4.6); the clamped bars set it. `None` if it cannot be formed.
+pub fn holding_relaxation_time(drive: &Drive, bodies: &[Body], m: &Material, t_end: f64) -> Option<f64> {
+    let (lo, hi) = (drive.region.lower, drive.region.upper);
+    let mut overlap = [0.0f64; 2];
+    for (bl, bu) in bodies.iter().filter(|b| b.overlaps_box(lo, hi)).map(Body::bounding_box) {
+        for k in 0..2 {
+            overlap[k] = overlap[k].max(hi[k].min(bu[k]) - lo[k].max(bl[k]));
+        }
+    }
+    let [vx, vy] = drive.velocity;
+    let speed = vx.hypot(vy);
+    let length = if speed > 0.0 {
+        (vx.abs() * overlap[0] + vy.abs() * overlap[1]) / speed
+    } else {
+        overlap[0].min(overlap[1])
+    };
+    let v_ref = if speed > 0.0 { speed } else { length / drive.release.map_or(t_end, |t| t.min(t_end)) };
+    let tau = DRIVE_SLIP_TARGET * m.density * length * v_ref / plane_strain_modulus(m);
+    (tau.is_finite() && tau > 0.0).then_some(tau)
+}
+
+/// Sets every drive's absent `relaxation_time` to `h / c_p` on the finest cell, or, if that
+/// cannot be formed, to the fallback of [`DRIVE_RELAXATION_DT_FACTOR`].
+pub(super) fn resolve_relaxation_times(case: &mut Case) {
+    let fallback =
+        (DRIVE_RELAXATION_DT_FACTOR * case.time.dt).min(DRIVE_RELAXATION_T_END_FRACTION * case.time.t_end);
+    let h = case.cell_size();
+    let tau = case.material.as_ref().map(|m| h[0].min(h[1]) / pressure_wave_speed(m));
+    let tau = tau.filter(|t| t.is_finite() && *t > 0.0).unwrap_or(fallback);
+    for d in case.drives.iter_mut().filter(|d| d.relaxation_time.is_nan()) {
+        d.relaxation_time = tau;
+    }
+}
+
+/// `c_p = √((κ + 4G/3)/ρ_s)`.
+pub fn pressure_wave_speed(m: &Material) -> f64 {
+    ((m.bulk + 4.0 * m.shear / 3.0) / m.density).sqrt()
+}
 
 fn default_drive_smoothing() -> f64 {
     DEFAULT_DRIVE_SMOOTHING
@@ -43,11 +105,11 @@ pub struct Drive {
     /// finite and > 0.
     #[serde(default)]
     pub release: Option<f64>,
-    /// Relaxation time τ_drive, in s (penalty β = ρ_s / τ_drive); should be far shorter than
-    /// the scene's time scale. Default (absent or null): one pressure-wave transit of the finest
-    /// cell, h / √((κ + 4G/3)/ρ_s); finite and > 0. (Resolved while parsing; the serde default 0 is
-    /// only a placeholder.)
-    #[serde(default)]
+    /// Relaxation time τ_drive, in s (penalty β = ρ_s / τ_drive): the material lags the drive
+    /// by `σ τ_drive / (ρ_s L_d)` under a transmitted stress σ. Default (absent or null): one
+    /// pressure-wave transit of the finest cell, h / √((κ + 4G/3)/ρ_s), a compliant drive;
+    /// [`holding_relaxation_time`] holds it (1 % slip per unit strain). Finite and > 0.
+    #[serde(default = "unresolved_relaxation_time")]
     pub relaxation_time: f64,
     /// Width of the smoothed indicator χ_R, in cells of the finest mesh. Default: 2.0; finite
     /// and > 0.
@@ -102,14 +164,19 @@ pub struct DriveHeld {
 }
 
 impl DriveHeld {
-    /// The warning a run prints when the slip exceeds [`DRIVE_SLIP_WARNING`].
-    pub fn warning(&self, relaxation_time: f64) -> Option<String> {
+    /// The warning a run prints when the slip exceeds [`DRIVE_SLIP_WARNING`], with the
+    /// `holding` τ ([`holding_relaxation_time`]) when there is one.
+    pub fn warning(&self, relaxation_time: f64, holding: Option<f64>) -> Option<String> {
         let slip = self.slip.filter(|s| *s > DRIVE_SLIP_WARNING)?;
         let [vx, vy] = self.velocity;
         let [mx, my] = self.material_velocity;
+        let hint = holding
+            .filter(|t| *t < relaxation_time)
+            .map(|t| format!("; relaxation_time: {t:.2e} would hold it to about 1 % per unit strain"))
+            .unwrap_or_default();
         Some(format!(
             "drives[{}] held its material at ({mx:.4}, {my:.4}) m/s at t = {:.4} s against its velocity \
-             ({vx}, {vy}) m/s: {:.0} % slip, proportional to its relaxation_time ({relaxation_time:.3e} s; \
+             ({vx}, {vy}) m/s: {:.0} % slip, proportional to its relaxation_time ({relaxation_time:.3e} s{hint}; \
              README, \"The drive slips\")",
             self.drive,
             self.t,
@@ -139,6 +206,56 @@ pub fn drives_held(drives: &[Drive], header: &[String], rows: &[Vec<f64>]) -> Ve
             Some(DriveHeld { drive: i, t: row[it], velocity: d.velocity, material_velocity: m, slip })
         })
         .collect()
+}
+
+#[cfg(test)]
+mod holding_tests {
+    use super::*;
+
+    fn bar() -> (Vec<Body>, Material) {
+        let bar = Body::Rectangle { lower: [-0.1, 0.2], upper: [1.0, 0.4] };
+        (vec![bar], Material { shear: 1e4, bulk: 1e6, density: 1000.0 })
+    }
+
+    #[test]
+    fn the_holding_tau_slips_one_percent_per_unit_strain_of_the_driven_solid() {
+        let (bodies, m) = bar();
+        let mut d = Drive {
+            region: Region { lower: [0.85, 0.1], upper: [1.1, 0.5] },
+            velocity: [0.1, 0.0],
+            release: None,
+            relaxation_time: f64::NAN,
+            smoothing: 2.0,
+        };
+        // E' = 4G(3κ + G)/(3κ + 4G): 4G incompressible, E/(1 − ν²) in general
+        let e = plane_strain_modulus(&m);
+        let (young, nu) = (
+            9.0 * m.bulk * m.shear / (3.0 * m.bulk + m.shear),
+            (3.0 * m.bulk - 2.0 * m.shear) / (6.0 * m.bulk + 2.0 * m.shear),
+        );
+        assert!((e / (young / (1.0 - nu * nu)) - 1.0).abs() < 1e-12);
+        let tau = holding_relaxation_time(&d, &bodies, &m, 5.0).unwrap();
+        // the driven length is the region's overlap with the bar along v_d: 1.0 − 0.85 m
+        let length = 0.15;
+        // a stress σ = E' ε through the bar's section makes the material lag by σ τ / (ρ_s L_d)
+        let strain = 0.4;
+        let slip = e * strain * tau / (m.density * length) / 0.1;
+        assert!((slip / (DRIVE_SLIP_TARGET * strain) - 1.0).abs() < 1e-12, "slip {slip}");
+        // the speed sets it, not its direction or the time
+        d.velocity = [0.0, -0.1];
+        d.region = Region { lower: [0.0, 0.25], upper: [0.5, 0.35] };
+        let across = holding_relaxation_time(&d, &bodies, &m, 1.0).unwrap();
+        assert!((across / tau - 0.1 / 0.15).abs() < 1e-12, "{across} against {tau}");
+        // held at rest: the creep over the time it acts (release before t_end) is 1 % of L_d
+        d.velocity = [0.0, 0.0];
+        d.release = Some(2.0);
+        let held = holding_relaxation_time(&d, &bodies, &m, 5.0).unwrap();
+        let v_ref = 0.1 / 2.0;
+        assert!((held / (DRIVE_SLIP_TARGET * m.density * 0.1 * v_ref / e) - 1.0).abs() < 1e-12);
+        // no overlap: no default (validation names the region)
+        d.region = Region { lower: [1.5, 0.0], upper: [1.6, 0.1] };
+        assert_eq!(holding_relaxation_time(&d, &bodies, &m, 5.0), None);
+    }
 }
 
 #[cfg(test)]
@@ -173,12 +290,17 @@ mod held_tests {
         assert_eq!((held[0].t, held[0].material_velocity), (0.2, [0.06, 0.0]));
         assert!((held[0].slip.unwrap() - 0.4).abs() < 1e-12);
         assert_eq!((held[1].t, held[1].slip), (0.1, Some(0.0)));
-        let w = held[0].warning(6.28e-4).expect("a 40 % slip warns");
+        let w = held[0].warning(6.28e-4, None).expect("a 40 % slip warns");
         assert!(w.contains("drives[0]") && w.contains("40 % slip") && w.contains("6.280e-4"), "{w}");
-        assert!(held[1].warning(6.28e-4).is_none());
+        assert!(!w.contains("would hold"), "{w}");
+        // it names the τ that would hold the drive, when that is shorter
+        let w = held[0].warning(6.28e-4, Some(3.8e-6)).unwrap();
+        assert!(w.contains("relaxation_time: 3.80e-6 would hold it"), "{w}");
+        assert!(!held[0].warning(6.28e-4, Some(1e-3)).unwrap().contains("would hold"));
+        assert!(held[1].warning(6.28e-4, None).is_none());
         // a drive at rest has no relative slip, and no warning
         let rest = drives_held(&[drive([0.0, 0.0], None)], &header, &rows);
         assert_eq!(rest[0].slip, None);
-        assert!(rest[0].warning(1e-3).is_none());
+        assert!(rest[0].warning(1e-3, Some(1e-6)).is_none());
     }
 }

@@ -75,7 +75,8 @@ fn parse_from(yaml: &str, default_name: &str, origin: &str, sets: &[String]) -> 
     check_tree(&Value::Mapping(map.clone()), &mut String::new())?;
     check_problem(&map)?;
     fill_dependent_defaults(&mut map, default_name);
-    let case = deserialize_case(Value::Mapping(canonical_order(map)))?;
+    let mut case = deserialize_case(Value::Mapping(canonical_order(map)))?;
+    resolve_relaxation_times(&mut case);
     case.validate()?;
     Ok(case)
 }
@@ -178,33 +179,6 @@ fn check_tree(v: &Value, path: &mut String) -> Result<(), CaseError> {
     Ok(())
 }
 
-/// `h / c_p` from the raw case tree (see [`DRIVE_RELAXATION_DT_FACTOR`]); `None` if a value is
-/// missing or unusable (validation then reports it).
-fn drive_relaxation_default(root: &Mapping) -> Option<f64> {
-    let num = |v: Option<&Value>| v.and_then(Value::as_f64);
-    let material = root.get("material")?.as_mapping()?;
-    let (g, k, rho) =
-        (num(material.get("shear"))?, num(material.get("bulk"))?, num(material.get("density"))?);
-    let domain = root.get("domain")?.as_mapping()?;
-    let pair = |v: Option<&Value>| -> Option<[f64; 2]> {
-        let s = v?.as_sequence()?;
-        Some([s.first()?.as_f64()?, s.get(1)?.as_f64()?])
-    };
-    let (lo, hi) = (pair(domain.get("lower"))?, pair(domain.get("upper"))?);
-    let mesh = root.get("mesh")?.as_mapping()?;
-    let cells = pair(mesh.get("cells"))?;
-    // the finest cell, as MeshSpec::fine_cells: `adapt.levels` on an adapted mesh, else `refine`
-    let levels = match mesh.get("adapt").and_then(Value::as_mapping) {
-        Some(a) => a.get("levels").and_then(Value::as_u64),
-        None => mesh.get("refine").and_then(Value::as_u64),
-    };
-    let levels = levels.unwrap_or(0).min(30) as i32;
-    let h = ((hi[0] - lo[0]) / cells[0]).min((hi[1] - lo[1]) / cells[1]) / 2f64.powi(levels);
-    let cp = ((k + 4.0 * g / 3.0) / rho).sqrt();
-    let tau = h / cp;
-    (tau.is_finite() && tau > 0.0).then_some(tau)
-}
-
 fn missing_or_null(m: &Mapping, key: &str) -> bool {
     m.get(key).is_none_or(Value::is_null)
 }
@@ -227,7 +201,8 @@ fn check_problem(root: &Mapping) -> Result<(), CaseError> {
 }
 
 /// Fills `name`, `output.dir`, `output.interval`, `time.dt_min`, `phase_field.width_cells`,
-/// `background.density` and `drives[i].relaxation_time` where absent or null, and, for the
+/// and `background.density` where absent or null (a null `drives[i].relaxation_time` is removed,
+/// for [`resolve_relaxation_times`]), and, for the
 /// solid-mechanics problem, the absent sections `background`, `gravity` (null), `drives`,
 /// `points` and `solver`. Leaves anything of the wrong type alone (deserialisation reports it).
 fn fill_dependent_defaults(root: &mut Mapping, default_name: &str) {
@@ -275,15 +250,12 @@ fn fill_dependent_defaults(root: &mut Mapping, default_name: &str) {
     let lagrangian =
         root.get("solver").and_then(Value::as_mapping).and_then(|m| m.get("method")).and_then(Value::as_str)
             == Some("lagrangian");
-    let root_snapshot = root.clone();
-    if let (Some(t_end), Some(dt), Some(Value::Sequence(drives))) = (t_end, dt, root.get_mut("drives")) {
-        let tau = drive_relaxation_default(&root_snapshot).unwrap_or_else(|| {
-            (DRIVE_RELAXATION_DT_FACTOR * dt).min(DRIVE_RELAXATION_T_END_FRACTION * t_end)
-        });
+    // a null τ_d is an absent one: resolved on the typed case (drives::resolve_relaxation_times)
+    if let Some(Value::Sequence(drives)) = root.get_mut("drives") {
         for drive in drives.iter_mut() {
             if let Value::Mapping(d) = drive {
-                if missing_or_null(d, "relaxation_time") {
-                    d.insert("relaxation_time".into(), tau.into());
+                if d.get("relaxation_time").is_some_and(Value::is_null) {
+                    d.remove("relaxation_time");
                 }
             }
         }

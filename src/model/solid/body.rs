@@ -116,19 +116,26 @@ pub struct Drive {
 }
 
 impl Drive {
-    /// `χ_R(ξ)` and its gradient: a product of smoothed steps.
+    /// `χ_R(ξ)` and its gradient: a product of smoothed steps `S(d) = σ((d/2ℓ + 1)/2)`, σ the C²
+    /// quintic smoothstep, so exactly 0 at `2ℓ` outside the region and 1 at `2ℓ` inside
+    /// (formulation §4.6), rising from 0.1 to 0.9 over 2.03 ℓ as `½(1 + tanh(d/ℓ))` does over
+    /// 2.20 ℓ. Compact on purpose: a tanh step's tail `e^{−2d/ℓ}` times a stiff β gripped material
+    /// far from the region: at 32² cells a disc's centre, 2.2 ℓ from two drives, was held at rest
+    /// and dilated by 20 % (the support ends at 2 ℓ).
     pub fn indicator(&self, xi: [f64; 2]) -> (f64, [f64; 2]) {
-        // tanh is ±1 in double precision beyond ±SATURATED (glibc returns exactly that): most
-        // points are far from the region's edges, and the tanh is most of the drive's cost
-        const SATURATED: f64 = 22.0;
         let step = |d: f64| {
-            let x = d / self.width;
-            let th = if x.abs() > SATURATED { x.signum() } else { x.tanh() };
-            (0.5 * (1.0 + th), 0.5 * (1.0 - th * th) / self.width)
+            let s = 0.5 * (d / (2.0 * self.width) + 1.0);
+            if s <= 0.0 {
+                (0.0, 0.0)
+            } else if s >= 1.0 {
+                (1.0, 0.0)
+            } else {
+                let q = s * (1.0 - s);
+                (s * s * s * (10.0 - 15.0 * s + 6.0 * s * s), 7.5 * q * q / self.width)
+            }
         };
-        // outside by more than that many widths in one direction: that factor and its
-        // derivative are exactly 0, and so are the product and its gradient (no tanh needed)
-        if (0..2).any(|k| (xi[k] - self.lower[k]).min(self.upper[k] - xi[k]) < -SATURATED * self.width) {
+        // outside in one direction: that factor, the product and its gradient are exactly 0
+        if (0..2).any(|k| (xi[k] - self.lower[k]).min(self.upper[k] - xi[k]) <= -2.0 * self.width) {
             return (0.0, [0.0; 2]);
         }
         let mut s = [[0.0; 2]; 2]; // s[k] = (value, derivative) of the k-direction factor

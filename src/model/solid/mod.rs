@@ -305,12 +305,27 @@ mod tests {
         assert!((d.indicator([0.5, 0.5]).0 - 1.0).abs() < 1e-12);
         assert!(d.indicator([1.5, 0.5]).0 < 1e-12);
         assert!((d.indicator([1.0, 0.5]).0 - 0.5).abs() < 1e-12);
-        // far outside (no tanh evaluated) and just inside that distance: exactly the product
-        // of saturated steps, zero with a zero gradient
-        for x in [1.5, 1.0 + 22.0 * 0.01 + 1e-9, 1.0 + 22.0 * 0.01 - 1e-9, 1.2, -0.3] {
+        // at the smoothing width outside and beyond: exactly zero, with a zero gradient (compact
+        // support); just inside it, positive
+        for x in [1.5, 1.0 + 0.02, 1.0 + 0.02 + 1e-9, 1.2, -0.3, -0.02] {
             assert_eq!(d.indicator([x, 0.5]), (0.0, [0.0, 0.0]), "{x}");
             assert_eq!(d.indicator([0.5, x]), (0.0, [0.0, 0.0]), "{x}");
         }
+        assert!(d.indicator([1.0 + 0.02 - 1e-6, 0.5]).0 > 0.0);
+        assert_eq!(d.indicator([1.0 - 0.02, 0.5]).0, 1.0);
+        // from 0.1 to 0.9 over about the tanh step's 2.2 widths
+        let at = |x: f64| d.indicator([x, 0.5]).0;
+        let (mut lo, mut hi) = (1.0, 1.0 + 0.02);
+        for _ in 0..60 {
+            let m = 0.5 * (lo + hi);
+            if at(m) > 0.1 {
+                lo = m
+            } else {
+                hi = m
+            }
+        }
+        let rise = 2.0 * (lo - 1.0) / 0.01;
+        assert!((rise - 2.03).abs() < 0.01, "10–90 % over {rise} widths");
         // its gradient is the derivative of its value, near an edge
         let e = 1e-7;
         let (chi, grad) = d.indicator([1.003, 0.998]);
