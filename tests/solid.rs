@@ -241,6 +241,31 @@ fn a_drive_holds_its_material_at_its_velocity_up_to_a_slip_proportional_to_tau()
     assert!((coarse / fine - 2.0).abs() < 0.15, "slip {coarse} at τ against {fine} at τ/2: not ∝ τ");
 }
 
+/// A stiff drive acts on its region's material only (formulation §4.6: the indicator's support
+/// ends two smoothing widths outside the region). The test disc (32²) pulled by drives that hold
+/// (τ = 0.01 ρ_s L_d |v_d| / E' = 1.5e-6 s): with the tanh indicator's tail the material between
+/// the two drives, 2.2 widths from each, was held at rest, so the disc could not contract across
+/// the stretch and its middle dilated (J_max 1.081 by t = 0.05 s, 1.199 by 0.2 s; it blew up
+/// after the release). Measured with the compact indicator: J_max 1.027, slip 0.8 % by 0.05 s.
+#[test]
+fn a_stiff_drive_grips_only_its_region() {
+    let tau = "drives.0.relaxation_time=1.5e-6";
+    let tau1 = "drives.1.relaxation_time=1.5e-6";
+    let r = Run::new(
+        "drive-stiff",
+        1,
+        &test_case("disc.yaml"),
+        &["--set", "time.t_end=0.05", "--set", tau, "--set", tau1],
+    );
+    r.assert_success();
+    let d = r.diagnostics();
+    let j_max = d.col("J_max").iter().fold(0.0f64, |m, j| m.max(*j));
+    let slip = (0.1 + d.last("drive0_vx")) / 0.1;
+    eprintln!("[drive-stiff] J_max {j_max:.4}, slip {:.3} %", 100.0 * slip);
+    assert!(j_max < 1.05, "the disc dilated between its drives: J_max {j_max}");
+    assert!(slip.abs() < 0.02, "the stiff drive slipped {slip}");
+}
+
 /// The paper's stretch-and-release disc (paper §3.3): pulled from both sides until t = 0.2 s, then
 /// released. It must contract past its initial width and oscillate about it, and its energy
 /// after the release must never grow and decay no faster than BDF2 and the background viscosity
