@@ -8,12 +8,17 @@ use common::*;
 /// 1e-9 m inside it (the case check wants a signed distance < 0): on the pulled end face, at
 /// its top corner, and on the top and bottom faces away from the drive. Every one is found on
 /// every step and its x grows strictly on every step (the bar is pulled to the right, the
-/// clamp holds its left end), and the faces come closer (the bar thins). 2 ranks (the first
+/// clamp holds its left end) once the drive's pressure wave has reached it (a few ms: before,
+/// the points at x = 0.7 m rest to within 3e-8 m), and the faces come closer (the bar thins). 2 ranks (the first
 /// 0.05 s) report the same positions as 1. The search before issue 13 looked only in cells of
 /// mean φ ≥ ½ and repeated the last position otherwise: `end_x` stood still on 77 of the 94
 /// steps, the other three points on all of them.
 #[test]
 fn surface_points_of_a_stretched_bar_move_on_every_step() {
+    // the pressure wave from the drive's support (x ≥ 0.74 m) reaches x = 0.7 m after 1.3 ms
+    // (0.04 m at c_p = 31.6 m/s); until then a point there rests but for the discrete wave's
+    // precursor (measured: back by 3e-8 m at t = 1.7 ms, then forward from 2.8 ms on)
+    const WAVE_ARRIVED: f64 = 5e-3;
     let points =
         "points=[{name: end, at: [0.999999999, 0.2]}, {name: corner, at: [0.999999999, 0.249999999]}, \
                   {name: top, at: [0.7, 0.249999999]}, {name: bottom, at: [0.7, 0.150000001]}]";
@@ -29,6 +34,12 @@ fn surface_points_of_a_stretched_bar_move_on_every_step() {
             assert!(d.col(&format!("{p}_found")).iter().all(|f| *f == 1.0), "{ranks} ranks: {p} lost");
             let x = d.col(&format!("{p}_x"));
             for i in 1..x.len() {
+                // nothing moves a point before the drive's pressure wave reaches it (the drive's
+                // support ends 2ℓ = 0.16 m before its region: at x = 0.74 m; c_p = 31.6 m/s)
+                if t[i - 1] < WAVE_ARRIVED {
+                    assert!(x[i] >= x[i - 1] - 1e-6, "{ranks} ranks: {p}_x moved back at t = {}", t[i]);
+                    continue;
+                }
                 assert!(
                     x[i] > x[i - 1],
                     "{ranks} ranks: {p}_x did not grow from t = {} to {}: {} then {}",
