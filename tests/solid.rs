@@ -183,13 +183,14 @@ fn stretched_bar_thins_to_the_uniaxial_solution() {
 /// A drive is a penalty (formulation §4.6): it holds its region's material at `v_d` up to a slip
 /// `F τ / (ρ_s ∫ H χ)`, with F the force it transmits. `drive0_vx` is that material's mean
 /// velocity. A disc that nothing but the background's viscosity resists moves at `v_d`
-/// (`tests/cases/hard_carry.yaml`, 1 m/s from rest at once: 0.977, 1.072, 1.024, 1.002 m/s at the
-/// first four steps of 5 ms, then 0.99815–0.99889 m/s); the
-/// stretched bar resists, and its slip halves with τ (measured at t = 0.4 s, 1 rank: 0.0210,
-/// 0.0109 and 0.0056 m/s at τ = 6.28e-4 s, the default, and its half and quarter), as in the
-/// Lagrangian solver with the same τ (0.0206 m/s). The warning names the τ that holds it
-/// (formulation §4.6: 0.01 ρ_s L_d |v_d| / E' = 5.05e-6 s here), and that τ holds it within 1 %
-/// of the drive's speed per unit strain.
+/// (`tests/cases/hard_carry.yaml`, 1 m/s from rest at once: 0.981, 1.071, 1.023, 1.002 m/s at the
+/// first four steps of 5 ms, then 0.99856–0.99989 m/s; the compact indicator); the
+/// stretched bar resists, and its slip halves with τ (measured at t = 0.4 s, 1 rank: 0.0204 and
+/// 0.0106 m/s at τ = 6.28e-4 s, the default, and its half; with the tanh indicator before
+/// 2026-12-25 0.0210, 0.0109 and 0.0056 m/s at τ, τ/2 and τ/4), as in the Lagrangian solver with
+/// the same τ (0.0206 m/s, tanh). The warning names the τ that holds it (formulation §4.6:
+/// 0.01 ρ_s L_d |v_d| / E' = 5.05e-6 s here), and that τ holds it within 1 % of the drive's speed
+/// per unit strain (measured: 0.095 % at a strain of 0.102).
 #[test]
 fn a_drive_holds_its_material_at_its_velocity_up_to_a_slip_proportional_to_tau() {
     let carry = Run::new("drive-carry", 1, &test_case("hard_carry.yaml"), &["--set", "time.t_end=0.1"]);
