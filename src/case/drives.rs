@@ -18,14 +18,14 @@ pub const DRIVE_RELAXATION_DT_FACTOR: f64 = 10.0;
 /// See [`DRIVE_RELAXATION_DT_FACTOR`].
 pub const DRIVE_RELAXATION_T_END_FRACTION: f64 = 1e-2;
 
-/// Placeholder for an absent `relaxation_time` until [`default_relaxation_time`] resolves it
+/// Placeholder for an absent `relaxation_time` until [`resolve_relaxation_times`] resolves it
 /// (the case tree rejects non-finite numbers, so no case file can give it).
 pub(super) fn unresolved_relaxation_time() -> f64 {
     f64::NAN
 }
 
 /// The plane-strain Young's modulus `E' = 4G(3κ + G)/(3κ + 4G)` (= E/(1 − ν²); 4G when κ ≫ G).
-pub fn plane_strain_modulus(m: &Material) -> f64 {
+fn plane_strain_modulus(m: &Material) -> f64 {
     4.0 * m.shear * (3.0 * m.bulk + m.shear) / (3.0 * m.bulk + 4.0 * m.shear)
 }
 
@@ -48,12 +48,12 @@ pub fn holding_relaxation_time(drive: &Drive, bodies: &[Body], m: &Material, t_e
     }
     let [vx, vy] = drive.velocity;
     let speed = vx.hypot(vy);
-    let length = if speed > 0.0 {
-        (vx.abs() * overlap[0] + vy.abs() * overlap[1]) / speed
+    let (length, v_ref) = if speed > 0.0 {
+        ((vx.abs() * overlap[0] + vy.abs() * overlap[1]) / speed, speed)
     } else {
-        overlap[0].min(overlap[1])
+        let length = overlap[0].min(overlap[1]);
+        (length, length / drive.release.map_or(t_end, |t| t.min(t_end)))
     };
-    let v_ref = if speed > 0.0 { speed } else { length / drive.release.map_or(t_end, |t| t.min(t_end)) };
     let tau = DRIVE_SLIP_TARGET * m.density * length * v_ref / plane_strain_modulus(m);
     (tau.is_finite() && tau > 0.0).then_some(tau)
 }
@@ -72,7 +72,7 @@ pub(super) fn resolve_relaxation_times(case: &mut Case) {
 }
 
 /// `c_p = √((κ + 4G/3)/ρ_s)`.
-pub fn pressure_wave_speed(m: &Material) -> f64 {
+fn pressure_wave_speed(m: &Material) -> f64 {
     ((m.bulk + 4.0 * m.shear / 3.0) / m.density).sqrt()
 }
 
