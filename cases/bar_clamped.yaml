@@ -19,10 +19,10 @@ material: {shear: 1.0e4, bulk: 1.0e6, density: 1000.0}
 background: {viscosity: 1.0}
 # τ = 0.01 ρ_s L_d |v_d| / E' = 3.79e-6 s (L_d = 0.15 m; README, "The drive slips") holds the
 # end at 0.0996 m/s: 1 % slip per unit strain. The default (h / c_p = 3.1e-4 s here) let it slip
-# 45 %, to x = 1.32 m instead of 1.45 m, and changed with the mesh. dt_max keeps the end's move
-# per step within a fifth of a cell (0.1 m/s × 0.02 s = 0.002 m): without it the adaptor takes
-# steps of up to 0.12 s (1.2 cells), BDF2's transport overshoots at the end (φ up to 1.08) and
-# the mass drifts 0.59–0.66 %.
+# 45 %, to x = 1.32 m instead of 1.45 m, and changed with the mesh. The interface Courant limit
+# (time.interface_courant, default 0.2) keeps the end's move per step within a fifth of a cell
+# (0.1 m/s × 0.02 s = 0.002 m): without it the adaptor takes steps of up to 0.12 s (1.2 cells),
+# BDF2's transport overshoots at the end (φ up to 1.08) and the mass drifts 0.59–0.66 %.
 drives:
   - region: {lower: [0.85, 0.1], upper: [1.1, 0.5]}
     velocity: [0.1, 0.0]
@@ -31,7 +31,7 @@ points:
   - {name: tip, at: [0.95, 0.3]}
   - {name: top, at: [0.5, 0.35]}
   - {name: bottom, at: [0.5, 0.25]}
-time: {t_end: 5.0, dt: 1.0e-3, dt_max: 0.02, rtol: 1.0e-3, atol: 1.0e-3}
+time: {t_end: 5.0, dt: 1.0e-3, rtol: 1.0e-3, atol: 1.0e-3}
 output: {interval: 0.25}
 # The solver is rmt-petsc's default for a solid case that names none (README, `petsc`: MUMPS's
 # LU on a Jacobian kept across steps, Newton converged in the step adaptor's error norm).
@@ -50,11 +50,14 @@ output: {interval: 0.25}
 # 2026-12-25, with the drive's τ holding it (3.79e-6 s), dt_max 0.02 s and the compact drive
 # indicator (formulation §4.6; scripts/check_cases.sh, 2 ranks): 288 steps, 191 s; tip 1.44947 m
 # of the 1.45 m an exact drive gives, thickness 0.06222 m, mass drift ≤ 0.162 %.
+# 2026-12-25, the interface Courant limit (time.interface_courant, default 0.2 cells per step)
+# in place of dt_max (scripts/check_cases.sh, 2 ranks; a test ran beside it): 321 steps, 279 s;
+# tip 1.449476 m, thickness 0.062222 m, mass drift ≤ 0.146 %.
 expect:
   - {quantity: t_final, value: 5.0, tolerance: 1.0e-9}
   - {quantity: last(tip_x), value: 1.4495, tolerance: 0.003}              # 0.95 -> 1.45 m (0.95 + 0.1 × 5)
   - {quantity: last(top_y - bottom_y), value: 0.0622, tolerance: 0.002}   # 0.100 -> 0.062 m
-  - {quantity: max(mass_drift), min: 0.0, max: 0.002}                     # measured 0.00162 (issue 12 asks ≤ 0.2 %)
+  - {quantity: max(mass_drift), min: 0.0, max: 0.002}                     # measured 0.00146 (issue 12 asks ≤ 0.2 %)
   - {quantity: last(drive0_vx), value: 0.0996, tolerance: 0.001}          # the drive's slip: 0.36 %
   - {quantity: min(J_min), min: 0.998, max: 1.0}                          # measured 0.99872
   - {quantity: max(J_max), value: 1.0170, tolerance: 0.001}               # measured 1.01696

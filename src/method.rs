@@ -104,6 +104,14 @@ pub trait Method {
         2
     }
 
+    /// The largest `|v| / h` over this rank's interface nodes in the local state `a` (1/s; 0
+    /// when none moves), for the interface Courant limit (`time.interface_courant`, formulation
+    /// §5); `None` when the method has no interface (the Lagrangian reference solver) or no
+    /// velocity unknown (a transport case).
+    fn interface_rate(&self, _a: &[f64]) -> Option<f64> {
+        None
+    }
+
     /// Whether the method checks after every step that its mesh still suits the state
     /// ([`Method::needs_adaptation`]).
     fn follows(&self) -> bool {

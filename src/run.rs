@@ -604,6 +604,8 @@ fn drive(
         density_weights: false,
         atol_scale: Vec::new(),
         adaptive_step: case.time.adaptive,
+        interface_courant: case.time.interface_courant.filter(|_| case.time.adaptive),
+        step_cap: None,
         local_error_names: local_error_columns(case),
         fixed_dt: case.time.dt,
         method,
@@ -1318,6 +1320,10 @@ struct Driver {
     atol_scale: Vec<f64>,
     /// `time.adaptive` and `time.dt`: a fixed-step run grows back to `dt` after a cut.
     adaptive_step: bool,
+    /// `time.interface_courant` (adaptive steps only), and the step limit it set after the last
+    /// accepted step.
+    interface_courant: Option<f64>,
+    step_cap: Option<f64>,
     /// [`local_error_columns`]: 0 at step 0, empty where a step has no error estimate.
     local_error_names: Vec<String>,
     fixed_dt: f64,
@@ -1524,13 +1530,18 @@ impl Implicit for Driver {
         (!self.adaptive_step).then_some(self.fixed_dt)
     }
 
+    fn step_cap(&self) -> Option<f64> {
+        self.step_cap
+    }
+
     /// After every accepted step: refresh the step adaptor's tolerances, ask a method that
     /// follows its state (on every rank) whether the mesh must change now, and whether a signal
     /// or a wall-clock checkpoint stops the run here: a signal on any rank, or rank 0's clock,
     /// decides for all ranks, so that every rank stops at this step.
     fn post_step(&mut self, t: f64, u: VecRef) -> Result<bool, CallbackError> {
         let follows = self.method.follows();
-        let band = if follows || self.density_weights {
+        let courant = self.interface_courant;
+        let band = if follows || self.density_weights || courant.is_some() {
             let dm = self.method.assembler().dm().share()?;
             let local = dm.get_local_vector()?;
             self.method.assembler().to_local(u, local.as_ref(), t, false)?;
@@ -1538,6 +1549,11 @@ impl Implicit for Driver {
             let a = lr.read()?;
             if self.density_weights {
                 self.refresh_tolerances(&a)?;
+            }
+            if let Some(c) = courant {
+                let rate = self.method.interface_rate(&a).unwrap_or(0.0);
+                let rate = crate::comm::max(&self.world, rate);
+                self.step_cap = (rate > 0.0).then(|| c / rate);
             }
             follows && crate::comm::any(&self.world, self.method.needs_adaptation(&a))
         } else {

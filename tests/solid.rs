@@ -267,6 +267,47 @@ fn a_stiff_drive_grips_only_its_region() {
     assert!(slip.abs() < 0.02, "the stiff drive slipped {slip}");
 }
 
+/// The interface Courant limit (`time.interface_courant`, formulation §5): with an adaptive step
+/// each step is at most `C h / max |v|` over the interface's nodes, so a disc carried at 1 m/s
+/// (`tests/cases/hard_carry.yaml`, h = 1/32 m) with loose tolerances (the adaptor alone would
+/// take 1.03e-2 s, a third of a cell) moves at most C = 0.2 cells per step: every step from
+/// t = 0.05 s is ≤ 0.2 h / (1 m/s) (the drive holds its material at 0.9999 m/s; the background
+/// beside the disc moves faster, measured largest step 5.956e-3 s against 6.25e-3 s), and the
+/// mass drifts less. Measured to t = 0.2 s, 1 rank: 46 steps and 0.089 % drift with the limit,
+/// 33 steps, 0.213 % without it.
+#[test]
+fn the_interface_moves_at_most_a_fifth_of_a_cell_per_step() {
+    let run = |name: &str, extra: &[&str]| {
+        let mut args = vec!["--set", "time.adaptive=true", "--set", "time.t_end=0.2"];
+        args.extend(["--set", "time.rtol=1e-2", "--set", "time.atol=1e-2"]);
+        args.extend(extra);
+        let r = Run::new(name, 1, &test_case("hard_carry.yaml"), &args);
+        r.assert_success();
+        let d = r.diagnostics();
+        let late: Vec<f64> =
+            d.col("t").iter().zip(d.col("dt")).filter(|(t, _)| **t > 0.05).map(|(_, dt)| dt).collect();
+        let drift = d.col("mass_drift").iter().fold(0.0f64, |m, x| m.max(*x));
+        (late, drift)
+    };
+    let cap = 0.2 / 32.0 / 1.0; // C h / v_d
+    let (limited, drift_limited) = run("courant-limited", &[]);
+    let (free, drift_free) = run("courant-free", &["--set", "time.interface_courant=null"]);
+    let largest = |dts: &[f64]| dts.iter().fold(0.0f64, |m, x| m.max(*x));
+    let mut sorted = limited.clone();
+    sorted.sort_by(f64::total_cmp);
+    let median = sorted[sorted.len() / 2];
+    eprintln!(
+        "[courant] limited: largest step {:.4e}, median {median:.4e}, drift {drift_limited:.4e}; \
+         free: largest {:.4e}, drift {drift_free:.4e}; cap {cap:.4e}",
+        largest(&limited),
+        largest(&free)
+    );
+    assert!(largest(&limited) <= cap / 0.999, "a step moved the interface more than 0.2 cells");
+    assert!(median >= 0.5 * cap, "the limit collapsed the step: median {median}");
+    assert!(largest(&free) > 1.5 * cap, "the adaptor alone stays under the limit: the test shows nothing");
+    assert!(drift_limited < 0.6 * drift_free, "the limit did not reduce the drift");
+}
+
 /// The paper's stretch-and-release disc (paper §3.3): pulled from both sides until t = 0.2 s, then
 /// released. It must contract past its initial width and oscillate about it, and its energy
 /// after the release must never grow and decay no faster than BDF2 and the background viscosity

@@ -153,6 +153,12 @@ mod tests {
             "time.dt_max: 0.001 is not allowed; must be >= time.dt = 0.01 (or null for no limit)"
         );
         assert_eq!(
+            err(VALID, &["time.interface_courant=0"]),
+            "time.interface_courant: 0 is not allowed; must be > 0"
+        );
+        assert!(parse(VALID, "t", &s(&["time.interface_courant=null"]))
+            .is_ok_and(|c| c.time.interface_courant.is_none()));
+        assert_eq!(
             err(VALID, &["time.dt_min=0.1"]),
             "time.dt_min: 0.1 is not allowed; must be <= time.dt = 0.01"
         );

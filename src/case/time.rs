@@ -16,6 +16,13 @@ fn default_tol() -> f64 {
     DEFAULT_TOL
 }
 
+/// Default `time.interface_courant`: a fifth of a cell per step.
+pub const DEFAULT_INTERFACE_COURANT: f64 = 0.2;
+
+fn default_interface_courant() -> Option<f64> {
+    Some(DEFAULT_INTERFACE_COURANT)
+}
+
 fn default_max_steps() -> u64 {
     DEFAULT_MAX_STEPS
 }
@@ -60,6 +67,15 @@ pub struct Time {
     /// background's flow sets the step too (formulation §5). Default: false.
     #[serde(default)]
     pub velocity_error_by_density: bool,
+    /// The interface Courant limit: with an adaptive step, each step is at most this many finest
+    /// cells of the interface's travel, `dt ≤ C h / max |v|` over the nodes with φ in [0.01,
+    /// 0.99] at the step before (formulation §5). BDF2's error norm, an RMS over every dof,
+    /// hardly sees the interface's few nodes; a step that moves them a cell loses mass (the
+    /// clamped bar: 0.66 % drift at 1.2 cells per step). Solid mechanics only (a transport
+    /// case's velocity is given). Default: 0.2 (the bar then drifts 0.16 %); null = no limit;
+    /// finite and > 0.
+    #[serde(default = "default_interface_courant")]
+    pub interface_courant: Option<f64>,
     /// Largest number of time steps. Default: 1000000; >= 1 (and, with a fixed step, at least
     /// ceil(`t_end` / `dt`)).
     #[serde(default = "default_max_steps")]
@@ -108,6 +124,9 @@ impl Time {
                     ),
                 ));
             }
+        }
+        if let Some(c) = self.interface_courant {
+            check_positive(&k("interface_courant"), c)?;
         }
         check_positive(&k("rtol"), self.rtol)?;
         check_positive(&k("atol"), self.atol)?;

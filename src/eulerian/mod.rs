@@ -19,6 +19,10 @@ use crate::problem::Assembler;
 use crate::scene::{Physics, Scene};
 use mpi::topology::{Communicator, SimpleCommunicator};
 
+/// The interface nodes of the interface Courant limit (`time.interface_courant`): φ within
+/// this of neither phase.
+pub const COURANT_BAND: f64 = 0.01;
+
 pub struct Eulerian {
     asm: Assembler,
     physics: Physics,
@@ -683,6 +687,22 @@ impl Method for Eulerian {
         let mut out: Vec<(&'static str, f64)> = fields.iter().map(|f| f.0).zip(field_max).collect();
         out.extend(LTE_REGIONS.iter().copied().zip(region_max));
         out
+    }
+
+    /// `max |v| / h` over the nodes with φ in [[`COURANT_BAND`], 1 − [`COURANT_BAND`]], h the
+    /// finest cell's smaller side: the interface's cells per second (formulation §5).
+    fn interface_rate(&self, a: &[f64]) -> Option<f64> {
+        let Physics::Solid { .. } = &self.physics else { return None };
+        let h = self.case.cell_size();
+        let h = h[0].min(h[1]);
+        let mut rate = 0.0_f64;
+        for &o in &self.asm.disc.vertex_offset {
+            let phi = a[o + comp::PHI];
+            if (COURANT_BAND..=1.0 - COURANT_BAND).contains(&phi) {
+                rate = rate.max(a[o + comp::V].hypot(a[o + comp::V + 1]) / h);
+            }
+        }
+        Some(rate)
     }
 
     fn mass_rule_points(&self) -> usize {

@@ -54,6 +54,11 @@ pub trait Implicit {
     fn fixed_step(&self) -> Option<f64> {
         None
     }
+    /// The largest next step of an adaptive run, set after the last accepted step (`None`: the
+    /// adaptor's choice stands).
+    fn step_cap(&self) -> Option<f64> {
+        None
+    }
     /// After each accepted step (and once at the start with `step = 0`).
     fn monitor(
         &mut self,
@@ -283,14 +288,25 @@ unsafe extern "C" fn post_step_tramp<P: Implicit>(ts: ffi::TS) -> ffi::PetscErro
         if ffi::TSGetTime(ts, &mut t) != 0 || ffi::TSGetSolution(ts, &mut u) != 0 {
             return raise(ffi::PETSC_ERR_LIB as i32, "TSGetTime/TSGetSolution failed in post-step");
         }
-        let (mut stop, mut fixed) = (false, None);
+        let (mut stop, mut fixed, mut cap) = (false, None, None);
         let ierr = guard::<P>(ctx, ts, false, |p| {
             stop = p.post_step(t, VecRef::new(u))?;
             fixed = p.fixed_step();
+            cap = p.step_cap();
             Ok(())
         });
         if ierr != 0 {
             return ierr;
+        }
+        if let (None, Some(cap)) = (fixed, cap) {
+            // TSAdapt has chosen the next step already: hold it to the cap
+            let mut dt = 0.0;
+            if ffi::TSGetTimeStep(ts, &mut dt) != 0 {
+                return raise(ffi::PETSC_ERR_LIB as i32, "TSGetTimeStep failed in post-step");
+            }
+            if dt > cap && ffi::TSSetTimeStep(ts, cap) != 0 {
+                return raise(ffi::PETSC_ERR_LIB as i32, "TSSetTimeStep failed in post-step");
+            }
         }
         if let Some(dt0) = fixed {
             // a cut step grows back (x2 per accepted step) to the fixed step, still landing on
