@@ -151,9 +151,9 @@ for s in "${scenes[@]}"; do
                   --set 'mesh.cells=[400,120]' --set time.rtol=1e-6 --set time.atol=1e-7 --set time.t_end=0.08
               ratio beam-uniform beam-adapt; versus beam-lagrangian beam-uniform beam-adapt ;;
         # the adaptive stiff beam (1/128 in its beam and band) against the uniform 256 x 64
-        stiff) run stiff-uniform cases/beam_stiff.yaml --set 'mesh.cells=[256,64]'
+        stiff) run stiff-uniform tests/cases/beam_stiff.yaml --set 'mesh.cells=[256,64]'
               run stiff-adapt cases/beam_stiff_adapt.yaml
-              run stiff-lagrangian cases/beam_stiff.yaml --set solver.method=lagrangian --set 'mesh.cells=[256,64]'
+              run stiff-lagrangian tests/cases/beam_stiff.yaml --set solver.method=lagrangian --set 'mesh.cells=[256,64]'
               ratio stiff-uniform stiff-adapt; versus stiff-lagrangian stiff-uniform stiff-adapt ;;
         *) echo "unknown scene $s (translate rotate ball ballfine ball96 ball192 bar necking beam stiff)" >&2; exit 2 ;;
     esac

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Issue 13 items 1 and 2: why the step collapses and Newton fails on the stiff beam
-# (cases/beam_stiff.yaml). Runs the case at a fixed step of 5e-4 s to t = 0.07 s (1 rank, frames
+# (tests/cases/beam_stiff.yaml). Runs the case at a fixed step of 5e-4 s to t = 0.07 s (1 rank, frames
 # every step) and reads fields.h5: for the column of cells at mid-span (x = 1) under the beam, the
 # cells' J and mean φ and the nodes' v_y; then, per field, the node with the largest third time
 # derivative (what BDF2's error estimate measures; v weighed by ρ_s/ρ) before and after the event.
@@ -14,7 +14,7 @@ OUT=${OUT:-out/stiff-beam-kick}
 PYTHON=${PYTHON:-python3}
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 SCOTCH_PTHREAD_NUMBER=${SCOTCH_PTHREAD_NUMBER:-1}
 mkdir -p "$OUT"
-timeout 900 mpirun -n 1 "$BIN" cases/beam_stiff.yaml -q --out "$OUT/run" \
+timeout 900 mpirun -n 1 "$BIN" tests/cases/beam_stiff.yaml -q --out "$OUT/run" \
     --set time.adaptive=false --set time.dt=5e-4 --set time.t_end=0.07 --set output.interval=5e-4 \
     >"$OUT/run.log" 2>&1 || { echo "the run failed: $OUT/run.log" >&2; exit 1; }
 "$PYTHON" - "$OUT/run/fields.h5" <<'PY'
@@ -31,7 +31,7 @@ v = f["vertex_fields/fields_v"][:]
 xi = f["vertex_fields/fields_xi"][:]
 H = f["vertex_fields/fields_H"][:]
 H = H[..., 0] if H.ndim == 3 else H
-rho_s, rho_b = 10.0, 0.01  # cases/beam_stiff.yaml: ρ_s, and the default ρ_b = 1e-3 ρ_s
+rho_s, rho_b = 10.0, 0.01  # tests/cases/beam_stiff.yaml: ρ_s, and the default ρ_b = 1e-3 ρ_s
 centre = X[cells].mean(axis=1)
 col = sorted({round(c[1], 6) for c in centre if abs(c[0] - 1.0) < 0.02 and 0.05 < c[1] < 0.22})
 cid = [min((i for i in range(len(centre)) if abs(centre[i, 0] - 1.0) < 0.02 and abs(centre[i, 1] - y) < 1e-6),

@@ -375,14 +375,14 @@ fn ball_bounces_and_keeps_its_mass() {
 }
 
 /// Issue 13: with the default step tolerances and the velocity's error weighed by density
-/// (`time.velocity_error_by_density`, which `cases/beam_stiff.yaml` sets; formulation §5), the
+/// (`time.velocity_error_by_density`, which `tests/cases/beam_stiff.yaml` sets; formulation §5), the
 /// adaptor carries a light, stiff clamped beam at steps set by its motion. Weighed like the
 /// solid's, the near-void under the beam cut the step from 2.5e-3 s to 4e-5 s after t = 0.045 s
 /// (over 200 steps by t = 0.063 s, where this run takes about 35). The motion is still resolved:
 /// the mid-span deflection agrees with a run at 10× tighter tolerances.
 #[test]
 fn stiff_beam_steps_follow_the_motion() {
-    let case = repo().join("cases/beam_stiff.yaml");
+    let case = repo().join("tests/cases/beam_stiff.yaml");
     let short = ["--set", "time.t_end=0.1", "--set", "output.fields=false"];
     let run = Run::new("stiff-beam", 2, &case, &short);
     run.assert_success();

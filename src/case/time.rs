@@ -62,7 +62,7 @@ pub struct Time {
     pub field_atol: std::collections::BTreeMap<String, f64>,
     /// `true`: the step adaptor weighs the velocity's error by the node's density (its tolerance
     /// is `atol` × ρ_s / ρ: m/s of solid), so a near-void background does not set the step (a
-    /// light, stiff solid in a near-void: `cases/beam_stiff.yaml`), except within `contact`'s
+    /// light, stiff solid in a near-void: `cases/beam_stiff_adapt.yaml`), except within `contact`'s
     /// range of a wall, where it stays `atol`; `false`: every velocity dof on `atol`, so the
     /// background's flow sets the step too (formulation §5). Default: false.
     #[serde(default)]

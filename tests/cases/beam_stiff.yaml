@@ -1,18 +1,20 @@
-# Issue 13's stiff beam: a light, stiff beam clamped at both walls (it extends past them), sagging
-# under its own weight from rest, run with the default time tolerances. It is the case on which the
-# step adaptor collapses on by default: the near-void under the beam sets the step (2.5e-3 s
-# falling to 4e-5 s after t = 0.045 s, thousands of steps per period: the gated stress acting on
-# the background's compressed map kicks a near-void node under the lower interface, which then
-# rings at the bulk-wave period of a cell; docs/accuracy.md, "The stiff beam: what sets its
-# step", and scripts/stiff_beam_kick.sh). Weighing the velocity's
-# error by the density (time.velocity_error_by_density, formulation §5 "The step adaptor's error
-# norm") lets the solid's motion set it. Expected: one period of the
-# oscillation (about 0.34 s) in about 200 steps; the mid-span swings down about 0.076 m (at this
-# resolution: 3.2 cells through the thickness) and comes back up.
+# Issue 13's stiff beam at its test size (64 × 16; until 2026-12-25 cases/beam_stiff.yaml; the
+# shipped scene is cases/beam_stiff_adapt.yaml, at 4× the resolution): a light, stiff beam
+# clamped at both walls (it extends past them), sagging under its own weight from rest, run
+# with the default time tolerances. It is the case on which the step adaptor collapses by
+# default: the near-void under the beam sets the step (2.5e-3 s falling to 4e-5 s after
+# t = 0.045 s, thousands of steps per period: the gated stress acting on the background's
+# compressed map kicks a near-void node under the lower interface, which then rings at the
+# bulk-wave period of a cell; docs/accuracy.md, "The stiff beam: what sets its step", and
+# scripts/stiff_beam_kick.sh). Weighing the velocity's error by the density
+# (time.velocity_error_by_density, formulation §5 "The step adaptor's error norm") lets the
+# solid's motion set it. Expected: one period of the oscillation (about 0.34 s) in about 200
+# steps; the mid-span swings down about 0.076 m (at this resolution: 3.2 cells through the
+# thickness) and comes back up.
 # Euler–Bernoulli + Timoshenko (formulation §9): L = 2, t = 0.1, G = 2.5e4, κ = 2.5e6, ρ = 10,
 # g = 9.81 → static δ = 0.050 m, first maximum 2δ = 0.10 m in the small-deflection theory
 # (δ/t = 0.5 is not small: the clamped beam's membrane tension stiffens it).
-name: beam-stiff
+name: beam-stiff-64x16
 domain: {lower: [0.0, 0.0], upper: [2.0, 0.5]}
 mesh: {cells: [64, 16]}
 bodies:
