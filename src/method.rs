@@ -1,4 +1,4 @@
-//! What a discretization method gives the run harness ([`crate::run`]).
+//! What a discretization method gives the run harness ([`crate::run()`]).
 //!
 //! The harness owns everything a run has whatever the method: PETSc options and their checks, the
 //! output directory and writer, `diagnostics.csv`, the banner, the stepper, the output schedule,
@@ -70,7 +70,7 @@ pub trait Method {
     }
 
     /// The step adaptor's weighted local error `e` of the step just taken (a local array of the
-    /// state's layout, [`crate::petsc::TsRef::weighted_local_error`]) summarised as named local
+    /// state's layout, [`crate::petsc::ts::TsRef::weighted_local_error`]) summarised as named local
     /// maxima, given the local state `a`; the harness reduces them over the ranks (exactly
     /// [`crate::run::local_error_columns`]). Default: none.
     fn local_error_maxima(&self, _e: &[f64], _a: &[f64]) -> Vec<(&'static str, f64)> {

@@ -637,7 +637,7 @@ impl Assembler {
 impl Assembler {
     /// The correction of a finer rule over the full one: in the local cells where
     /// `resolve(cell values)` holds, calls `f(x, u, grad_u, w)` at the points of the `n × n`
-    /// Gauss rule ([`ElementKind::gauss_quadrature`]) with their weights `w = jxw`, and at the
+    /// Gauss rule ([`crate::fem::basis::ElementKind::gauss_quadrature`]) with their weights `w = jxw`, and at the
     /// full rule's points with `w = −jxw`. Added to a sum over [`Self::for_each_point`], it gives
     /// the finer rule's integral in those cells, for integrands that vary within a cell more than
     /// the full rule resolves (the diagnostic mass, formulation §8), at the cost of those cells

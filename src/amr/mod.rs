@@ -2,8 +2,8 @@
 //!
 //! A forest of quadtrees over the base grid ([`quadtree`]), the mesh it defines with its hanging
 //! vertices and the DAG arrays for `DMPlexCreateFromDAG` / `DMPlexSetTree` ([`topology`]), Q1
-//! solution transfer between two forests over the same base ([`transfer`]) and the marking of
-//! target levels from a nodal phase field ([`mark`]). Everything is done on integer lattices, so
+//! solution transfer between two forests over the same base ([`transfer()`]) and the marking of
+//! target levels from a nodal phase field ([`mark()`]). Everything is done on integer lattices, so
 //! locations, deduplication and point location are exact. See `../shared/docs/amr-petsc318.md`
 //! for what the PETSc side has been shown to need.
 pub mod mark;

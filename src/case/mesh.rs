@@ -206,7 +206,7 @@ impl Adapt {
         self.follow.unwrap_or(self.interface)
     }
 
-    /// The marking parameters of [`crate::amr::mark`].
+    /// The marking parameters of [`crate::amr::mark()`].
     pub fn mark_params(&self) -> crate::amr::MarkParams {
         crate::amr::MarkParams {
             levels: self.levels as u8,

@@ -86,7 +86,7 @@ pub(super) fn for_method(case: &Case) -> Result<(), CaseError> {
     Ok(())
 }
 
-/// A material point outside the Lagrangian mesh of bodies[0] (the run's own check after it
+/// A material point outside the Lagrangian mesh of `bodies[0]` (the run's own check after it
 /// located the points in its mesh gives the same message).
 pub fn points_outside_mesh(i: usize, at: [f64; 2]) -> CaseError {
     CaseError::new(

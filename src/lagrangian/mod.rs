@@ -9,7 +9,7 @@
 //! reduced` (the default) its volumetric part `κ (J − 1) cof F` is integrated at one point per
 //! cell, as the Eulerian `κ (J − 1)` (§4.5). Drives are the Eulerian penalty of §4.6 with
 //! `H = 1` and `ξ = X` (same smoothing width, release ramp and `β = ρ_s/τ`); gravity is `ρ₀ b`.
-//! TS BDF2 with the case's adaptive-step tolerances, through the same [`Stepper`].
+//! TS BDF2 with the case's adaptive-step tolerances, through the same [`crate::petsc::ts::Stepper`].
 //!
 //! The body is the case's single `bodies:` entry meshed with cells of the Eulerian cell size
 //! ([`body::mesh_body`]): a rectangle is clipped to the box and clamped (`u = v = 0`) where it
