@@ -20,8 +20,8 @@ background: {viscosity: 1.0}
 # τ = 0.01 ρ_s L_d |v_d| / E' = 3.79e-6 s (L_d = 0.15 m; README, "The drive slips") holds the
 # end at 0.0996 m/s: 1 % slip per unit strain. The default (h / c_p = 3.1e-4 s here) let it slip
 # 45 %, to x = 1.32 m instead of 1.45 m, and changed with the mesh. The interface Courant limit
-# (time.interface_courant, default 0.2) keeps the end's move per step within a fifth of a cell
-# (0.1 m/s × 0.02 s = 0.002 m): without it the adaptor takes steps of up to 0.12 s (1.2 cells),
+# (time.interface_courant, default 0.1) keeps the end's move per step within a tenth of a cell
+# (0.1 m/s × 0.01 s = 0.001 m): without it the adaptor takes steps of up to 0.12 s (1.2 cells),
 # BDF2's transport overshoots at the end (φ up to 1.08) and the mass drifts 0.59–0.66 %.
 drives:
   - region: {lower: [0.85, 0.1], upper: [1.1, 0.5]}
@@ -51,6 +51,10 @@ output: {interval: 0.25}
 # 2026-12-25, the interface Courant limit (time.interface_courant, default 0.2 cells per step)
 # in place of dt_max (scripts/check_cases.sh, 2 ranks): 319 steps, 82 s; tip 1.449476 m,
 # thickness 0.062222 m, mass drift ≤ 0.146 %, the uniform case's to 1e-6 m.
+# 2026-12-25, the step adaptor's new defaults (the velocity's error weighed by density, the
+# interface Courant limit 0.1; scripts/check_cases.sh, 2 ranks, tests beside it): 605 steps,
+# 230 s; tip 1.44948 m, thickness 0.06232 m, mass drift ≤ 0.112 %, φ ≥ −0.0166, the uniform
+# case's to 1e-6 m.
 expect:
   - {quantity: t_final, value: 5.0, tolerance: 1.0e-9}
   - {quantity: last(tip_x), value: 1.4495, tolerance: 0.003}              # 0.95 -> 1.45 m (0.95 + 0.1 × 5)
@@ -59,4 +63,4 @@ expect:
   - {quantity: last(drive0_vx), value: 0.0996, tolerance: 0.001}          # the drive's slip: 0.36 %
   - {quantity: min(J_min), min: 0.998, max: 1.0}                          # measured 0.99870
   - {quantity: max(J_max), value: 1.0170, tolerance: 0.001}               # measured 1.01698
-  - {quantity: min(phi_min), min: -0.015, max: 0.0}                       # measured -0.0120 (SUPG)
+  - {quantity: min(phi_min), min: -0.02, max: 0.0}                        # measured -0.0166 (SUPG; -0.0132 on the error norm before 2026-12-25)

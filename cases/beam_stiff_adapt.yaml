@@ -21,9 +21,10 @@ background: {viscosity: 1.0e-3}
 gravity: [0.0, -9.81]
 points:
   - {name: mid, at: [1.0, 0.25]}
-# The default step tolerances (rtol = atol = 1e-4), with the velocity's error weighed by density
-# as in beam_stiff.yaml (formulation §5): the near-void's velocity would set the step otherwise.
-time: {t_end: 0.34, dt: 1.0e-3, velocity_error_by_density: true}
+# The default step adaptor (rtol = atol = 1e-4, the velocity's error weighed by density and the
+# interface Courant limit; formulation §5): every velocity on atol, the near-void's velocity
+# would set the step (the case set velocity_error_by_density until it became the default).
+time: {t_end: 0.34, dt: 1.0e-3}
 output: {interval: 0.01}
 # The solver is rmt-petsc's default for a solid case that names none (README, `petsc`).
 # Measured on 2 ranks (2026-12-24): 489 steps (151 rejected), 845 Jacobians for 2819 Newton

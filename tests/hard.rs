@@ -208,17 +208,21 @@ fn ball_from_twice_the_height() {
     let lowest = high_ball_bounces("hard-ball", &[]);
     // it hits the wall's range (centre below R + d_c = 0.275 m) and bounces back up
     assert!(lowest < 0.26, "the ball never reached the wall: lowest centre {lowest}");
+    assert!((lowest - 0.2415).abs() < 2e-3, "lowest centre {lowest}, measured 0.24147 m");
 }
 
-/// The same drop with the velocity's error weighed by density (`time.velocity_error_by_density`),
-/// which keeps the velocity on `time.atol` within the walls' contact range: the squeezed film's
-/// flow sets the step at impact. Measured (1 rank): 342 steps, mass drift 0.24 %, lowest centre
-/// 0.2415 m (the default norm: 536 steps, 0.13 %, 0.2415 m); weighed by density everywhere, as
-/// before 2026-12-24: 60 steps, drift 2.4 %.
+/// The same drop on the step adaptor's defaults before 2026-12-25: every velocity on
+/// `time.atol` and no interface Courant limit. The defaults since (the velocity's error weighed
+/// by density, but on `time.atol` within the walls' contact range, where the squeezed film's flow
+/// sets the step at impact; the limit 0.1) give its lowest centre in fewer steps. Measured
+/// (1 rank): 544 steps, mass drift 0.132 %, lowest centre 0.24150 m, against 393 steps, 0.136 %,
+/// 0.24147 m; weighed by density everywhere and without the limit (before 2026-12-24): 60
+/// steps, drift 2.4 %.
 #[test]
-fn ball_from_twice_the_height_with_the_velocity_weighed_by_density() {
-    let lowest = high_ball_bounces("hard-ball-density", &["--set", "time.velocity_error_by_density=true"]);
-    assert!((lowest - 0.2415).abs() < 2e-3, "lowest centre {lowest}, by default 0.2415 m");
+fn ball_from_twice_the_height_on_the_old_error_norm() {
+    let old = ["--set", "time.velocity_error_by_density=false", "--set", "time.interface_courant=null"];
+    let lowest = high_ball_bounces("hard-ball-old-norm", &old);
+    assert!((lowest - 0.2415).abs() < 2e-3, "lowest centre {lowest}, on the new defaults 0.2415 m");
 }
 
 /// The negative control: without contact the ball presses its interface into the last cell

@@ -269,14 +269,15 @@ fn a_stiff_drive_grips_only_its_region() {
 
 /// The interface Courant limit (`time.interface_courant`, formulation §5): with an adaptive step
 /// each step is at most `C h / max |v|` over the interface's nodes, so a disc carried at 1 m/s
-/// (`tests/cases/hard_carry.yaml`, h = 1/32 m) with loose tolerances (the adaptor alone would
-/// take 1.03e-2 s, a third of a cell) moves at most C = 0.2 cells per step: every step from
-/// t = 0.05 s is ≤ 0.2 h / (1 m/s) (the drive holds its material at 0.9999 m/s; the background
-/// beside the disc moves faster, measured largest step 5.956e-3 s against 6.25e-3 s), and the
-/// mass drifts less. Measured to t = 0.2 s, 1 rank: 46 steps and 0.089 % drift with the limit,
-/// 33 steps, 0.213 % without it.
+/// (`tests/cases/hard_carry.yaml`, h = 1/32 m) with loose tolerances moves at most the default
+/// C = 0.1 cells per step: every step from t = 0.05 s is ≤ 0.1 h / (1 m/s) (the drive holds
+/// its material at 0.9999 m/s; the background beside the disc moves faster: measured largest
+/// step 2.99e-3 s against 3.125e-3 s), and the mass drifts far less. Measured to t = 0.2 s,
+/// 1 rank: 82 steps and 0.123 % drift with the limit; without it (the velocity's error weighed
+/// by density, the default) 13 steps of up to 4.6e-2 s and 3.19 % (on the error norm before
+/// 2026-12-25, every velocity on `atol` and no limit: 33 steps, 0.213 %).
 #[test]
-fn the_interface_moves_at_most_a_fifth_of_a_cell_per_step() {
+fn the_interface_moves_at_most_a_tenth_of_a_cell_per_step() {
     let run = |name: &str, extra: &[&str]| {
         let mut args = vec!["--set", "time.adaptive=true", "--set", "time.t_end=0.2"];
         args.extend(["--set", "time.rtol=1e-2", "--set", "time.atol=1e-2"]);
@@ -289,7 +290,7 @@ fn the_interface_moves_at_most_a_fifth_of_a_cell_per_step() {
         let drift = d.col("mass_drift").iter().fold(0.0f64, |m, x| m.max(*x));
         (late, drift)
     };
-    let cap = 0.2 / 32.0 / 1.0; // C h / v_d
+    let cap = 0.1 / 32.0 / 1.0; // C h / v_d
     let (limited, drift_limited) = run("courant-limited", &[]);
     let (free, drift_free) = run("courant-free", &["--set", "time.interface_courant=null"]);
     let largest = |dts: &[f64]| dts.iter().fold(0.0f64, |m, x| m.max(*x));
@@ -302,7 +303,7 @@ fn the_interface_moves_at_most_a_fifth_of_a_cell_per_step() {
         largest(&limited),
         largest(&free)
     );
-    assert!(largest(&limited) <= cap / 0.999, "a step moved the interface more than 0.2 cells");
+    assert!(largest(&limited) <= cap / 0.999, "a step moved the interface more than 0.1 cells");
     assert!(median >= 0.5 * cap, "the limit collapsed the step: median {median}");
     assert!(largest(&free) > 1.5 * cap, "the adaptor alone stays under the limit: the test shows nothing");
     assert!(drift_limited < 0.6 * drift_free, "the limit did not reduce the drift");
@@ -374,12 +375,13 @@ fn ball_bounces_and_keeps_its_mass() {
     assert!(drift < 0.01, "mass drift {drift}");
 }
 
-/// Issue 13: with the default step tolerances and the velocity's error weighed by density
-/// (`time.velocity_error_by_density`, which `tests/cases/beam_stiff.yaml` sets; formulation §5), the
-/// adaptor carries a light, stiff clamped beam at steps set by its motion. Weighed like the
-/// solid's, the near-void under the beam cut the step from 2.5e-3 s to 4e-5 s after t = 0.045 s
-/// (over 200 steps by t = 0.063 s, where this run takes about 35). The motion is still resolved:
-/// the mid-span deflection agrees with a run at 10× tighter tolerances.
+/// Issue 13, item 1: the default step adaptor (the velocity's error weighed by density,
+/// `time.velocity_error_by_density`, with the interface Courant limit; formulation §5) carries
+/// a light, stiff clamped beam (`tests/cases/beam_stiff.yaml`, which sets neither) at steps set
+/// by its motion. Before 2026-12-25 the default weighed the velocity like the solid's, and the
+/// near-void under the beam cut the step from 2.5e-3 s to 4e-5 s after t = 0.045 s (522 steps
+/// to t = 0.1 s; this test failed on it). The motion is still resolved: the mid-span deflection
+/// agrees with a run at 10× tighter tolerances.
 #[test]
 fn stiff_beam_steps_follow_the_motion() {
     let case = repo().join("tests/cases/beam_stiff.yaml");

@@ -19,7 +19,8 @@ fn valid_case_parses_and_resolves_defaults() {
     assert_eq!(c.velocity, Some(Velocity::Uniform([0.2, 0.0])));
     assert_eq!(c.time.dt_min, 1e-7);
     assert_eq!(c.time.dt_max, None);
-    assert_eq!(c.time.interface_courant, Some(0.2));
+    assert_eq!(c.time.interface_courant, Some(0.1));
+    assert!(c.time.velocity_error_by_density);
     assert_eq!(c.time.atol, 1e-4);
     assert_eq!(c.output.dir, PathBuf::from("out/translate-disc"));
     assert!((c.output.interval - 0.1).abs() < 1e-15);

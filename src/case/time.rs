@@ -16,8 +16,9 @@ fn default_tol() -> f64 {
     DEFAULT_TOL
 }
 
-/// Default `time.interface_courant`: a fifth of a cell per step.
-pub const DEFAULT_INTERFACE_COURANT: f64 = 0.2;
+/// Default `time.interface_courant`: a tenth of a cell per step (with the velocity's error
+/// weighed by density, formulation §5).
+pub const DEFAULT_INTERFACE_COURANT: f64 = 0.1;
 
 fn default_interface_courant() -> Option<f64> {
     Some(DEFAULT_INTERFACE_COURANT)
@@ -64,16 +65,17 @@ pub struct Time {
     /// is `atol` × ρ_s / ρ: m/s of solid), so a near-void background does not set the step (a
     /// light, stiff solid in a near-void: `cases/beam_stiff_adapt.yaml`), except within `contact`'s
     /// range of a wall, where it stays `atol`; `false`: every velocity dof on `atol`, so the
-    /// background's flow sets the step too (formulation §5). Default: false.
-    #[serde(default)]
+    /// background's flow sets the step too (formulation §5). Default: true, with
+    /// `interface_courant` holding the steps to the interface's motion (the test ball's drift
+    /// 0.47 % in 107 steps, against 0.46 % in 267 with `false`).
+    #[serde(default = "default_true")]
     pub velocity_error_by_density: bool,
     /// The interface Courant limit: with an adaptive step, each step is at most this many finest
     /// cells of the interface's travel, `dt ≤ C h / max |v|` over the nodes with φ in [0.01,
     /// 0.99] at the step before (formulation §5). BDF2's error norm, an RMS over every dof,
     /// hardly sees the interface's few nodes; a step that moves them a cell loses mass (the
     /// clamped bar: 0.66 % drift at 1.2 cells per step). Solid mechanics only (a transport
-    /// case's velocity is given). Default: 0.2 (the bar then drifts 0.16 %); null = no limit;
-    /// finite and > 0.
+    /// case's velocity is given). Default: 0.1; null = no limit; finite and > 0.
     #[serde(default = "default_interface_courant")]
     pub interface_courant: Option<f64>,
     /// Largest number of time steps. Default: 1000000; >= 1 (and, with a fixed step, at least

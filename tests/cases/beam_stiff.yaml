@@ -7,8 +7,8 @@
 # compressed map kicks a near-void node under the lower interface, which then rings at the
 # bulk-wave period of a cell; docs/accuracy.md, "The stiff beam: what sets its step", and
 # scripts/stiff_beam_kick.sh). Weighing the velocity's error by the density
-# (time.velocity_error_by_density, formulation §5 "The step adaptor's error norm") lets the
-# solid's motion set it. Expected: one period of the oscillation (about 0.34 s) in about 200
+# (time.velocity_error_by_density, the default since 2026-12-25; formulation §5 "The step
+# adaptor's error norm") lets the solid's motion set it. Expected: one period of the oscillation (about 0.34 s) in about 200
 # steps; the mid-span swings down about 0.076 m (at this resolution: 3.2 cells through the
 # thickness) and comes back up.
 # Euler–Bernoulli + Timoshenko (formulation §9): L = 2, t = 0.1, G = 2.5e4, κ = 2.5e6, ρ = 10,
@@ -25,8 +25,10 @@ background: {viscosity: 1.0e-3}
 gravity: [0.0, -9.81]
 points:
   - {name: mid, at: [1.0, 0.25]}
-# The default step tolerances (rtol = atol = 1e-4).
-time: {t_end: 0.34, dt: 1.0e-3, velocity_error_by_density: true}
+# The default step adaptor (rtol = atol = 1e-4, the velocity's error weighed by density and the
+# interface Courant limit 0.1; until 2026-12-25 the case set velocity_error_by_density, which
+# was off by default).
+time: {t_end: 0.34, dt: 1.0e-3}
 output: {interval: 0.01}
 # The solver is rmt-petsc's default for a solid case that names none (README, `petsc`: MUMPS's
 # LU on a Jacobian kept across steps, Newton converged in the step adaptor's error norm).
