@@ -299,11 +299,19 @@ unsafe extern "C" fn post_step_tramp<P: Implicit>(ts: ffi::TS) -> ffi::PetscErro
             return ierr;
         }
         if let (None, Some(cap)) = (fixed, cap) {
-            // TSAdapt has chosen the next step already: hold it to the cap
-            let mut dt = 0.0;
-            if ffi::TSGetTimeStep(ts, &mut dt) != 0 {
-                return raise(ffi::PETSC_ERR_LIB as i32, "TSGetTimeStep failed in post-step");
+            // TSAdapt has chosen the next step already: hold it to the cap, but not below dt_min
+            // (a step there is the floor's, which reports a failed solve)
+            let (mut dt, mut dt_min, mut dt_max, mut adapt) = (0.0, 0.0, 0.0, ptr::null_mut());
+            if ffi::TSGetTimeStep(ts, &mut dt) != 0
+                || ffi::TSGetAdapt(ts, &mut adapt) != 0
+                || ffi::TSAdaptGetStepLimits(adapt, &mut dt_min, &mut dt_max) != 0
+            {
+                return raise(
+                    ffi::PETSC_ERR_LIB as i32,
+                    "TSGetTimeStep/TSAdaptGetStepLimits failed in post-step",
+                );
             }
+            let cap = cap.max(dt_min);
             if dt > cap && ffi::TSSetTimeStep(ts, cap) != 0 {
                 return raise(ffi::PETSC_ERR_LIB as i32, "TSSetTimeStep failed in post-step");
             }
