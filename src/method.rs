@@ -84,6 +84,13 @@ pub trait Method {
         scale.fill(1.0);
     }
 
+    /// Whether [`Method::tolerance_scale`] weighs the velocity's error by the state's density
+    /// (`time.velocity_error_by_density`); otherwise its scale is 1 and the harness keeps the
+    /// scalar `time.atol` instead of refreshing a vector of ones after every step. Default: false.
+    fn weighs_velocity_by_density(&self) -> bool {
+        false
+    }
+
     /// The leaves `(level, i, j)` of the adaptive forest of the current mesh (rank 0; `None`
     /// elsewhere and for a mesh made from the case alone), for a checkpoint.
     fn forest_leaves(&self) -> Option<Vec<[u32; 3]>> {

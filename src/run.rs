@@ -1725,7 +1725,9 @@ impl Implicit for Driver {
 /// error norm is PETSc's default RMS (each dof weighed by the area it stands for,
 /// [`Assembler::error_norm_scale`]; the infinity norm needs no weights).
 fn weigh_errors(stepper: &mut Stepper<Driver>, u: &Vector, time: &case::Time) -> Result<(), Error> {
-    let density = time.adaptive && time.velocity_error_by_density;
+    let density = time.adaptive
+        && time.velocity_error_by_density
+        && stepper.problem_mut().method.weighs_velocity_by_density();
     let adapted = stepper.problem_mut().method.assembler().mesh.adapt.is_some();
     let area = time.adaptive && adapted && rms_error_norm()?;
     let fields = time.adaptive && !time.field_atol.is_empty();

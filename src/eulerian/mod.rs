@@ -705,6 +705,10 @@ impl Method for Eulerian {
         Some(rate)
     }
 
+    fn weighs_velocity_by_density(&self) -> bool {
+        matches!(self.physics, Physics::Solid { .. })
+    }
+
     fn mass_rule_points(&self) -> usize {
         MASS_RULE_POINTS
     }

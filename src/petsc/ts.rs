@@ -204,19 +204,30 @@ unsafe fn guard<P: Implicit>(
 /// continue would retry forever with ever smaller steps.
 fn below_floor(ts: TsRef<'_>) -> Result<Option<(f64, f64, f64)>> {
     let ts = ts.raw;
-    let (mut t, mut dt, mut t_end, mut dt_min, mut dt_max) = (0.0, 0.0, 0.0, 0.0, 0.0);
-    let mut adapt = ptr::null_mut();
-    // SAFETY: ts is live for the view's lifetime; the TSAdapt is borrowed from it; PETSc writes
-    // plain numbers.
-    unsafe {
+    let (mut t, mut dt, mut t_end) = (0.0, 0.0, 0.0);
+    // SAFETY: ts is live for the view's lifetime; PETSc writes plain numbers.
+    let dt_min = unsafe {
         check(ffi::TSGetTime(ts, &mut t))?;
         check(ffi::TSGetTimeStep(ts, &mut dt))?;
         check(ffi::TSGetMaxTime(ts, &mut t_end))?;
+        step_limits(ts)?.0
+    };
+    let last = t + dt >= t_end * (1.0 - 1e-12);
+    Ok((dt < dt_min * (1.0 - 1e-12) && !last).then_some((t, dt, dt_min)))
+}
+
+/// TSAdapt's `(dt_min, dt_max)` of `ts`.
+///
+/// # Safety
+/// `ts` must be a live TS.
+unsafe fn step_limits(ts: ffi::TS) -> Result<(f64, f64)> {
+    let (mut dt_min, mut dt_max, mut adapt) = (0.0, 0.0, ptr::null_mut());
+    // SAFETY: the TSAdapt is borrowed from the live ts; PETSc writes plain numbers.
+    unsafe {
         check(ffi::TSGetAdapt(ts, &mut adapt))?;
         check(ffi::TSAdaptGetStepLimits(adapt, &mut dt_min, &mut dt_max))?;
     }
-    let last = t + dt >= t_end * (1.0 - 1e-12);
-    Ok((dt < dt_min * (1.0 - 1e-12) && !last).then_some((t, dt, dt_min)))
+    Ok((dt_min, dt_max))
 }
 
 unsafe extern "C" fn ifunction_tramp<P: Implicit>(
@@ -301,16 +312,14 @@ unsafe extern "C" fn post_step_tramp<P: Implicit>(ts: ffi::TS) -> ffi::PetscErro
         if let (None, Some(cap)) = (fixed, cap) {
             // TSAdapt has chosen the next step already: hold it to the cap, but not below dt_min
             // (a step there is the floor's, which reports a failed solve)
-            let (mut dt, mut dt_min, mut dt_max, mut adapt) = (0.0, 0.0, 0.0, ptr::null_mut());
-            if ffi::TSGetTimeStep(ts, &mut dt) != 0
-                || ffi::TSGetAdapt(ts, &mut adapt) != 0
-                || ffi::TSAdaptGetStepLimits(adapt, &mut dt_min, &mut dt_max) != 0
-            {
+            let mut dt = 0.0;
+            let limits = step_limits(ts);
+            let (Ok((dt_min, _)), 0) = (limits, ffi::TSGetTimeStep(ts, &mut dt)) else {
                 return raise(
                     ffi::PETSC_ERR_LIB as i32,
                     "TSGetTimeStep/TSAdaptGetStepLimits failed in post-step",
                 );
-            }
+            };
             let cap = cap.max(dt_min);
             if dt > cap && ffi::TSSetTimeStep(ts, cap) != 0 {
                 return raise(ffi::PETSC_ERR_LIB as i32, "TSSetTimeStep failed in post-step");
