@@ -51,7 +51,8 @@ fn persistent_domain_error_stops_at_dt_min() {
     assert!(
         reason.contains("left the model's domain")
             && reason.contains("det ∇ξ")
-            && reason.contains("at x = ("),
+            && reason.contains("at x = (")
+            && reason.contains("where φ = "),
         "{reason}"
     );
     assert!(reason.contains("was cut to dt = ") && reason.contains("(step "), "{reason}");

@@ -430,6 +430,55 @@ fn stiff_beam_steps_follow_the_motion() {
     deflection_as_tight(f.last("mid_y"), "with field_atol.v = 1e-2");
 }
 
+/// Issue 13, item 2: why Newton fails on the stiff beam at a fixed step, shown by its cure. The
+/// near-void under the sagging beam compresses in the interface's light half, where the nodes
+/// have almost no mass and no stress; the gated stress then reads that compressed map and
+/// Newton's full steps fold it (formulation §4.3, docs/accuracy.md "The stiff beam"). An
+/// interface viscosity of 10 μ_b (formulation §4.3) carries the light half with the beam and
+/// removes every failure to t = 0.1 s at the issue's 128 × 32 cells and 2.5e-3 s, with the same
+/// mid-span (measured: 46 steps cut and 71 steps without it, none and 40 with it; mid-span
+/// 0.200045 m against 0.200047 m).
+#[test]
+fn interface_viscosity_keeps_newton_on_the_stiff_beams_fixed_step() {
+    let case = repo().join("tests/cases/beam_stiff.yaml");
+    let fixed = |name: &str, mu_i: &str| {
+        let mu = format!("background.interface_viscosity={mu_i}");
+        let args = [
+            "--set",
+            "mesh.cells=[128,32]",
+            "--set",
+            "time.adaptive=false",
+            "--set",
+            "time.dt=2.5e-3",
+            "--set",
+            "time.t_end=0.1",
+            "--set",
+            &mu,
+            "--set",
+            "output.fields=false",
+        ];
+        let run = Run::new(name, 2, &case, &args);
+        run.assert_success();
+        let d = run.diagnostics();
+        // a step shorter than time.dt is a retry after a failed Newton solve
+        let cut = d.col("dt").iter().skip(1).filter(|dt| **dt < 0.99 * 2.5e-3).count();
+        let j_min = d.col("J_min").into_iter().fold(f64::INFINITY, f64::min);
+        assert!(j_min > 0.999, "mu_i = {mu_i}: J_min {j_min}");
+        (cut, d.last("mid_y"))
+    };
+    let (cut_without, y_without) = fixed("stiff-beam-fixed", "0");
+    let (cut_with, y_with) = fixed("stiff-beam-fixed-mu-i", "0.01");
+    assert!(
+        cut_without >= 10,
+        "without the interface viscosity only {cut_without} steps were cut (measured 46)"
+    );
+    assert_eq!(cut_with, 0, "with the interface viscosity {cut_with} steps were cut");
+    assert!(
+        (y_with - y_without).abs() < 2e-4,
+        "mid-span at t = 0.1 s: {y_with} with the interface viscosity, {y_without} without"
+    );
+}
+
 /// Issue 13: a fixed-step run whose Newton solve fails is retried at a cut step, and the step
 /// grows back (×2 per accepted step) to `time.dt` instead of staying cut, still landing on t_end.
 /// Newton is limited to 2 iterations so that some steps of 0.01 s fail.

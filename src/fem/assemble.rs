@@ -12,11 +12,26 @@ use super::basis::Geometry;
 pub struct DomainError {
     pub message: String,
     pub x: [f64; 2],
+    /// φ at the point, where the model has a phase field (the Eulerian solid).
+    pub phi: Option<f64>,
 }
 
 impl std::fmt::Display for DomainError {
+    /// The message and the point; with φ below ½ it says the point is in the interface's light
+    /// half, where the stress gate reads a map the background may have compressed (formulation
+    /// §4.3): the failure is the interface's, not the solid's.
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{} at x = ({:.6e}, {:.6e})", self.message, self.x[0], self.x[1])
+        write!(f, "{} at x = ({:.6e}, {:.6e})", self.message, self.x[0], self.x[1])?;
+        match self.phi {
+            Some(phi) if phi < 0.5 => write!(
+                f,
+                ", where φ = {phi:.3}: in the interface's light half, whose map the background \
+                 may have compressed (formulation §4.3; background.interface_viscosity carries \
+                 that half with the solid)"
+            ),
+            Some(phi) => write!(f, ", where φ = {phi:.3}"),
+            None => Ok(()),
+        }
     }
 }
 
@@ -680,6 +695,19 @@ mod tests {
 
     /// Components: v (0, 1), ξ (2, 3).
     const NC: usize = 4;
+
+    /// A fold in the interface's light half says so (and points to its cure); one in the solid
+    /// or in a model without φ gives only the place.
+    #[test]
+    fn a_domain_error_says_where_in_the_interface_it_is() {
+        let at = |phi| DomainError { message: "folded".into(), x: [0.5, 0.25], phi };
+        let light = at(Some(0.2)).to_string();
+        assert!(light.starts_with("folded at x = (5.000000e-1, 2.500000e-1), where φ = 0.200"), "{light}");
+        assert!(light.contains("light half") && light.contains("background.interface_viscosity"), "{light}");
+        let solid = at(Some(0.9)).to_string();
+        assert!(solid.ends_with("where φ = 0.900") && !solid.contains("light half"), "{solid}");
+        assert_eq!(at(None).to_string(), "folded at x = (5.000000e-1, 2.500000e-1)");
+    }
 
     /// A momentum equation linear in ξ: `f0_i = ρ (v_t)_i + b_im ξ_m`, `f1_id = e_idm ξ_m +
     /// C_idml ∂_l ξ_m` (arbitrary coefficients, not symmetric).

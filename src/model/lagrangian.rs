@@ -25,7 +25,11 @@ pub fn deformation_gradient(p: &Point) -> Matrix2<f64> {
 
 fn domain(e: crate::physics::kinematics::DomainError, p: &Point) -> DomainError {
     // the kernels speak of ∇ξ = F⁻¹; here the deformation itself is inverted
-    DomainError { message: format!("deformation inverted (J = det F ≤ 0 or non-finite; {e})"), x: p.x }
+    DomainError {
+        message: format!("deformation inverted (J = det F ≤ 0 or non-finite; {e})"),
+        x: p.x,
+        phi: None,
+    }
 }
 
 /// `∫ w·(u_t − v)`: the displacement's rate is the velocity (nodes move with the material).

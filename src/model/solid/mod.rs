@@ -6,7 +6,7 @@
 //!
 //! Notation: `G = ∇ξ` with `G_kd = ∂ξ_k/∂x_d`; `(∇v)_id = ∂v_i/∂x_d`; `H = H(φ)`.
 use crate::fem::assemble::{DomainError, Point};
-use crate::model::layout::eulerian::XI;
+use crate::model::layout::eulerian::{PHI, XI};
 use crate::physics::{kinematics, neohookean::NeoHookean, phasefield};
 use nalgebra::Matrix2;
 
@@ -30,7 +30,7 @@ pub fn grad_xi(p: &Point) -> Matrix2<f64> {
 }
 
 pub(crate) fn domain(e: kinematics::DomainError, p: &Point) -> DomainError {
-    DomainError { message: e.to_string(), x: p.x }
+    DomainError { message: e.to_string(), x: p.x, phi: Some(p.u[PHI]) }
 }
 
 /// The C¹ smoothstep `r(s) = s²(3 − 2s)` on [0, 1] (0 below, 1 above) and `dr/ds`: the ramps of
