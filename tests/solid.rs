@@ -435,9 +435,9 @@ fn stiff_beam_steps_follow_the_motion() {
 /// have almost no mass and no stress; the gated stress then reads that compressed map and
 /// Newton's full steps fold it (formulation §4.3, docs/accuracy.md "The stiff beam"). An
 /// interface viscosity of 10 μ_b (formulation §4.3) carries the light half with the beam and
-/// removes every failure to t = 0.1 s at the 128 × 32 cells and 2.5e-3 s, with the same
-/// mid-span (measured: 46 steps cut and 71 steps without it, none and 40 with it; mid-span
-/// 0.200045 m against 0.200047 m).
+/// removes every fold to t = 0.1 s at the 128 × 32 cells and 2.5e-3 s, with the same
+/// mid-span (measured: 46 of 71 steps shorter than `time.dt` without it, cut after a fold or
+/// growing back; none of 40 with it; mid-span 0.200045 m against 0.200047 m).
 #[test]
 fn interface_viscosity_keeps_newton_on_the_stiff_beams_fixed_step() {
     let case = repo().join("tests/cases/beam_stiff.yaml");
@@ -460,7 +460,7 @@ fn interface_viscosity_keeps_newton_on_the_stiff_beams_fixed_step() {
         let run = Run::new(name, 2, &case, &args);
         run.assert_success();
         let d = run.diagnostics();
-        // a step shorter than time.dt is a retry after a failed Newton solve
+        // a step shorter than time.dt follows a fold (cut to a quarter, then growing back)
         let cut = d.col("dt").iter().skip(1).filter(|dt| **dt < 0.99 * 2.5e-3).count();
         let j_min = d.col("J_min").into_iter().fold(f64::INFINITY, f64::min);
         assert!(j_min > 0.999, "mu_i = {mu_i}: J_min {j_min}");
@@ -470,9 +470,9 @@ fn interface_viscosity_keeps_newton_on_the_stiff_beams_fixed_step() {
     let (cut_with, y_with) = fixed("stiff-beam-fixed-mu-i", "0.01");
     assert!(
         cut_without >= 10,
-        "without the interface viscosity only {cut_without} steps were cut (measured 46)"
+        "without the interface viscosity only {cut_without} steps were short (measured 46)"
     );
-    assert_eq!(cut_with, 0, "with the interface viscosity {cut_with} steps were cut");
+    assert_eq!(cut_with, 0, "with the interface viscosity {cut_with} steps were short");
     assert!(
         (y_with - y_without).abs() < 2e-4,
         "mid-span at t = 0.1 s: {y_with} with the interface viscosity, {y_without} without"
