@@ -141,6 +141,34 @@ fn displacements(counts: &[i32]) -> Vec<i32> {
     counts.iter().scan(0, |s, &k| Some(std::mem::replace(s, *s + k))).collect()
 }
 
+/// The `(numbers, text)` of the lowest rank that has some, on every rank; `None` on every rank
+/// when no rank has any. Used so that an error met on one rank is reported, word for word, by
+/// all of them (rank 0 writes the run's reason).
+pub fn from_lowest<C: Communicator>(comm: &C, mine: Option<(&[f64], &str)>) -> Option<(Vec<f64>, String)> {
+    use mpi::traits::Root;
+    let me = if mine.is_some() { comm.rank() } else { i32::MAX };
+    let first = min(comm, me);
+    if first == i32::MAX {
+        return None;
+    }
+    let (mut numbers, mut bytes) = match mine.filter(|_| comm.rank() == first) {
+        Some((x, s)) => (x.to_vec(), s.as_bytes().to_vec()),
+        None => (Vec::new(), Vec::new()),
+    };
+    let root = comm.process_at_rank(first);
+    let mut lens = [numbers.len() as u64, bytes.len() as u64];
+    root.broadcast_into(&mut lens[..]);
+    numbers.resize(lens[0] as usize, 0.0);
+    bytes.resize(lens[1] as usize, 0);
+    if !numbers.is_empty() {
+        root.broadcast_into(&mut numbers[..]);
+    }
+    if !bytes.is_empty() {
+        root.broadcast_into(&mut bytes[..]);
+    }
+    Some((numbers, String::from_utf8_lossy(&bytes).into_owned()))
+}
+
 /// Rank 0's outcome `r` (`None` on the other ranks) on every rank: its error if it failed, so
 /// that all ranks fail together; its value (on rank 0) otherwise.
 pub fn root_result<C: Communicator, T>(comm: &C, r: Option<Result<T, String>>) -> Result<Option<T>, String> {

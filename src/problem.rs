@@ -408,9 +408,19 @@ impl Assembler {
         if !crate::comm::any(&*comm.mpi(), local) {
             return Ok(());
         }
-        if !local {
-            self.last_domain_error = None;
-        }
+        // Every rank keeps the error of the lowest rank that met one, so that the run's reason
+        // (written by rank 0) names the fold wherever it was.
+        let mine = self
+            .last_domain_error
+            .as_ref()
+            .filter(|_| local)
+            .map(|e| ([e.x[0], e.x[1], e.phi.unwrap_or(f64::NAN)], e.message.clone()));
+        let shared = crate::comm::from_lowest(&*comm.mpi(), mine.as_ref().map(|(x, m)| (&x[..], m.as_str())));
+        self.last_domain_error = shared.map(|(x, message)| DomainError {
+            message,
+            x: [x[0], x[1]],
+            phi: (!x[2].is_nan()).then_some(x[2]),
+        });
         let msg = match &self.last_domain_error {
             Some(e) => e.to_string(),
             None => "the state left the model's domain on another rank".to_string(),

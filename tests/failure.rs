@@ -67,6 +67,46 @@ fn persistent_domain_error_stops_at_dt_min() {
     assert!(t_last > 0.1 && t_last < 0.29, "t_last = {t_last}");
 }
 
+/// A fold met only on the rank that does not write the summary is still the run's reason. The
+/// tear is driven in the disc's upper half only, and PETSc's `simple` partitioner gives rank 1
+/// the upper half of the cells; until 2026-12-25 rank 0, which met no fold, reported "Newton
+/// did not converge".
+#[test]
+fn a_fold_on_another_rank_is_the_reason() {
+    let r = Run::new(
+        "failure-domain-rank-1",
+        2,
+        &test_case("tear.yaml"),
+        &[
+            "--set",
+            "drives.0.region={lower: [0.2, 0.55], upper: [0.5, 0.8]}",
+            "--set",
+            "drives.1.region={lower: [0.5, 0.55], upper: [0.8, 0.8]}",
+            "--set",
+            "output.fields=false",
+            "-petscpartitioner_type",
+            "simple",
+        ],
+    );
+    let reason = assert_failed_cleanly(&r);
+    assert!(
+        reason.contains("left the model's domain")
+            && reason.contains("det ∇ξ")
+            && reason.contains("where φ = "),
+        "{reason}"
+    );
+    // the fold is in the upper half, on rank 1 (measured at (0.326, 0.763))
+    let y: f64 = reason
+        .split("at x = (")
+        .nth(1)
+        .and_then(|s| s.split([',', ')']).nth(1))
+        .unwrap()
+        .trim()
+        .parse()
+        .unwrap();
+    assert!(y > 0.5, "the fold at y = {y}: {reason}");
+}
+
 /// Newton that can never converge (one iteration allowed, unreachable tolerance): the step is
 /// halved until it would go below dt_min, then the run stops at t = 0 with the reason.
 #[test]
