@@ -402,29 +402,26 @@ impl Assembler {
 
     /// A domain error on any rank is one on every rank. Raised on one rank only, it would leave
     /// the others waiting in the next collective call (the scatter or the matrix assembly),
-    /// and SNES would take different branches on different ranks.
+    /// and SNES would take different branches on different ranks. Every rank takes the error of
+    /// the lowest rank that met one (one all-reduce when none did), so that the run's reason,
+    /// written by rank 0, names the fold and its place wherever it was. `local` is true only
+    /// where [`Self::assemble`] set `last_domain_error`.
     fn collective(&mut self, local: bool) -> Result<(), CallbackError> {
         let comm = self.mesh.dm.comm()?;
-        if !crate::comm::any(&*comm.mpi(), local) {
-            return Ok(());
-        }
-        // Every rank keeps the error of the lowest rank that met one, so that the run's reason
-        // (written by rank 0) names the fold wherever it was.
+        // the point and, where the model has one, φ: [x, y(, φ)]
         let mine = self
             .last_domain_error
             .as_ref()
             .filter(|_| local)
-            .map(|e| ([e.x[0], e.x[1], e.phi.unwrap_or(f64::NAN)], e.message.clone()));
-        let shared = crate::comm::from_lowest(&*comm.mpi(), mine.as_ref().map(|(x, m)| (&x[..], m.as_str())));
-        self.last_domain_error = shared.map(|(x, message)| DomainError {
-            message,
-            x: [x[0], x[1]],
-            phi: (!x[2].is_nan()).then_some(x[2]),
-        });
-        let msg = match &self.last_domain_error {
-            Some(e) => e.to_string(),
-            None => "the state left the model's domain on another rank".to_string(),
+            .map(|e| (e.x.iter().copied().chain(e.phi).collect::<Vec<f64>>(), e.message.as_str()));
+        let Some((at, message)) =
+            crate::comm::from_lowest(&*comm.mpi(), mine.as_ref().map(|(at, m)| (&at[..], *m)))
+        else {
+            return Ok(());
         };
+        let e = DomainError { message, x: [at[0], at[1]], phi: at.get(2).copied() };
+        let msg = e.to_string();
+        self.last_domain_error = Some(e);
         Err(CallbackError::Domain(msg))
     }
 
