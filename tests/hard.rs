@@ -129,8 +129,11 @@ fn fast_stretch() {
 }
 
 /// Negative control of the background viscosity, which stabilizes the interface layer sheared
-/// by the background flow: the same fast stretch with μ_b = 1e-3 Pa·s instead of 1 Pa·s folds
-/// the map at the interface (measured at t = 0.048 s) and cannot complete.
+/// by the background flow: the same fast stretch with μ_b = 1e-3 Pa·s instead of 1 Pa·s and no
+/// interface viscosity folds the map at the interface (measured at t = 0.048 s) and cannot
+/// complete. The default interface viscosity (2e-3 √(ρ_s G) h = 0.198 Pa·s here, formulation
+/// §4.3) takes over that role: with μ_b = 1e-3 Pa·s it completes within the fast stretch's bounds
+/// (measured, 2 ranks: mass drift 7.4e-4, J ∈ [0.9966, 1.030], energy excess 0.45 %).
 #[test]
 fn fast_stretch_without_background_viscosity_fails() {
     let b = FAST_STRETCH;
@@ -138,15 +141,25 @@ fn fast_stretch_without_background_viscosity_fails() {
         "hard-fast-mu",
         2,
         &test_case("hard_fast_stretch.yaml"),
-        &["--set", "background.viscosity=1e-3"],
+        &["--set", "background.viscosity=1e-3", "--set", "background.interface_viscosity=0"],
     );
     let m = measure(&r);
     let v = violations(&r, &m, &b);
     assert!(
         v.iter().any(|s| s.starts_with("did not complete")),
-        "μ_b = 1e-3 should break the fast stretch: {m:?} {v:?}"
+        "μ_b = 1e-3 without μ_i should break the fast stretch: {m:?} {v:?}"
     );
     assert!(r.summary()["reason"].as_str().unwrap().contains("det ∇ξ"), "{}", r.summary()["reason"]);
+
+    let r = Run::new(
+        "hard-fast-mu-i",
+        2,
+        &test_case("hard_fast_stretch.yaml"),
+        &["--set", "background.viscosity=1e-3"],
+    );
+    let m = measure(&r);
+    let v = violations(&r, &m, &b);
+    assert!(v.is_empty(), "the default interface viscosity should carry the fast stretch: {m:?} {v:?}");
 }
 
 /// A bar pulled from both ends to λ ≥ 2.5 (measured 2.55 at t = 1.35 s, 1 rank: φ ∈ [−0.025,

@@ -479,6 +479,61 @@ fn interface_viscosity_keeps_newton_on_the_stiff_beams_fixed_step() {
     );
 }
 
+/// The lowest tip of a swinging cantilever before it first turns back up, as the depth below its
+/// start (`tip_y` at the first local minimum).
+fn first_tip_minimum(d: &Diagnostics) -> f64 {
+    let y = d.col("tip_y");
+    let first =
+        (1..y.len() - 1).find(|&i| y[i] < y[i - 1] && y[i] <= y[i + 1]).expect("the tip turns back up");
+    y[0] - y[first]
+}
+
+/// A plain cantilever under gravity (`tests/cases/cantilever.yaml`: G = 2e6 Pa, 0.08 m thick,
+/// 4.8 cells through the thickness at 60 × 30) with the background at its defaults, 5e-4 and
+/// 2e-3 of the cell viscosity √(ρ_s G) h (formulation §4.1). With the former defaults, μ_b =
+/// 1e-3 Pa·s and no interface viscosity, its map folds in the interface's light half within
+/// 0.06 s (measured at t = 0.059 s, 972 steps). With the new ones it swings down and back; its
+/// first minimum is within 12 % of the Lagrangian solver's on 160 × 80 cells (converged to 2e-5:
+/// 0.13331 m; measured −8.9 %, the beam's resolution error at 4.8 cells through the thickness:
+/// −6.4 % at 80 × 40, docs/accuracy.md "The background's defaults").
+#[test]
+fn a_cantilever_swings_on_the_default_background() {
+    let case = test_case("cantilever.yaml");
+    let mesh = ["--set", "mesh.cells=[60,30]"];
+    let old: Vec<&str> = mesh
+        .iter()
+        .copied()
+        .chain(["--set", "background.viscosity=1e-3", "--set", "background.interface_viscosity=0"])
+        .chain(["--set", "time.t_end=0.1"])
+        .collect();
+    let folded = Run::new("cantilever-old-defaults", 2, &case, &old);
+    let reason = folded.summary()["reason"].as_str().unwrap_or_default().to_string();
+    assert!(
+        folded.proc.code == Some(1) && reason.contains("det ∇ξ"),
+        "the former defaults should fold: {reason}"
+    );
+
+    let run = Run::new("cantilever", 2, &case, &mesh);
+    run.assert_success();
+    let d = run.diagnostics();
+    let lagrangian = Run::new(
+        "cantilever-lagrangian",
+        1,
+        &case,
+        &["--set", "solver.method=lagrangian", "--set", "mesh.cells=[160,80]"],
+    );
+    lagrangian.assert_success();
+    let reference = first_tip_minimum(&lagrangian.diagnostics());
+    let depth = first_tip_minimum(&d);
+    assert!((reference - 0.13331).abs() < 2e-4, "the Lagrangian reference moved: {reference}");
+    assert!(
+        (depth / reference - 1.0).abs() < 0.12,
+        "first tip minimum {depth} m against the Lagrangian {reference} m"
+    );
+    let drift = d.col("mass_drift").into_iter().map(f64::abs).fold(0.0, f64::max);
+    assert!(drift < 5e-3, "mass drift {drift}");
+}
+
 /// Issue 13: a fixed-step run whose Newton solve fails is retried at a cut step, and the step
 /// grows back (×2 per accepted step) to `time.dt` instead of staying cut, still landing on t_end.
 /// Newton is limited to 2 iterations so that some steps of 0.01 s fail.

@@ -77,6 +77,7 @@ fn parse_from(yaml: &str, default_name: &str, origin: &str, sets: &[String]) -> 
     fill_dependent_defaults(&mut map, default_name);
     let mut case = deserialize_case(Value::Mapping(canonical_order(map)))?;
     resolve_relaxation_times(&mut case);
+    resolve_viscosities(&mut case);
     case.validate()?;
     Ok(case)
 }
@@ -202,7 +203,8 @@ fn check_problem(root: &Mapping) -> Result<(), CaseError> {
 
 /// Fills `name`, `output.dir`, `output.interval`, `time.dt_min`, `phase_field.width_cells`,
 /// and `background.density` where absent or null (a null `drives[i].relaxation_time` is removed,
-/// for [`resolve_relaxation_times`]), and, for the
+/// for [`resolve_relaxation_times`], and a null `background.viscosity` or
+/// `background.interface_viscosity`, for [`resolve_viscosities`]), and, for the
 /// solid-mechanics problem, the absent sections `background`, `gravity` (null), `drives`,
 /// `points` and `solver`. Leaves anything of the wrong type alone (deserialisation reports it).
 fn fill_dependent_defaults(root: &mut Mapping, default_name: &str) {
@@ -234,6 +236,14 @@ fn fill_dependent_defaults(root: &mut Mapping, default_name: &str) {
         if let (Some(rho_s), Some(Value::Mapping(bg))) = (rho_s, root.get_mut("background")) {
             if missing_or_null(bg, "density") {
                 bg.insert("density".into(), (DEFAULT_BACKGROUND_DENSITY_FRACTION * rho_s).into());
+            }
+        }
+        // a null viscosity is an absent one: resolved on the typed case (resolve_viscosities)
+        if let Some(Value::Mapping(bg)) = root.get_mut("background") {
+            for key in ["viscosity", "interface_viscosity"] {
+                if bg.get(key).is_some_and(Value::is_null) {
+                    bg.remove(key);
+                }
             }
         }
     }

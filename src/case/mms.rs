@@ -97,6 +97,16 @@ impl Mms {
         }
         check_finite(&k("velocity_amplitude"), self.velocity_amplitude)?;
         check_non_negative(&k("frequency"), self.frequency)?;
+        if case.background.interface_viscosity > 0.0 {
+            return Err(CaseError::new(
+                "background.interface_viscosity",
+                format!(
+                    "{} is not allowed with `mms`: the manufactured solutions do not model it; \
+                     give 0 (the default with `mms`)",
+                    fmt_num(case.background.interface_viscosity)
+                ),
+            ));
+        }
         if !case.drives.is_empty() {
             return Err(CaseError::new(
                 key,

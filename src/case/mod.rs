@@ -278,7 +278,7 @@ impl Serialize for Case {
         if let Some(m) = &self.material {
             map.serialize_entry("material", m)?;
         }
-        if mech || self.background != Background::default() {
+        if mech || !self.background.is_absent() {
             map.serialize_entry("background", &self.background)?;
         }
         if mech || self.gravity.is_some() {
@@ -371,7 +371,7 @@ impl Case {
             (Some(velocity), None) => {
                 velocity.validate("velocity")?;
                 let given = [
-                    ("background", self.background != Background::default()),
+                    ("background", !self.background.is_absent()),
                     ("gravity", self.gravity.is_some()),
                     ("contact", self.contact.is_some()),
                     ("drives", !self.drives.is_empty()),

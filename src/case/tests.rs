@@ -85,9 +85,16 @@ fn mechanics_case_parses_and_resolves_defaults() {
     assert!(c.is_mechanics());
     assert_eq!(c.velocity, None);
     assert_eq!(c.material, Some(Material { shear: 1e4, bulk: 1e6, density: 1000.0 }));
+    // μ_i at its default: 2e-3 √(ρ_s G) h (formulation §4.3)
+    let mu_star = (1000.0f64 * 1e4).sqrt() * c.cell_size()[0].min(c.cell_size()[1]);
     assert_eq!(
         c.background,
-        Background { density: 1.0, viscosity: 2e-3, bulk_viscosity: 0.0, interface_viscosity: 0.0 }
+        Background {
+            density: 1.0,
+            viscosity: 2e-3,
+            bulk_viscosity: 0.0,
+            interface_viscosity: round_sig(2e-3 * mu_star, 3)
+        }
     );
     assert_eq!(c.background_density(), Some(1.0));
     assert_eq!(c.background_viscosity(), Some(2e-3));
@@ -148,10 +155,33 @@ fn mechanics_case_parses_and_resolves_defaults() {
     assert_eq!(c.phase_field.heaviside.kind, HeavisideKind::Rescaled);
     assert_eq!((c.phase_field.heaviside.center, c.phase_field.heaviside.width), (0.5, 0.1));
     assert_eq!(c.epsilon(), None);
+    // Both viscosities scale with the solid's cell viscosity μ* = √(ρ_s G) h (formulation §4.1).
+    let mu_star = cell_viscosity(&c).unwrap();
+    let m = c.material.clone().unwrap();
+    let h = c.cell_size()[0].min(c.cell_size()[1]);
+    assert!((mu_star - (m.density * m.shear).sqrt() * h).abs() <= 1e-12 * mu_star);
     assert_eq!(
         c.background,
-        Background { density: 1.0, viscosity: 1e-3, bulk_viscosity: 0.0, interface_viscosity: 0.0 }
+        Background {
+            density: 1.0,
+            viscosity: round_sig(5e-4 * mu_star, 3),
+            bulk_viscosity: 0.0,
+            interface_viscosity: round_sig(2e-3 * mu_star, 3)
+        }
     );
+    // Given, null or on an adapted mesh of the same finest cell.
+    let given =
+        parse(MECH_MINIMAL, "drop", &s(&["background={viscosity: 0.5, interface_viscosity: 0}"])).unwrap();
+    assert_eq!((given.background.viscosity, given.background.interface_viscosity), (0.5, 0.0));
+    let null = parse(MECH_MINIMAL, "drop", &s(&["background={viscosity: null, interface_viscosity: null}"]))
+        .unwrap();
+    assert_eq!(null.background, c.background);
+    let n = c.mesh.cells;
+    let base = format!("mesh={{cells: [{}, {}], adapt: {{levels: 1}}}}", n[0] / 2, n[1] / 2);
+    assert_eq!(parse(MECH_MINIMAL, "drop", &s(&[&base])).unwrap().background, c.background);
+    // A finer mesh, a smaller μ*.
+    let fine = parse(MECH_MINIMAL, "drop", &s(&["mesh.refine=1"])).unwrap();
+    assert!((fine.background.viscosity / c.background.viscosity - 0.5).abs() < 1e-2);
     assert_eq!(c.gravity, None);
     assert!(c.drives.is_empty() && c.points.is_empty());
     assert_eq!(c.solver, Solver::default());
@@ -185,10 +215,7 @@ fn mechanics_case_parses_and_resolves_defaults() {
     let adapted = parse(MECH_MINIMAL, "drop", &s(&[drive, &base])).unwrap();
     assert_eq!(adapted.cell_size(), uniform.cell_size());
     assert_eq!(adapted.drives[0].relaxation_time, uniform.drives[0].relaxation_time);
-    assert_eq!(
-        c.background,
-        Background { density: 1.0, viscosity: 0.0, bulk_viscosity: 0.0, interface_viscosity: 0.0 }
-    );
+    assert_eq!((c.background.density, c.background.viscosity), (1.0, 0.0));
     assert_eq!(c.epsilon(), Some(2.5e-3));
     assert_eq!(c.phase_field.relaxation.as_ref().unwrap().mobility, 1.0);
     assert_eq!(c.phase_field.heaviside, Heaviside::default());
@@ -204,7 +231,7 @@ fn mechanics_case_parses_and_resolves_defaults() {
     assert_eq!(t.background_viscosity(), None);
     assert_eq!(t.epsilon(), None);
     assert_eq!(t.material, None);
-    assert_eq!(t.background, Background::default());
+    assert!(t.background.is_absent());
     assert_eq!(t.solver, Solver::default());
 }
 

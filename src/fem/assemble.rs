@@ -26,8 +26,9 @@ impl std::fmt::Display for DomainError {
             Some(phi) if phi < 0.5 => write!(
                 f,
                 ", where φ = {phi:.3}: in the interface's light half, whose map the background \
-                 may have compressed (formulation §4.3; background.interface_viscosity carries \
-                 that half with the solid)"
+                 may have compressed (formulation §4.3: a larger background.interface_viscosity \
+                 carries that half with the solid, a larger background.viscosity spreads the \
+                 compression; `rmt-petsc check` prints both)"
             ),
             Some(phi) => write!(f, ", where φ = {phi:.3}"),
             None => Ok(()),
@@ -704,6 +705,7 @@ mod tests {
         let light = at(Some(0.2)).to_string();
         assert!(light.starts_with("folded at x = (5.000000e-1, 2.500000e-1), where φ = 0.200"), "{light}");
         assert!(light.contains("light half") && light.contains("background.interface_viscosity"), "{light}");
+        assert!(light.contains("background.viscosity"), "{light}");
         let solid = at(Some(0.9)).to_string();
         assert!(solid.ends_with("where φ = 0.900") && !solid.contains("light half"), "{solid}");
         assert_eq!(at(None).to_string(), "folded at x = (5.000000e-1, 2.500000e-1)");
