@@ -16,8 +16,11 @@ mesh:
 bodies:
   - rectangle: {lower: [-0.1, 0.2], upper: [2.1, 0.3]}
 material: {shear: 2.5e4, bulk: 2.5e6, density: 10.0}
-# μ_b = 1e-3 Pa·s and the default background density (1e-3 ρ_s): a near-void.
-background: {viscosity: 1.0e-3}
+# μ_b = 1e-3 Pa·s and the default background density (1e-3 ρ_s): a near-void. No interface
+# viscosity: its default here, 2e-3 √(ρ_s G) h = 7.8e-3 Pa·s, runs the period in 307 steps and
+# 208 s with the lowest mid-span 0.16735 m, but lets the mass drift 0.254 %, past issue 12's
+# 0.2 % (scripts/check_cases.sh, 2 ranks, 2026-12-25; cases/README.md).
+background: {viscosity: 1.0e-3, interface_viscosity: 0.0}
 gravity: [0.0, -9.81]
 points:
   - {name: mid, at: [1.0, 0.25]}

@@ -83,8 +83,8 @@ fn clamped_beam_first_maximum_is_twice_the_static_deflection() {
 /// The interface viscosity (formulation §4.3) moves the interface's light half with the solid, so
 /// the background's compression stays out of the cells the stress gate reads: the beam is the
 /// same (first maximum 2δ within 5 %; measured 6.5707e-3 m against 6.5668e-3 m without it) and
-/// its solid mass is conserved 10× better (measured drift 1.7e-5, against 1.8e-4 without it,
-/// which this bound fails).
+/// its solid mass is conserved 10× better (measured drift 1.7e-5, against 1.8e-4 with
+/// `interface_viscosity: 0`, which this bound fails; the default, 0.894 Pa·s here, is between).
 #[test]
 fn interface_viscosity_keeps_the_beam_and_its_mass() {
     let (ratio, drift) =
@@ -430,49 +430,53 @@ fn stiff_beam_steps_follow_the_motion() {
     deflection_as_tight(f.last("mid_y"), "with field_atol.v = 1e-2");
 }
 
-/// Issue 13, item 2: why Newton fails on the stiff beam at a fixed step, shown by its cure. The
+/// Issue 13, item 2: why Newton fails on the stiff beam at a fixed step, and its cure. The
 /// near-void under the sagging beam compresses in the interface's light half, where the nodes
 /// have almost no mass and no stress; the gated stress then reads that compressed map and
-/// Newton's full steps fold it (formulation §4.3, docs/accuracy.md "The stiff beam"). An
-/// interface viscosity of 10 μ_b (formulation §4.3) carries the light half with the beam and
-/// removes every fold to t = 0.1 s at the issue's 128 × 32 cells and 2.5e-3 s, with the same
-/// mid-span (measured: 46 of 71 steps shorter than `time.dt` without it, cut after a fold or
-/// growing back; none of 40 with it; mid-span 0.200045 m against 0.200047 m).
+/// Newton's full steps fold it (formulation §4.3, docs/accuracy.md "The stiff beam"). The
+/// interface viscosity carries the light half with the beam. Without it (the default before
+/// 2026-12-25) 46 of 71 steps to t = 0.1 s at the issue's 128 × 32 cells and 2.5e-3 s were
+/// shorter than `time.dt`, cut after a fold or growing back; at its default, 2e-3 √(ρ_s G) h =
+/// 0.0156 Pa·s = 15.6 μ_b here, none are, with the same mid-span (measured at 10 μ_b: 0.200045
+/// m against 0.200047 m).
 #[test]
 fn interface_viscosity_keeps_newton_on_the_stiff_beams_fixed_step() {
     let case = repo().join("tests/cases/beam_stiff.yaml");
-    let fixed = |name: &str, mu_i: &str| {
-        let mu = format!("background.interface_viscosity={mu_i}");
-        let args = [
-            "--set",
-            "mesh.cells=[128,32]",
-            "--set",
-            "time.adaptive=false",
-            "--set",
-            "time.dt=2.5e-3",
-            "--set",
-            "time.t_end=0.1",
-            "--set",
-            &mu,
-            "--set",
-            "output.fields=false",
+    let fixed = |name: &str, mu_i: Option<&str>| {
+        let mut args = vec![
+            "--set".to_string(),
+            "mesh.cells=[128,32]".into(),
+            "--set".into(),
+            "time.adaptive=false".into(),
+            "--set".into(),
+            "time.dt=2.5e-3".into(),
+            "--set".into(),
+            "time.t_end=0.1".into(),
+            "--set".into(),
+            "output.fields=false".into(),
         ];
+        if let Some(mu_i) = mu_i {
+            args.extend(["--set".into(), format!("background.interface_viscosity={mu_i}")]);
+        }
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
         let run = Run::new(name, 2, &case, &args);
         run.assert_success();
         let d = run.diagnostics();
         // a step shorter than time.dt follows a fold (cut to a quarter, then growing back)
         let cut = d.col("dt").iter().skip(1).filter(|dt| **dt < 0.99 * 2.5e-3).count();
         let j_min = d.col("J_min").into_iter().fold(f64::INFINITY, f64::min);
-        assert!(j_min > 0.999, "mu_i = {mu_i}: J_min {j_min}");
-        (cut, d.last("mid_y"))
+        assert!(j_min > 0.999, "mu_i = {mu_i:?}: J_min {j_min}");
+        let mu = run.summary()["case"]["background"]["interface_viscosity"].as_f64().unwrap();
+        (cut, d.last("mid_y"), mu)
     };
-    let (cut_without, y_without) = fixed("stiff-beam-fixed", "0");
-    let (cut_with, y_with) = fixed("stiff-beam-fixed-mu-i", "0.01");
+    let (cut_without, y_without, _) = fixed("stiff-beam-fixed", Some("0"));
+    let (cut_with, y_with, mu_i) = fixed("stiff-beam-fixed-default", None);
+    assert_eq!(mu_i, 0.0156, "the default interface viscosity on this mesh");
     assert!(
         cut_without >= 10,
         "without the interface viscosity only {cut_without} steps were short (measured 46)"
     );
-    assert_eq!(cut_with, 0, "with the interface viscosity {cut_with} steps were short");
+    assert_eq!(cut_with, 0, "with the default interface viscosity {cut_with} steps were short");
     assert!(
         (y_with - y_without).abs() < 2e-4,
         "mid-span at t = 0.1 s: {y_with} with the interface viscosity, {y_without} without"
