@@ -36,9 +36,13 @@ output: {interval: 0.01}
 # scripts/check_cases.sh).
 # 2026-12-23, the default solver reusing its Jacobian (scripts/check_cases.sh, 2 ranks): 200 steps
 # (41 rejected), 186 Jacobians for 858 Newton iterations, 7 s; every expectation met.
+# 2026-12-25, the default interface viscosity (2e-3 √(ρ_s G) h = 0.0312 Pa·s here; 2 ranks): 99
+# steps (18 rejected), 3.7 s, lowest mid-span 0.17543 m, 0.17409 m with interface_viscosity: 0
+# (the layer's drag at 3.2 cells through the thickness; docs/accuracy.md, "The background's
+# defaults").
 expect:
   - {quantity: t_final, value: 0.34, tolerance: 1.0e-9}
-  - {quantity: steps, min: 100, max: 300}
+  - {quantity: steps, min: 60, max: 300}
   - {quantity: min(mid_y), value: 0.1741, tolerance: 2.0e-3}
   - {quantity: max(mass_drift), min: 0.0, max: 0.008}     # measured 0.0056 (0.016 on the 2×2 rule before 2026-12-24)
   - {quantity: min(J_min), min: 0.999, max: 1.0}
