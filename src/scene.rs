@@ -80,8 +80,7 @@ impl Boundary for Walls {
 /// smoothed over `smoothing` cells of the finest mesh, released over `τ_drive`. Shared by the
 /// Eulerian scene and the Lagrangian reference, so that both apply the same forces.
 pub fn drives(case: &Case, density: f64, hv: phasefield::Heaviside) -> Vec<Drive> {
-    let h = case.cell_size();
-    let hmin = h[0].min(h[1]);
+    let hmin = case.min_cell_size();
     case.drives
         .iter()
         .map(|d| Drive {
@@ -203,8 +202,7 @@ impl Scene {
                 walls.walls.len()
             ));
         }
-        let h = case.cell_size();
-        let hmin = h[0].min(h[1]);
+        let hmin = case.min_cell_size();
         let drives = drives(case, material.density, hv);
         for (i, d) in drives.iter().enumerate() {
             terms.push(Term::Full(Box::new(*d)));

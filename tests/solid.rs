@@ -443,22 +443,22 @@ fn stiff_beam_steps_follow_the_motion() {
 fn interface_viscosity_keeps_newton_on_the_stiff_beams_fixed_step() {
     let case = repo().join("tests/cases/beam_stiff.yaml");
     let fixed = |name: &str, mu_i: Option<&str>| {
+        let mu = mu_i.map(|m| format!("background.interface_viscosity={m}"));
         let mut args = vec![
-            "--set".to_string(),
-            "mesh.cells=[128,32]".into(),
-            "--set".into(),
-            "time.adaptive=false".into(),
-            "--set".into(),
-            "time.dt=2.5e-3".into(),
-            "--set".into(),
-            "time.t_end=0.1".into(),
-            "--set".into(),
-            "output.fields=false".into(),
+            "--set",
+            "mesh.cells=[128,32]",
+            "--set",
+            "time.adaptive=false",
+            "--set",
+            "time.dt=2.5e-3",
+            "--set",
+            "time.t_end=0.1",
+            "--set",
+            "output.fields=false",
         ];
-        if let Some(mu_i) = mu_i {
-            args.extend(["--set".into(), format!("background.interface_viscosity={mu_i}")]);
+        if let Some(mu) = &mu {
+            args.extend(["--set", mu.as_str()]);
         }
-        let args: Vec<&str> = args.iter().map(String::as_str).collect();
         let run = Run::new(name, 2, &case, &args);
         run.assert_success();
         let d = run.diagnostics();
@@ -504,12 +504,16 @@ fn first_tip_minimum(d: &Diagnostics) -> f64 {
 fn a_cantilever_swings_on_the_default_background() {
     let case = test_case("cantilever.yaml");
     let mesh = ["--set", "mesh.cells=[60,30]"];
-    let old: Vec<&str> = mesh
-        .iter()
-        .copied()
-        .chain(["--set", "background.viscosity=1e-3", "--set", "background.interface_viscosity=0"])
-        .chain(["--set", "time.t_end=0.1"])
-        .collect();
+    let old = [
+        mesh[0],
+        mesh[1],
+        "--set",
+        "background.viscosity=1e-3",
+        "--set",
+        "background.interface_viscosity=0",
+        "--set",
+        "time.t_end=0.1",
+    ];
     let folded = Run::new("cantilever-old-defaults", 2, &case, &old);
     let reason = folded.summary()["reason"].as_str().unwrap_or_default().to_string();
     assert!(

@@ -25,8 +25,7 @@ fn absent() -> f64 {
 /// stress, and the solid's own, slower motion with less. `None` without a material.
 pub fn cell_viscosity(case: &Case) -> Option<f64> {
     let m = case.material.as_ref()?;
-    let h = case.cell_size();
-    let mu = (m.density * m.shear).sqrt() * h[0].min(h[1]);
+    let mu = (m.density * m.shear).sqrt() * case.min_cell_size();
     (mu.is_finite() && mu > 0.0).then_some(mu)
 }
 
@@ -87,7 +86,8 @@ pub struct Background {
     pub interface_viscosity: f64,
 }
 
-/// Field by field, an absent (NaN) viscosity equal to an absent one.
+/// Field by field, an absent (NaN) viscosity equal to an absent one, so that `==
+/// Background::default()` tells a section nothing was given to (the transport problem's).
 impl PartialEq for Background {
     fn eq(&self, other: &Self) -> bool {
         let same = |a: f64, b: f64| a == b || (a.is_nan() && b.is_nan());
@@ -107,15 +107,6 @@ impl Default for Background {
 }
 
 impl Background {
-    /// Whether nothing of the section was given (the transport problem's state): the placeholder
-    /// density and both viscosities absent. `==` cannot tell, since NaN is not equal to itself.
-    pub fn is_absent(&self) -> bool {
-        self.density == 0.0
-            && self.bulk_viscosity == 0.0
-            && self.viscosity.is_nan()
-            && self.interface_viscosity.is_nan()
-    }
-
     /// Checks `density` >= 0, `viscosity` >= 0, not both 0. `key` is `background`.
     pub fn validate(&self, key: &str) -> Result<(), CaseError> {
         check_non_negative(&format!("{key}.density"), self.density)?;

@@ -63,8 +63,8 @@ pub fn holding_relaxation_time(drive: &Drive, bodies: &[Body], m: &Material, t_e
 pub(super) fn resolve_relaxation_times(case: &mut Case) {
     let fallback =
         (DRIVE_RELAXATION_DT_FACTOR * case.time.dt).min(DRIVE_RELAXATION_T_END_FRACTION * case.time.t_end);
-    let h = case.cell_size();
-    let tau = case.material.as_ref().map(|m| h[0].min(h[1]) / pressure_wave_speed(m));
+    let h = case.min_cell_size();
+    let tau = case.material.as_ref().map(|m| h / pressure_wave_speed(m));
     let tau = tau.filter(|t| t.is_finite() && *t > 0.0).unwrap_or(fallback);
     for d in case.drives.iter_mut().filter(|d| d.relaxation_time.is_nan()) {
         d.relaxation_time = tau;

@@ -154,7 +154,7 @@ impl Case {
             let h = self.cell_size();
             let cells = match self.bodies.first() {
                 Some(Body::Disc { radius, .. }) => {
-                    let (n, m) = o_grid_counts(*radius, h[0].min(h[1]));
+                    let (n, m) = o_grid_counts(*radius, self.min_cell_size());
                     (n * n + 4 * n * m) as f64
                 }
                 Some(Body::Rectangle { lower, upper }) => (0..2)

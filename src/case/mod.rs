@@ -278,7 +278,7 @@ impl Serialize for Case {
         if let Some(m) = &self.material {
             map.serialize_entry("material", m)?;
         }
-        if mech || !self.background.is_absent() {
+        if mech || self.background != Background::default() {
             map.serialize_entry("background", &self.background)?;
         }
         if mech || self.gravity.is_some() {
@@ -343,8 +343,7 @@ impl Case {
         }
         self.phase_field.validate("phase_field")?;
         if let Some(a) = &self.mesh.adapt {
-            let h = self.cell_size();
-            let width = self.interface_width() / h[0].min(h[1]);
+            let width = self.interface_width() / self.min_cell_size();
             if a.interface && (a.buffer as f64) < width {
                 return Err(CaseError::new(
                     "mesh.adapt.buffer",
@@ -371,7 +370,7 @@ impl Case {
             (Some(velocity), None) => {
                 velocity.validate("velocity")?;
                 let given = [
-                    ("background", !self.background.is_absent()),
+                    ("background", self.background != Background::default()),
                     ("gravity", self.gravity.is_some()),
                     ("contact", self.contact.is_some()),
                     ("drives", !self.drives.is_empty()),

@@ -112,14 +112,17 @@ impl Case {
         [size[0] / n[0], size[1] / n[1]]
     }
 
+    /// The smaller side of the finest cells, in m: the h of every cell-scaled default.
+    pub fn min_cell_size(&self) -> f64 {
+        let h = self.cell_size();
+        h[0].min(h[1])
+    }
+
     /// Initial interface width w, in m: `width`, or `width_cells` × the smallest finest cell size.
     pub fn interface_width(&self) -> f64 {
         match (self.phase_field.width, self.phase_field.width_cells) {
             (Some(w), _) => w,
-            (None, c) => {
-                let h = self.cell_size();
-                c.unwrap_or(DEFAULT_WIDTH_CELLS) * h[0].min(h[1])
-            }
+            (None, c) => c.unwrap_or(DEFAULT_WIDTH_CELLS) * self.min_cell_size(),
         }
     }
 

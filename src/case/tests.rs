@@ -86,7 +86,7 @@ fn mechanics_case_parses_and_resolves_defaults() {
     assert_eq!(c.velocity, None);
     assert_eq!(c.material, Some(Material { shear: 1e4, bulk: 1e6, density: 1000.0 }));
     // μ_i at its default: 2e-3 √(ρ_s G) h (formulation §4.3)
-    let mu_star = (1000.0f64 * 1e4).sqrt() * c.cell_size()[0].min(c.cell_size()[1]);
+    let mu_star = (1000.0f64 * 1e4).sqrt() * c.min_cell_size();
     assert_eq!(
         c.background,
         Background {
@@ -158,7 +158,7 @@ fn mechanics_case_parses_and_resolves_defaults() {
     // Both viscosities scale with the solid's cell viscosity μ* = √(ρ_s G) h (formulation §4.1).
     let mu_star = cell_viscosity(&c).unwrap();
     let m = c.material.clone().unwrap();
-    let h = c.cell_size()[0].min(c.cell_size()[1]);
+    let h = c.min_cell_size();
     assert!((mu_star - (m.density * m.shear).sqrt() * h).abs() <= 1e-12 * mu_star);
     assert_eq!(
         c.background,
@@ -203,7 +203,7 @@ fn mechanics_case_parses_and_resolves_defaults() {
     )
     .unwrap();
     let m = c.material.clone().unwrap();
-    let h = c.cell_size()[0].min(c.cell_size()[1]);
+    let h = c.min_cell_size();
     let tau = h / ((m.bulk + 4.0 * m.shear / 3.0) / m.density).sqrt();
     assert!((c.drives[0].relaxation_time - tau).abs() <= 1e-15 * tau);
     // on an adapted mesh, the finest cell is the base's halved `levels` times (as on the
@@ -231,7 +231,7 @@ fn mechanics_case_parses_and_resolves_defaults() {
     assert_eq!(t.background_viscosity(), None);
     assert_eq!(t.epsilon(), None);
     assert_eq!(t.material, None);
-    assert!(t.background.is_absent());
+    assert_eq!(t.background, Background::default());
     assert_eq!(t.solver, Solver::default());
 }
 

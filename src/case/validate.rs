@@ -75,8 +75,7 @@ pub(super) fn for_method(case: &Case) -> Result<(), CaseError> {
     // A rectangle's mesh is the rectangle clipped to the box, where the points already are
     // (`Point::validate`); a disc's is the polygon of its O-grid's rim, inside the circle.
     if let Body::Disc { center, radius } = case.bodies[0] {
-        let h = case.cell_size();
-        let rim = o_grid_rim(center, radius, h[0].min(h[1]));
+        let rim = o_grid_rim(center, radius, case.min_cell_size());
         for (i, p) in case.points.iter().enumerate() {
             if !inside_convex(&rim, p.at, 1e-12 * radius) {
                 return Err(points_outside_mesh(i, p.at));

@@ -693,8 +693,7 @@ impl Method for Eulerian {
     /// finest cell's smaller side: the interface's cells per second (formulation §5).
     fn interface_rate(&self, a: &[f64]) -> Option<f64> {
         let Physics::Solid { .. } = &self.physics else { return None };
-        let h = self.case.cell_size();
-        let h = h[0].min(h[1]);
+        let h = self.case.min_cell_size();
         let mut rate = 0.0_f64;
         for &o in &self.asm.disc.vertex_offset {
             let phi = a[o + comp::PHI];

@@ -25,7 +25,7 @@ pub struct BodyInfo {
 pub fn mesh_body(case: &Case, kind: ElementKind) -> Result<(Mesh, BodyInfo), Error> {
     let (dl, du) = (case.domain.lower, case.domain.upper);
     let h = case.cell_size();
-    let hmin = h[0].min(h[1]);
+    let hmin = case.min_cell_size();
     match case.bodies[0] {
         Body::Rectangle { lower, upper } => {
             let lo = [lower[0].max(dl[0]), lower[1].max(dl[1])];
