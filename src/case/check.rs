@@ -202,6 +202,12 @@ mod tests {
             err(VALID, &["phase_field.width_cells=-1"]),
             "phase_field.width_cells: -1 is not allowed; must be > 0"
         );
+        // an interface narrower than half a finest cell is a step between nodes
+        let e = err(VALID, &["phase_field.width_cells=0.4"]);
+        assert!(e.starts_with("phase_field.width_cells: 0.4 is not allowed; the initial interface"), "{e}");
+        assert!(e.contains("width_cells >= 0.5"), "{e}");
+        let e = err(VALID, &["phase_field.width_cells=null", "phase_field.width=1e-9"]);
+        assert!(e.starts_with("phase_field.width: 1e-9 is not allowed"), "{e}");
         assert_eq!(err(VALID, &["output.interval=0"]), "output.interval: 0 is not allowed; must be > 0");
         assert_eq!(
             err(VALID, &["output.dir=''"]),

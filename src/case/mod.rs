@@ -342,6 +342,9 @@ impl Case {
             body.validate(&format!("bodies[{i}]"), &self.domain)?;
         }
         self.phase_field.validate("phase_field")?;
+        if self.mms.is_none() {
+            self.check_interface_resolved()?;
+        }
         if let Some(a) = &self.mesh.adapt {
             let width = self.interface_width() / self.min_cell_size();
             if a.interface && (a.buffer as f64) < width {

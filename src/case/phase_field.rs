@@ -6,6 +6,10 @@ use serde::de::{self, Deserializer, Visitor};
 /// Default interface width in cells of the finest mesh.
 pub const DEFAULT_WIDTH_CELLS: f64 = 1.0;
 
+/// The narrowest initial interface accepted, in finest cells (the larger side): below it the
+/// profile is a step between nodes ([`Case::check_interface_resolved`]).
+pub const MIN_WIDTH_CELLS: f64 = 0.5;
+
 /// Default centre `a` of the smooth Heaviside.
 pub const DEFAULT_HEAVISIDE_CENTER: f64 = 0.5;
 
@@ -38,12 +42,13 @@ fn default_mobility() -> f64 {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PhaseField {
-    /// Initial interface width w, in m. Optional; finite and > 0. Give exactly one of `width`
-    /// and `width_cells`.
+    /// Initial interface width w, in m. Optional; finite and at least [`MIN_WIDTH_CELLS`] of
+    /// the finest cell's larger side. Give exactly one of `width` and `width_cells`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub width: Option<f64>,
     /// Initial interface width w, in cells of the finest mesh (w = width_cells × smallest cell
-    /// size). Default: 1.0 when `width` is not given; finite and > 0.
+    /// size). Default: 1.0 when `width` is not given; finite, and w at least
+    /// [`MIN_WIDTH_CELLS`] of the finest cell's larger side.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub width_cells: Option<f64>,
     /// The smooth Heaviside H(φ) that weights the solid (formulation §3). Optional

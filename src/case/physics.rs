@@ -126,6 +126,39 @@ impl Case {
         }
     }
 
+    /// Refuses an initial interface narrower than [`MIN_WIDTH_CELLS`] of the finest cell's
+    /// larger side: the profile of formulation §3 is then a step between neighbouring nodes,
+    /// which Galerkin's transport rings on (measured on cases/ball_bounce.yaml to t = 0.3 s,
+    /// 2 ranks: φ ∈ [−0.031, 1.005] and a mass drift of 0.14 % at w = 1 cell, [−0.12, 1.07]
+    /// and 0.27 % at 0.5, [−0.33, 1.25] and 1.2 % at 0.1).
+    pub(super) fn check_interface_resolved(&self) -> Result<(), CaseError> {
+        let h = self.cell_size();
+        let h = h[0].max(h[1]);
+        let w = self.interface_width();
+        if w >= MIN_WIDTH_CELLS * h {
+            return Ok(());
+        }
+        let (key, given) = match self.phase_field.width {
+            Some(w) => ("phase_field.width", fmt_num(w)),
+            None => (
+                "phase_field.width_cells",
+                fmt_num(self.phase_field.width_cells.unwrap_or(DEFAULT_WIDTH_CELLS)),
+            ),
+        };
+        Err(CaseError::new(
+            key,
+            format!(
+                "{given} is not allowed; the initial interface ({} m) must span at least \
+                 {MIN_WIDTH_CELLS} of the finest cell's larger side ({} m): give width >= {} m \
+                 or width_cells >= {} (1 is the default; below half a cell φ's step rings)",
+                fmt_num(round_sig(w, 4)),
+                fmt_num(round_sig(h, 4)),
+                fmt_num(round_sig(MIN_WIDTH_CELLS * h, 4)),
+                fmt_num(round_sig(MIN_WIDTH_CELLS * h / self.min_cell_size(), 4)),
+            ),
+        ))
+    }
+
     /// Signed distance to the solid (union of the bodies), in m, negative inside.
     pub fn signed_distance(&self, x: [f64; 2]) -> f64 {
         self.bodies.iter().map(|b| b.signed_distance(x)).fold(f64::INFINITY, f64::min)

@@ -69,10 +69,10 @@ fn minimal_case_fills_all_defaults() {
     let v = c.velocity.as_ref().unwrap().field().at([1.0, 1.5]);
     assert_eq!(v, [-1.0, 0.0]); // counter-clockwise
                                 // Width in metres instead.
-    let c = parse(MINIMAL, "spin", &s(&["phase_field.width=0.03"])).unwrap();
-    assert_eq!(c.phase_field.width, Some(0.03));
+    let c = parse(MINIMAL, "spin", &s(&["phase_field.width=0.07"])).unwrap();
+    assert_eq!(c.phase_field.width, Some(0.07));
     assert_eq!(c.phase_field.width_cells, None);
-    assert_eq!(c.interface_width(), 0.03);
+    assert_eq!(c.interface_width(), 0.07);
     // Tagged enum form is accepted too.
     let tagged = MINIMAL.replace("{disc: {center", "!disc {center");
     let tagged = tagged.replace("radius: 0.2}}]", "radius: 0.2}]");
