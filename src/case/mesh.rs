@@ -26,7 +26,8 @@ pub struct Mesh {
     /// Number of cells per direction before refinement (dimensionless). Required; each in
     /// 1..=4096.
     pub cells: [u32; 2],
-    /// Element shape: `quad` or `tri`. Default: `quad`. Only `quad` is available for now.
+    /// Element shape: `quad` (Q1). Default: `quad`. `tri` is refused (reserved; the adaptive route
+    /// is the quadtree, formulation §10).
     #[serde(default)]
     pub element: Element,
     /// Number of uniform refinement levels (each halves the cell size). Default: 0; 0..=6.
@@ -256,8 +257,8 @@ impl Mesh {
         if self.element == Element::Tri {
             return Err(CaseError::new(
                 format!("{key}.element"),
-                "`tri` is not available yet (triangles arrive with interface-driven \
-                 refinement); allowed: quad",
+                "`tri` is not available: the element is the Q1 quadrilateral, and adaptive \
+                 meshes are quadtrees with hanging vertices (mesh.adapt); allowed: quad",
             ));
         }
         Ok(())
@@ -280,8 +281,8 @@ mod tests {
     fn tri_is_rejected() {
         assert_eq!(
             err(&VALID.replace("element: quad", "element: tri"), &[]),
-            "mesh.element: `tri` is not available yet (triangles arrive with interface-driven \
-             refinement); allowed: quad"
+            "mesh.element: `tri` is not available: the element is the Q1 quadrilateral, and \
+             adaptive meshes are quadtrees with hanging vertices (mesh.adapt); allowed: quad"
         );
     }
 
