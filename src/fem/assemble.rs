@@ -19,16 +19,21 @@ pub struct DomainError {
 impl std::fmt::Display for DomainError {
     /// The message and the point; with φ below ½ it says the point is in the interface's light
     /// half, where the stress gate reads a map the background may have compressed (formulation
-    /// §4.3): the failure is the interface's, not the solid's.
+    /// §4.3): the failure is the interface's, not the solid's, and it names the remedies that
+    /// have helped where measured, and that none is general.
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(f, "{} at x = ({:.6e}, {:.6e})", self.message, self.x[0], self.x[1])?;
         match self.phi {
             Some(phi) if phi < 0.5 => write!(
                 f,
                 ", where φ = {phi:.3}: in the interface's light half, whose map the background \
-                 may have compressed (formulation §4.3: a larger background.interface_viscosity \
-                 carries that half with the solid, a larger background.viscosity spreads the \
-                 compression; `rmt-petsc check` prints both)"
+                 may have compressed (formulation §4.3). What has helped where it was measured: \
+                 a larger background.interface_viscosity carries that half with the solid (the \
+                 sagging beams), `stabilization: supg` smooths its map (a whipped cantilever at \
+                 4 cells through its thickness, not at 8), a slower motion (the same cantilever \
+                 pulled at 1 m/s, not 2). \
+                 No cure is general yet (docs/accuracy.md, \"The stiff beam: what sets its step\"; \
+                 `rmt-petsc check` prints the viscosities)"
             ),
             Some(phi) => write!(f, ", where φ = {phi:.3}"),
             None => Ok(()),
@@ -705,7 +710,7 @@ mod tests {
         let light = at(Some(0.2)).to_string();
         assert!(light.starts_with("folded at x = (5.000000e-1, 2.500000e-1), where φ = 0.200"), "{light}");
         assert!(light.contains("light half") && light.contains("background.interface_viscosity"), "{light}");
-        assert!(light.contains("background.viscosity"), "{light}");
+        assert!(light.contains("stabilization: supg") && light.contains("No cure is general"), "{light}");
         let solid = at(Some(0.9)).to_string();
         assert!(solid.ends_with("where φ = 0.900") && !solid.contains("light half"), "{solid}");
         assert_eq!(at(None).to_string(), "folded at x = (5.000000e-1, 2.500000e-1)");
