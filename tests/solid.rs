@@ -851,3 +851,61 @@ fn the_measured_mass_does_not_depend_on_the_interface_position_in_its_cells() {
         );
     }
 }
+
+/// Dimensional consistency: the test ball (`tests/cases/ball.yaml`, falling under gravity in its
+/// box) scaled to a millimetre and to a micrometre, with every dimensional input rescaled so that
+/// the scene is the same in units of L (lengths × s, times × √s, stresses ρ g L × s, viscosities
+/// × s^1.5, gravity and densities kept) and the tolerances as the user gave them, gives the 1 m
+/// scene's answers in units of L. Every default that scales with the scene (the interface width
+/// in cells, the background's density and viscosities, `dt_min`, the interface Courant limit)
+/// must follow the scene, and the error norms must not lean on absolute lengths. Measured
+/// (1 rank, 2026-12-25): the lowest centre 0.173836, 0.173928, 0.173927 L; the centre at the end
+/// 0.288899, 0.288512, 0.288518 L; the largest mass drift 4.642e-3, 4.596e-3, 4.596e-3 (104, 102
+/// and 102 steps: at 1 m the absolute `atol` of 1e-3 is a small length too).
+#[test]
+fn a_scene_scaled_to_millimetres_and_micrometres_gives_the_same_answers_in_its_units() {
+    let answers = |s: f64| -> [f64; 3] {
+        let t = s.sqrt();
+        let sets = [
+            format!("domain.upper=[{s:e},{s:e}]"),
+            format!("bodies.0.disc.center=[{:e},{:e}]", 0.5 * s, 0.3 * s),
+            format!("bodies.0.disc.radius={:e}", 0.15 * s),
+            format!("material.shear={:e}", 1.0e5 * s),
+            format!("material.bulk={:e}", 1.0e7 * s),
+            format!("background.viscosity={:e}", 1.0 * s * t),
+            format!("time.t_end={:e}", 0.34 * t),
+            format!("time.dt={:e}", 1.0e-3 * t),
+            format!("points.0.at=[{:e},{:e}]", 0.5 * s, 0.3 * s),
+            format!("points.1.at=[{:e},{:e}]", 0.5 * s, 0.17 * s),
+        ];
+        let mut extra = Vec::new();
+        for set in &sets {
+            extra.extend(["--set", set.as_str()]);
+        }
+        let r = Run::new(&format!("ball-scaled-{s:e}"), 1, &test_case("ball.yaml"), &extra);
+        r.assert_success();
+        let d = r.diagnostics();
+        let y = d.col("center_y");
+        let low = y.iter().cloned().fold(f64::INFINITY, f64::min) / s;
+        let drift = d.col("mass_drift").into_iter().fold(0.0f64, f64::max);
+        [low, y[y.len() - 1] / s, drift]
+    };
+    let metre = answers(1.0);
+    assert!(metre[0] < 0.2 && metre[1] > 0.25, "the 1 m ball must fall and rebound: {metre:?}");
+    for s in [1.0e-3, 1.0e-6] {
+        let a = answers(s);
+        assert!(
+            close(a[0], metre[0], 2e-3, 0.0),
+            "lowest centre at L = {s:e}: {} L against {} L",
+            a[0],
+            metre[0]
+        );
+        assert!(
+            close(a[1], metre[1], 5e-3, 0.0),
+            "final centre at L = {s:e}: {} L against {} L",
+            a[1],
+            metre[1]
+        );
+        assert!(close(a[2], metre[2], 0.05, 0.0), "mass drift at L = {s:e}: {} against {}", a[2], metre[2]);
+    }
+}
