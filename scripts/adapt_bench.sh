@@ -25,7 +25,8 @@ scenes=("$@")
 run() { # name case [--set ...]
     local name=$1 dir="$OUT/$1" case=$2
     shift 2
-    rm -rf "$dir"
+    # a failed run must not leave the last run's numbers for `ratio` and `versus` to read
+    rm -rf "$dir" "$dir.bench.json"
     # shellcheck disable=SC2086
     timeout 3600 mpirun -n "$RANKS" --oversubscribe "$BIN" "$case" --out "$dir" -q "$@" $EXTRA >"$dir.log" 2>&1 || true
     python3 - "$dir" "$name" <<'PY'
@@ -150,8 +151,10 @@ for s in "${scenes[@]}"; do
               run beam-lagrangian cases/beam_gravity.yaml --set solver.method=lagrangian \
                   --set 'mesh.cells=[400,120]' --set time.rtol=1e-6 --set time.atol=1e-7 --set time.t_end=0.08
               ratio beam-uniform beam-adapt; versus beam-lagrangian beam-uniform beam-adapt ;;
-        # the adaptive stiff beam (1/128 in its beam and band) against the uniform 256 x 64
-        stiff) run stiff-uniform tests/cases/beam_stiff.yaml --set 'mesh.cells=[256,64]'
+        # the adaptive stiff beam (1/128 in its beam and band) against the uniform 256 x 64,
+        # both without the interface viscosity (the adaptive case turns it off; its comment says why)
+        stiff) run stiff-uniform tests/cases/beam_stiff.yaml --set 'mesh.cells=[256,64]' \
+                  --set background.interface_viscosity=0.0
               run stiff-adapt cases/beam_stiff_adapt.yaml
               run stiff-lagrangian tests/cases/beam_stiff.yaml --set solver.method=lagrangian --set 'mesh.cells=[256,64]'
               ratio stiff-uniform stiff-adapt; versus stiff-lagrangian stiff-uniform stiff-adapt ;;
