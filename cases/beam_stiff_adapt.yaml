@@ -7,7 +7,10 @@
 # refined 2 levels around the interface and through the beam (`interior_level`), so the beam and
 # its band have 1/128 m cells (12.8 through the thickness) and the background stays at 1/32 m;
 # the mesh follows the sag. It gives the uniform 256 × 64 mesh's answers on 55–80 % of its cells
-# (docs/accuracy.md, "The beams against a converged reference").
+# (docs/accuracy.md, "The beams against a converged reference"). A 96 × 24 base (`--set
+# mesh.cells=[96,24]`, 1/192 m cells) brings the lowest mid-span to 0.38 % of the Lagrangian
+# solver's, but its mass drift peaks at 0.218 % on the rebound and the run takes 903 s on 2 ranks
+# (779 steps; the same section of docs/accuracy.md).
 name: beam-stiff-adapt
 domain: {lower: [0.0, 0.0], upper: [2.0, 0.5]}
 mesh:
